@@ -1,0 +1,8 @@
+//! scadbeam renders OpenSCAD models straight from their CSG tree.
+//!
+//! The pipeline is a straight line, one module per stage: [`syntax`] (source text to AST) →
+//! evaluation → CSG tree → rendering → [`output`]. Diagnostics of every stage are data ([`diag`]).
+
+pub mod diag;
+pub mod output;
+pub mod syntax;

@@ -1,0 +1,117 @@
+//! The `scadbeam` command line: `scadbeam MODEL.scad -o OUT.ext`, as `openscad -o` is used.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::Parser;
+use scadbeam::diag::{self, RenderOptions, SourceMap};
+
+/// Exit code for an error in the model (syntax, evaluation).
+const EXIT_MODEL_ERROR: u8 = 1;
+/// Exit code for a usage error (bad flags, unreadable input, unknown format).
+const EXIT_USAGE: u8 = 2;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "scadbeam",
+    version,
+    about = "Render OpenSCAD models from their CSG tree"
+)]
+struct Cli {
+    /// The model to read (`.scad`).
+    model: PathBuf,
+    /// The output file; the format comes from its extension. `-` writes to stdout.
+    #[arg(short = 'o', long = "output")]
+    output: PathBuf,
+    /// The output format, overriding the extension (needed with `-o -`): ast.
+    #[arg(long = "export-format")]
+    export_format: Option<String>,
+    /// Print nothing but errors.
+    #[arg(short = 'q', long = "quiet")]
+    quiet: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { EXIT_USAGE } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    run(&cli)
+}
+
+fn usage_error(msg: impl std::fmt::Display) -> ExitCode {
+    eprintln!("scadbeam: {msg}");
+    ExitCode::from(EXIT_USAGE)
+}
+
+fn format_of(cli: &Cli) -> Result<String, String> {
+    if let Some(f) = &cli.export_format {
+        return Ok(f.to_ascii_lowercase());
+    }
+    if cli.output.as_os_str() == "-" {
+        return Err("`-o -` needs `--export-format FORMAT`".into());
+    }
+    match cli.output.extension() {
+        Some(ext) => Ok(ext.to_string_lossy().to_ascii_lowercase()),
+        None => Err(format!(
+            "cannot tell the output format of `{}`: give it an extension or use --export-format",
+            cli.output.display()
+        )),
+    }
+}
+
+fn run(cli: &Cli) -> ExitCode {
+    let format = match format_of(cli) {
+        Ok(f) => f,
+        Err(e) => return usage_error(e),
+    };
+    if format != "ast" {
+        return usage_error(format!(
+            "output format `{format}` is not supported yet (supported: ast)"
+        ));
+    }
+    let text = match read_model(&cli.model, cli.quiet) {
+        Ok(t) => t,
+        Err(e) => return usage_error(e),
+    };
+    let mut sources = SourceMap::new();
+    let file = sources.add(cli.model.clone(), text);
+    let opts = RenderOptions {
+        color: std::io::stderr().is_terminal(),
+        ascii: false,
+    };
+    let parsed = match scadbeam::syntax::parse(sources.text(file), file) {
+        Ok(p) => p,
+        Err(diags) => {
+            eprint!("{}", diag::render(&diags, &sources, opts));
+            return ExitCode::from(EXIT_MODEL_ERROR);
+        }
+    };
+    if !cli.quiet && !parsed.warnings.is_empty() {
+        eprint!("{}", diag::render(&parsed.warnings, &sources, opts));
+    }
+    let out = scadbeam::syntax::dump::dump(&parsed.ast, sources.text(file));
+    if let Err(e) = scadbeam::output::write_output(&cli.output, out.as_bytes()) {
+        eprintln!("scadbeam: cannot write `{}`: {e}", cli.output.display());
+        return ExitCode::from(EXIT_USAGE);
+    }
+    ExitCode::SUCCESS
+}
+
+fn read_model(path: &Path, quiet: bool) -> Result<String, String> {
+    let bytes =
+        std::fs::read(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+    let (text, latin1) = scadbeam::syntax::decode_source(&bytes);
+    if latin1 && !quiet {
+        eprintln!(
+            "warning: `{}` is not valid UTF-8; its invalid bytes were read as Latin-1",
+            path.display()
+        );
+    }
+    Ok(text)
+}

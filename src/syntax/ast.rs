@@ -1,0 +1,356 @@
+//! The abstract syntax tree of an OpenSCAD file.
+//!
+//! Every node carries a [`Span`]. `include` and `use` stay nodes here; evaluation resolves them.
+//! Nothing in the tree is evaluated: `*` (disable) is kept as a modifier so that a dump shows it.
+
+use crate::diag::Span;
+
+/// An identifier with its span.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ident {
+    /// The name as written (`$fn`, `cube`, `2e`).
+    pub name: Box<str>,
+    /// Where it is written.
+    pub span: Span,
+}
+
+/// A parsed file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct File {
+    /// Top-level statements in source order (including `use` and `include`).
+    pub stmts: Vec<Stmt>,
+    /// The whole file.
+    pub span: Span,
+}
+
+/// A statement.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stmt {
+    /// What statement it is.
+    pub kind: StmtKind,
+    /// From its first to its last character.
+    pub span: Span,
+}
+
+/// The kinds of statement.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StmtKind {
+    /// A lone `;`.
+    Empty,
+    /// `{ ... }`. At file level a block opens no scope; after a module call it is the child list.
+    Block(Vec<Stmt>),
+    /// `name = expr;`
+    Assign(Assignment),
+    /// `module name(params) body`
+    ModuleDef(ModuleDef),
+    /// `function name(params) = expr;`
+    FunctionDef(FunctionDef),
+    /// A module instantiation or `if`/`else`, with its modifiers.
+    Instance(Instance),
+    /// `include <path>`: textual inclusion.
+    Include(PathRef),
+    /// `use <path>`: import the file's modules and functions.
+    Use(PathRef),
+}
+
+/// `name = expr` (statement, argument or parameter with default).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Assignment {
+    /// The variable.
+    pub name: Ident,
+    /// Its value.
+    pub value: Expr,
+}
+
+/// A module definition.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModuleDef {
+    /// The module's name.
+    pub name: Ident,
+    /// Its parameters.
+    pub params: Vec<Param>,
+    /// Its body (usually a block).
+    pub body: Box<Stmt>,
+}
+
+/// A function definition.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FunctionDef {
+    /// The function's name.
+    pub name: Ident,
+    /// Its parameters.
+    pub params: Vec<Param>,
+    /// Its body.
+    pub body: Expr,
+}
+
+/// A parameter with an optional default.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Param {
+    /// The parameter's name.
+    pub name: Ident,
+    /// The default value, evaluated in the defining scope.
+    pub default: Option<Expr>,
+    /// The whole parameter.
+    pub span: Span,
+}
+
+/// A call argument, positional or named.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Argument {
+    /// `Some` for `name = value`.
+    pub name: Option<Ident>,
+    /// The value.
+    pub value: Expr,
+    /// The whole argument.
+    pub span: Span,
+}
+
+/// The path of an `include` or `use`, as written between `<` and `>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathRef {
+    /// The path text.
+    pub path: String,
+    /// The span of the path text (inside the angle brackets).
+    pub path_span: Span,
+}
+
+/// A modifier character in front of a module instantiation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Modifier {
+    /// `!`: show only this subtree.
+    Root,
+    /// `#`: highlight.
+    Highlight,
+    /// `%`: background (transparent, not part of the model).
+    Background,
+    /// `*`: disabled (removed).
+    Disable,
+}
+
+impl Modifier {
+    /// The character that writes the modifier.
+    pub fn symbol(self) -> char {
+        match self {
+            Modifier::Root => '!',
+            Modifier::Highlight => '#',
+            Modifier::Background => '%',
+            Modifier::Disable => '*',
+        }
+    }
+}
+
+/// A module instantiation (or `if`/`else`) with the modifiers written before it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Instance {
+    /// Modifiers in source order.
+    pub modifiers: Vec<Modifier>,
+    /// The call or the conditional.
+    pub kind: InstanceKind,
+}
+
+/// Module call or conditional.
+#[derive(Clone, Debug, PartialEq)]
+pub enum InstanceKind {
+    /// `name(args) child`
+    Call {
+        /// The module name (`for`, `let`, `echo`, `assert`, `each` are valid names too).
+        name: Ident,
+        /// Arguments.
+        args: Vec<Argument>,
+        /// The child statement: `;`, a block or another instance.
+        child: Box<Stmt>,
+    },
+    /// `if (cond) then [else otherwise]`
+    If {
+        /// The condition.
+        cond: Expr,
+        /// The statement run when true.
+        then: Box<Stmt>,
+        /// The statement run when false.
+        otherwise: Option<Box<Stmt>>,
+    },
+}
+
+/// An expression.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Expr {
+    /// What expression it is.
+    pub kind: ExprKind,
+    /// From its first to its last character.
+    pub span: Span,
+}
+
+/// Unary operators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UnOp {
+    /// `-x`
+    Neg,
+    /// `+x`
+    Plus,
+    /// `!x`
+    Not,
+    /// `~x` (bitwise, current OpenSCAD)
+    BitNot,
+}
+
+/// Binary operators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinOp {
+    /// `||`
+    Or,
+    /// `&&`
+    And,
+    /// `==`
+    Eq,
+    /// `!=`
+    Ne,
+    /// `<`
+    Lt,
+    /// `<=`
+    Le,
+    /// `>`
+    Gt,
+    /// `>=`
+    Ge,
+    /// `|` (bitwise, current OpenSCAD)
+    BitOr,
+    /// `&` (bitwise, current OpenSCAD)
+    BitAnd,
+    /// `<<` (current OpenSCAD)
+    Shl,
+    /// `>>` (current OpenSCAD)
+    Shr,
+    /// `+`
+    Add,
+    /// `-`
+    Sub,
+    /// `*`
+    Mul,
+    /// `/`
+    Div,
+    /// `%` (C `fmod`)
+    Mod,
+    /// `^` (power, right-associative)
+    Pow,
+}
+
+impl BinOp {
+    /// The operator as written.
+    pub fn symbol(self) -> &'static str {
+        use BinOp::*;
+        match self {
+            Or => "||",
+            And => "&&",
+            Eq => "==",
+            Ne => "!=",
+            Lt => "<",
+            Le => "<=",
+            Gt => ">",
+            Ge => ">=",
+            BitOr => "|",
+            BitAnd => "&",
+            Shl => "<<",
+            Shr => ">>",
+            Add => "+",
+            Sub => "-",
+            Mul => "*",
+            Div => "/",
+            Mod => "%",
+            Pow => "^",
+        }
+    }
+}
+
+impl UnOp {
+    /// The operator as written.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            UnOp::Neg => "-",
+            UnOp::Plus => "+",
+            UnOp::Not => "!",
+            UnOp::BitNot => "~",
+        }
+    }
+}
+
+/// The kinds of expression.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExprKind {
+    /// `undef`
+    Undef,
+    /// `true` / `false`
+    Bool(bool),
+    /// A number literal (decimal, exponent or hex).
+    Number(f64),
+    /// A string literal, escapes decoded.
+    String(String),
+    /// A variable.
+    Var(Box<str>),
+    /// `[start : end]` or `[start : step : end]`.
+    Range {
+        /// First value.
+        start: Box<Expr>,
+        /// The step (the middle value of the three-part form).
+        step: Option<Box<Expr>>,
+        /// Last value.
+        end: Box<Expr>,
+    },
+    /// `[elements]`, possibly with list comprehensions.
+    Vector(Vec<Element>),
+    /// Prefix operator.
+    Unary(UnOp, Box<Expr>),
+    /// Infix operator.
+    Binary(BinOp, Box<Expr>, Box<Expr>),
+    /// `cond ? then : otherwise`
+    Ternary(Box<Expr>, Box<Expr>, Box<Expr>),
+    /// `callee(args)`
+    Call(Box<Expr>, Vec<Argument>),
+    /// `value[index]`
+    Index(Box<Expr>, Box<Expr>),
+    /// `value.member`
+    Member(Box<Expr>, Ident),
+    /// `let(args) body`
+    Let(Vec<Argument>, Box<Expr>),
+    /// `assert(args) [body]`
+    Assert(Vec<Argument>, Option<Box<Expr>>),
+    /// `echo(args) [body]`
+    Echo(Vec<Argument>, Option<Box<Expr>>),
+    /// `function(params) body`
+    Function(Vec<Param>, Box<Expr>),
+}
+
+/// One element of a vector literal: an expression or a list-comprehension generator.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Element {
+    /// What element it is.
+    pub kind: ElementKind,
+    /// From its first to its last character.
+    pub span: Span,
+}
+
+/// The kinds of vector element.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ElementKind {
+    /// A plain value.
+    Expr(Expr),
+    /// `for (v = ..., w = ...) body`: nested loops, first variable outermost.
+    For(Vec<Argument>, Box<Element>),
+    /// `for (init; cond; update) body`: C-style loop.
+    ForC {
+        /// Initial assignments.
+        init: Vec<Argument>,
+        /// Loop condition.
+        cond: Expr,
+        /// Assignments run after each iteration.
+        update: Vec<Argument>,
+        /// The generated element.
+        body: Box<Element>,
+    },
+    /// `each body`: splice a list.
+    Each(Box<Element>),
+    /// `if (cond) then [else otherwise]`
+    If(Expr, Box<Element>, Option<Box<Element>>),
+    /// `let (args) body`
+    Let(Vec<Argument>, Box<Element>),
+}

@@ -1,0 +1,291 @@
+//! Lexemes: whitespace and comments, identifiers, numbers and strings, recognised with nom.
+//!
+//! The grammar in [`super::parser`] calls these directly on the remaining input; there is no
+//! separate token stream. Longest match decides between a number and a digit-leading identifier,
+//! as OpenSCAD's flex lexer does (`1e3` is a number, `2e` and `1a` are identifiers).
+
+use nom::bytes::complete::take_while;
+use nom::character::complete::{char, digit0, digit1, one_of};
+use nom::combinator::{opt, recognize};
+use nom::error::{ErrorKind, ParseError};
+use nom::{IResult, Parser};
+
+/// A syntax error inside the parser: where (as an address into the input) and what.
+///
+/// The address is turned into a byte offset by the parser, which knows where the input starts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PErr {
+    /// Address of the first byte of the offending text.
+    pub at: usize,
+    /// Length in bytes of the offending text (0 = a position).
+    pub len: usize,
+    /// The headline.
+    pub message: String,
+    /// Text shown at the span.
+    pub label: Option<String>,
+    /// Suggestions.
+    pub hints: Vec<String>,
+}
+
+impl PErr {
+    /// An error at the start of `i`, covering `len` bytes.
+    pub fn new(i: &str, len: usize, message: impl Into<String>) -> PErr {
+        PErr {
+            at: i.as_ptr() as usize,
+            len,
+            message: message.into(),
+            label: None,
+            hints: Vec::new(),
+        }
+    }
+
+    /// Adds a hint.
+    pub fn hint(mut self, h: impl Into<String>) -> PErr {
+        self.hints.push(h.into());
+        self
+    }
+
+    /// Sets the label.
+    pub fn label(mut self, l: impl Into<String>) -> PErr {
+        self.label = Some(l.into());
+        self
+    }
+}
+
+impl<'a> ParseError<&'a str> for PErr {
+    fn from_error_kind(input: &'a str, kind: ErrorKind) -> Self {
+        PErr::new(input, 0, format!("syntax error ({kind:?})"))
+    }
+    fn append(_: &'a str, _: ErrorKind, other: Self) -> Self {
+        other
+    }
+}
+
+/// nom's result type with our error.
+pub type LResult<'a, T> = IResult<&'a str, T, PErr>;
+
+/// A hard (non-backtracking) error.
+pub fn fail<T>(e: PErr) -> Result<T, nom::Err<PErr>> {
+    Err(nom::Err::Failure(e))
+}
+
+/// Skips whitespace (space, tab, CR, LF, NBSP, BOM) and comments. Fails on an unterminated `/*`.
+pub fn ws(mut i: &str) -> LResult<'_, ()> {
+    loop {
+        let b = i.as_bytes();
+        let mut n = 0;
+        while n < b.len() && matches!(b[n], b' ' | b'\t' | b'\n' | b'\r') {
+            n += 1;
+        }
+        i = &i[n..];
+        let b = i.as_bytes();
+        if b.len() >= 2 && b[0] == b'/' && b[1] == b'/' {
+            i = match memchr(b'\n', &b[2..]) {
+                Some(p) => &i[p + 3..],
+                None => &i[i.len()..],
+            };
+        } else if b.len() >= 2 && b[0] == b'/' && b[1] == b'*' {
+            match find2(b'*', b'/', &b[2..]) {
+                Some(p) => i = &i[p + 4..],
+                None => {
+                    return fail(
+                        PErr::new(i, 2, "unterminated block comment")
+                            .label("this comment is never closed")
+                            .hint("close it with `*/`; block comments do not nest"),
+                    );
+                }
+            }
+        } else if i.starts_with('\u{a0}') {
+            i = &i[2..];
+        } else if i.starts_with('\u{feff}') {
+            i = &i[3..];
+        } else {
+            return Ok((i, ()));
+        }
+    }
+}
+
+fn memchr(needle: u8, hay: &[u8]) -> Option<usize> {
+    hay.iter().position(|&b| b == needle)
+}
+
+fn find2(a: u8, b: u8, hay: &[u8]) -> Option<usize> {
+    let mut start = 0;
+    while let Some(p) = memchr(a, &hay[start..]) {
+        let p = start + p;
+        if hay.get(p + 1) == Some(&b) {
+            return Some(p);
+        }
+        start = p + 1;
+    }
+    None
+}
+
+/// True for the bytes that may continue an identifier.
+pub fn is_word_byte(b: u8) -> bool {
+    b.is_ascii_alphanumeric() || b == b'_'
+}
+
+/// A word: an identifier or a number.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Word<'a> {
+    /// An identifier (possibly starting with `$` or a digit).
+    Ident(&'a str),
+    /// A number literal with its text and value.
+    Number(&'a str, f64),
+}
+
+fn exponent(i: &str) -> LResult<'_, &str> {
+    recognize((one_of("eE"), opt(one_of("+-")), digit1)).parse(i)
+}
+
+/// The decimal number forms `D+ E? | D* . D+ E? | D+ . D* E?`, and hex `0x` H+.
+fn number_text(i: &str) -> LResult<'_, &str> {
+    if let Some(rest) = i.strip_prefix("0x") {
+        let n = rest.bytes().take_while(u8::is_ascii_hexdigit).count();
+        if n > 0 {
+            return Ok((&rest[n..], &i[..n + 2]));
+        }
+    }
+    let frac = recognize((char('.'), digit1));
+    let a = recognize((digit0, frac, opt(exponent)));
+    let b = recognize((digit1, opt((char('.'), digit0)), opt(exponent)));
+    nom::branch::alt((a, b)).parse(i)
+}
+
+/// Lexes a word at the start of `i`, if there is one. Longest match wins; a tie is a number.
+pub fn word(i: &str) -> Option<(&str, Word<'_>)> {
+    let b = i.as_bytes();
+    let first = *b.first()?;
+    if first == b'$' {
+        let n = 1 + b[1..].iter().take_while(|&&c| is_word_byte(c)).count();
+        return (n > 1).then(|| (&i[n..], Word::Ident(&i[..n])));
+    }
+    let id_len = b.iter().take_while(|&&c| is_word_byte(c)).count();
+    if first.is_ascii_digit() || (first == b'.' && b.get(1).is_some_and(u8::is_ascii_digit)) {
+        if let Ok((rest, text)) = number_text(i) {
+            if text.len() >= id_len {
+                return Some((rest, Word::Number(text, number_value(text))));
+            }
+        }
+    }
+    (id_len > 0).then(|| (&i[id_len..], Word::Ident(&i[..id_len])))
+}
+
+fn number_value(text: &str) -> f64 {
+    if let Some(hex) = text.strip_prefix("0x") {
+        // Exact for up to 53 significant bits; longer literals round like a `strtoull` + cast.
+        return u128::from_str_radix(hex, 16)
+            .map(|v| v as f64)
+            .unwrap_or(f64::INFINITY);
+    }
+    text.parse::<f64>().unwrap_or(f64::NAN)
+}
+
+/// An identifier (`$`? [A-Za-z0-9_]+) that is not a number by longest match.
+pub fn ident(i: &str) -> Option<(&str, &str)> {
+    match word(i)? {
+        (rest, Word::Ident(name)) => Some((rest, name)),
+        _ => None,
+    }
+}
+
+/// The include/use path after `<`, up to (not including) `>`.
+pub fn angle_path(i: &str) -> LResult<'_, &str> {
+    take_while(|c| c != '>').parse(i)
+}
+
+/// A warning found while lexing a string.
+#[derive(Debug, Clone)]
+pub struct StrWarning {
+    /// Address of the escape.
+    pub at: usize,
+    /// Its length in bytes.
+    pub len: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// A string literal starting at `"` (which `i` must start with). Returns the decoded value.
+///
+/// Escapes as OpenSCAD 2021.01: `\n \t \r \\ \"`, `\xHH` (first digit 0–7, `\x00` becomes a space),
+/// `\uHHHH` and `\UHHHHHH` (invalid or zero code point becomes a space). An unknown escape drops the
+/// backslash with a warning. Raw line breaks inside the string are kept.
+pub fn string<'a>(i: &'a str, warnings: &mut Vec<StrWarning>) -> LResult<'a, String> {
+    debug_assert!(i.starts_with('"'));
+    let b = i.as_bytes();
+    let mut out = String::new();
+    let mut pos = 1;
+    loop {
+        let chunk = b[pos..]
+            .iter()
+            .position(|&c| c == b'"' || c == b'\\')
+            .map(|p| pos + p);
+        let Some(p) = chunk else {
+            return fail(
+                PErr::new(i, 1, "unterminated string")
+                    .label("this string is never closed")
+                    .hint("add a closing `\"`"),
+            );
+        };
+        out.push_str(&i[pos..p]);
+        if b[p] == b'"' {
+            return Ok((&i[p + 1..], out));
+        }
+        // Backslash escape.
+        let esc = &i[p..];
+        let e = b.get(p + 1).copied();
+        let simple = match e {
+            Some(b'n') => Some('\n'),
+            Some(b't') => Some('\t'),
+            Some(b'r') => Some('\r'),
+            Some(b'\\') => Some('\\'),
+            Some(b'"') => Some('"'),
+            _ => None,
+        };
+        if let Some(c) = simple {
+            out.push(c);
+            pos = p + 2;
+            continue;
+        }
+        let hex_at = |start: usize, n: usize| -> Option<u32> {
+            let s = i.get(p + start..p + start + n)?;
+            if s.bytes().all(|c| c.is_ascii_hexdigit()) {
+                u32::from_str_radix(s, 16).ok()
+            } else {
+                None
+            }
+        };
+        match e {
+            Some(b'x') if matches!(b.get(p + 2), Some(b'0'..=b'7')) && hex_at(2, 2).is_some() => {
+                let v = hex_at(2, 2).unwrap_or(0);
+                out.push(if v == 0 { ' ' } else { v as u8 as char });
+                pos = p + 4;
+            }
+            Some(b'u') if hex_at(2, 4).is_some() => {
+                out.push(codepoint(hex_at(2, 4).unwrap_or(0)));
+                pos = p + 6;
+            }
+            Some(b'U') if hex_at(2, 6).is_some() => {
+                out.push(codepoint(hex_at(2, 6).unwrap_or(0)));
+                pos = p + 8;
+            }
+            _ => {
+                let shown = esc.chars().take(2).collect::<String>();
+                warnings.push(StrWarning {
+                    at: esc.as_ptr() as usize,
+                    len: shown.len(),
+                    message: format!("unknown escape sequence `{shown}`: the backslash is dropped"),
+                });
+                pos = p + 1;
+            }
+        }
+    }
+}
+
+fn codepoint(v: u32) -> char {
+    match char::from_u32(v) {
+        Some(c) if v != 0 => c,
+        _ => ' ',
+    }
+}

@@ -1,0 +1,76 @@
+//! The OpenSCAD front end: source text to [`ast::File`].
+//!
+//! [`parse`] reads one file on its own: `include` and `use` stay nodes, resolved only by evaluation.
+//! It never panics; a syntax error is returned as a [`Diagnostic`] with a span, an
+//! "expected ..." message and hints. What is accepted is written down in `grammar/openscad.ebnf`:
+//! the union of OpenSCAD 2021.01 and current OpenSCAD syntax.
+
+pub mod ast;
+pub mod dump;
+mod lexer;
+mod parser;
+
+pub use parser::MAX_DEPTH;
+
+use crate::diag::{Diagnostic, FileId, Span};
+
+/// The result of parsing a file that has no syntax error.
+#[derive(Clone, Debug)]
+pub struct Parsed {
+    /// The syntax tree.
+    pub ast: ast::File,
+    /// Warnings (e.g. unknown string escapes).
+    pub warnings: Vec<Diagnostic>,
+}
+
+/// The largest source file accepted (spans are 32-bit).
+pub const MAX_FILE_BYTES: usize = u32::MAX as usize - 1;
+
+/// Parses `text` (the contents of file `file`).
+///
+/// On a syntax error returns the error diagnostic, preceded by any warnings found before it.
+pub fn parse(text: &str, file: FileId) -> Result<Parsed, Vec<Diagnostic>> {
+    if text.len() > MAX_FILE_BYTES {
+        return Err(vec![Diagnostic::error(
+            Span::new(file, 0, 0),
+            format!(
+                "file too large: {} bytes (at most {MAX_FILE_BYTES})",
+                text.len()
+            ),
+        )]);
+    }
+    let p = parser::Parser::new(text, file);
+    match p.file() {
+        Ok(ast) => Ok(Parsed {
+            ast,
+            warnings: p.take_warnings(),
+        }),
+        Err(nom::Err::Error(e) | nom::Err::Failure(e)) => {
+            let mut diags = p.take_warnings();
+            diags.push(p.diagnostic(e));
+            Err(diags)
+        }
+        Err(nom::Err::Incomplete(_)) => Err(vec![Diagnostic::error(
+            Span::new(file, text.len(), text.len()),
+            "unexpected end of file",
+        )]),
+    }
+}
+
+/// Decodes the bytes of a source file. Valid UTF-8 is taken as it is; otherwise each byte that is
+/// not part of a valid UTF-8 sequence is read as the Latin-1 character of the same value (so a
+/// Latin-1 no-break space, byte A0, is whitespace, as it is to OpenSCAD). The flag says whether
+/// any byte was read that way.
+pub fn decode_source(bytes: &[u8]) -> (String, bool) {
+    match std::str::from_utf8(bytes) {
+        Ok(s) => (s.to_owned(), false),
+        Err(_) => {
+            let mut out = String::with_capacity(bytes.len() + 16);
+            for chunk in bytes.utf8_chunks() {
+                out.push_str(chunk.valid());
+                out.extend(chunk.invalid().iter().map(|&b| b as char));
+            }
+            (out, true)
+        }
+    }
+}
