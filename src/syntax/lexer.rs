@@ -210,7 +210,8 @@ pub struct StrWarning {
 ///
 /// Escapes as OpenSCAD 2021.01: `\n \t \r \\ \"`, `\xHH` (first digit 0–7, `\x00` becomes a space),
 /// `\uHHHH` and `\UHHHHHH` (invalid or zero code point becomes a space). An unknown escape drops the
-/// backslash with a warning. Raw line breaks inside the string are kept.
+/// backslash with a warning. Raw line breaks inside the string are dropped (a line break
+/// is written `\\n`).
 pub fn string<'a>(i: &'a str, warnings: &mut Vec<StrWarning>) -> LResult<'a, String> {
     debug_assert!(i.starts_with('"'));
     let b = i.as_bytes();
@@ -219,7 +220,7 @@ pub fn string<'a>(i: &'a str, warnings: &mut Vec<StrWarning>) -> LResult<'a, Str
     loop {
         let chunk = b[pos..]
             .iter()
-            .position(|&c| c == b'"' || c == b'\\')
+            .position(|&c| matches!(c, b'"' | b'\\' | b'\n' | b'\r'))
             .map(|p| pos + p);
         let Some(p) = chunk else {
             return fail(
@@ -231,6 +232,11 @@ pub fn string<'a>(i: &'a str, warnings: &mut Vec<StrWarning>) -> LResult<'a, Str
         out.push_str(&i[pos..p]);
         if b[p] == b'"' {
             return Ok((&i[p + 1..], out));
+        }
+        if b[p] == b'\n' || b[p] == b'\r' {
+            // OpenSCAD 2021.01's lexer drops raw line breaks inside strings.
+            pos = p + 1;
+            continue;
         }
         // Backslash escape.
         let esc = &i[p..];

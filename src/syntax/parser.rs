@@ -137,7 +137,12 @@ impl<'s> Parser<'s> {
 
     fn expected(&self, i: &str, what: &str) -> PErr {
         let (found, len) = self.found(i);
-        let mut e = PErr::new(i, len, format!("expected {what}, found {found}"));
+        let label = if i.is_empty() {
+            "the file ends here".to_string()
+        } else {
+            format!("unexpected {found}")
+        };
+        let mut e = PErr::new(i, len, format!("expected {what}, found {found}")).label(label);
         if let Some(c) = i.chars().next() {
             if !c.is_ascii() && c != '\u{a0}' && c != '\u{feff}' {
                 e = e.hint("characters outside ASCII are allowed only in strings and comments");
@@ -238,6 +243,7 @@ impl<'s> Parser<'s> {
         if path.len() != raw.len() {
             self.warnings.borrow_mut().push(
                 Diagnostic::warning(path_span, format!("line break or tab inside a `{kw}` path"))
+                    .with_label("this path spans several lines")
                     .with_hint("OpenSCAD drops them; write the path on one line"),
             );
         }
@@ -295,6 +301,7 @@ impl<'s> Parser<'s> {
             if ctx != Ctx::File {
                 return fail(
                     PErr::new(i, 3, "`use` is only allowed at the top level of a file")
+                        .label("inside a block or module")
                         .hint("move this `use <...>` to file level"),
                 );
             }
@@ -316,6 +323,7 @@ impl<'s> Parser<'s> {
                 "else" => {
                     return fail(
                         PErr::new(i, 4, "`else` without a matching `if`")
+                            .label("no `if` statement ends right before this")
                             .hint("an `else` must directly follow the statement of an `if`"),
                     );
                 }
@@ -349,14 +357,31 @@ impl<'s> Parser<'s> {
     fn expect_semicolon<'a>(&self, i: &'a str, context: &str) -> R<'a, ()> {
         match self.eat(i, ";")? {
             Some(r) => Ok((r, ())),
-            None => {
-                let mut e = self.expected(i, &format!("`;` {context}"));
-                if !i.is_empty() {
-                    e = e.hint("statements end with `;`");
-                }
-                fail(e)
-            }
+            None => fail(self.missing_after_previous(i, &format!("`;` {context}"))),
         }
+    }
+
+    /// "expected X, found Y", pointing at the last character of the previous token (where the
+    /// missing text belongs) rather than at the next token, which may be lines away.
+    fn missing_after_previous(&self, i: &str, what: &str) -> PErr {
+        let (found, _) = self.found(i);
+        let end = self.last_end.get();
+        let mut start = end.saturating_sub(1);
+        while !self.src.is_char_boundary(start) {
+            start -= 1;
+        }
+        let at = &self.src[start..];
+        let mut e =
+            PErr::new(at, end - start, format!("expected {what}, found {found}")).label(format!(
+                "expected {} after this",
+                what.split(' ').next().unwrap_or(what)
+            ));
+        if let Some(c @ (')' | ']' | '}')) = i.chars().next() {
+            e = e.hint(format!(
+                "the `{c}` that follows has no matching opening bracket"
+            ));
+        }
+        e
     }
 
     fn module_def<'a>(&self, _i: &'a str, kw_rest: &'a str, start: usize) -> R<'a, Stmt> {
@@ -594,7 +619,7 @@ impl<'s> Parser<'s> {
         let (r, child) = match r.is_empty() {
             true => {
                 return fail(
-                    self.expected(r, &format!("`;` after `{}(...)`", name.name))
+                    self.missing_after_previous(r, &format!("`;` after `{}(...)`", name.name))
                         .hint("end the module instantiation with `;` or give it children"),
                 );
             }
@@ -868,6 +893,7 @@ impl<'s> Parser<'s> {
                     let off = w.at - self.src.as_ptr() as usize;
                     self.warnings.borrow_mut().push(
                         Diagnostic::warning(Span::new(self.file, off, off + w.len), w.message)
+                            .with_label("unknown escape")
                             .with_hint(
                                 "valid escapes are \\n \\t \\r \\\\ \\\" \\xHH \\uHHHH \\UHHHHHH",
                             ),
