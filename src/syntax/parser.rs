@@ -840,7 +840,20 @@ impl<'s> Parser<'s> {
     /// Calls, indexing and member access after a primary.
     fn postfix_tail<'a>(&self, mut i: &'a str, mut e: Expr) -> R<'a, Expr> {
         let start = e.span.start as usize;
+        let mut chained = 0u32;
         loop {
+            // Each postfix operator nests the tree one level deeper.
+            chained += 1;
+            if self.depth.get() + chained >= MAX_DEPTH {
+                return fail(
+                    PErr::new(i, 1, "nesting too deep")
+                        .label("too many chained calls, indexes or members")
+                        .hint(format!(
+                            "scadbeam accepts at most {MAX_DEPTH} nested levels; split the \
+                             expression into several assignments"
+                        )),
+                );
+            }
             if let Some(r) = self.eat(i, "(")? {
                 let (r, args) = self.nested(r, |r| self.args(r))?;
                 e = self.mk(start, ExprKind::Call(Box::new(e), args));

@@ -1,0 +1,152 @@
+//! End-to-end tests of the `scadbeam` binary for the front end: `-o x.ast`, `-o -`, exit codes,
+//! diagnostics on stderr and untouched output files on failure.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_scadbeam"))
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("scadbeam-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn writes_ast_dump_from_the_extension() {
+    let d = tmpdir("ast");
+    let model = d.join("m.scad");
+    std::fs::write(&model, "cube(1);\n").unwrap();
+    let out = d.join("m.ast");
+    let st = bin().arg(&model).arg("-o").arg(&out).status().unwrap();
+    assert!(st.success());
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        text,
+        "file  @1:1-2:1\n  call cube  @1:1-1:9\n    arg  @1:6-1:7\n      number 1  @1:6-1:7\n    empty  @1:8-1:9\n"
+    );
+}
+
+#[test]
+fn dash_writes_to_stdout_with_export_format() {
+    let d = tmpdir("stdout");
+    let model = d.join("m.scad");
+    std::fs::write(&model, "x = 1;").unwrap();
+    let o = bin()
+        .arg(&model)
+        .args(["-o", "-", "--export-format", "ast"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(String::from_utf8(o.stdout).unwrap().contains("assign x"));
+}
+
+#[test]
+fn syntax_error_exits_1_with_location_and_snippet_and_keeps_old_output() {
+    let d = tmpdir("err");
+    let model = d.join("bad.scad");
+    std::fs::write(&model, "cube(1);\nx = [1, 2;\n").unwrap();
+    let out = d.join("bad.ast");
+    std::fs::write(&out, "previous").unwrap();
+    let o = bin().arg(&model).arg("-o").arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.contains("bad.scad:2:10"), "{err}");
+    assert!(err.contains("x = [1, 2;"), "{err}");
+    assert!(err.contains("expected `,` or `]`"), "{err}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "previous");
+    // No temporary file is left behind.
+    let names: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let d = tmpdir("usage");
+    let model = d.join("m.scad");
+    std::fs::write(&model, "cube();").unwrap();
+    let no_format = bin().arg(&model).args(["-o", "-"]).output().unwrap();
+    assert_eq!(no_format.status.code(), Some(2));
+    let unknown = bin()
+        .arg(&model)
+        .arg("-o")
+        .arg(d.join("x.unknown"))
+        .output()
+        .unwrap();
+    assert_eq!(unknown.status.code(), Some(2));
+    let missing = bin()
+        .arg(d.join("nope.scad"))
+        .arg("-o")
+        .arg(d.join("x.ast"))
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    let bad_flag = bin().arg("--no-such-flag").output().unwrap();
+    assert_eq!(bad_flag.status.code(), Some(2));
+}
+
+#[test]
+fn include_and_use_need_no_files_for_ast() {
+    let d = tmpdir("inc");
+    let model = d.join("m.scad");
+    std::fs::write(
+        &model,
+        "include <missing/lib.scad>\nuse <gone.scad>\ncube();\n",
+    )
+    .unwrap();
+    let o = bin()
+        .arg(&model)
+        .args(["-o", "-", "--export-format", "ast"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("include <missing/lib.scad>") && text.contains("use <gone.scad>"));
+}
+
+#[test]
+fn warnings_go_to_stderr_and_do_not_fail() {
+    let d = tmpdir("warn");
+    let model = d.join("w.scad");
+    std::fs::write(&model, "s = \"\\q\";\n").unwrap();
+    let o = bin()
+        .arg(&model)
+        .args(["-o", "-", "--export-format", "ast"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.contains("unknown escape sequence"), "{err}");
+    let q = bin()
+        .arg(&model)
+        .args(["-q", "-o", "-", "--export-format", "ast"])
+        .output()
+        .unwrap();
+    assert!(q.stderr.is_empty());
+}
+
+#[test]
+fn output_is_deterministic() {
+    let d = tmpdir("det");
+    let model = d.join("m.scad");
+    std::fs::write(
+        &model,
+        "module m(a = [1, 2]) { for (i = a) translate([i, 0]) cube(i); }\nm();\n",
+    )
+    .unwrap();
+    let run = || {
+        bin()
+            .arg(&model)
+            .args(["-o", "-", "--export-format", "ast"])
+            .output()
+            .unwrap()
+            .stdout
+    };
+    assert_eq!(run(), run());
+}
