@@ -200,21 +200,12 @@ fn memchr_iter(needle: u8, hay: &[u8]) -> impl Iterator<Item = usize> + '_ {
 }
 
 /// How [`render`] draws.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct RenderOptions {
     /// ANSI colours.
     pub color: bool,
     /// ASCII-only box drawing (for snapshots and dumb terminals).
     pub ascii: bool,
-}
-
-impl Default for RenderOptions {
-    fn default() -> Self {
-        RenderOptions {
-            color: false,
-            ascii: false,
-        }
-    }
 }
 
 /// Renders diagnostics like rustc: headline, `file:line:col`, the source line and a caret.

@@ -63,7 +63,8 @@ fn scad_files(dir: &Path, out: &mut Vec<PathBuf>) {
 
 /// Checks that every span in a dump lies inside the span of the node above it.
 fn check_span_nesting(dump: &str, file: &Path) {
-    let mut stack: Vec<(usize, (usize, usize), (usize, usize))> = Vec::new();
+    type Pos = (usize, usize);
+    let mut stack: Vec<(usize, Pos, Pos)> = Vec::new();
     let parse_pos = |s: &str| -> (usize, usize) {
         let (l, c) = s.split_once(':').expect("line:col");
         (l.parse().unwrap(), c.parse().unwrap())

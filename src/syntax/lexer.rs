@@ -162,12 +162,11 @@ pub fn word(i: &str) -> Option<(&str, Word<'_>)> {
         return (n > 1).then(|| (&i[n..], Word::Ident(&i[..n])));
     }
     let id_len = b.iter().take_while(|&&c| is_word_byte(c)).count();
-    if first.is_ascii_digit() || (first == b'.' && b.get(1).is_some_and(u8::is_ascii_digit)) {
-        if let Ok((rest, text)) = number_text(i) {
-            if text.len() >= id_len {
-                return Some((rest, Word::Number(text, number_value(text))));
-            }
-        }
+    if (first.is_ascii_digit() || (first == b'.' && b.get(1).is_some_and(u8::is_ascii_digit)))
+        && let Ok((rest, text)) = number_text(i)
+        && text.len() >= id_len
+    {
+        return Some((rest, Word::Number(text, number_value(text))));
     }
     (id_len > 0).then(|| (&i[id_len..], Word::Ident(&i[..id_len])))
 }

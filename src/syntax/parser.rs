@@ -143,10 +143,10 @@ impl<'s> Parser<'s> {
             format!("unexpected {found}")
         };
         let mut e = PErr::new(i, len, format!("expected {what}, found {found}")).label(label);
-        if let Some(c) = i.chars().next() {
-            if !c.is_ascii() && c != '\u{a0}' && c != '\u{feff}' {
-                e = e.hint("characters outside ASCII are allowed only in strings and comments");
-            }
+        if let Some(c) = i.chars().next()
+            && !c.is_ascii()
+        {
+            e = e.hint("characters outside ASCII are allowed only in strings and comments");
         }
         e
     }
@@ -508,23 +508,23 @@ impl<'s> Parser<'s> {
 
     fn argument<'a>(&self, i: &'a str) -> R<'a, Argument> {
         let start = self.off(i);
-        if let Some((rest, n)) = lexer::ident(i) {
-            if !is_keyword(n) {
-                let (after_id, ()) = lexer::ws(rest)?;
-                if after_id.starts_with('=') && !after_id.starts_with("==") {
-                    let (r, name) = self.ident_node(i, rest, n)?;
-                    let (r, ()) = self.expect(r, "=", "")?;
-                    let (r, value) = self.expr(r)?;
-                    return Ok((
-                        r,
-                        Argument {
-                            name: Some(name),
-                            value,
-                            span: self.span_from(start),
-                        },
-                    ));
-                }
-            }
+        if let Some((rest, n)) = lexer::ident(i)
+            && !is_keyword(n)
+            && let (after_id, ()) = lexer::ws(rest)?
+            && after_id.starts_with('=')
+            && !after_id.starts_with("==")
+        {
+            let (r, name) = self.ident_node(i, rest, n)?;
+            let (r, ()) = self.expect(r, "=", "")?;
+            let (r, value) = self.expr(r)?;
+            return Ok((
+                r,
+                Argument {
+                    name: Some(name),
+                    value,
+                    span: self.span_from(start),
+                },
+            ));
         }
         let (r, value) = self.expr(i)?;
         Ok((
@@ -965,39 +965,16 @@ impl<'s> Parser<'s> {
         }
         let (r, first) = self.element(i)?;
         i = r;
-        if let ElementKind::Expr(_) = &first.kind {
-            if let Some(r) = self.eat(i, ":")? {
-                let ElementKind::Expr(a) = first.kind else {
-                    unreachable!()
-                };
-                let (r, b) = self.expr(r)?;
-                let (r, kind) = match self.eat(r, ":")? {
-                    Some(r2) => {
-                        let (r2, c) = self.expr(r2)?;
-                        (
-                            r2,
-                            ExprKind::Range {
-                                start: Box::new(a),
-                                step: Some(Box::new(b)),
-                                end: Box::new(c),
-                            },
-                        )
-                    }
-                    None => (
-                        r,
-                        ExprKind::Range {
-                            start: Box::new(a),
-                            step: None,
-                            end: Box::new(b),
-                        },
-                    ),
-                };
-                return match self.eat(r, "]")? {
-                    Some(r) => Ok((r, self.mk(start, kind))),
-                    None => fail(self.unclosed(r, open, "[", "]")),
-                };
+        let first = match first.kind {
+            ElementKind::Expr(a) if i.starts_with(':') => {
+                let (r, ()) = self.after(&i[1..])?;
+                return self.range_rest(r, open, start, a);
             }
-        }
+            kind => Element {
+                kind,
+                span: first.span,
+            },
+        };
         elems.push(first);
         loop {
             if let Some(r) = self.eat(i, "]")? {
@@ -1019,6 +996,36 @@ impl<'s> Parser<'s> {
             let (r, e) = self.element(i)?;
             elems.push(e);
             i = r;
+        }
+    }
+
+    /// The rest of a range after `[start :`.
+    fn range_rest<'a>(&self, r: &'a str, open: &'a str, start: usize, a: Expr) -> R<'a, Expr> {
+        let (r, b) = self.expr(r)?;
+        let (r, kind) = match self.eat(r, ":")? {
+            Some(r2) => {
+                let (r2, c) = self.expr(r2)?;
+                (
+                    r2,
+                    ExprKind::Range {
+                        start: Box::new(a),
+                        step: Some(Box::new(b)),
+                        end: Box::new(c),
+                    },
+                )
+            }
+            None => (
+                r,
+                ExprKind::Range {
+                    start: Box::new(a),
+                    step: None,
+                    end: Box::new(b),
+                },
+            ),
+        };
+        match self.eat(r, "]")? {
+            Some(r) => Ok((r, self.mk(start, kind))),
+            None => fail(self.unclosed(r, open, "[", "]")),
         }
     }
 
@@ -1110,8 +1117,8 @@ impl<'s> Parser<'s> {
             }
             _ => {}
         }
-        if i.starts_with('(') {
-            let (r, ()) = self.after(&i[1..])?;
+        if let Some(after_paren) = i.strip_prefix('(') {
+            let (r, ()) = self.after(after_paren)?;
             let (r, inner) = self.element(r)?;
             let Some(r) = self.eat(r, ")")? else {
                 return fail(self.unclosed(r, i, "(", ")"));
