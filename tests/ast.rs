@@ -160,6 +160,10 @@ snap!(
     "a = []; b = [,]; c = [1,,2]; d = [1, 2,]; e = [[1, 2], [3, [4]]];"
 );
 snap!(
+    comma_only_lists_are_empty,
+    "cube(,); module m(,) cube(); function f(,) = 1;"
+);
+snap!(
     trailing_and_double_commas_in_calls,
     "cube(1,); max(1,,3); f(a, b,); function g(a, b,) = a;"
 );

@@ -102,6 +102,12 @@ case!(
     "function f() = 1\nmodule m() {}\n"
 );
 case!(
+    assignment_as_child_statement,
+    2,
+    "translate([1, 0, 0])\n  x = 2;\n"
+);
+case!(include_inside_expression, 1, "x = include <a.scad>;\n");
+case!(
     nesting_too_deep,
     501,
     format!("x = {}1;\n", "[\n".repeat(600))

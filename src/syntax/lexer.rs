@@ -5,8 +5,6 @@
 //! as OpenSCAD's flex lexer does (`1e3` is a number, `2e` and `1a` are identifiers).
 
 use nom::bytes::complete::take_while;
-use nom::character::complete::{char, digit0, digit1, one_of};
-use nom::combinator::{opt, recognize};
 use nom::error::{ErrorKind, ParseError};
 use nom::{IResult, Parser};
 
@@ -53,8 +51,16 @@ impl PErr {
 }
 
 impl<'a> ParseError<&'a str> for PErr {
-    fn from_error_kind(input: &'a str, kind: ErrorKind) -> Self {
-        PErr::new(input, 0, format!("syntax error ({kind:?})"))
+    /// nom's own failures are backtracked over and thrown away, so this must not allocate; the
+    /// grammar turns every failure that reaches the user into a message of its own.
+    fn from_error_kind(input: &'a str, _kind: ErrorKind) -> Self {
+        PErr {
+            at: input.as_ptr() as usize,
+            len: 0,
+            message: String::new(),
+            label: None,
+            hints: Vec::new(),
+        }
     }
     fn append(_: &'a str, _: ErrorKind, other: Self) -> Self {
         other
@@ -131,26 +137,39 @@ pub fn is_word_byte(b: u8) -> bool {
 pub enum Word<'a> {
     /// An identifier (possibly starting with `$` or a digit).
     Ident(&'a str),
-    /// A number literal with its text and value.
-    Number(&'a str, f64),
+    /// A number literal (its text; [`number_value`] converts it).
+    Number(&'a str),
 }
 
-fn exponent(i: &str) -> LResult<'_, &str> {
-    recognize((one_of("eE"), opt(one_of("+-")), digit1)).parse(i)
-}
-
-/// The decimal number forms `D+ E? | D* . D+ E? | D+ . D* E?`, and hex `0x` H+.
-fn number_text(i: &str) -> LResult<'_, &str> {
-    if let Some(rest) = i.strip_prefix("0x") {
-        let n = rest.bytes().take_while(u8::is_ascii_hexdigit).count();
+/// Length of the decimal number forms `D+ E? | D* . D+ E? | D+ . D* E?` (with
+/// `E = [eE] [+-]? D+`) or of hex `0x H+` at the start of `b`; 0 if there is none.
+fn number_len(b: &[u8]) -> usize {
+    let digits = |from: usize| b[from..].iter().take_while(|c| c.is_ascii_digit()).count();
+    if b.starts_with(b"0x") {
+        let n = b[2..].iter().take_while(|c| c.is_ascii_hexdigit()).count();
         if n > 0 {
-            return Ok((&rest[n..], &i[..n + 2]));
+            return 2 + n;
         }
     }
-    let frac = recognize((char('.'), digit1));
-    let a = recognize((digit0, frac, opt(exponent)));
-    let b = recognize((digit1, opt((char('.'), digit0)), opt(exponent)));
-    nom::branch::alt((a, b)).parse(i)
+    let int = digits(0);
+    let mut n = int;
+    if b.get(n) == Some(&b'.') {
+        let frac = digits(n + 1);
+        if int == 0 && frac == 0 {
+            return 0;
+        }
+        n += 1 + frac;
+    } else if int == 0 {
+        return 0;
+    }
+    if matches!(b.get(n), Some(b'e' | b'E')) {
+        let sign = usize::from(matches!(b.get(n + 1), Some(b'+' | b'-')));
+        let exp = digits(n + 1 + sign);
+        if exp > 0 {
+            n += 1 + sign + exp;
+        }
+    }
+    n
 }
 
 /// Lexes a word at the start of `i`, if there is one. Longest match wins; a tie is a number.
@@ -162,16 +181,28 @@ pub fn word(i: &str) -> Option<(&str, Word<'_>)> {
         return (n > 1).then(|| (&i[n..], Word::Ident(&i[..n])));
     }
     let id_len = b.iter().take_while(|&&c| is_word_byte(c)).count();
-    if (first.is_ascii_digit() || (first == b'.' && b.get(1).is_some_and(u8::is_ascii_digit)))
-        && let Ok((rest, text)) = number_text(i)
-        && text.len() >= id_len
-    {
-        return Some((rest, Word::Number(text, number_value(text))));
+    if first.is_ascii_digit() || first == b'.' {
+        let n = number_len(b);
+        if n > 0 && n >= id_len {
+            return Some((&i[n..], Word::Number(&i[..n])));
+        }
     }
     (id_len > 0).then(|| (&i[id_len..], Word::Ident(&i[..id_len])))
 }
 
-fn number_value(text: &str) -> f64 {
+/// The word at the start of `i` if it starts with a letter or `_`: the only words that can be
+/// keywords. Cheaper than [`word`] because it never considers a number.
+pub fn alpha_word(i: &str) -> Option<&str> {
+    let b = i.as_bytes();
+    if !b.first()?.is_ascii_alphabetic() && b[0] != b'_' {
+        return None;
+    }
+    let n = b.iter().take_while(|&&c| is_word_byte(c)).count();
+    Some(&i[..n])
+}
+
+/// The value of a number literal recognised by [`word`].
+pub fn number_value(text: &str) -> f64 {
     if let Some(hex) = text.strip_prefix("0x") {
         // Exact for up to 53 significant bits; longer literals round like a `strtoull` + cast.
         return u128::from_str_radix(hex, 16)

@@ -39,8 +39,11 @@ enum Ctx {
     File,
     /// A module body or a file-level block: definitions allowed.
     Body,
-    /// After a module call or in an `if`/`else` branch: no definitions.
+    /// Inside the braces of a child block: assignments and instances, no definitions.
     Child,
+    /// The child statement itself, after a module call or `if`/`else`: `;`, a block, an
+    /// instance or an include; no assignment, no definition.
+    Direct,
 }
 
 type R<'a, T> = LResult<'a, T>;
@@ -120,7 +123,7 @@ impl<'s> Parser<'s> {
             return match w {
                 Word::Ident(s) if is_keyword(s) => (format!("keyword `{s}`"), len),
                 Word::Ident(s) => (format!("`{s}`"), len),
-                Word::Number(s, _) => (format!("number `{s}`"), len),
+                Word::Number(s) => (format!("number `{s}`"), len),
             };
         }
         if i.starts_with('"') {
@@ -270,10 +273,9 @@ impl<'s> Parser<'s> {
             return done(rest, StmtKind::Empty);
         }
         if let Some(mut rest) = self.eat(i, "{")? {
-            let inner = if ctx == Ctx::Child {
-                Ctx::Child
-            } else {
-                Ctx::Body
+            let inner = match ctx {
+                Ctx::Child | Ctx::Direct => Ctx::Child,
+                Ctx::File | Ctx::Body => Ctx::Body,
             };
             let mut stmts = Vec::new();
             loop {
@@ -309,7 +311,7 @@ impl<'s> Parser<'s> {
         }
         if let Some((rest, n)) = lexer::ident(i) {
             match n {
-                "module" | "function" if ctx == Ctx::Child => {
+                "module" | "function" if matches!(ctx, Ctx::Child | Ctx::Direct) => {
                     return fail(
                         PErr::new(i, n.len(), format!("{n} definitions are not allowed here"))
                             .label("inside the children of a module call or an `if`")
@@ -330,6 +332,15 @@ impl<'s> Parser<'s> {
                 _ if !is_keyword(n) => {
                     let (after_id, ()) = lexer::ws(rest)?;
                     if after_id.starts_with('=') && !after_id.starts_with("==") {
+                        if ctx == Ctx::Direct {
+                            return fail(
+                                PErr::new(i, n.len(), "an assignment cannot be a child statement")
+                                    .label(
+                                        "the child of a module call or `if` must be a module call",
+                                    )
+                                    .hint(format!("put it in a block: `{{ {n} = ...; ... }}`")),
+                            );
+                        }
                         return self.assignment(i, start);
                     }
                 }
@@ -431,6 +442,9 @@ impl<'s> Parser<'s> {
     /// Parameters after `(`, through `)`.
     fn params<'a>(&self, mut i: &'a str) -> R<'a, Vec<Param>> {
         let mut out = Vec::new();
+        if let Some(r) = self.only_commas(i)? {
+            return Ok((r, out));
+        }
         loop {
             if let Some(r) = self.eat(i, ")")? {
                 return Ok((r, out));
@@ -462,6 +476,15 @@ impl<'s> Parser<'s> {
         }
     }
 
+    /// A list of nothing but commas and its `)`: `f(,)` is `f()` in OpenSCAD 2021.01.
+    fn only_commas<'a>(&self, i: &'a str) -> Result<Option<&'a str>, nom::Err<PErr>> {
+        if !i.starts_with(',') {
+            return Ok(None);
+        }
+        let r = self.commas(i)?;
+        self.eat(r, ")")
+    }
+
     /// Extra commas (OpenSCAD 2021.01 accepted `f(1,,2)` and `[1,,2]`).
     fn commas<'a>(&self, mut i: &'a str) -> Result<&'a str, nom::Err<PErr>> {
         while let Some(r) = self.eat(i, ",")? {
@@ -482,6 +505,9 @@ impl<'s> Parser<'s> {
     /// Arguments after `(`, through `)`.
     fn args<'a>(&self, mut i: &'a str) -> R<'a, Vec<Argument>> {
         let mut out = Vec::new();
+        if let Some(r) = self.only_commas(i)? {
+            return Ok((r, out));
+        }
         loop {
             if let Some(r) = self.eat(i, ")")? {
                 return Ok((r, out));
@@ -508,7 +534,7 @@ impl<'s> Parser<'s> {
 
     fn argument<'a>(&self, i: &'a str) -> R<'a, Argument> {
         let start = self.off(i);
-        if let Some((rest, n)) = lexer::ident(i)
+        if let Some((rest, Word::Ident(n))) = lexer::word(i)
             && !is_keyword(n)
             && let (after_id, ()) = lexer::ws(rest)?
             && after_id.starts_with('=')
@@ -552,16 +578,16 @@ impl<'s> Parser<'s> {
             modifiers.push(m);
             i = self.after(&i[1..])?.0;
         }
-        if let Some((rest, "if")) = lexer::ident(i) {
-            let (r, ()) = self.after(rest)?;
+        if let Some("if") = lexer::alpha_word(i) {
+            let (r, ()) = self.after(&i[2..])?;
             let (r, ()) = self.expect(r, "(", " after `if`")?;
             let (r, cond) = self.expr(r)?;
             let (r, ()) = self.expect(r, ")", " to close the condition")?;
-            let (r, then) = self.statement(r, Ctx::Child)?;
-            let (r, otherwise) = match lexer::ident(r) {
-                Some((rest, "else")) => {
-                    let (r2, ()) = self.after(rest)?;
-                    let (r2, s) = self.statement(r2, Ctx::Child)?;
+            let (r, then) = self.statement(r, Ctx::Direct)?;
+            let (r, otherwise) = match lexer::alpha_word(r) {
+                Some("else") => {
+                    let (r2, ()) = self.after(&r[4..])?;
+                    let (r2, s) = self.statement(r2, Ctx::Direct)?;
                     (r2, Some(Box::new(s)))
                 }
                 _ => (r, None),
@@ -623,7 +649,7 @@ impl<'s> Parser<'s> {
                         .hint("end the module instantiation with `;` or give it children"),
                 );
             }
-            false => self.statement(r, Ctx::Child)?,
+            false => self.statement(r, Ctx::Direct)?,
         };
         Ok((
             r,
@@ -647,8 +673,8 @@ impl<'s> Parser<'s> {
 
     fn expr_inner<'a>(&self, i: &'a str) -> R<'a, Expr> {
         let start = self.off(i);
-        if let Some((rest, kw @ ("function" | "let" | "assert" | "echo"))) = lexer::ident(i) {
-            let (r, ()) = self.after(rest)?;
+        if let Some(kw @ ("function" | "let" | "assert" | "echo")) = lexer::alpha_word(i) {
+            let (r, ()) = self.after(&i[kw.len()..])?;
             let (r, ()) = self.expect(r, "(", &format!(" after `{kw}`"))?;
             if kw == "function" {
                 let (r, params) = self.params(r)?;
@@ -696,7 +722,7 @@ impl<'s> Parser<'s> {
                 !i.starts_with("!=") && (!i.starts_with('.') || lexer::word(i).is_some())
             }
             Some(_) => match lexer::word(i) {
-                Some((_, Word::Number(..))) => true,
+                Some((_, Word::Number(_))) => true,
                 Some((_, Word::Ident(n))) => {
                     !is_keyword(n)
                         || matches!(
@@ -864,7 +890,7 @@ impl<'s> Parser<'s> {
                 e = self.mk(start, ExprKind::Index(Box::new(e), Box::new(idx)));
                 i = r;
             } else if i.starts_with('.')
-                && !lexer::word(i).is_some_and(|(_, w)| matches!(w, Word::Number(..)))
+                && !lexer::word(i).is_some_and(|(_, w)| matches!(w, Word::Number(_)))
             {
                 let (r, ()) = self.after(&i[1..])?;
                 let (r, m) = self.name(r, "a member name after `.`")?;
@@ -880,7 +906,7 @@ impl<'s> Parser<'s> {
         let start = self.off(i);
         if let Some((rest, w)) = lexer::word(i) {
             let kind = match w {
-                Word::Number(_, v) => ExprKind::Number(v),
+                Word::Number(text) => ExprKind::Number(lexer::number_value(text)),
                 Word::Ident("true") => ExprKind::Bool(true),
                 Word::Ident("false") => ExprKind::Bool(false),
                 Word::Ident("undef") => ExprKind::Undef,
@@ -892,6 +918,22 @@ impl<'s> Parser<'s> {
                         ));
                     }
                     return fail(e);
+                }
+                Word::Ident(n @ ("include" | "use"))
+                    if rest
+                        .trim_start_matches([' ', '\t', '\r', '\n'])
+                        .starts_with('<') =>
+                {
+                    // OpenSCAD's lexer takes `include <` and `use <` anywhere as the start of
+                    // a path, so they cannot be a variable compared with `<`.
+                    return fail(
+                        PErr::new(i, n.len(), format!("`{n} <...>` inside an expression"))
+                            .label(format!("`{n}` followed by `<` starts a file path"))
+                            .hint(format!(
+                                "`{n} <file>` is a statement; to compare a variable named \
+                                 `{n}`, rename it"
+                            )),
+                    );
                 }
                 Word::Ident(n) => ExprKind::Var(n.into()),
             };
@@ -1045,7 +1087,7 @@ impl<'s> Parser<'s> {
                 },
             ))
         };
-        match lexer::ident(i) {
+        match lexer::alpha_word(i).map(|w| (&i[w.len()..], w)) {
             Some((rest, "for")) => {
                 let (r, ()) = self.after(rest)?;
                 let (r, ()) = self.expect(r, "(", " after `for`")?;
@@ -1080,9 +1122,9 @@ impl<'s> Parser<'s> {
                 let (r, cond) = self.expr(r)?;
                 let (r, ()) = self.expect(r, ")", " to close the condition")?;
                 let (r, then) = self.element(r)?;
-                let (r, otherwise) = match lexer::ident(r) {
-                    Some((rest, "else")) => {
-                        let (r2, ()) = self.after(rest)?;
+                let (r, otherwise) = match lexer::alpha_word(r) {
+                    Some("else") => {
+                        let (r2, ()) = self.after(&r[4..])?;
                         let (r2, e) = self.element(r2)?;
                         (r2, Some(Box::new(e)))
                     }
