@@ -16,6 +16,11 @@ use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+/// The same allocator as the `scadbeam` binary (see the `mimalloc` feature).
+#[cfg(feature = "mimalloc")]
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
 use scadbeam::diag::FileId;
 use scadbeam::syntax::{decode_source, parse};
@@ -391,6 +396,10 @@ fn bench_generated(c: &mut Criterion) {
         );
     }
     println!("parse/generated: {} bytes", text.len());
+    // For profiling outside criterion: SCADBEAM_BENCH_DUMP=/tmp/gen.scad writes the input out.
+    if let Some(path) = std::env::var_os("SCADBEAM_BENCH_DUMP") {
+        std::fs::write(path, &text).expect("write the generated input");
+    }
     let mut group = c.benchmark_group("parse");
     // One iteration takes a large fraction of a second, so every sample is one or a few
     // iterations (flat sampling) and 20 samples need a longer window than the corpus group.

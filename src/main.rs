@@ -7,6 +7,10 @@ use std::process::ExitCode;
 use clap::Parser;
 use scadbeam::diag::{self, RenderOptions, SourceMap};
 
+#[cfg(feature = "mimalloc")]
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Exit code for an error in the model (syntax, evaluation).
 const EXIT_MODEL_ERROR: u8 = 1;
 /// Exit code for a usage error (bad flags, unreadable input, unknown format).

@@ -94,6 +94,10 @@ snap!(
     expr_power_binds_tighter_than_unary_minus,
     "x = -2 ^ 2; y = 2 ^ -1; z = -a ^ -b ^ c;"
 );
+snap!(
+    expr_negative_literals_fold,
+    "x = [-1, - 2.5, -(3), --4, -x, -2 ^ 2, -0];"
+);
 snap!(expr_unary_chain, "x = - + ! ~ -a; y = !!b;");
 snap!(
     expr_ternary_right_assoc,

@@ -27,7 +27,8 @@ fn number(v: f64) -> String {
         return if v > 0.0 { "inf" } else { "-inf" }.into();
     }
     if v == 0.0 {
-        return "0".into();
+        // The parser folds `-0` into a negative zero literal; 2021.01 printed the negation.
+        return if v.is_sign_negative() { "-0" } else { "0" }.into();
     }
     let sci = format!("{v:.5e}");
     let (mant, exp) = sci.split_once('e').unwrap();
@@ -108,7 +109,7 @@ fn expr(e: &Expr) -> String {
             _ => format!("({})({})", expr(f), args(a)),
         },
         ExprKind::Index(v, i) => format!("{}[{}]", expr(v), expr(i)),
-        ExprKind::Member(v, m) => format!("{}.{}", expr(v), m.name),
+        ExprKind::Member(v, m) => format!("{}.{m}", expr(v)),
         ExprKind::Let(a, b) => format!("let({}) {}", args(a), expr(b)),
         ExprKind::Assert(a, b) | ExprKind::Echo(a, b) => {
             let kw = if matches!(e.kind, ExprKind::Assert(..)) {
@@ -126,10 +127,13 @@ fn expr(e: &Expr) -> String {
 }
 
 fn element(el: &Element) -> String {
-    match &el.kind {
-        ElementKind::Expr(e) => expr(e),
+    let c = match el {
+        Element::Expr(e) => return expr(e),
+        Element::Comp(c) => c,
+    };
+    match &c.kind {
         // 2021.01 turns `for (a, b)` into nested loops when it parses.
-        ElementKind::For(a, body) => {
+        CompKind::For(a, body) => {
             let mut s = element(body);
             for arg in a.iter().rev() {
                 s = format!("for({}) ({s})", args(std::slice::from_ref(arg)));
@@ -139,7 +143,7 @@ fn element(el: &Element) -> String {
             }
             s
         }
-        ElementKind::ForC {
+        CompKind::ForC {
             init,
             cond,
             update,
@@ -151,12 +155,21 @@ fn element(el: &Element) -> String {
             args(update),
             element(body)
         ),
-        ElementKind::Each(b) => format!("each ({})", element(b)),
-        ElementKind::If(c, a, b) => match b {
-            Some(b) => format!("if({}) ({}) else ({})", expr(c), element(a), element(b)),
-            None => format!("if({}) ({})", expr(c), element(a)),
+        CompKind::Each(b) => format!("each ({})", element(b)),
+        CompKind::If {
+            cond,
+            then,
+            otherwise,
+        } => match otherwise {
+            Some(b) => format!(
+                "if({}) ({}) else ({})",
+                expr(cond),
+                element(then),
+                element(b)
+            ),
+            None => format!("if({}) ({})", expr(cond), element(then)),
         },
-        ElementKind::Let(a, b) => format!("let({}) ({})", args(a), element(b)),
+        CompKind::Let(a, b) => format!("let({}) ({})", args(a), element(b)),
     }
 }
 

@@ -5,11 +5,17 @@
 
 use crate::diag::Span;
 
+/// A name: an identifier, stored inline when short (no allocation for names of up to 23 bytes).
+pub type Name = smol_str::SmolStr;
+
+/// A list in the tree, allocated once at its exact length.
+pub type List<T> = Box<[T]>;
+
 /// An identifier with its span.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ident {
     /// The name as written (`$fn`, `cube`, `2e`).
-    pub name: Box<str>,
+    pub name: Name,
     /// Where it is written.
     pub span: Span,
 }
@@ -18,7 +24,7 @@ pub struct Ident {
 #[derive(Clone, Debug, PartialEq)]
 pub struct File {
     /// Top-level statements in source order (including `use` and `include`).
-    pub stmts: Vec<Stmt>,
+    pub stmts: List<Stmt>,
     /// The whole file.
     pub span: Span,
 }
@@ -38,13 +44,13 @@ pub enum StmtKind {
     /// A lone `;`.
     Empty,
     /// `{ ... }`. At file level a block opens no scope; after a module call it is the child list.
-    Block(Vec<Stmt>),
+    Block(List<Stmt>),
     /// `name = expr;`
     Assign(Assignment),
     /// `module name(params) body`
     ModuleDef(ModuleDef),
     /// `function name(params) = expr;`
-    FunctionDef(FunctionDef),
+    FunctionDef(Box<FunctionDef>),
     /// A module instantiation or `if`/`else`, with its modifiers.
     Instance(Instance),
     /// `include <path>`: textual inclusion.
@@ -68,7 +74,7 @@ pub struct ModuleDef {
     /// The module's name.
     pub name: Ident,
     /// Its parameters.
-    pub params: Vec<Param>,
+    pub params: List<Param>,
     /// Its body (usually a block).
     pub body: Box<Stmt>,
 }
@@ -79,7 +85,7 @@ pub struct FunctionDef {
     /// The function's name.
     pub name: Ident,
     /// Its parameters.
-    pub params: Vec<Param>,
+    pub params: List<Param>,
     /// Its body.
     pub body: Expr,
 }
@@ -144,7 +150,7 @@ impl Modifier {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Instance {
     /// Modifiers in source order.
-    pub modifiers: Vec<Modifier>,
+    pub modifiers: List<Modifier>,
     /// The call or the conditional.
     pub kind: InstanceKind,
 }
@@ -157,7 +163,7 @@ pub enum InstanceKind {
         /// The module name (`for`, `let`, `echo`, `assert`, `each` are valid names too).
         name: Ident,
         /// Arguments.
-        args: Vec<Argument>,
+        args: List<Argument>,
         /// The child statement: `;`, a block or another instance.
         child: Box<Stmt>,
     },
@@ -286,7 +292,7 @@ pub enum ExprKind {
     /// A string literal, escapes decoded.
     String(String),
     /// A variable.
-    Var(Box<str>),
+    Var(Name),
     /// `[start : end]` or `[start : step : end]`.
     Range {
         /// First value.
@@ -297,7 +303,7 @@ pub enum ExprKind {
         end: Box<Expr>,
     },
     /// `[elements]`, possibly with list comprehensions.
-    Vector(Vec<Element>),
+    Vector(List<Element>),
     /// Prefix operator.
     Unary(UnOp, Box<Expr>),
     /// Infix operator.
@@ -305,52 +311,79 @@ pub enum ExprKind {
     /// `cond ? then : otherwise`
     Ternary(Box<Expr>, Box<Expr>, Box<Expr>),
     /// `callee(args)`
-    Call(Box<Expr>, Vec<Argument>),
+    Call(Box<Expr>, List<Argument>),
     /// `value[index]`
     Index(Box<Expr>, Box<Expr>),
     /// `value.member`
-    Member(Box<Expr>, Ident),
+    Member(Box<Expr>, Name),
     /// `let(args) body`
-    Let(Vec<Argument>, Box<Expr>),
+    Let(List<Argument>, Box<Expr>),
     /// `assert(args) [body]`
-    Assert(Vec<Argument>, Option<Box<Expr>>),
+    Assert(List<Argument>, Option<Box<Expr>>),
     /// `echo(args) [body]`
-    Echo(Vec<Argument>, Option<Box<Expr>>),
+    Echo(List<Argument>, Option<Box<Expr>>),
     /// `function(params) body`
-    Function(Vec<Param>, Box<Expr>),
+    Function(List<Param>, Box<Expr>),
 }
 
-/// One element of a vector literal: an expression or a list-comprehension generator.
+/// One element of a vector literal: a value or a list-comprehension generator.
+///
+/// Plain values are by far the most common element (point lists), so they are stored as bare
+/// expressions; the rarer generators are boxed. An element is then no larger than an expression.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Element {
-    /// What element it is.
-    pub kind: ElementKind,
-    /// From its first to its last character.
+pub enum Element {
+    /// A plain value.
+    Expr(Expr),
+    /// A generator.
+    Comp(Box<Comprehension>),
+}
+
+impl Element {
+    /// From the element's first to its last character.
+    pub fn span(&self) -> Span {
+        match self {
+            Element::Expr(e) => e.span,
+            Element::Comp(c) => c.span,
+        }
+    }
+}
+
+/// A list-comprehension generator with its span.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Comprehension {
+    /// Which generator.
+    pub kind: CompKind,
+    /// From its first to its last character (including enclosing parentheses).
     pub span: Span,
 }
 
-/// The kinds of vector element.
+/// The kinds of list-comprehension generator.
 #[derive(Clone, Debug, PartialEq)]
-pub enum ElementKind {
-    /// A plain value.
-    Expr(Expr),
+pub enum CompKind {
     /// `for (v = ..., w = ...) body`: nested loops, first variable outermost.
-    For(Vec<Argument>, Box<Element>),
+    For(List<Argument>, Element),
     /// `for (init; cond; update) body`: C-style loop.
     ForC {
         /// Initial assignments.
-        init: Vec<Argument>,
+        init: List<Argument>,
         /// Loop condition.
         cond: Expr,
         /// Assignments run after each iteration.
-        update: Vec<Argument>,
+        update: List<Argument>,
         /// The generated element.
-        body: Box<Element>,
+        body: Element,
     },
     /// `each body`: splice a list.
-    Each(Box<Element>),
+    Each(Element),
     /// `if (cond) then [else otherwise]`
-    If(Expr, Box<Element>, Option<Box<Element>>),
+    If {
+        /// The condition.
+        cond: Expr,
+        /// The element generated when true.
+        then: Element,
+        /// The element generated when false.
+        otherwise: Option<Element>,
+    },
     /// `let (args) body`
-    Let(Vec<Argument>, Box<Element>),
+    Let(List<Argument>, Element),
 }

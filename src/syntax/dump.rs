@@ -238,7 +238,7 @@ impl Dumper<'_> {
                 });
             }
             ExprKind::Member(v, m) => {
-                self.line(&format!("member .{}", m.name), sp);
+                self.line(&format!("member .{m}"), sp);
                 self.nest(|d| d.expr(v));
             }
             ExprKind::Let(args, body) => {
@@ -273,17 +273,20 @@ impl Dumper<'_> {
     }
 
     fn element(&mut self, el: &Element) {
-        let sp = el.span;
-        match &el.kind {
-            ElementKind::Expr(e) => self.expr(e),
-            ElementKind::For(args, body) => {
+        let c = match el {
+            Element::Expr(e) => return self.expr(e),
+            Element::Comp(c) => c,
+        };
+        let sp = c.span;
+        match &c.kind {
+            CompKind::For(args, body) => {
                 self.line("lc-for", sp);
                 self.nest(|d| {
                     d.args(args);
                     d.element(body);
                 });
             }
-            ElementKind::ForC {
+            CompKind::ForC {
                 init,
                 cond,
                 update,
@@ -297,21 +300,25 @@ impl Dumper<'_> {
                     d.element(body);
                 });
             }
-            ElementKind::Each(body) => {
+            CompKind::Each(body) => {
                 self.line("lc-each", sp);
                 self.nest(|d| d.element(body));
             }
-            ElementKind::If(c, a, b) => {
+            CompKind::If {
+                cond,
+                then,
+                otherwise,
+            } => {
                 self.line("lc-if", sp);
                 self.nest(|d| {
-                    d.expr(c);
-                    d.label("then", |d| d.element(a));
-                    if let Some(b) = b {
-                        d.label("else", |d| d.element(b));
+                    d.expr(cond);
+                    d.label("then", |d| d.element(then));
+                    if let Some(o) = otherwise {
+                        d.label("else", |d| d.element(o));
                     }
                 });
             }
-            ElementKind::Let(args, body) => {
+            CompKind::Let(args, body) => {
                 self.line("lc-let", sp);
                 self.nest(|d| {
                     d.args(args);

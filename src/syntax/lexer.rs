@@ -11,8 +11,14 @@ use nom::{IResult, Parser};
 /// A syntax error inside the parser: where (as an address into the input) and what.
 ///
 /// The address is turned into a byte offset by the parser, which knows where the input starts.
+/// Boxed, so that every parse result stays small: results are moved at each level of the grammar
+/// and an error is needed at most once.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PErr {
+pub struct PErr(pub Box<PErrData>);
+
+/// The contents of a [`PErr`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PErrData {
     /// Address of the first byte of the offending text.
     pub at: usize,
     /// Length in bytes of the offending text (0 = a position).
@@ -28,39 +34,33 @@ pub struct PErr {
 impl PErr {
     /// An error at the start of `i`, covering `len` bytes.
     pub fn new(i: &str, len: usize, message: impl Into<String>) -> PErr {
-        PErr {
+        PErr(Box::new(PErrData {
             at: i.as_ptr() as usize,
             len,
             message: message.into(),
             label: None,
             hints: Vec::new(),
-        }
+        }))
     }
 
     /// Adds a hint.
     pub fn hint(mut self, h: impl Into<String>) -> PErr {
-        self.hints.push(h.into());
+        self.0.hints.push(h.into());
         self
     }
 
     /// Sets the label.
     pub fn label(mut self, l: impl Into<String>) -> PErr {
-        self.label = Some(l.into());
+        self.0.label = Some(l.into());
         self
     }
 }
 
 impl<'a> ParseError<&'a str> for PErr {
-    /// nom's own failures are backtracked over and thrown away, so this must not allocate; the
-    /// grammar turns every failure that reaches the user into a message of its own.
+    /// Only reached when a nom combinator itself fails, which the grammar always turns into a
+    /// message of its own.
     fn from_error_kind(input: &'a str, _kind: ErrorKind) -> Self {
-        PErr {
-            at: input.as_ptr() as usize,
-            len: 0,
-            message: String::new(),
-            label: None,
-            hints: Vec::new(),
-        }
+        PErr::new(input, 0, String::new())
     }
     fn append(_: &'a str, _: ErrorKind, other: Self) -> Self {
         other
@@ -77,6 +77,12 @@ pub fn fail<T>(e: PErr) -> Result<T, nom::Err<PErr>> {
 
 /// Skips whitespace (space, tab, CR, LF, NBSP, BOM) and comments. Fails on an unterminated `/*`.
 pub fn ws(mut i: &str) -> LResult<'_, ()> {
+    // Fast path: most tokens are followed directly by another token or one space.
+    match i.as_bytes() {
+        [b'!'..=b'.' | b'0'..=b'~', ..] | [] => return Ok((i, ())),
+        [b' ', b'!'..=b'.' | b'0'..=b'~', ..] => return Ok((&i[1..], ())),
+        _ => {}
+    }
     loop {
         let b = i.as_bytes();
         let mut n = 0;

@@ -8,6 +8,8 @@
 
 use std::cell::{Cell, RefCell};
 
+use smallvec::SmallVec;
+
 use super::ast::*;
 use super::lexer::{self, LResult, PErr, Word, fail};
 use crate::diag::{Diagnostic, FileId, Span};
@@ -19,7 +21,9 @@ use crate::diag::{Diagnostic, FileId, Span};
 pub const MAX_DEPTH: u32 = 1000;
 
 /// Stack kept free before recursing; below it [`stacker`] continues on a new segment.
-const STACK_RED_ZONE: usize = 128 * 1024;
+const STACK_RED_ZONE: usize = 256 * 1024;
+/// The stack is checked every this many levels: far fewer levels than fit in the red zone.
+const STACK_CHECK_EVERY: u32 = 8;
 /// Size of each stack segment [`stacker`] allocates.
 const STACK_SEGMENT: usize = 2 * 1024 * 1024;
 
@@ -47,6 +51,14 @@ enum Ctx {
 }
 
 type R<'a, T> = LResult<'a, T>;
+
+/// Collects a list on the stack while it is short, so that the tree gets each list in a single
+/// allocation of its exact length.
+type Acc<T> = SmallVec<[T; 4]>;
+
+fn list<T>(acc: Acc<T>) -> List<T> {
+    acc.into_vec().into_boxed_slice()
+}
 
 /// Parser state for one file.
 pub(crate) struct Parser<'s> {
@@ -79,6 +91,7 @@ impl<'s> Parser<'s> {
     /// Converts an internal error into a diagnostic.
     pub(crate) fn diagnostic(&self, e: PErr) -> Diagnostic {
         let base = self.src.as_ptr() as usize;
+        let e = *e.0;
         let start = e.at.saturating_sub(base).min(self.src.len());
         let end = (start + e.len).min(self.src.len());
         let mut d = Diagnostic::error(Span::new(self.file, start, end), e.message);
@@ -168,7 +181,11 @@ impl<'s> Parser<'s> {
             );
         }
         self.depth.set(d + 1);
-        let r = stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, || f(i));
+        let r = if d % STACK_CHECK_EVERY == 0 {
+            stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, || f(i))
+        } else {
+            f(i)
+        };
         self.depth.set(d);
         r
     }
@@ -202,14 +219,14 @@ impl<'s> Parser<'s> {
     /// A whole file.
     pub(crate) fn file(&self) -> Result<File, nom::Err<PErr>> {
         let (mut i, ()) = lexer::ws(self.src)?;
-        let mut stmts = Vec::new();
+        let mut stmts = Acc::new();
         while !i.is_empty() {
             let (rest, s) = self.statement(i, Ctx::File)?;
             stmts.push(s);
             i = rest;
         }
         Ok(File {
-            stmts,
+            stmts: list(stmts),
             span: Span::new(self.file, 0, self.src.len()),
         })
     }
@@ -277,10 +294,10 @@ impl<'s> Parser<'s> {
                 Ctx::Child | Ctx::Direct => Ctx::Child,
                 Ctx::File | Ctx::Body => Ctx::Body,
             };
-            let mut stmts = Vec::new();
+            let mut stmts = Acc::new();
             loop {
                 if let Some(r) = self.eat(rest, "}")? {
-                    return done(r, StmtKind::Block(stmts));
+                    return done(r, StmtKind::Block(list(stmts)));
                 }
                 if rest.is_empty() {
                     return fail(
@@ -433,21 +450,21 @@ impl<'s> Parser<'s> {
         Ok((
             i,
             Stmt {
-                kind: StmtKind::FunctionDef(FunctionDef { name, params, body }),
+                kind: StmtKind::FunctionDef(Box::new(FunctionDef { name, params, body })),
                 span: self.span_from(start),
             },
         ))
     }
 
     /// Parameters after `(`, through `)`.
-    fn params<'a>(&self, mut i: &'a str) -> R<'a, Vec<Param>> {
-        let mut out = Vec::new();
+    fn params<'a>(&self, mut i: &'a str) -> R<'a, List<Param>> {
+        let mut out = Acc::new();
         if let Some(r) = self.only_commas(i)? {
-            return Ok((r, out));
+            return Ok((r, list(out)));
         }
         loop {
             if let Some(r) = self.eat(i, ")")? {
-                return Ok((r, out));
+                return Ok((r, list(out)));
             }
             if !out.is_empty() {
                 match self.eat(i, ",")? {
@@ -455,7 +472,7 @@ impl<'s> Parser<'s> {
                     None => return fail(self.expected(i, "`,` or `)` in the parameter list")),
                 }
                 if let Some(r) = self.eat(i, ")")? {
-                    return Ok((r, out));
+                    return Ok((r, list(out)));
                 }
             }
             let start = self.off(i);
@@ -503,14 +520,14 @@ impl<'s> Parser<'s> {
     }
 
     /// Arguments after `(`, through `)`.
-    fn args<'a>(&self, mut i: &'a str) -> R<'a, Vec<Argument>> {
-        let mut out = Vec::new();
+    fn args<'a>(&self, mut i: &'a str) -> R<'a, List<Argument>> {
+        let mut out = Acc::new();
         if let Some(r) = self.only_commas(i)? {
-            return Ok((r, out));
+            return Ok((r, list(out)));
         }
         loop {
             if let Some(r) = self.eat(i, ")")? {
-                return Ok((r, out));
+                return Ok((r, list(out)));
             }
             if !out.is_empty() {
                 match self.eat(i, ",")? {
@@ -518,7 +535,7 @@ impl<'s> Parser<'s> {
                     None => return fail(self.expected(i, "`,` or `)` in the argument list")),
                 }
                 if let Some(r) = self.eat(i, ")")? {
-                    return Ok((r, out));
+                    return Ok((r, list(out)));
                 }
             } else if i.starts_with(',') {
                 return fail(self.expected(i, "an argument or `)`"));
@@ -565,7 +582,7 @@ impl<'s> Parser<'s> {
 
     /// A module instantiation (with modifiers) or an `if`/`else`.
     fn instance<'a>(&self, i: &'a str, ctx: Ctx) -> R<'a, Instance> {
-        let mut modifiers = Vec::new();
+        let mut modifiers = Acc::new();
         let mut i = i;
         loop {
             let m = match i.as_bytes().first() {
@@ -595,7 +612,7 @@ impl<'s> Parser<'s> {
             return Ok((
                 r,
                 Instance {
-                    modifiers,
+                    modifiers: list(modifiers),
                     kind: InstanceKind::If {
                         cond,
                         then: Box::new(then),
@@ -654,7 +671,7 @@ impl<'s> Parser<'s> {
         Ok((
             r,
             Instance {
-                modifiers,
+                modifiers: list(modifiers),
                 kind: InstanceKind::Call {
                     name,
                     args,
@@ -839,6 +856,13 @@ impl<'s> Parser<'s> {
         };
         let (r, ()) = self.after(&i[1..])?;
         let (r, e) = self.nested(r, |r| self.unary(r))?;
+        // `-` on a number as written is a negative literal, as OpenSCAD folds it (and it saves
+        // a node for every negative coordinate). `--2` stays a negation of `-2`.
+        if let (UnOp::Neg, ExprKind::Number(v)) = (op, &e.kind)
+            && self.src.as_bytes()[e.span.start as usize] != b'-'
+        {
+            return Ok((r, self.mk(start, ExprKind::Number(-v))));
+        }
         Ok((r, self.mk(start, ExprKind::Unary(op, Box::new(e)))))
     }
 
@@ -894,7 +918,7 @@ impl<'s> Parser<'s> {
             {
                 let (r, ()) = self.after(&i[1..])?;
                 let (r, m) = self.name(r, "a member name after `.`")?;
-                e = self.mk(start, ExprKind::Member(Box::new(e), m));
+                e = self.mk(start, ExprKind::Member(Box::new(e), m.name));
                 i = r;
             } else {
                 return Ok((i, e));
@@ -994,33 +1018,30 @@ impl<'s> Parser<'s> {
     fn vector<'a>(&self, open: &'a str) -> R<'a, Expr> {
         let start = self.off(open);
         let (mut i, ()) = self.after(&open[1..])?;
-        let mut elems = Vec::new();
+        let mut elems = Acc::new();
         if i.starts_with(',') {
             i = self.commas(i)?;
             return match self.eat(i, "]")? {
-                Some(r) => Ok((r, self.mk(start, ExprKind::Vector(elems)))),
+                Some(r) => Ok((r, self.mk(start, ExprKind::Vector(list(elems))))),
                 None => fail(self.expected(i, "`]` after the commas of an empty vector")),
             };
         }
         if let Some(r) = self.eat(i, "]")? {
-            return Ok((r, self.mk(start, ExprKind::Vector(elems))));
+            return Ok((r, self.mk(start, ExprKind::Vector(list(elems)))));
         }
         let (r, first) = self.element(i)?;
         i = r;
-        let first = match first.kind {
-            ElementKind::Expr(a) if i.starts_with(':') => {
+        let first = match first {
+            Element::Expr(a) if i.starts_with(':') => {
                 let (r, ()) = self.after(&i[1..])?;
                 return self.range_rest(r, open, start, a);
             }
-            kind => Element {
-                kind,
-                span: first.span,
-            },
+            el => el,
         };
         elems.push(first);
         loop {
             if let Some(r) = self.eat(i, "]")? {
-                return Ok((r, self.mk(start, ExprKind::Vector(elems))));
+                return Ok((r, self.mk(start, ExprKind::Vector(list(elems)))));
             }
             match self.eat(i, ",")? {
                 Some(r) => i = self.commas(r)?,
@@ -1033,7 +1054,7 @@ impl<'s> Parser<'s> {
                 }
             }
             if let Some(r) = self.eat(i, "]")? {
-                return Ok((r, self.mk(start, ExprKind::Vector(elems))));
+                return Ok((r, self.mk(start, ExprKind::Vector(list(elems)))));
             }
             let (r, e) = self.element(i)?;
             elems.push(e);
@@ -1078,13 +1099,13 @@ impl<'s> Parser<'s> {
 
     fn element_inner<'a>(&self, i: &'a str) -> R<'a, Element> {
         let start = self.off(i);
-        let mk = |r: &'a str, kind: ElementKind| -> R<'a, Element> {
+        let comp = |r: &'a str, kind: CompKind| -> R<'a, Element> {
             Ok((
                 r,
-                Element {
+                Element::Comp(Box::new(Comprehension {
                     kind,
                     span: self.span_from(start),
-                },
+                })),
             ))
         };
         match lexer::alpha_word(i).map(|w| (&i[w.len()..], w)) {
@@ -1097,24 +1118,24 @@ impl<'s> Parser<'s> {
                     let (r, ()) = self.expect(r, ";", " after the loop condition")?;
                     let (r, update) = self.args(r)?;
                     let (r, body) = self.element(r)?;
-                    return mk(
+                    return comp(
                         r,
-                        ElementKind::ForC {
+                        CompKind::ForC {
                             init,
                             cond,
                             update,
-                            body: Box::new(body),
+                            body,
                         },
                     );
                 }
                 let (r, ()) = self.expect(r, ")", " to close `for (...)`")?;
                 let (r, body) = self.element(r)?;
-                return mk(r, ElementKind::For(init, Box::new(body)));
+                return comp(r, CompKind::For(init, body));
             }
             Some((rest, "each")) => {
                 let (r, ()) = self.after(rest)?;
                 let (r, body) = self.element(r)?;
-                return mk(r, ElementKind::Each(Box::new(body)));
+                return comp(r, CompKind::Each(body));
             }
             Some((rest, "if")) => {
                 let (r, ()) = self.after(rest)?;
@@ -1126,11 +1147,18 @@ impl<'s> Parser<'s> {
                     Some("else") => {
                         let (r2, ()) = self.after(&r[4..])?;
                         let (r2, e) = self.element(r2)?;
-                        (r2, Some(Box::new(e)))
+                        (r2, Some(e))
                     }
                     _ => (r, None),
                 };
-                return mk(r, ElementKind::If(cond, Box::new(then), otherwise));
+                return comp(
+                    r,
+                    CompKind::If {
+                        cond,
+                        then,
+                        otherwise,
+                    },
+                );
             }
             Some((rest, "let")) => {
                 let (r, ()) = self.after(rest)?;
@@ -1138,23 +1166,12 @@ impl<'s> Parser<'s> {
                 let (r, args) = self.args(r)?;
                 let (r, body) = self.element(r)?;
                 // `let (...) expr` is the let-expression; the value is the same either way.
-                return match body.kind {
-                    ElementKind::Expr(e) => {
+                return match body {
+                    Element::Expr(e) => {
                         let e = self.mk(start, ExprKind::Let(args, Box::new(e)));
-                        // A let-expression extends over a following ternary or operator only if
-                        // the body did; nothing more to continue here.
-                        mk(r, ElementKind::Expr(e))
+                        Ok((r, Element::Expr(e)))
                     }
-                    kind => mk(
-                        r,
-                        ElementKind::Let(
-                            args,
-                            Box::new(Element {
-                                kind,
-                                span: body.span,
-                            }),
-                        ),
-                    ),
+                    body => comp(r, CompKind::Let(args, body)),
                 };
             }
             _ => {}
@@ -1165,8 +1182,8 @@ impl<'s> Parser<'s> {
             let Some(r) = self.eat(r, ")")? else {
                 return fail(self.unclosed(r, i, "(", ")"));
             };
-            return match inner.kind {
-                ElementKind::Expr(e) => {
+            return match inner {
+                Element::Expr(e) => {
                     // A parenthesised expression: continue it as an expression.
                     let p = Expr {
                         span: self.span_from(start),
@@ -1176,21 +1193,24 @@ impl<'s> Parser<'s> {
                     let (r, p) = self.pow_tail(r, p)?;
                     let (r, p) = self.binary_tail(r, p, 0)?;
                     let (r, p) = self.ternary_tail(r, p)?;
-                    mk(r, ElementKind::Expr(p))
+                    Ok((r, Element::Expr(p)))
                 }
-                kind => mk(r, kind),
+                Element::Comp(mut c) => {
+                    c.span = self.span_from(start);
+                    Ok((r, Element::Comp(c)))
+                }
             };
         }
         let (r, e) = self.expr(i)?;
-        mk(r, ElementKind::Expr(e))
+        Ok((r, Element::Expr(e)))
     }
 
     /// The arguments of a `for (` in a comprehension: up to `)` or `;` (not consumed).
-    fn for_args<'a>(&self, mut i: &'a str) -> R<'a, Vec<Argument>> {
-        let mut out = Vec::new();
+    fn for_args<'a>(&self, mut i: &'a str) -> R<'a, List<Argument>> {
+        let mut out = Acc::new();
         loop {
             if i.starts_with(')') || i.starts_with(';') {
-                return Ok((i, out));
+                return Ok((i, list(out)));
             }
             if !out.is_empty() {
                 match self.eat(i, ",")? {
@@ -1198,7 +1218,7 @@ impl<'s> Parser<'s> {
                     None => return fail(self.expected(i, "`,`, `;` or `)` in `for (...)`")),
                 }
                 if i.starts_with(')') || i.starts_with(';') {
-                    return Ok((i, out));
+                    return Ok((i, list(out)));
                 }
             }
             if i.is_empty() {
