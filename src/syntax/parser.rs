@@ -181,7 +181,7 @@ impl<'s> Parser<'s> {
             );
         }
         self.depth.set(d + 1);
-        let r = if d % STACK_CHECK_EVERY == 0 {
+        let r = if d.is_multiple_of(STACK_CHECK_EVERY) {
             stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, || f(i))
         } else {
             f(i)
