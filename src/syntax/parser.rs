@@ -91,7 +91,7 @@ impl<'s> Parser<'s> {
     /// Converts an internal error into a diagnostic.
     pub(crate) fn diagnostic(&self, e: PErr) -> Diagnostic {
         let base = self.src.as_ptr() as usize;
-        let e = *e.0;
+        let e = e.0;
         let start = e.at.saturating_sub(base).min(self.src.len());
         let end = (start + e.len).min(self.src.len());
         let mut d = Diagnostic::error(Span::new(self.file, start, end), e.message);
