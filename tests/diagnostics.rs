@@ -109,8 +109,8 @@ case!(
 case!(include_inside_expression, 1, "x = include <a.scad>;\n");
 case!(
     nesting_too_deep,
-    501,
-    format!("x = {}1;\n", "[\n".repeat(600))
+    1000,
+    format!("x = {}1;\n", "[\n".repeat(1200))
 );
 
 #[test]

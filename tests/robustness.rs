@@ -264,7 +264,7 @@ fn moderate_nesting_is_accepted() {
     // Modifiers are a flat list, not nesting.
     assert!(parse_checked(&format!("{}cube();", "#".repeat(N))).is_ok());
     // OpenSCAD's own regression suite nests vectors 144 deep (issue4172).
-    let src = format!("x = {}1{};", "[".repeat(400), "]".repeat(400));
+    let src = format!("x = {}1{};", "[".repeat(900), "]".repeat(900));
     assert!(parse_checked(&src).is_ok());
     let src = format!("x = {}1{};", "(".repeat(800), ")".repeat(800));
     assert!(parse_checked(&src).is_ok());

@@ -15,9 +15,9 @@ use super::lexer::{self, LResult, PErr, Word, fail};
 use crate::diag::{Diagnostic, FileId, Span};
 
 /// The deepest nesting the parser accepts, in levels: each nested statement, expression,
-/// parenthesis, vector element, prefix operator or operand of `^` is one level, and so is each
-/// operator of a chain of binary operators. A vector inside a vector costs two levels (element and
-/// expression), so about 500 nested brackets are accepted. Deeper input gets "nesting too deep".
+/// parenthesis, comprehension generator, prefix operator or operand of `^` is one level, and so
+/// is each operator of a chain of binary or postfix operators. A vector inside a vector costs one
+/// level, so about 1000 nested brackets are accepted. Deeper input gets "nesting too deep".
 pub const MAX_DEPTH: u32 = 1000;
 
 /// Stack kept free before recursing; below it [`stacker`] continues on a new segment.
@@ -127,6 +127,8 @@ impl<'s> Parser<'s> {
     }
 
     /// Describes the token at `i` for a message, and its length.
+    #[cold]
+    #[inline(never)]
     fn found(&self, i: &str) -> (String, usize) {
         if i.is_empty() {
             return ("end of file".into(), 0);
@@ -151,6 +153,8 @@ impl<'s> Parser<'s> {
         (format!("`{}`", c.escape_debug()), c.len_utf8())
     }
 
+    #[cold]
+    #[inline(never)]
     fn expected(&self, i: &str, what: &str) -> PErr {
         let (found, len) = self.found(i);
         let label = if i.is_empty() {
@@ -391,6 +395,8 @@ impl<'s> Parser<'s> {
 
     /// "expected X, found Y", pointing at the last character of the previous token (where the
     /// missing text belongs) rather than at the next token, which may be lines away.
+    #[cold]
+    #[inline(never)]
     fn missing_after_previous(&self, i: &str, what: &str) -> PErr {
         let (found, _) = self.found(i);
         let end = self.last_end.get();
@@ -965,22 +971,7 @@ impl<'s> Parser<'s> {
             return Ok((r, self.mk(start, kind)));
         }
         match i.as_bytes().first() {
-            Some(b'"') => {
-                let mut ws = Vec::new();
-                let (rest, s) = lexer::string(i, &mut ws)?;
-                for w in ws {
-                    let off = w.at - self.src.as_ptr() as usize;
-                    self.warnings.borrow_mut().push(
-                        Diagnostic::warning(Span::new(self.file, off, off + w.len), w.message)
-                            .with_label("unknown escape")
-                            .with_hint(
-                                "valid escapes are \\n \\t \\r \\\\ \\\" \\xHH \\uHHHH \\UHHHHHH",
-                            ),
-                    );
-                }
-                let (r, ()) = self.after(rest)?;
-                Ok((r, self.mk(start, ExprKind::String(s))))
-            }
+            Some(b'"') => self.string_literal(i, start),
             Some(b'(') => {
                 let (r, ()) = self.after(&i[1..])?;
                 let (r, e) = self.expr(r)?;
@@ -1006,6 +997,25 @@ impl<'s> Parser<'s> {
         }
     }
 
+    /// A string literal (kept out of line: `primary` is hot and strings are not).
+    #[inline(never)]
+    fn string_literal<'a>(&self, i: &'a str, start: usize) -> R<'a, Expr> {
+        let mut ws = Vec::new();
+        let (rest, s) = lexer::string(i, &mut ws)?;
+        for w in ws {
+            let off = w.at - self.src.as_ptr() as usize;
+            self.warnings.borrow_mut().push(
+                Diagnostic::warning(Span::new(self.file, off, off + w.len), w.message)
+                    .with_label("unknown escape")
+                    .with_hint("valid escapes are \\n \\t \\r \\\\ \\\" \\xHH \\uHHHH \\UHHHHHH"),
+            );
+        }
+        let (r, ()) = self.after(rest)?;
+        Ok((r, self.mk(start, ExprKind::String(s))))
+    }
+
+    #[cold]
+    #[inline(never)]
     fn unclosed(&self, at: &str, open: &str, o: &str, c: &str) -> PErr {
         let off = self.off(open);
         let (l, col) = line_col(self.src, off);
@@ -1094,6 +1104,14 @@ impl<'s> Parser<'s> {
 
     /// A vector element: an expression or a list-comprehension generator.
     fn element<'a>(&self, i: &'a str) -> R<'a, Element> {
+        // A plain value (the common case) nests through `expr` alone; only generators and
+        // parentheses add a level of their own.
+        let generator = i.starts_with('(')
+            || matches!(lexer::alpha_word(i), Some("for" | "each" | "if" | "let"));
+        if !generator {
+            let (r, e) = self.expr(i)?;
+            return Ok((r, Element::Expr(e)));
+        }
         self.nested(i, |i| self.element_inner(i))
     }
 
