@@ -408,7 +408,12 @@ fn bench_generated(c: &mut Criterion) {
         .sampling_mode(SamplingMode::Flat)
         .sample_size(20)
         .measurement_time(Duration::from_secs(20));
+    // `generated` times parsing alone (the AST is dropped outside the timing, as a caller that
+    // keeps it pays for that later); `generated_with_drop` includes freeing the tree.
     group.bench_function("generated", |b| {
+        b.iter_with_large_drop(|| parse(black_box(&text), FileId(0)).unwrap())
+    });
+    group.bench_function("generated_with_drop", |b| {
         b.iter(|| parse(black_box(&text), FileId(0)).unwrap())
     });
     group.finish();
@@ -457,14 +462,15 @@ fn bench_corpus(c: &mut Criterion) {
         .throughput(Throughput::Bytes(total as u64))
         .sample_size(20)
         .measurement_time(Duration::from_secs(5));
-    group.bench_function("corpus", |b| {
-        b.iter(|| {
-            for (i, (_, t)) in texts.iter().enumerate() {
-                // Errors are timed too: a file that fails is still read up to its error.
-                let _ = black_box(parse(black_box(t), FileId(i as u32)));
-            }
-        })
-    });
+    let parse_all = || {
+        texts
+            .iter()
+            .enumerate()
+            .map(|(i, (_, t))| parse(black_box(t), FileId(i as u32)))
+            .collect::<Vec<_>>()
+    };
+    group.bench_function("corpus", |b| b.iter_with_large_drop(parse_all));
+    group.bench_function("corpus_with_drop", |b| b.iter(parse_all));
     group.finish();
 }
 

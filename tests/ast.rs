@@ -240,8 +240,8 @@ fn spans_cover_exactly_the_node_text() {
         panic!("not a call")
     };
     assert_eq!(&src[name.span.range()], "foo");
-    assert_eq!(&src[args[0].span.range()], "1");
-    assert_eq!(&src[args[1].span.range()], "b = [ 2 : 3 ]");
+    assert_eq!(&src[args[0].span().range()], "1");
+    assert_eq!(&src[args[1].span().range()], "b = [ 2 : 3 ]");
     assert_eq!(&src[args[1].value.span.range()], "[ 2 : 3 ]");
 }
 

@@ -97,8 +97,16 @@ pub struct Param {
     pub name: Ident,
     /// The default value, evaluated in the defining scope.
     pub default: Option<Expr>,
-    /// The whole parameter.
-    pub span: Span,
+}
+
+impl Param {
+    /// The whole parameter, from its name to the end of its default.
+    pub fn span(&self) -> Span {
+        match &self.default {
+            Some(d) => self.name.span.join(d.span),
+            None => self.name.span,
+        }
+    }
 }
 
 /// A call argument, positional or named.
@@ -108,8 +116,16 @@ pub struct Argument {
     pub name: Option<Ident>,
     /// The value.
     pub value: Expr,
-    /// The whole argument.
-    pub span: Span,
+}
+
+impl Argument {
+    /// The whole argument, from its name (if any) to the end of its value.
+    pub fn span(&self) -> Span {
+        match &self.name {
+            Some(n) => n.span.join(self.value.span),
+            None => self.value.span,
+        }
+    }
 }
 
 /// The path of an `include` or `use`, as written between `<` and `>`.

@@ -165,7 +165,7 @@ impl Dumper<'_> {
 
     fn params(&mut self, ps: &[Param]) {
         for p in ps {
-            self.line(&format!("param {}", p.name.name), p.span);
+            self.line(&format!("param {}", p.name.name), p.span());
             if let Some(e) = &p.default {
                 self.nest(|d| d.expr(e));
             }
@@ -175,8 +175,8 @@ impl Dumper<'_> {
     fn args(&mut self, args: &[Argument]) {
         for a in args {
             match &a.name {
-                Some(n) => self.line(&format!("arg {}", n.name), a.span),
-                None => self.line("arg", a.span),
+                Some(n) => self.line(&format!("arg {}", n.name), a.span()),
+                None => self.line("arg", a.span()),
             }
             self.nest(|d| d.expr(&a.value));
         }

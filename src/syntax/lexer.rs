@@ -75,19 +75,29 @@ pub fn fail<T>(e: PErr) -> Result<T, nom::Err<PErr>> {
 }
 
 /// Skips whitespace (space, tab, CR, LF, NBSP, BOM) and comments. Fails on an unterminated `/*`.
-pub fn ws(mut i: &str) -> LResult<'_, ()> {
-    // Fast path: most tokens are followed directly by another token or one space.
-    match i.as_bytes() {
-        [b'!'..=b'.' | b'0'..=b'~', ..] | [] => return Ok((i, ())),
-        [b' ', b'!'..=b'.' | b'0'..=b'~', ..] => return Ok((&i[1..], ())),
+#[inline]
+pub fn ws(i: &str) -> LResult<'_, ()> {
+    // Fast path: most tokens are followed directly by another token or by one space.
+    let b = i.as_bytes();
+    match b.first() {
+        None => return Ok((i, ())),
+        Some(&c) if CLASS[c as usize] & GAP == 0 => return Ok((i, ())),
+        Some(b' ') if b.get(1).is_some_and(|&c| CLASS[c as usize] & GAP == 0) => {
+            return Ok((&i[1..], ()));
+        }
         _ => {}
     }
+    ws_slow(i)
+}
+
+#[inline(never)]
+fn ws_slow(mut i: &str) -> LResult<'_, ()> {
     loop {
         let b = i.as_bytes();
-        let mut n = 0;
-        while n < b.len() && matches!(b[n], b' ' | b'\t' | b'\n' | b'\r') {
-            n += 1;
-        }
+        let n = b
+            .iter()
+            .position(|&c| CLASS[c as usize] & SPACE == 0)
+            .unwrap_or(b.len());
         i = &i[n..];
         let b = i.as_bytes();
         if b.len() >= 2 && b[0] == b'/' && b[1] == b'/' {
@@ -133,8 +143,40 @@ fn find2(a: u8, b: u8, hay: &[u8]) -> Option<usize> {
 }
 
 /// True for the bytes that may continue an identifier.
+#[inline]
 pub fn is_word_byte(b: u8) -> bool {
-    b.is_ascii_alphanumeric() || b == b'_'
+    CLASS[b as usize] & WORD != 0
+}
+
+const WORD: u8 = 1;
+const SPACE: u8 = 2;
+/// Bytes that may start whitespace or a comment: spaces, `/`, and non-ASCII (NBSP, BOM).
+const GAP: u8 = 4;
+
+/// Byte classes, looked up once per byte in the two hottest loops (words and whitespace).
+static CLASS: [u8; 256] = {
+    let mut t = [0u8; 256];
+    let mut b = 0;
+    while b < 256 {
+        let c = b as u8;
+        if c.is_ascii_alphanumeric() || c == b'_' {
+            t[b] |= WORD;
+        }
+        if matches!(c, b' ' | b'\t' | b'\n' | b'\r') {
+            t[b] |= SPACE | GAP;
+        }
+        if c == b'/' || c >= 0x80 {
+            t[b] |= GAP;
+        }
+        b += 1;
+    }
+    t
+};
+
+/// Length of the run of word bytes at the start of `b`.
+#[inline]
+fn word_len(b: &[u8]) -> usize {
+    b.iter().position(|&c| !is_word_byte(c)).unwrap_or(b.len())
 }
 
 /// A word: an identifier or a number.
@@ -182,10 +224,10 @@ pub fn word(i: &str) -> Option<(&str, Word<'_>)> {
     let b = i.as_bytes();
     let first = *b.first()?;
     if first == b'$' {
-        let n = 1 + b[1..].iter().take_while(|&&c| is_word_byte(c)).count();
+        let n = 1 + word_len(&b[1..]);
         return (n > 1).then(|| (&i[n..], Word::Ident(&i[..n])));
     }
-    let id_len = b.iter().take_while(|&&c| is_word_byte(c)).count();
+    let id_len = word_len(b);
     if first.is_ascii_digit() || first == b'.' {
         let n = number_len(b);
         if n > 0 && n >= id_len {
@@ -202,8 +244,7 @@ pub fn alpha_word(i: &str) -> Option<&str> {
     if !b.first()?.is_ascii_alphabetic() && b[0] != b'_' {
         return None;
     }
-    let n = b.iter().take_while(|&&c| is_word_byte(c)).count();
-    Some(&i[..n])
+    Some(&i[..word_len(b)])
 }
 
 /// The value of a number literal recognised by [`word`].
@@ -214,7 +255,62 @@ pub fn number_value(text: &str) -> f64 {
             .map(|v| v as f64)
             .unwrap_or(f64::INFINITY);
     }
-    text.parse::<f64>().unwrap_or(f64::NAN)
+    fast_decimal(text.as_bytes()).unwrap_or_else(|| text.parse::<f64>().unwrap_or(f64::NAN))
+}
+
+/// Exact powers of ten that an `f64` represents exactly.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Clinger's fast path for a decimal literal already validated by [`word`]: when all digits fit
+/// in 53 bits and the power of ten is exact, one multiplication or division of two exact values
+/// is correctly rounded, so the result equals `str::parse`. `None` sends other literals there.
+fn fast_decimal(b: &[u8]) -> Option<f64> {
+    let mut mantissa: u64 = 0;
+    let mut digits = 0u32;
+    let mut frac = 0i32;
+    let mut seen_dot = false;
+    let mut i = 0;
+    while i < b.len() {
+        match b[i] {
+            c @ b'0'..=b'9' => {
+                if mantissa != 0 || c != b'0' {
+                    digits += 1;
+                }
+                mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
+                frac += i32::from(seen_dot);
+            }
+            b'.' => seen_dot = true,
+            _ => break,
+        }
+        i += 1;
+    }
+    if digits > 15 {
+        return None;
+    }
+    let mut exp = -frac;
+    if i < b.len() {
+        // [eE][+-]?digits
+        let (neg, start) = match b.get(i + 1) {
+            Some(b'-') => (true, i + 2),
+            Some(b'+') => (false, i + 2),
+            _ => (false, i + 1),
+        };
+        let mut e: i32 = 0;
+        for &c in &b[start..] {
+            e = e.checked_mul(10)?.checked_add(i32::from(c - b'0'))?;
+        }
+        exp += if neg { -e } else { e };
+    }
+    let m = mantissa as f64;
+    match exp {
+        0..=22 => Some(m * POW10[exp as usize]),
+        -22..=-1 => Some(m / POW10[(-exp) as usize]),
+        _ if mantissa == 0 => Some(0.0),
+        _ => None,
+    }
 }
 
 /// An identifier (`$`? [A-Za-z0-9_]+) that is not a number by longest match.
@@ -328,5 +424,82 @@ fn codepoint(v: u32) -> char {
     match char::from_u32(v) {
         Some(c) if v != 0 => c,
         _ => ' ',
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fast path must agree with the standard library bit for bit.
+    #[test]
+    fn fast_decimal_equals_std_parse() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut checked = 0;
+        for _ in 0..200_000 {
+            let r = next();
+            let int = r % 10u64.pow((r >> 60) as u32 % 12);
+            let frac_digits = (r >> 40) as usize % 10;
+            let frac = next() % 10u64.pow(frac_digits as u32);
+            let mut text = match frac_digits {
+                0 => format!("{int}"),
+                n => format!("{int}.{frac:0n$}"),
+            };
+            if r & 1 == 1 {
+                let e = (next() % 60) as i32 - 30;
+                text.push_str(&format!("e{e}"));
+            }
+            let (_, w) = word(&text).unwrap();
+            assert_eq!(w, Word::Number(&text));
+            let ours = number_value(&text);
+            let std = text.parse::<f64>().unwrap();
+            assert_eq!(ours.to_bits(), std.to_bits(), "{text}");
+            checked += 1;
+        }
+        for t in [
+            "0",
+            "0.0",
+            ".5",
+            "5.",
+            "1e22",
+            "1e23",
+            "123456789012345678",
+            "9007199254740993",
+            "1.7976931348623157e308",
+            "4.9e-324",
+            "2.5e-7",
+            "0.1",
+            "0.30000000000000004",
+            "1e-22",
+        ] {
+            assert_eq!(
+                number_value(t).to_bits(),
+                t.parse::<f64>().unwrap().to_bits(),
+                "{t}"
+            );
+        }
+        assert!(checked > 0);
+    }
+
+    #[test]
+    fn longest_match_between_numbers_and_identifiers() {
+        let w = |s| word(s).map(|(rest, w)| (w, rest));
+        assert_eq!(w("1e3;"), Some((Word::Number("1e3"), ";")));
+        assert_eq!(w("2e;"), Some((Word::Ident("2e"), ";")));
+        assert_eq!(w("1e3x"), Some((Word::Ident("1e3x"), "")));
+        assert_eq!(w("1.5e-3+"), Some((Word::Number("1.5e-3"), "+")));
+        assert_eq!(w("1.e5"), Some((Word::Number("1.e5"), "")));
+        assert_eq!(w("0x1F]"), Some((Word::Number("0x1F"), "]")));
+        assert_eq!(w("0x"), Some((Word::Ident("0x"), "")));
+        assert_eq!(w("$fn="), Some((Word::Ident("$fn"), "=")));
+        assert_eq!(w("$"), None);
+        assert_eq!(w(".x"), None);
+        assert_eq!(number_value("0x10"), 16.0);
     }
 }

@@ -481,7 +481,6 @@ impl<'s> Parser<'s> {
                     return Ok((r, list(out)));
                 }
             }
-            let start = self.off(i);
             let (r, name) = self.name(i, "a parameter name")?;
             let (r, default) = match self.eat_assign(r)? {
                 Some(r) => {
@@ -490,11 +489,7 @@ impl<'s> Parser<'s> {
                 }
                 None => (r, None),
             };
-            out.push(Param {
-                name,
-                default,
-                span: self.span_from(start),
-            });
+            out.push(Param { name, default });
             i = r;
         }
     }
@@ -556,7 +551,6 @@ impl<'s> Parser<'s> {
     }
 
     fn argument<'a>(&self, i: &'a str) -> R<'a, Argument> {
-        let start = self.off(i);
         if let Some((rest, Word::Ident(n))) = lexer::word(i)
             && !is_keyword(n)
             && let (after_id, ()) = lexer::ws(rest)?
@@ -571,19 +565,11 @@ impl<'s> Parser<'s> {
                 Argument {
                     name: Some(name),
                     value,
-                    span: self.span_from(start),
                 },
             ));
         }
         let (r, value) = self.expr(i)?;
-        Ok((
-            r,
-            Argument {
-                name: None,
-                value,
-                span: self.span_from(start),
-            },
-        ))
+        Ok((r, Argument { name: None, value }))
     }
 
     /// A module instantiation (with modifiers) or an `if`/`else`.
@@ -726,6 +712,9 @@ impl<'s> Parser<'s> {
             return Ok((r, self.mk(start, kind)));
         }
         let (r, lhs) = self.unary(i)?;
+        if ends_expression(r) {
+            return Ok((r, lhs));
+        }
         let (r, e) = self.binary_tail(r, lhs, 0)?;
         self.ternary_tail(r, e)
     }
@@ -857,6 +846,9 @@ impl<'s> Parser<'s> {
             Some(b'~') => UnOp::BitNot,
             _ => {
                 let (r, base) = self.postfix(i)?;
+                if ends_expression(r) {
+                    return Ok((r, base));
+                }
                 return self.pow_tail(r, base);
             }
         };
@@ -890,6 +882,9 @@ impl<'s> Parser<'s> {
 
     fn postfix<'a>(&self, i: &'a str) -> R<'a, Expr> {
         let (r, p) = self.primary(i)?;
+        if ends_expression(r) {
+            return Ok((r, p));
+        }
         self.postfix_tail(r, p)
     }
 
@@ -1247,6 +1242,16 @@ impl<'s> Parser<'s> {
             i = r;
         }
     }
+}
+
+/// Whether the next token surely ends the expression before it (no operator, call, index or
+/// member can follow): a fast exit for the common case of a value followed by `,` `]` `)` `;`.
+#[inline]
+fn ends_expression(i: &str) -> bool {
+    matches!(
+        i.as_bytes().first(),
+        Some(b',' | b']' | b')' | b';' | b':' | b'}') | None
+    )
 }
 
 /// 1-based line and column (characters) of byte `off` in `src`.
