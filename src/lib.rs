@@ -3,6 +3,8 @@
 //! The pipeline is a straight line, one module per stage: [`syntax`] (source text to AST) →
 //! evaluation → CSG tree → rendering → [`output`]. Diagnostics of every stage are data ([`diag`]).
 
+#![warn(missing_docs)]
+
 pub mod diag;
 pub mod output;
 pub mod syntax;

@@ -4,6 +4,21 @@
 //! It never panics; a syntax error is returned as a [`Diagnostic`] with a span, an
 //! "expected ..." message and hints. What is accepted is written down in `grammar/openscad.ebnf`:
 //! the union of OpenSCAD 2021.01 and current OpenSCAD syntax.
+//!
+//! ```
+//! use scadbeam::diag::{self, FileId, SourceMap};
+//! use scadbeam::syntax;
+//!
+//! let parsed = syntax::parse("translate([1, 0, 0]) cube(2);", FileId(0)).unwrap();
+//! assert_eq!(parsed.ast.stmts.len(), 1);
+//!
+//! // Errors are data; render them like rustc does.
+//! let mut sources = SourceMap::new();
+//! let id = sources.add("model.scad", "cube(1)".to_string());
+//! let errors = syntax::parse(sources.text(id), id).unwrap_err();
+//! let text = diag::render(&errors, &sources, diag::RenderOptions::default());
+//! assert!(text.contains("model.scad:1:7"));
+//! ```
 
 pub mod ast;
 pub mod dump;
