@@ -161,12 +161,45 @@ proptest! {
 
     #[test]
     fn mutated_programs_never_panic(
-        seed in 0..SEEDS.len(),
+        seed in any::<usize>(),
         edits in prop::collection::vec((any::<usize>(), any::<u8>(), any::<usize>()), 1..6),
     ) {
-        let s = mutate(SEEDS[seed], &edits);
+        // The seeds above, then every corpus file (when the corpus is there).
+        let corpus = corpus_texts();
+        let text = match seed % (SEEDS.len() + corpus.len()) {
+            i if i < SEEDS.len() => SEEDS[i],
+            i => corpus[i - SEEDS.len()].as_str(),
+        };
+        let s = mutate(text, &edits);
         let _ = parse_checked(&s);
     }
+}
+
+/// All corpus `.scad` files, read once (empty without the corpus).
+fn corpus_texts() -> &'static [String] {
+    static TEXTS: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+    TEXTS.get_or_init(|| {
+        fn walk(dir: &std::path::Path, out: &mut Vec<String>) {
+            let Ok(entries) = std::fs::read_dir(dir) else {
+                return;
+            };
+            let mut paths: Vec<_> = entries.flatten().map(|e| e.path()).collect();
+            paths.sort();
+            for p in paths {
+                if p.is_dir() {
+                    walk(&p, out);
+                } else if p.extension().is_some_and(|e| e == "scad") {
+                    out.push(syntax::decode_source(&std::fs::read(&p).unwrap()).0);
+                }
+            }
+        }
+        let mut out = Vec::new();
+        walk(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/openscad"),
+            &mut out,
+        );
+        out
+    })
 }
 
 #[test]
