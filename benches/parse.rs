@@ -13,13 +13,16 @@
 
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
 /// The same allocator as the `scadbeam` binary (see the `mimalloc` feature).
 #[cfg(feature = "mimalloc")]
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+#[path = "../tests/common/mod.rs"]
+mod common;
 
 use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
 use scadbeam::diag::FileId;
@@ -356,21 +359,6 @@ fn unit(g: &mut Lcg, s: &mut String, k: usize) {
 
 // ------------------------------------------------------------------------------- corpus
 
-fn scad_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(rd) = std::fs::read_dir(dir) else {
-        return;
-    };
-    let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            scad_files(&p, out);
-        } else if p.extension().is_some_and(|e| e == "scad") {
-            out.push(p);
-        }
-    }
-}
-
 /// The deliberately broken corpus files (unterminated comment, string, include and use).
 fn is_deliberately_broken(p: &Path) -> bool {
     p.parent()
@@ -420,16 +408,10 @@ fn bench_generated(c: &mut Criterion) {
 }
 
 fn bench_corpus(c: &mut Criterion) {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/openscad");
-    if !dir.is_dir() {
-        println!(
-            "parse/corpus: skipped, corpus folder {} is absent",
-            dir.display()
-        );
+    let Some(dir) = common::corpus_dir() else {
         return;
-    }
-    let mut paths = Vec::new();
-    scad_files(&dir, &mut paths);
+    };
+    let paths = common::scad_files(&dir);
     let mut texts = Vec::new();
     let mut skipped = 0;
     for p in &paths {

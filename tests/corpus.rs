@@ -3,8 +3,11 @@
 //! The corpus lives outside the repository (`../shared/corpus/`). Without it the test says so and
 //! passes, unless `SCADBEAM_REQUIRE_CORPUS=1` (CI) makes a missing corpus a failure.
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use std::path::Path;
+
+use common::{corpus_dir, relative, scad_files};
 use scadbeam::diag::FileId;
 use scadbeam::syntax::{self, dump};
 
@@ -33,33 +36,6 @@ const BROKEN: &[(&str, usize, &str)] = &[
         "unterminated `use <...>` path",
     ),
 ];
-
-fn corpus_dir() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/openscad");
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    if std::env::var("SCADBEAM_REQUIRE_CORPUS").as_deref() == Ok("1") {
-        panic!("SCADBEAM_REQUIRE_CORPUS=1 but {} is missing", dir.display());
-    }
-    eprintln!("SKIPPED: corpus not found at {}", dir.display());
-    None
-}
-
-fn scad_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let mut entries: Vec<_> = std::fs::read_dir(dir)
-        .expect("readable corpus folder")
-        .map(|e| e.expect("dir entry").path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            scad_files(&p, out);
-        } else if p.extension().is_some_and(|e| e == "scad") {
-            out.push(p);
-        }
-    }
-}
 
 /// Checks that every span in a dump lies inside the span of the node above it.
 fn check_span_nesting(dump: &str, file: &Path) {
@@ -100,17 +76,12 @@ fn check_span_nesting(dump: &str, file: &Path) {
 #[test]
 fn every_corpus_file_parses() {
     let Some(dir) = corpus_dir() else { return };
-    let mut files = Vec::new();
-    scad_files(&dir, &mut files);
+    let files = scad_files(&dir);
     assert!(files.len() >= 576, "found only {} .scad files", files.len());
     let mut parsed = 0;
     let mut failures = Vec::new();
     for path in &files {
-        let rel = path
-            .strip_prefix(&dir)
-            .unwrap()
-            .to_string_lossy()
-            .replace('\\', "/");
+        let rel = relative(&dir, path);
         let (text, _) = syntax::decode_source(&std::fs::read(path).unwrap());
         let expected = BROKEN.iter().find(|(f, _, _)| *f == rel);
         match (syntax::parse(&text, FileId(0)), expected) {

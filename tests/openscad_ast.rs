@@ -10,8 +10,10 @@
 //! temporary folder. Without `openscad` the test says so and passes, unless
 //! `SCADBEAM_REQUIRE_ORACLE=1` (CI) makes that a failure.
 
+mod common;
+
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use scadbeam::diag::FileId;
@@ -380,18 +382,6 @@ fn oracle_ast(file: &Path, text: &[u8], cache: &Path) -> Option<String> {
     }
 }
 
-fn corpus() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/openscad");
-    if dir.is_dir() {
-        Some(dir)
-    } else if std::env::var("SCADBEAM_REQUIRE_CORPUS").as_deref() == Ok("1") {
-        panic!("SCADBEAM_REQUIRE_CORPUS=1 but {} is missing", dir.display());
-    } else {
-        eprintln!("SKIPPED: corpus not found at {}", dir.display());
-        None
-    }
-}
-
 #[test]
 fn number_format_matches_openscad() {
     for (v, s) in [
@@ -414,7 +404,9 @@ fn number_format_matches_openscad() {
 
 #[test]
 fn expressions_match_openscad_2021_ast_dump() {
-    let Some(dir) = corpus() else { return };
+    let Some(dir) = common::corpus_dir() else {
+        return;
+    };
     if !have_openscad() {
         eprintln!("SKIPPED: openscad not found");
         return;

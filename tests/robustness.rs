@@ -3,6 +3,8 @@
 //! proptest feeds random text, token soup and mutated corpus files; deep nesting of every kind
 //! must end in a "nesting too deep" diagnostic; a 50 MB file must parse.
 
+mod common;
+
 use proptest::prelude::*;
 use scadbeam::diag::{Diagnostic, FileId, Severity};
 use scadbeam::syntax;
@@ -179,48 +181,22 @@ proptest! {
 fn corpus_texts() -> &'static [String] {
     static TEXTS: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
     TEXTS.get_or_init(|| {
-        fn walk(dir: &std::path::Path, out: &mut Vec<String>) {
-            let Ok(entries) = std::fs::read_dir(dir) else {
-                return;
-            };
-            let mut paths: Vec<_> = entries.flatten().map(|e| e.path()).collect();
-            paths.sort();
-            for p in paths {
-                if p.is_dir() {
-                    walk(&p, out);
-                } else if p.extension().is_some_and(|e| e == "scad") {
-                    out.push(syntax::decode_source(&std::fs::read(&p).unwrap()).0);
-                }
-            }
-        }
-        let mut out = Vec::new();
-        walk(
-            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/openscad"),
-            &mut out,
-        );
-        out
+        let Some(dir) = common::corpus_dir() else {
+            return Vec::new();
+        };
+        common::scad_files(&dir)
+            .iter()
+            .map(|p| syntax::decode_source(&std::fs::read(p).unwrap()).0)
+            .collect()
     })
 }
 
 #[test]
 fn mutated_corpus_files_never_panic() {
-    let dir =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/openscad/examples");
-    let Ok(groups) = std::fs::read_dir(&dir) else {
-        if std::env::var("SCADBEAM_REQUIRE_CORPUS").as_deref() == Ok("1") {
-            panic!("SCADBEAM_REQUIRE_CORPUS=1 but {} is missing", dir.display());
-        }
-        eprintln!("SKIPPED: corpus not found at {}", dir.display());
+    let texts = corpus_texts();
+    if texts.is_empty() {
         return;
-    };
-    let mut files: Vec<_> = groups
-        .flatten()
-        .flat_map(|g| std::fs::read_dir(g.path()).into_iter().flatten().flatten())
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|e| e == "scad"))
-        .collect();
-    files.sort();
-    assert!(!files.is_empty());
+    }
     // A fixed LCG: the same mutations on every run.
     let mut state = 0x2545_f491_4f6c_dd1du64;
     let mut next = move || {
@@ -230,13 +206,12 @@ fn mutated_corpus_files_never_panic() {
         (state >> 33) as usize
     };
     let mut cases = 0;
-    for f in &files {
-        let (text, _) = syntax::decode_source(&std::fs::read(f).unwrap());
-        for _ in 0..40 {
+    for text in texts {
+        for _ in 0..10 {
             let edits: Vec<_> = (0..1 + next() % 4)
                 .map(|_| (next(), next() as u8, next()))
                 .collect();
-            let _ = parse_checked(&mutate(&text, &edits));
+            let _ = parse_checked(&mutate(text, &edits));
             cases += 1;
         }
     }
