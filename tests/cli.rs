@@ -1,11 +1,21 @@
 //! End-to-end tests of the `scadbeam` binary for the front end: `-o x.ast`, `-o -`, exit codes,
 //! diagnostics on stderr and untouched output files on failure.
 
-use std::path::PathBuf;
-use std::process::Command;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_scadbeam"))
+}
+
+/// Runs `scadbeam MODEL [extra] -o - --export-format ast`.
+fn ast_to_stdout(model: &Path, extra: &[&str]) -> Output {
+    bin()
+        .arg(model)
+        .args(extra)
+        .args(["-o", "-", "--export-format", "ast"])
+        .output()
+        .unwrap()
 }
 
 fn tmpdir(name: &str) -> PathBuf {
@@ -35,11 +45,7 @@ fn dash_writes_to_stdout_with_export_format() {
     let d = tmpdir("stdout");
     let model = d.join("m.scad");
     std::fs::write(&model, "x = 1;").unwrap();
-    let o = bin()
-        .arg(&model)
-        .args(["-o", "-", "--export-format", "ast"])
-        .output()
-        .unwrap();
+    let o = ast_to_stdout(&model, &[]);
     assert!(o.status.success());
     assert!(String::from_utf8(o.stdout).unwrap().contains("assign x"));
 }
@@ -100,11 +106,7 @@ fn include_and_use_need_no_files_for_ast() {
         "include <missing/lib.scad>\nuse <gone.scad>\ncube();\n",
     )
     .unwrap();
-    let o = bin()
-        .arg(&model)
-        .args(["-o", "-", "--export-format", "ast"])
-        .output()
-        .unwrap();
+    let o = ast_to_stdout(&model, &[]);
     assert!(o.status.success());
     let text = String::from_utf8(o.stdout).unwrap();
     assert!(text.contains("include <missing/lib.scad>") && text.contains("use <gone.scad>"));
@@ -115,19 +117,11 @@ fn warnings_go_to_stderr_and_do_not_fail() {
     let d = tmpdir("warn");
     let model = d.join("w.scad");
     std::fs::write(&model, "s = \"\\q\";\n").unwrap();
-    let o = bin()
-        .arg(&model)
-        .args(["-o", "-", "--export-format", "ast"])
-        .output()
-        .unwrap();
+    let o = ast_to_stdout(&model, &[]);
     assert!(o.status.success());
     let err = String::from_utf8(o.stderr).unwrap();
     assert!(err.contains("unknown escape sequence"), "{err}");
-    let q = bin()
-        .arg(&model)
-        .args(["-q", "-o", "-", "--export-format", "ast"])
-        .output()
-        .unwrap();
+    let q = ast_to_stdout(&model, &["-q"]);
     assert!(q.stderr.is_empty());
 }
 
@@ -140,13 +134,6 @@ fn output_is_deterministic() {
         "module m(a = [1, 2]) { for (i = a) translate([i, 0]) cube(i); }\nm();\n",
     )
     .unwrap();
-    let run = || {
-        bin()
-            .arg(&model)
-            .args(["-o", "-", "--export-format", "ast"])
-            .output()
-            .unwrap()
-            .stdout
-    };
+    let run = || ast_to_stdout(&model, &[]).stdout;
     assert_eq!(run(), run());
 }
