@@ -6,5 +6,6 @@
 #![warn(missing_docs)]
 
 pub mod diag;
+pub mod eval;
 pub mod output;
 pub mod syntax;

@@ -1,0 +1,211 @@
+//! OpenSCAD values and how OpenSCAD prints them.
+//!
+//! Values are cheap to clone: strings and vectors are reference-counted. Numbers print as
+//! OpenSCAD 2021.01 prints them (6 significant digits, `1e+6`), see [`fmt_number`].
+
+use std::fmt::{self, Write};
+use std::rc::Rc;
+
+use crate::syntax::ast::{Expr, Param};
+
+/// A range `[begin : step : end]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    /// First value.
+    pub begin: f64,
+    /// Increment.
+    pub step: f64,
+    /// Last value (inclusive, if reached).
+    pub end: f64,
+}
+
+/// A function literal with the scope it was defined in.
+pub struct Closure {
+    /// Its parameters.
+    pub params: Rc<[Param]>,
+    /// Its body.
+    pub body: Rc<Expr>,
+    /// The defining scope, opaque to values (owned by the evaluator).
+    pub env: Rc<dyn std::any::Any>,
+    /// The literal's source text as OpenSCAD prints it (`function(x) (x * 2)`).
+    pub text: Rc<str>,
+}
+
+impl fmt::Debug for Closure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.text)
+    }
+}
+
+/// An OpenSCAD value.
+#[derive(Clone, Debug, Default)]
+pub enum Value {
+    /// `undef`
+    #[default]
+    Undef,
+    /// `true` / `false`
+    Bool(bool),
+    /// A double.
+    Number(f64),
+    /// A UTF-8 string (length and indexing count code points).
+    String(Rc<str>),
+    /// A vector of values.
+    Vector(Rc<Vec<Value>>),
+    /// A range.
+    Range(Range),
+    /// A function literal.
+    Function(Rc<Closure>),
+}
+
+impl Value {
+    /// A vector value.
+    pub fn vector(v: Vec<Value>) -> Value {
+        Value::Vector(Rc::new(v))
+    }
+
+    /// A string value.
+    pub fn string(s: &str) -> Value {
+        Value::String(Rc::from(s))
+    }
+
+    /// The type name OpenSCAD uses in warnings (`number`, `string`, `vector`, ...).
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Value::Undef => "undefined",
+            Value::Bool(_) => "bool",
+            Value::Number(_) => "number",
+            Value::String(_) => "string",
+            Value::Vector(_) => "vector",
+            Value::Range(_) => "range",
+            Value::Function(_) => "function",
+        }
+    }
+
+    /// OpenSCAD truthiness: undef, false, 0, "" and [] are false; ranges and functions true.
+    pub fn truthy(&self) -> bool {
+        match self {
+            Value::Undef => false,
+            Value::Bool(b) => *b,
+            Value::Number(n) => *n != 0.0,
+            Value::String(s) => !s.is_empty(),
+            Value::Vector(v) => !v.is_empty(),
+            Value::Range(_) | Value::Function(_) => true,
+        }
+    }
+
+    /// The number, if this is one.
+    pub fn as_number(&self) -> Option<f64> {
+        match self {
+            Value::Number(n) => Some(*n),
+            _ => None,
+        }
+    }
+
+    /// The elements, if this is a vector.
+    pub fn as_vector(&self) -> Option<&[Value]> {
+        match self {
+            Value::Vector(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    /// Whether this is `undef`.
+    pub fn is_undef(&self) -> bool {
+        matches!(self, Value::Undef)
+    }
+}
+
+/// Formats a number as OpenSCAD prints it: 6 significant digits, trailing zeros trimmed,
+/// exponent form (`1e+6`, `1e-7`) when the decimal exponent is below -5 or above 5; `inf`,
+/// `-inf`, `nan`; negative zero prints as `0`.
+pub fn fmt_number(v: f64) -> String {
+    let mut s = String::new();
+    write_number(&mut s, v);
+    s
+}
+
+/// [`fmt_number`] into a buffer.
+pub fn write_number(out: &mut String, v: f64) {
+    if v.is_nan() {
+        out.push_str("nan");
+        return;
+    }
+    if v.is_infinite() {
+        out.push_str(if v > 0.0 { "inf" } else { "-inf" });
+        return;
+    }
+    if v == 0.0 {
+        out.push('0');
+        return;
+    }
+    let sci = format!("{v:.5e}");
+    let (mant, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    let trim = |s: &str| -> String {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s.to_string()
+        }
+    };
+    if -6 < exp && exp < 6 {
+        let decimals = (5 - exp).max(0) as usize;
+        out.push_str(&trim(&format!("{v:.decimals$}")));
+    } else {
+        let sign = if exp < 0 { '-' } else { '+' };
+        let _ = write!(out, "{}e{sign}{}", trim(mant), exp.abs());
+    }
+}
+
+impl Value {
+    /// Appends the value as `echo` and the `.csg` dump print it: strings in double quotes (not
+    /// escaped), vectors as `[a, b]`, ranges as `[b : s : e]`.
+    pub fn write_repr(&self, out: &mut String) {
+        match self {
+            Value::Undef => out.push_str("undef"),
+            Value::Bool(b) => out.push_str(if *b { "true" } else { "false" }),
+            Value::Number(n) => write_number(out, *n),
+            Value::String(s) => {
+                out.push('"');
+                out.push_str(s);
+                out.push('"');
+            }
+            Value::Vector(v) => {
+                out.push('[');
+                for (i, e) in v.iter().enumerate() {
+                    if i > 0 {
+                        out.push_str(", ");
+                    }
+                    e.write_repr(out);
+                }
+                out.push(']');
+            }
+            Value::Range(r) => {
+                out.push('[');
+                write_number(out, r.begin);
+                out.push_str(" : ");
+                write_number(out, r.step);
+                out.push_str(" : ");
+                write_number(out, r.end);
+                out.push(']');
+            }
+            Value::Function(f) => out.push_str(&f.text),
+        }
+    }
+
+    /// The value as `echo` prints it.
+    pub fn repr(&self) -> String {
+        let mut s = String::new();
+        self.write_repr(&mut s);
+        s
+    }
+
+    /// The value as `str()` converts it: like [`Value::repr`] but a top-level string is not
+    /// quoted.
+    pub fn to_str(&self) -> String {
+        match self {
+            Value::String(s) => s.to_string(),
+            v => v.repr(),
+        }
+    }
+}
