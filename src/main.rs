@@ -74,10 +74,14 @@ fn run(cli: &Cli) -> ExitCode {
         Ok(f) => f,
         Err(e) => return usage_error(e),
     };
-    if format != "ast" {
-        return usage_error(format!(
-            "output format `{format}` is not supported yet (supported: ast)"
-        ));
+    match format.as_str() {
+        "ast" => {}
+        "csg" | "echo" => return run_eval(cli, &format),
+        _ => {
+            return usage_error(format!(
+                "output format `{format}` is not supported yet (supported: ast, csg, echo)"
+            ));
+        }
     }
     let text = match read_model(&cli.model, cli.quiet) {
         Ok(t) => t,
@@ -105,6 +109,55 @@ fn run(cli: &Cli) -> ExitCode {
         return ExitCode::from(EXIT_USAGE);
     }
     ExitCode::SUCCESS
+}
+
+/// `-o x.csg` / `-o x.echo`: evaluate the model.
+fn run_eval(cli: &Cli, format: &str) -> ExitCode {
+    use scadbeam::eval::{LoadError, Program, evaluate, node::dump_csg};
+    let opts = RenderOptions {
+        color: std::io::stderr().is_terminal(),
+        ascii: false,
+    };
+    let prog = match Program::load(&cli.model) {
+        Ok(p) => p,
+        Err(LoadError::Io(e)) => return usage_error(e),
+        Err(LoadError::Syntax(diags, sources)) => {
+            eprint!("{}", diag::render(&diags, &sources, opts));
+            return ExitCode::from(EXIT_MODEL_ERROR);
+        }
+    };
+    if !cli.quiet && !prog.warnings.is_empty() {
+        eprint!("{}", diag::render(&prog.warnings, &prog.sources, opts));
+    }
+    let result = evaluate(&prog);
+    let mut log = String::new();
+    for line in &result.log {
+        log.push_str(line);
+        log.push('\n');
+    }
+    if !cli.quiet {
+        eprint!("{log}");
+    }
+    let bytes = match format {
+        "csg" if result.aborted => {
+            eprintln!(
+                "scadbeam: evaluation failed; `{}` not written",
+                cli.output.display()
+            );
+            return ExitCode::from(EXIT_MODEL_ERROR);
+        }
+        "csg" => dump_csg(&result.top),
+        _ => log,
+    };
+    if let Err(e) = scadbeam::output::write_output(&cli.output, bytes.as_bytes()) {
+        eprintln!("scadbeam: cannot write `{}`: {e}", cli.output.display());
+        return ExitCode::from(EXIT_USAGE);
+    }
+    if result.aborted {
+        ExitCode::from(EXIT_MODEL_ERROR)
+    } else {
+        ExitCode::SUCCESS
+    }
 }
 
 fn read_model(path: &Path, quiet: bool) -> Result<String, String> {

@@ -1,5 +1,20 @@
 //! OpenSCAD 2021.01's built-in functions.
+//!
+//! 2021.01's built-ins read their arguments by position only: a name given to an argument is
+//! ignored (`sin(x = 30)` is `sin(30)`, `rands(min = 0, max = 1, num_results = 2, seed = 42)`
+//! works because the names happen to be in order). Wrong argument counts or types give `undef`
+//! and, where 2021.01 prints one, its warning (`abs() parameter could not be converted`).
+//!
+//! Not here: `parent_module` (it needs the module stack, the evaluator has it), `echo`, `assert`
+//! and `let` (expressions), `dxf_dim`/`dxf_cross` (they read DXF files).
+//!
+//! A few of 2021.01's warnings are printed *without* a location (the second line of the
+//! infinite-`rands` warnings, `chr` of a range of 10000 values or more); they are pushed like the
+//! others, so the caller prints them with its location.
 
+use std::cell::RefCell;
+
+use super::ops::{cmp_less, deep, equal, range_len, x86_f64_to_u32};
 use super::value::Value;
 use crate::syntax::ast::Name;
 
@@ -15,6 +30,885 @@ pub struct Arg {
 /// Calls the built-in function `name`, or returns `None` if there is none of that name.
 /// Warnings (OpenSCAD's wording, without location) are pushed to `warnings`.
 pub fn call(name: &str, args: &[Arg], warnings: &mut Vec<String>) -> Option<Value> {
-    let _ = (name, args, warnings);
-    todo!("helper")
+    let mut c = Call {
+        name,
+        args,
+        warnings,
+        undef: Value::Undef,
+    };
+    Some(match name {
+        "abs" => c.num1(f64::abs),
+        "sign" => c.num1(|x| {
+            if x < 0.0 {
+                -1.0
+            } else if x > 0.0 {
+                1.0
+            } else {
+                0.0
+            }
+        }),
+        "sin" => c.num1(sin_degrees),
+        "cos" => c.num1(cos_degrees),
+        "tan" => c.num1(tan_degrees),
+        "asin" => c.num1(asin_degrees),
+        "acos" => c.num1(acos_degrees),
+        "atan" => c.num1(atan_degrees),
+        "round" => c.num1(f64::round),
+        "ceil" => c.num1(f64::ceil),
+        "floor" => c.num1(f64::floor),
+        "sqrt" => c.num1(f64::sqrt),
+        "exp" => c.num1(f64::exp),
+        "ln" => c.num1(f64::ln),
+        "atan2" => c.num2(atan2_degrees),
+        "pow" => c.num2(f64::powf),
+        "log" => c.log(),
+        "min" => c.min_max(true),
+        "max" => c.min_max(false),
+        "rands" => c.rands(),
+        "len" => c.len(),
+        "str" => Value::string(&args.iter().map(|a| a.value.to_str()).collect::<String>()),
+        "chr" => {
+            let mut s = String::new();
+            for a in args {
+                chr_into(&mut s, &a.value, c.warnings);
+            }
+            Value::string(&s)
+        }
+        "ord" => c.ord(),
+        "concat" => concat(args),
+        "lookup" => c.lookup(),
+        "search" => c.search(),
+        "version" => version(),
+        "version_num" => version_num(args),
+        "norm" => c.norm(),
+        "cross" => c.cross(),
+        "is_undef" => c.is(|v| matches!(v, Value::Undef)),
+        "is_list" => c.is(|v| matches!(v, Value::Vector(_))),
+        "is_num" => c.is(|v| matches!(v, Value::Number(x) if !x.is_nan())),
+        "is_bool" => c.is(|v| matches!(v, Value::Bool(_))),
+        "is_string" => c.is(|v| matches!(v, Value::String(_))),
+        "is_function" => c.is(|v| matches!(v, Value::Function(_))),
+        _ => return None,
+    })
+}
+
+/// One call in progress: the function's name, its arguments and where warnings go.
+struct Call<'a> {
+    name: &'a str,
+    args: &'a [Arg],
+    warnings: &'a mut Vec<String>,
+    /// What a missing argument reads as.
+    undef: Value,
+}
+
+impl Call<'_> {
+    /// The `i`th argument's value (positional, names ignored); `undef` past the end.
+    fn arg(&self, i: usize) -> &Value {
+        self.args.get(i).map_or(&self.undef, |a| &a.value)
+    }
+
+    fn warn(&mut self, msg: String) {
+        self.warnings.push(msg);
+    }
+
+    /// `undef` with "name() number of parameters does not match".
+    fn count_mismatch(&mut self) -> Value {
+        self.warn(format!(
+            "{}() number of parameters does not match",
+            self.name
+        ));
+        Value::Undef
+    }
+
+    /// `undef` with "name() parameter could not be converted".
+    fn not_converted(&mut self) -> Value {
+        self.warn(format!("{}() parameter could not be converted", self.name));
+        Value::Undef
+    }
+
+    /// A function of one number.
+    fn num1(&mut self, f: impl FnOnce(f64) -> f64) -> Value {
+        if self.args.len() != 1 {
+            return self.count_mismatch();
+        }
+        match self.arg(0) {
+            Value::Number(x) => Value::Number(f(*x)),
+            _ => self.not_converted(),
+        }
+    }
+
+    /// A function of two numbers.
+    fn num2(&mut self, f: impl FnOnce(f64, f64) -> f64) -> Value {
+        if self.args.len() != 2 {
+            return self.count_mismatch();
+        }
+        match (self.arg(0), self.arg(1)) {
+            (Value::Number(x), Value::Number(y)) => Value::Number(f(*x, *y)),
+            _ => self.not_converted(),
+        }
+    }
+
+    /// `is_xxx(v)`.
+    fn is(&mut self, f: impl FnOnce(&Value) -> bool) -> Value {
+        if self.args.len() != 1 {
+            return self.count_mismatch();
+        }
+        Value::Bool(f(self.arg(0)))
+    }
+
+    /// `log(x)` (base 10) or `log(b, x)`, computed as `ln(x) / ln(b)` like OpenSCAD.
+    fn log(&mut self) -> Value {
+        let n = self.args.len();
+        if n != 1 && n != 2 {
+            return self.count_mismatch();
+        }
+        let Value::Number(first) = *self.arg(0) else {
+            return self.not_converted();
+        };
+        let (base, x) = if n == 2 {
+            let Value::Number(x) = *self.arg(1) else {
+                return self.not_converted();
+            };
+            (first, x)
+        } else {
+            (10.0, first)
+        };
+        Value::Number(x.ln() / base.ln())
+    }
+
+    /// `min`/`max` of one vector (any comparable elements, `<` as OpenSCAD's `cmp_less`) or of
+    /// numbers.
+    fn min_max(&mut self, is_min: bool) -> Value {
+        let n = self.args.len();
+        if n == 0 {
+            return self.count_mismatch();
+        }
+        if n == 1
+            && let Value::Vector(v) = self.arg(0)
+            && let Some(first) = v.first()
+        {
+            let mut best = first;
+            for e in &v[1..] {
+                let better = if is_min {
+                    cmp_less(e, best)
+                } else {
+                    cmp_less(best, e)
+                };
+                if better {
+                    best = e;
+                }
+            }
+            return best.clone();
+        }
+        let Value::Number(mut val) = *self.arg(0) else {
+            return self.not_converted();
+        };
+        for a in &self.args[1..] {
+            let Value::Number(x) = a.value else {
+                return self.not_converted();
+            };
+            if (is_min && x < val) || (!is_min && x > val) {
+                val = x;
+            }
+        }
+        Value::Number(val)
+    }
+
+    /// `rands(min, max, n[, seed])`: OpenSCAD 2021.01's sequence (a `std::mt19937` seeded with
+    /// a hash of the double seed, shared by all calls: a call without seed continues it).
+    fn rands(&mut self) -> Value {
+        let n = self.args.len();
+        if n != 3 && n != 4 {
+            return self.count_mismatch();
+        }
+        let Value::Number(mut min) = *self.arg(0) else {
+            return Value::Undef;
+        };
+        if !min.is_finite() {
+            self.warn("rands() range min cannot be infinite".into());
+            min = -f64::MAX / 2.0;
+            self.warn(format!("resetting to {min:.6}"));
+        }
+        let Value::Number(mut max) = *self.arg(1) else {
+            return Value::Undef;
+        };
+        if !max.is_finite() {
+            self.warn("rands() range max cannot be infinite".into());
+            max = f64::MAX / 2.0;
+            self.warn(format!("resetting to {max:.6}"));
+        }
+        if max < min {
+            std::mem::swap(&mut min, &mut max);
+        }
+        let Value::Number(count) = *self.arg(2) else {
+            return Value::Undef;
+        };
+        let mut count = count.abs();
+        if !count.is_finite() {
+            self.warn("rands() cannot create an infinite number of results".into());
+            self.warn("resetting number of results to 1".into());
+            count = 1.0;
+        }
+        if count >= MAX_RANDS as f64 + 1.0 {
+            self.warn(format!(
+                "rands() cannot create {} results, limited to {MAX_RANDS}",
+                super::value::fmt_number(count)
+            ));
+            count = MAX_RANDS as f64;
+        }
+        let count = count as usize;
+        if n > 3 {
+            let Value::Number(seed) = *self.arg(3) else {
+                return Value::Undef;
+            };
+            RNG.with(|r| r.borrow_mut().seed(hash_floating_point(seed)));
+        }
+        if min >= max {
+            return Value::vector(vec![Value::Number(min); count]);
+        }
+        RNG.with(|r| {
+            let mut r = r.borrow_mut();
+            Value::vector(
+                (0..count)
+                    .map(|_| Value::Number(r.canonical() * (max - min) + min))
+                    .collect(),
+            )
+        })
+    }
+
+    /// `len(v)`: elements of a vector or code points of a string.
+    fn len(&mut self) -> Value {
+        if self.args.len() != 1 {
+            return self.count_mismatch();
+        }
+        match self.arg(0) {
+            Value::Vector(v) => Value::Number(v.len() as f64),
+            Value::String(s) => Value::Number(s.chars().count() as f64),
+            _ => self.not_converted(),
+        }
+    }
+
+    /// `ord(s)`: the code point of the first character.
+    fn ord(&mut self) -> Value {
+        match self.args.len() {
+            0 => return Value::Undef,
+            1 => {}
+            n => {
+                self.warn(format!(
+                    "ord() called with {n} arguments, only 1 argument expected"
+                ));
+                return Value::Undef;
+            }
+        }
+        match self.arg(0) {
+            Value::String(s) => s
+                .chars()
+                .next()
+                .map_or(Value::Undef, |c| Value::Number(f64::from(u32::from(c)))),
+            v => {
+                let msg = format!("ord() argument {} is not of type string", v.repr());
+                self.warn(msg);
+                Value::Undef
+            }
+        }
+    }
+
+    /// `lookup(key, [[k, v], ...])`: linear interpolation, clamped at the ends.
+    fn lookup(&mut self) -> Value {
+        if self.args.len() != 2 {
+            return self.count_mismatch();
+        }
+        let p = match *self.arg(0) {
+            Value::Number(p) if p.is_finite() => p,
+            ref v => {
+                let msg = format!("lookup({}, ...) first argument is not a number", v.repr());
+                self.warn(msg);
+                return Value::Undef;
+            }
+        };
+        let table = self.arg(1).as_vector().unwrap_or_default();
+        let Some((mut low_p, mut low_v)) = table.first().and_then(vec2) else {
+            return Value::Undef;
+        };
+        let (mut high_p, mut high_v) = (low_p, low_v);
+        for (this_p, this_v) in table[1..].iter().filter_map(vec2) {
+            if this_p <= p && (this_p > low_p || low_p > p) {
+                (low_p, low_v) = (this_p, this_v);
+            }
+            if this_p >= p && (this_p < high_p || high_p < p) {
+                (high_p, high_v) = (this_p, this_v);
+            }
+        }
+        if p <= low_p {
+            return Value::Number(high_v);
+        }
+        if p >= high_p {
+            return Value::Number(low_v);
+        }
+        let f = (p - low_p) / (high_p - low_p);
+        Value::Number(high_v * f + low_v * (1.0 - f))
+    }
+
+    /// `search(match, table[, num_returns_per_match[, index_col_num]])`, every form of 2021.01.
+    fn search(&mut self) -> Value {
+        if self.args.len() < 2 {
+            return self.count_mismatch();
+        }
+        let find = self.arg(0).clone();
+        let table = self.arg(1).clone();
+        let as_u32 = |v: &Value| x86_f64_to_u32(v.as_number().unwrap_or(0.0));
+        let per_match = if self.args.len() > 2 {
+            as_u32(self.arg(2))
+        } else {
+            1
+        };
+        let col = if self.args.len() > 3 {
+            as_u32(self.arg(3))
+        } else {
+            0
+        };
+        let found = |n: &mut u32| {
+            *n += 1;
+            per_match > 1 && *n >= per_match
+        };
+        let num = |j: usize| Value::Number(j as f64);
+        match &find {
+            Value::Number(_) => {
+                let mut out = Vec::new();
+                let mut count = 0;
+                for (j, e) in table.as_vector().unwrap_or_default().iter().enumerate() {
+                    if matches_entry(&find, e, col) {
+                        out.push(num(j));
+                        count += 1;
+                        if per_match != 0 && count >= per_match {
+                            break;
+                        }
+                    }
+                }
+                Value::vector(out)
+            }
+            Value::String(f) => {
+                let mut out = Vec::new();
+                let table_chars: Option<Vec<char>> = match &table {
+                    Value::String(t) => Some(t.chars().collect()),
+                    _ => None,
+                };
+                let entries = table.as_vector().unwrap_or_default();
+                for fc in f.chars() {
+                    let mut count = 0;
+                    let mut result = Vec::new();
+                    let n = table_chars.as_ref().map_or(entries.len(), Vec::len);
+                    for j in 0..n {
+                        let hit = match &table_chars {
+                            Some(t) => t[j] == fc,
+                            None => {
+                                let entry = entries[j].as_vector().unwrap_or_default();
+                                let Some(cell) = entry.get(col as usize) else {
+                                    self.warn(format!(
+                                        "Invalid entry in search vector at index {j}, required number of values in the entry: {}. Invalid entry: {}",
+                                        col.wrapping_add(1),
+                                        entries[j].repr()
+                                    ));
+                                    return Value::vector(Vec::new());
+                                };
+                                cell.to_str().chars().next().unwrap_or('\0') == fc
+                            }
+                        };
+                        if hit {
+                            if per_match == 1 {
+                                count += 1;
+                                out.push(num(j));
+                                break;
+                            }
+                            result.push(num(j));
+                            if found(&mut count) {
+                                break;
+                            }
+                        }
+                    }
+                    if count == 0 && table_chars.is_none() {
+                        self.warn(format!("search term not found: \"{fc}\""));
+                    }
+                    if per_match != 1 {
+                        out.push(Value::vector(result));
+                    }
+                }
+                Value::vector(out)
+            }
+            Value::Vector(keys) => {
+                let mut out = Vec::new();
+                for key in keys.iter() {
+                    let mut count = 0;
+                    let mut result = Vec::new();
+                    for (j, e) in table.as_vector().unwrap_or_default().iter().enumerate() {
+                        if matches_entry(key, e, col) {
+                            if per_match == 1 {
+                                count += 1;
+                                out.push(num(j));
+                                break;
+                            }
+                            result.push(num(j));
+                            if found(&mut count) {
+                                break;
+                            }
+                        }
+                    }
+                    if per_match != 1 || count == 0 {
+                        out.push(Value::vector(result));
+                    }
+                }
+                Value::vector(out)
+            }
+            _ => Value::Undef,
+        }
+    }
+
+    /// `norm(v)`: the Euclidean length of a vector of numbers.
+    fn norm(&mut self) -> Value {
+        if self.args.len() != 1 {
+            return self.count_mismatch();
+        }
+        let Value::Vector(v) = self.arg(0) else {
+            return Value::Undef;
+        };
+        let mut sum = 0.0;
+        for e in v.iter() {
+            let Value::Number(x) = e else {
+                self.warn("Incorrect arguments to norm()".into());
+                return Value::Undef;
+            };
+            sum += x * x;
+        }
+        Value::Number(sum.sqrt())
+    }
+
+    /// `cross(a, b)`: of two 3-vectors, or the z of two 2-vectors.
+    fn cross(&mut self) -> Value {
+        if self.args.len() != 2 {
+            self.warn("Invalid number of parameters for cross()".into());
+            return Value::Undef;
+        }
+        let (Value::Vector(a), Value::Vector(b)) = (self.arg(0), self.arg(1)) else {
+            self.warn("Invalid type of parameters for cross()".into());
+            return Value::Undef;
+        };
+        let num = |v: &Value| v.as_number().unwrap_or(0.0);
+        if a.len() == 2 && b.len() == 2 {
+            return Value::Number(num(&a[0]) * num(&b[1]) - num(&a[1]) * num(&b[0]));
+        }
+        if a.len() != 3 || b.len() != 3 {
+            self.warn("Invalid vector size of parameter for cross()".into());
+            return Value::Undef;
+        }
+        let mut x = [0.0; 3];
+        let mut y = [0.0; 3];
+        for i in 0..3 {
+            let (Value::Number(p), Value::Number(q)) = (&a[i], &b[i]) else {
+                self.warn("Invalid value in parameter vector for cross()".into());
+                return Value::Undef;
+            };
+            if p.is_nan() || q.is_nan() {
+                self.warn("Invalid value (NaN) in parameter vector for cross()".into());
+                return Value::Undef;
+            }
+            if p.is_infinite() || q.is_infinite() {
+                self.warn("Invalid value (INF) in parameter vector for cross()".into());
+                return Value::Undef;
+            }
+            (x[i], y[i]) = (*p, *q);
+        }
+        Value::vector(vec![
+            Value::Number(x[1] * y[2] - x[2] * y[1]),
+            Value::Number(x[2] * y[0] - x[0] * y[2]),
+            Value::Number(x[0] * y[1] - x[1] * y[0]),
+        ])
+    }
+}
+
+/// Whether a search key matches a table entry: the entry itself (for column 0) or its element
+/// `col`.
+fn matches_entry(key: &Value, entry: &Value, col: u32) -> bool {
+    (col == 0 && equal(key, entry))
+        || entry
+            .as_vector()
+            .and_then(|v| v.get(col as usize))
+            .is_some_and(|cell| equal(key, cell))
+}
+
+/// `[x, y]` of two numbers (2021.01's `getVec2`).
+fn vec2(v: &Value) -> Option<(f64, f64)> {
+    match v.as_vector()? {
+        [Value::Number(x), Value::Number(y)] => Some((*x, *y)),
+        _ => None,
+    }
+}
+
+/// `concat(...)`: vectors are spliced, other values appended.
+fn concat(args: &[Arg]) -> Value {
+    let mut out = Vec::new();
+    for a in args {
+        match &a.value {
+            Value::Vector(v) => out.extend(v.iter().cloned()),
+            v => out.push(v.clone()),
+        }
+    }
+    Value::vector(out)
+}
+
+/// Ranges with this many values or more give `""` from `chr` (2021.01's `MAX_RANGE_STEPS`).
+const MAX_RANGE_STEPS: u32 = 10000;
+
+/// Most results `rands` makes at once (OpenSCAD has no limit and runs out of memory).
+const MAX_RANDS: usize = 10_000_000;
+
+/// Appends `chr(v)`: a number's character (nothing for 0, negatives, surrogates, or past
+/// U+10FFFF), the characters of a vector's or a range's elements; other values add nothing.
+fn chr_into(out: &mut String, v: &Value, warnings: &mut Vec<String>) {
+    match v {
+        Value::Number(x) => {
+            if *x > 0.0
+                && let Some(c) = char::from_u32(x86_f64_to_u32(*x))
+                && c != '\0'
+            {
+                out.push(c);
+            }
+        }
+        Value::Vector(v) => deep(|| {
+            for e in v.iter() {
+                chr_into(out, e, warnings);
+            }
+        }),
+        Value::Range(r) => {
+            let n = range_len(r);
+            if n >= MAX_RANGE_STEPS {
+                warnings.push(format!(
+                    "Bad range parameter in for statement: too many elements ({n})."
+                ));
+                return;
+            }
+            // A zero step never reaches here (it counts as u32::MAX values).
+            for i in 0..n {
+                chr_into(
+                    out,
+                    &Value::Number(r.begin + r.step * f64::from(i)),
+                    warnings,
+                );
+            }
+        }
+        _ => {}
+    }
+}
+
+/// `version()`: `[2021, 1, 0]`.
+fn version() -> Value {
+    Value::vector(vec![
+        Value::Number(2021.0),
+        Value::Number(1.0),
+        Value::Number(0.0),
+    ])
+}
+
+/// `version_num([y, m, d])` = `y * 10000 + m * 100 + d`; `[y, m]` counts as day 0. Without an
+/// argument, of `version()`.
+fn version_num(args: &[Arg]) -> Value {
+    let v = match args.first() {
+        None => version(),
+        Some(a) => a.value.clone(),
+    };
+    let (y, m, d) = match v.as_vector() {
+        Some([Value::Number(y), Value::Number(m)]) => (*y, *m, 0.0),
+        Some([Value::Number(y), Value::Number(m), Value::Number(d)]) => (*y, *m, *d),
+        // 2021.01 reads uninitialised memory for a 2-vector of non-numbers; undef here.
+        _ => return Value::Undef,
+    };
+    Value::Number(y * 10000.0 + m * 100.0 + d)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Trigonometry in degrees, exact at multiples of 30 and 45 degrees (2021.01's degree_trig.cc).
+
+/// `M_DEG2RAD` of 2021.01 (π/180 as the literal it writes).
+const DEG2RAD: f64 = 0.017_453_292_519_943_295;
+/// `M_RAD2DEG` (180/π).
+const RAD2DEG: f64 = 57.295_779_513_082_32;
+/// sqrt(3/4).
+const SQRT3_4: f64 = 0.866_025_403_784_438_6;
+/// sqrt(1/3).
+const SQRT1_3: f64 = 0.577_350_269_189_625_8;
+/// sqrt(3).
+const SQRT3: f64 = 1.732_050_807_568_877_2;
+/// Beyond this the reduction to one revolution loses all precision: the result is NaN.
+const TRIG_HUGE_VAL: f64 = (1u64 << 26) as f64 * 360.0 * (1u64 << 26) as f64;
+
+/// Reduces `x` to [0, 360) as `sin_degrees`/`cos_degrees` do; `None` for |x| too large or NaN
+/// handled by the caller's comparisons.
+fn reduce_360(x: f64) -> Option<f64> {
+    if (0.0..360.0).contains(&x) {
+        Some(x)
+    } else if x < TRIG_HUGE_VAL && x > -TRIG_HUGE_VAL {
+        Some(x - 360.0 * (x / 360.0).floor())
+    } else if x.is_nan() {
+        // NaN fails both range tests in C++ and is then reduced (staying NaN).
+        Some(x)
+    } else {
+        None
+    }
+}
+
+/// `sin` of degrees.
+fn sin_degrees(x: f64) -> f64 {
+    let Some(mut x) = reduce_360(x) else {
+        return f64::NAN;
+    };
+    let oppose = x >= 180.0;
+    if oppose {
+        x -= 180.0;
+    }
+    if x > 90.0 {
+        x = 180.0 - x;
+    }
+    let r = if x < 45.0 {
+        if x == 30.0 { 0.5 } else { (x * DEG2RAD).sin() }
+    } else if x == 45.0 {
+        std::f64::consts::FRAC_1_SQRT_2
+    } else if x == 60.0 {
+        SQRT3_4
+    } else {
+        ((90.0 - x) * DEG2RAD).cos()
+    };
+    if oppose { -r } else { r }
+}
+
+/// `cos` of degrees.
+fn cos_degrees(x: f64) -> f64 {
+    let Some(mut x) = reduce_360(x) else {
+        return f64::NAN;
+    };
+    let mut oppose = x >= 180.0;
+    if oppose {
+        x -= 180.0;
+    }
+    if x > 90.0 {
+        x = 180.0 - x;
+        oppose = !oppose;
+    }
+    let r = if x > 45.0 {
+        if x == 60.0 {
+            0.5
+        } else {
+            ((90.0 - x) * DEG2RAD).sin()
+        }
+    } else if x == 45.0 {
+        std::f64::consts::FRAC_1_SQRT_2
+    } else if x == 30.0 {
+        SQRT3_4
+    } else {
+        (x * DEG2RAD).cos()
+    };
+    if oppose { -r } else { r }
+}
+
+/// C++'s `int cycles = floor(x)` on x86-64: out of range (and NaN) gives `INT_MIN`.
+fn x86_f64_to_i32(x: f64) -> i32 {
+    if x.is_finite() && x >= -2_147_483_648.0 && x < 2_147_483_648.0 {
+        x as i32
+    } else {
+        i32::MIN
+    }
+}
+
+/// `tan` of degrees (±inf at odd multiples of 90).
+fn tan_degrees(x: f64) -> f64 {
+    let cycles = x86_f64_to_i32((x / 180.0).floor());
+    let mut x = x;
+    if (0.0..180.0).contains(&x) {
+    } else if (x < TRIG_HUGE_VAL && x > -TRIG_HUGE_VAL) || x.is_nan() {
+        x -= 180.0 * f64::from(cycles);
+    } else {
+        return f64::NAN;
+    }
+    let oppose = x > 90.0;
+    if oppose {
+        x = 180.0 - x;
+    }
+    let even = cycles % 2 == 0;
+    let r = if x == 0.0 {
+        if even { 0.0 } else { -0.0 }
+    } else if x == 30.0 {
+        SQRT1_3
+    } else if x == 45.0 {
+        1.0
+    } else if x == 60.0 {
+        SQRT3
+    } else if x == 90.0 {
+        if even {
+            f64::INFINITY
+        } else {
+            f64::NEG_INFINITY
+        }
+    } else {
+        (x * DEG2RAD).tan()
+    };
+    if oppose { -r } else { r }
+}
+
+/// `asin` in degrees, a whole number when that is exact.
+fn asin_degrees(x: f64) -> f64 {
+    let degs = x.asin() * RAD2DEG;
+    let whole = degs.round();
+    if sin_degrees(whole) == x { whole } else { degs }
+}
+
+/// `acos` in degrees, a whole number when that is exact.
+fn acos_degrees(x: f64) -> f64 {
+    let degs = x.acos() * RAD2DEG;
+    let whole = degs.round();
+    if cos_degrees(whole) == x { whole } else { degs }
+}
+
+/// `atan` in degrees, a whole number when that is exact.
+fn atan_degrees(x: f64) -> f64 {
+    let degs = x.atan() * RAD2DEG;
+    let whole = degs.round();
+    if tan_degrees(whole) == x { whole } else { degs }
+}
+
+/// `atan2(y, x)` in degrees, snapped to a whole number within 3e-14.
+fn atan2_degrees(y: f64, x: f64) -> f64 {
+    let degs = y.atan2(x) * RAD2DEG;
+    let whole = degs.round();
+    if (degs - whole).abs() < 3.0e-14 {
+        whole
+    } else {
+        degs
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Random numbers: std::mt19937 and libstdc++'s uniform_real_distribution<double>.
+
+thread_local! {
+    /// The generator every `rands` call shares (2021.01's `deterministic_rng`), seeded with
+    /// mt19937's default seed until a call passes one.
+    static RNG: RefCell<Mt19937> = RefCell::new(Mt19937::new(5489));
+}
+
+/// The 32-bit Mersenne Twister (`std::mt19937`).
+struct Mt19937 {
+    state: [u32; 624],
+    index: usize,
+}
+
+impl Mt19937 {
+    fn new(seed: u32) -> Self {
+        let mut m = Mt19937 {
+            state: [0; 624],
+            index: 624,
+        };
+        m.seed(seed);
+        m
+    }
+
+    fn seed(&mut self, seed: u32) {
+        self.state[0] = seed;
+        for i in 1..624 {
+            let prev = self.state[i - 1];
+            self.state[i] = 1_812_433_253u32
+                .wrapping_mul(prev ^ (prev >> 30))
+                .wrapping_add(i as u32);
+        }
+        self.index = 624;
+    }
+
+    fn twist(&mut self) {
+        for i in 0..624 {
+            let y = (self.state[i] & 0x8000_0000) | (self.state[(i + 1) % 624] & 0x7fff_ffff);
+            let mut v = self.state[(i + 397) % 624] ^ (y >> 1);
+            if y & 1 != 0 {
+                v ^= 0x9908_b0df;
+            }
+            self.state[i] = v;
+        }
+        self.index = 0;
+    }
+
+    fn next_u32(&mut self) -> u32 {
+        if self.index >= 624 {
+            self.twist();
+        }
+        let mut y = self.state[self.index];
+        self.index += 1;
+        y ^= y >> 11;
+        y ^= (y << 7) & 0x9d2c_5680;
+        y ^= (y << 15) & 0xefc6_0000;
+        y ^ (y >> 18)
+    }
+
+    /// libstdc++'s `generate_canonical<double, 53>`: two draws, `(a + b·2³²) / 2⁶⁴` in double
+    /// arithmetic, kept below 1.
+    fn canonical(&mut self) -> f64 {
+        let a = f64::from(self.next_u32());
+        let b = f64::from(self.next_u32());
+        let r = (a + b * 4_294_967_296.0) / 18_446_744_073_709_551_616.0;
+        if r >= 1.0 {
+            1.0 - f64::EPSILON / 2.0
+        } else {
+            r
+        }
+    }
+}
+
+/// `frexp`: `v = m · 2^e` with 0.5 ≤ |m| < 1 (`(v, 0)` for 0, infinities and NaN).
+fn frexp(v: f64) -> (f64, i32) {
+    if v == 0.0 || !v.is_finite() {
+        return (v, 0);
+    }
+    let bits = v.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as i32;
+    if exp == 0 {
+        // Subnormal: scale into the normal range first.
+        let (m, e) = frexp(v * 18_014_398_509_481_984.0); // 2^54
+        return (m, e - 54);
+    }
+    let m = f64::from_bits((bits & !(0x7ffu64 << 52)) | (1022u64 << 52));
+    (m, exp - 1022)
+}
+
+/// The seed 2021.01 derives from a double: Python's numeric hash modulo 2³¹−1, in 32-bit
+/// unsigned arithmetic (`hash_floating_point` in linalg.cc).
+fn hash_floating_point(v: f64) -> u32 {
+    const BITS: i32 = 31;
+    const MODULUS: u32 = (1 << BITS) - 1;
+    const INF: u32 = 314_159;
+    if v.is_infinite() {
+        return if v > 0.0 { INF } else { INF.wrapping_neg() };
+    }
+    if v.is_nan() {
+        return 0;
+    }
+    let (mut m, mut e) = frexp(v);
+    let mut sign = 1u32;
+    if m < 0.0 {
+        sign = u32::MAX; // -1
+        m = -m;
+    }
+    let mut x: u32 = 0;
+    while m != 0.0 {
+        x = ((x << 28) & MODULUS) | (x >> (BITS - 28));
+        m *= 268_435_456.0; // 2^28
+        e -= 28;
+        let y = m as u32;
+        m -= f64::from(y);
+        x += y;
+        if x >= MODULUS {
+            x -= MODULUS;
+        }
+    }
+    let e = if e >= 0 {
+        e % BITS
+    } else {
+        BITS - 1 - ((-1 - e) % BITS)
+    } as u32;
+    x = ((x << e) & MODULUS) | (x >> (BITS as u32 - e));
+    x.wrapping_mul(sign)
 }

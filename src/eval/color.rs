@@ -3,5 +3,5 @@
 /// The RGBA colour (0..1) that `color("name")` or `color("#rgb")` gives, or `None`.
 pub fn parse_color(name: &str) -> Option<[f64; 4]> {
     let _ = name;
-    todo!("helper")
+    None
 }

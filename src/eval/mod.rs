@@ -2,5 +2,13 @@
 
 pub mod builtins;
 pub mod color;
+pub mod interp;
+pub mod load;
+mod modules;
+pub mod node;
 pub mod ops;
+pub mod trig;
 pub mod value;
+
+pub use interp::{Evaluated, evaluate};
+pub use load::{LoadError, Program};

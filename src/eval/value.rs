@@ -3,10 +3,8 @@
 //! Values are cheap to clone: strings and vectors are reference-counted. Numbers print as
 //! OpenSCAD 2021.01 prints them (6 significant digits, `1e+6`), see [`fmt_number`].
 
-use std::fmt::{self, Write};
+use std::fmt;
 use std::rc::Rc;
-
-use crate::syntax::ast::{Expr, Param};
 
 /// A range `[begin : step : end]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -19,14 +17,11 @@ pub struct Range {
     pub end: f64,
 }
 
-/// A function literal with the scope it was defined in.
+/// A function literal with the scope it was defined in. The evaluator that created it keeps the
+/// literal's parameters, body and frame under `id`.
 pub struct Closure {
-    /// Its parameters.
-    pub params: Rc<[Param]>,
-    /// Its body.
-    pub body: Rc<Expr>,
-    /// The defining scope, opaque to values (owned by the evaluator).
-    pub env: Rc<dyn std::any::Any>,
+    /// The evaluator's handle of the literal and its frame.
+    pub id: usize,
     /// The literal's source text as OpenSCAD prints it (`function(x) (x * 2)`).
     pub text: Rc<str>,
 }
@@ -115,47 +110,7 @@ impl Value {
     }
 }
 
-/// Formats a number as OpenSCAD prints it: 6 significant digits, trailing zeros trimmed,
-/// exponent form (`1e+6`, `1e-7`) when the decimal exponent is below -5 or above 5; `inf`,
-/// `-inf`, `nan`; negative zero prints as `0`.
-pub fn fmt_number(v: f64) -> String {
-    let mut s = String::new();
-    write_number(&mut s, v);
-    s
-}
-
-/// [`fmt_number`] into a buffer.
-pub fn write_number(out: &mut String, v: f64) {
-    if v.is_nan() {
-        out.push_str("nan");
-        return;
-    }
-    if v.is_infinite() {
-        out.push_str(if v > 0.0 { "inf" } else { "-inf" });
-        return;
-    }
-    if v == 0.0 {
-        out.push('0');
-        return;
-    }
-    let sci = format!("{v:.5e}");
-    let (mant, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
-    let exp: i32 = exp.parse().unwrap_or(0);
-    let trim = |s: &str| -> String {
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s.to_string()
-        }
-    };
-    if -6 < exp && exp < 6 {
-        let decimals = (5 - exp).max(0) as usize;
-        out.push_str(&trim(&format!("{v:.decimals$}")));
-    } else {
-        let sign = if exp < 0 { '-' } else { '+' };
-        let _ = write!(out, "{}e{sign}{}", trim(mant), exp.abs());
-    }
-}
+pub use crate::syntax::print::{number as fmt_number, write_number};
 
 impl Value {
     /// Appends the value as `echo` and the `.csg` dump print it: strings in double quotes (not

@@ -24,6 +24,7 @@ pub mod ast;
 pub mod dump;
 mod lexer;
 mod parser;
+pub mod print;
 
 pub use parser::MAX_DEPTH;
 

@@ -1,0 +1,1137 @@
+//! The interpreter: scopes, variables, functions, modules and control flow with OpenSCAD
+//! 2021.01's semantics.
+//!
+//! - Each scope (file, module body, child block) evaluates all its assignments first, in order
+//!   (a name assigned twice keeps the first position and the last value), then its module
+//!   instantiations.
+//! - Ordinary names are looked up lexically; `$` names dynamically, through the stack of frames
+//!   that evaluation has entered (so a `$fn` set by a caller reaches `children()`).
+//! - Functions called in tail position (through `?:`, `let`, `assert`, `echo`) are iterated,
+//!   not recursed, as OpenSCAD does.
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::rc::{Rc, Weak};
+
+use super::builtins::{self, Arg};
+use super::load::Program;
+use super::node::{Node, NodeKind, Tags};
+use super::ops;
+use super::value::{Closure, Range, Value};
+use crate::diag::Span;
+use crate::syntax::ast::*;
+
+/// Deepest nesting of non-tail function calls and module instantiations.
+pub const MAX_CALL_DEPTH: usize = 10_000;
+/// Most iterations of a tail-recursive function call.
+pub const MAX_TAIL_ITERATIONS: usize = 1_000_000;
+/// Most elements of a range that `for` iterates over.
+pub const MAX_RANGE_ELEMENTS: u64 = 1_000_000;
+/// Most iterations of a C-style `for` comprehension.
+pub const MAX_FOR_C_ITERATIONS: usize = 1_000_000;
+/// Most elements of one vector.
+pub const MAX_VECTOR_LEN: usize = 100_000_000;
+
+/// A function or module definition with the frame it was defined in.
+pub(crate) struct Def<'p, T> {
+    pub(crate) def: &'p T,
+    pub(crate) env: Weak<Frame<'p>>,
+    pub(crate) file: usize,
+}
+
+impl<T> Clone for Def<'_, T> {
+    fn clone(&self) -> Self {
+        Def {
+            def: self.def,
+            env: self.env.clone(),
+            file: self.file,
+        }
+    }
+}
+
+/// The children of a user module call: the child statement and the caller's frame.
+#[derive(Clone)]
+pub(crate) struct Children<'p> {
+    pub(crate) stmt: &'p Stmt,
+    pub(crate) env: Rc<Frame<'p>>,
+    pub(crate) file: usize,
+}
+
+/// One scope's bindings.
+pub(crate) struct Frame<'p> {
+    vars: RefCell<Vec<(Name, Value)>>,
+    funcs: RefCell<Vec<(Name, Def<'p, FunctionDef>)>>,
+    mods: RefCell<Vec<(Name, Def<'p, ModuleDef>)>>,
+    pub(crate) parent: Option<Rc<Frame<'p>>>,
+    pub(crate) children: Option<Children<'p>>,
+    /// The file whose code runs in this frame (for `use` lookups and messages).
+    file: usize,
+}
+
+impl<'p> Frame<'p> {
+    fn new(parent: Option<Rc<Frame<'p>>>, file: usize) -> Rc<Frame<'p>> {
+        Rc::new(Frame {
+            vars: RefCell::new(Vec::new()),
+            funcs: RefCell::new(Vec::new()),
+            mods: RefCell::new(Vec::new()),
+            parent,
+            children: None,
+            file,
+        })
+    }
+
+    pub(crate) fn child(self: &Rc<Self>) -> Rc<Frame<'p>> {
+        Frame::new(Some(self.clone()), self.file)
+    }
+
+    pub(crate) fn set(&self, name: &Name, v: Value) {
+        let mut vars = self.vars.borrow_mut();
+        match vars.iter_mut().find(|(n, _)| n == name) {
+            Some(slot) => slot.1 = v,
+            None => vars.push((name.clone(), v)),
+        }
+    }
+
+    fn get_local(&self, name: &str) -> Option<Value> {
+        self.vars
+            .borrow()
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.clone())
+    }
+}
+
+/// A scope's statements sorted as OpenSCAD stores them.
+#[derive(Default)]
+pub(crate) struct Collected<'p> {
+    functions: Vec<&'p FunctionDef>,
+    modules: Vec<&'p ModuleDef>,
+    /// (name, value expression) in the order of first assignment, last expression.
+    pub(crate) assignments: Vec<(&'p Name, &'p Expr)>,
+    pub(crate) instances: Vec<(&'p Instance, Span, usize)>,
+    /// File of each function and module (parallel to `functions`/`modules`).
+    function_files: Vec<usize>,
+    module_files: Vec<usize>,
+}
+
+/// Unwinds evaluation: an assertion failed or a limit was reached.
+pub(crate) struct Abort;
+
+pub(crate) type Res<T> = Result<T, Abort>;
+
+/// What `evaluate` produced.
+#[derive(Debug, Default)]
+pub struct Evaluated {
+    /// The top-level nodes.
+    pub top: Vec<Node>,
+    /// The echo and warning lines, as `openscad -o x.echo` writes them.
+    pub log: Vec<String>,
+    /// Whether evaluation stopped at an error (failed assertion, recursion).
+    pub aborted: bool,
+}
+
+pub(crate) struct Interp<'p> {
+    prog: &'p Program,
+    pub(crate) log: Vec<String>,
+    pub(crate) stack: Vec<Rc<Frame<'p>>>,
+    pub(crate) modules: Vec<Name>,
+    depth: usize,
+    /// Printed text of each function literal, by its node.
+    closure_text: HashMap<*const Expr, Rc<str>>,
+    /// Each function value made: its literal's parameters and body, and its frame.
+    closures: Vec<(&'p [Param], &'p Expr, Rc<Frame<'p>>)>,
+    collected: HashMap<(usize, *const Stmt, usize), Rc<Collected<'p>>>,
+    libraries: HashMap<usize, Rc<Frame<'p>>>,
+    include_stack: Vec<usize>,
+}
+
+/// Evaluates a loaded program.
+pub fn evaluate(prog: &Program) -> Evaluated {
+    let mut it = Interp {
+        prog,
+        log: prog.log.clone(),
+        stack: Vec::new(),
+        modules: Vec::new(),
+        depth: 0,
+        closure_text: HashMap::new(),
+        closures: Vec::new(),
+        collected: HashMap::new(),
+        libraries: HashMap::new(),
+        include_stack: vec![0],
+    };
+    let root = it.builtin_frame();
+    it.stack.push(root.clone());
+    let file = root.child();
+    let result = it.scope(&prog.files[0].ast.stmts, &file, 0);
+    let (top, aborted) = match result {
+        Ok(nodes) => (nodes, false),
+        Err(Abort) => (Vec::new(), true),
+    };
+    Evaluated {
+        top: select_root(top),
+        log: it.log,
+        aborted,
+    }
+}
+
+/// With a `!` node anywhere, only the first one (depth first) is shown.
+fn select_root(top: Vec<Node>) -> Vec<Node> {
+    fn find(nodes: &[Node]) -> Option<&Node> {
+        nodes.iter().find_map(|n| {
+            if n.tags.root {
+                Some(n)
+            } else {
+                find(&n.children)
+            }
+        })
+    }
+    match find(&top) {
+        Some(n) => vec![n.clone()],
+        None => top,
+    }
+}
+
+impl<'p> Interp<'p> {
+    fn builtin_frame(&self) -> Rc<Frame<'p>> {
+        let f = Frame::new(None, 0);
+        for (n, v) in [
+            ("$fn", Value::Number(0.0)),
+            ("$fs", Value::Number(2.0)),
+            ("$fa", Value::Number(12.0)),
+            ("$t", Value::Number(0.0)),
+            ("$preview", Value::Bool(true)),
+            (
+                "$vpt",
+                Value::vector(vec![
+                    Value::Number(0.0),
+                    Value::Number(0.0),
+                    Value::Number(0.0),
+                ]),
+            ),
+            (
+                "$vpr",
+                Value::vector(vec![
+                    Value::Number(0.0),
+                    Value::Number(0.0),
+                    Value::Number(0.0),
+                ]),
+            ),
+            ("$vpd", Value::Number(500.0)),
+            ("$vpf", Value::Number(22.5)),
+            ("PI", Value::Number(std::f64::consts::PI)),
+        ] {
+            f.set(&Name::new(n), v);
+        }
+        f
+    }
+
+    // ------------------------------------------------------------------------------- messages
+
+    fn location(&self, file: usize, span: Span) -> String {
+        let f = &self.prog.files[file];
+        let (line, _) = self.prog.sources.get(f.id).line_col(span.start as usize);
+        format!("in file {}, line {line}", f.display)
+    }
+
+    fn file_of(&self, span: Span) -> usize {
+        self.prog
+            .files
+            .iter()
+            .position(|f| f.id == span.file)
+            .unwrap_or(0)
+    }
+
+    pub(crate) fn warn(&mut self, msg: impl AsRef<str>, span: Span) {
+        let loc = self.location(self.file_of(span), span);
+        self.log.push(format!("WARNING: {} {loc}", msg.as_ref()));
+    }
+
+    pub(crate) fn warn_plain(&mut self, msg: impl AsRef<str>) {
+        self.log.push(format!("WARNING: {}", msg.as_ref()));
+    }
+
+    pub(crate) fn error(&mut self, msg: impl AsRef<str>, span: Span) -> Abort {
+        let loc = self.location(self.file_of(span), span);
+        self.log.push(format!("ERROR: {} {loc}", msg.as_ref()));
+        Abort
+    }
+
+    // --------------------------------------------------------------------------------- scopes
+
+    /// Sorts a scope's statements (splicing includes and plain blocks).
+    pub(crate) fn collect(&mut self, stmts: &'p [Stmt], file: usize) -> Rc<Collected<'p>> {
+        let key = (file, stmts.as_ptr(), stmts.len());
+        if let Some(c) = self.collected.get(&key) {
+            return c.clone();
+        }
+        let mut c = Collected::default();
+        self.collect_into(stmts, file, &mut c);
+        let c = Rc::new(c);
+        self.collected.insert(key, c.clone());
+        c
+    }
+
+    fn collect_into(&mut self, stmts: &'p [Stmt], file: usize, c: &mut Collected<'p>) {
+        for s in stmts {
+            match &s.kind {
+                StmtKind::Assign(a) => {
+                    match c.assignments.iter_mut().find(|(n, _)| **n == a.name.name) {
+                        Some(slot) => slot.1 = &a.value,
+                        None => c.assignments.push((&a.name.name, &a.value)),
+                    }
+                }
+                StmtKind::FunctionDef(f) => {
+                    c.functions.push(f);
+                    c.function_files.push(file);
+                }
+                StmtKind::ModuleDef(m) => {
+                    c.modules.push(m);
+                    c.module_files.push(file);
+                }
+                StmtKind::Block(b) => self.collect_into(b, file, c),
+                StmtKind::Instance(i) if i.modifiers.contains(&Modifier::Disable) => {}
+                StmtKind::Instance(i) => c.instances.push((i, s.span, file)),
+                StmtKind::Include(p) => {
+                    let Some(&target) = self.prog.resolved.get(&(file, p.path.clone())) else {
+                        continue;
+                    };
+                    if self.include_stack.contains(&target) {
+                        continue;
+                    }
+                    self.include_stack.push(target);
+                    let inc = &self.prog.files[target].ast.stmts;
+                    self.collect_into(inc, target, c);
+                    self.include_stack.pop();
+                }
+                StmtKind::Empty | StmtKind::Use(_) => {}
+            }
+        }
+    }
+
+    /// Evaluates a scope in `frame`: definitions, then assignments, then instantiations.
+    pub(crate) fn scope(
+        &mut self,
+        stmts: &'p [Stmt],
+        frame: &Rc<Frame<'p>>,
+        file: usize,
+    ) -> Res<Vec<Node>> {
+        let c = self.collect(stmts, file);
+        self.define(&c, frame);
+        for (name, e) in &c.assignments {
+            let v = self.expr(e, frame)?;
+            frame.set(name, v);
+        }
+        let mut nodes = Vec::new();
+        for (inst, span, f) in &c.instances {
+            if let Some(n) = self.instance(inst, *span, frame, *f)? {
+                nodes.push(n);
+            }
+        }
+        Ok(nodes)
+    }
+
+    fn define(&mut self, c: &Collected<'p>, frame: &Rc<Frame<'p>>) {
+        let weak = Rc::downgrade(frame);
+        for (f, file) in c.functions.iter().zip(&c.function_files) {
+            let d = Def {
+                def: *f,
+                env: weak.clone(),
+                file: *file,
+            };
+            let mut funcs = frame.funcs.borrow_mut();
+            match funcs.iter_mut().find(|(n, _)| *n == f.name.name) {
+                Some(slot) => slot.1 = d,
+                None => funcs.push((f.name.name.clone(), d)),
+            }
+        }
+        for (m, file) in c.modules.iter().zip(&c.module_files) {
+            let d = Def {
+                def: *m,
+                env: weak.clone(),
+                file: *file,
+            };
+            let mut mods = frame.mods.borrow_mut();
+            match mods.iter_mut().find(|(n, _)| *n == m.name.name) {
+                Some(slot) => slot.1 = d,
+                None => mods.push((m.name.name.clone(), d)),
+            }
+        }
+    }
+
+    /// The children of a child statement in a new scope below `env`.
+    pub(crate) fn child_scope(
+        &mut self,
+        stmt: &'p Stmt,
+        env: &Rc<Frame<'p>>,
+        file: usize,
+    ) -> Res<Vec<Node>> {
+        let frame = env.child();
+        self.stack.push(frame.clone());
+        let r = self.scope(std::slice::from_ref(stmt), &frame, file);
+        self.stack.pop();
+        r
+    }
+
+    // ------------------------------------------------------------------------------- lookups
+
+    fn lookup_var(&mut self, name: &str, env: &Rc<Frame<'p>>, span: Span) -> Value {
+        if name.starts_with('$') {
+            for f in self.stack.iter().rev() {
+                if let Some(v) = f.get_local(name) {
+                    return v;
+                }
+            }
+            // Frames not on the stack (a lexical chain) can hold `$` names too.
+            let mut f = Some(env);
+            while let Some(fr) = f {
+                if let Some(v) = fr.get_local(name) {
+                    return v;
+                }
+                f = fr.parent.as_ref();
+            }
+            self.warn(format!("Ignoring unknown variable '{name}'"), span);
+            return Value::Undef;
+        }
+        let mut f = Some(env);
+        while let Some(fr) = f {
+            if let Some(v) = fr.get_local(name) {
+                return v;
+            }
+            f = fr.parent.as_ref();
+        }
+        if let Some(v) = self.library_var(env.file, name) {
+            return v;
+        }
+        self.warn(format!("Ignoring unknown variable '{name}'"), span);
+        Value::Undef
+    }
+
+    /// The dynamic binding of a `$` name (no warning if unknown: `undef`).
+    pub(crate) fn lookup_special(&mut self, name: &str, env: &Rc<Frame<'p>>) -> Value {
+        for f in self.stack.iter().rev() {
+            if let Some(v) = f.get_local(name) {
+                return v;
+            }
+        }
+        self.try_var(name, env).unwrap_or(Value::Undef)
+    }
+
+    /// A used library's top-level variables are visible to its own code only.
+    fn library_var(&mut self, _file: usize, _name: &str) -> Option<Value> {
+        None
+    }
+
+    /// A variable's value without a warning if it is unknown.
+    fn try_var(&self, name: &str, env: &Rc<Frame<'p>>) -> Option<Value> {
+        let mut f = Some(env);
+        while let Some(fr) = f {
+            if let Some(v) = fr.get_local(name) {
+                return Some(v);
+            }
+            f = fr.parent.as_ref();
+        }
+        None
+    }
+
+    fn used_libraries(&self, file: usize) -> Vec<usize> {
+        let mut out = Vec::new();
+        for s in self.prog.files[file].ast.stmts.iter() {
+            if let StmtKind::Use(p) = &s.kind
+                && let Some(&t) = self.prog.resolved.get(&(file, p.path.clone()))
+                && !out.contains(&t)
+            {
+                out.push(t);
+            }
+        }
+        out
+    }
+
+    /// The frame of a used library, its top-level assignments evaluated once.
+    fn library(&mut self, lib: usize) -> Rc<Frame<'p>> {
+        if let Some(f) = self.libraries.get(&lib) {
+            return f.clone();
+        }
+        let root = self.stack[0].clone();
+        let frame = Frame::new(Some(root), lib);
+        self.libraries.insert(lib, frame.clone());
+        let c = self.collect(&self.prog.files[lib].ast.stmts, lib);
+        self.define(&c, &frame);
+        self.stack.push(frame.clone());
+        for (name, e) in &c.assignments {
+            if let Ok(v) = self.expr(e, &frame) {
+                frame.set(name, v);
+            }
+        }
+        self.stack.pop();
+        frame
+    }
+
+    fn find_function(&mut self, name: &str, env: &Rc<Frame<'p>>) -> Option<Def<'p, FunctionDef>> {
+        let n = name.to_string();
+        let mut f = Some(env);
+        while let Some(fr) = f {
+            if let Some((_, d)) = fr.funcs.borrow().iter().find(|(k, _)| *k == n) {
+                return Some(d.clone());
+            }
+            f = fr.parent.as_ref();
+        }
+        for lib in self.used_libraries(env.file) {
+            let frame = self.library(lib);
+            if let Some((_, d)) = frame.funcs.borrow().iter().find(|(k, _)| *k == n) {
+                return Some(d.clone());
+            }
+        }
+        None
+    }
+
+    pub(crate) fn find_module(
+        &mut self,
+        name: &str,
+        env: &Rc<Frame<'p>>,
+    ) -> Option<Def<'p, ModuleDef>> {
+        let mut f = Some(env);
+        while let Some(fr) = f {
+            if let Some((_, d)) = fr.mods.borrow().iter().find(|(k, _)| k == name) {
+                return Some(d.clone());
+            }
+            f = fr.parent.as_ref();
+        }
+        for lib in self.used_libraries(env.file) {
+            let frame = self.library(lib);
+            if let Some((_, d)) = frame.mods.borrow().iter().find(|(k, _)| k == name) {
+                return Some(d.clone());
+            }
+        }
+        None
+    }
+}
+
+/// Result of evaluating a function body in tail position.
+enum Tail<'p> {
+    Value(Value),
+    Call(Def<'p, FunctionDef>, Vec<Arg>, Span),
+    Closure(Rc<Closure>, Vec<Arg>, Span),
+}
+
+impl<'p> Interp<'p> {
+    // ---------------------------------------------------------------------------- expressions
+
+    pub(crate) fn expr(&mut self, e: &'p Expr, env: &Rc<Frame<'p>>) -> Res<Value> {
+        stacker::maybe_grow(256 * 1024, 4 * 1024 * 1024, || self.expr_inner(e, env))
+    }
+
+    fn expr_inner(&mut self, e: &'p Expr, env: &Rc<Frame<'p>>) -> Res<Value> {
+        Ok(match &e.kind {
+            ExprKind::Undef => Value::Undef,
+            ExprKind::Bool(b) => Value::Bool(*b),
+            ExprKind::Number(n) => Value::Number(*n),
+            ExprKind::String(s) => Value::string(s),
+            ExprKind::Var(n) => self.lookup_var(n, env, e.span),
+            ExprKind::Range { start, step, end } => {
+                let b = self.expr(start, env)?;
+                let s = match step {
+                    Some(s) => Some(self.expr(s, env)?),
+                    None => None,
+                };
+                let en = self.expr(end, env)?;
+                match (b, s, en) {
+                    (Value::Number(b), None, Value::Number(en)) => {
+                        let (b, en) = if b > en {
+                            self.warn(
+                                "DEPRECATED: Using ranges of the form [begin:end] with begin value greater than the end value is deprecated",
+                                e.span,
+                            );
+                            (en, b)
+                        } else {
+                            (b, en)
+                        };
+                        Value::Range(Range {
+                            begin: b,
+                            step: 1.0,
+                            end: en,
+                        })
+                    }
+                    (Value::Number(b), Some(Value::Number(s)), Value::Number(en)) => {
+                        Value::Range(Range {
+                            begin: b,
+                            step: s,
+                            end: en,
+                        })
+                    }
+                    _ => Value::Undef,
+                }
+            }
+            ExprKind::Vector(elems) => {
+                let mut out = Vec::new();
+                for el in elems.iter() {
+                    self.element(el, env, &mut out)?;
+                }
+                Value::vector(out)
+            }
+            ExprKind::Unary(op, a) => {
+                let v = self.expr(a, env)?;
+                match ops::unary(*op, &v) {
+                    Ok(v) => v,
+                    Err(m) => {
+                        self.warn(m, e.span);
+                        Value::Undef
+                    }
+                }
+            }
+            ExprKind::Binary(BinOp::And, a, b) => {
+                let a = self.expr(a, env)?;
+                Value::Bool(a.truthy() && self.expr(b, env)?.truthy())
+            }
+            ExprKind::Binary(BinOp::Or, a, b) => {
+                let a = self.expr(a, env)?;
+                Value::Bool(a.truthy() || self.expr(b, env)?.truthy())
+            }
+            ExprKind::Binary(op, a, b) => {
+                let a = self.expr(a, env)?;
+                let b = self.expr(b, env)?;
+                match ops::binary(*op, &a, &b) {
+                    Ok(v) => v,
+                    Err(m) => {
+                        self.warn(m, e.span);
+                        Value::Undef
+                    }
+                }
+            }
+            ExprKind::Ternary(c, a, b) => {
+                if self.expr(c, env)?.truthy() {
+                    self.expr(a, env)?
+                } else {
+                    self.expr(b, env)?
+                }
+            }
+            ExprKind::Index(v, i) => {
+                let v = self.expr(v, env)?;
+                let i = self.expr(i, env)?;
+                match ops::index(&v, &i) {
+                    Ok(v) => v,
+                    Err(m) => {
+                        self.warn(m, e.span);
+                        Value::Undef
+                    }
+                }
+            }
+            ExprKind::Member(v, m) => {
+                let v = self.expr(v, env)?;
+                match ops::member(&v, m) {
+                    Ok(v) => v,
+                    Err(msg) => {
+                        self.warn(msg, e.span);
+                        Value::Undef
+                    }
+                }
+            }
+            ExprKind::Function(params, body) => self.closure(e, params, body, env),
+            ExprKind::Let(..) | ExprKind::Assert(..) | ExprKind::Echo(..) | ExprKind::Call(..) => {
+                let t = self.tail(e, env)?;
+                self.finish_tail(t)?
+            }
+        })
+    }
+
+    fn closure(
+        &mut self,
+        e: &'p Expr,
+        params: &'p [Param],
+        body: &'p Expr,
+        env: &Rc<Frame<'p>>,
+    ) -> Value {
+        let text = self
+            .closure_text
+            .entry(e as *const Expr)
+            .or_insert_with(|| Rc::from(crate::syntax::print::expr(e).as_str()))
+            .clone();
+        self.closures.push((params, body, env.clone()));
+        Value::Function(Rc::new(Closure {
+            id: self.closures.len() - 1,
+            text,
+        }))
+    }
+
+    /// Evaluates `e` in tail position: a call at the end is returned, not made.
+    fn tail(&mut self, e: &'p Expr, env: &Rc<Frame<'p>>) -> Res<Tail<'p>> {
+        match &e.kind {
+            ExprKind::Ternary(c, a, b) => {
+                if self.expr(c, env)?.truthy() {
+                    self.tail(a, env)
+                } else {
+                    self.tail(b, env)
+                }
+            }
+            ExprKind::Let(args, body) => {
+                let frame = env.child();
+                self.bind_sequential(args, &frame)?;
+                self.stack.push(frame.clone());
+                let r = self.tail(body, &frame);
+                self.stack.pop();
+                r
+            }
+            ExprKind::Assert(args, body) => {
+                self.assert(args, e.span, env)?;
+                match body {
+                    Some(b) => self.tail(b, env),
+                    None => Ok(Tail::Value(Value::Undef)),
+                }
+            }
+            ExprKind::Echo(args, body) => {
+                let line = self.echo_line(args, env)?;
+                self.log.push(line);
+                match body {
+                    Some(b) => self.tail(b, env),
+                    None => Ok(Tail::Value(Value::Undef)),
+                }
+            }
+            ExprKind::Call(callee, args) => self.call(callee, args, e.span, env),
+            _ => Ok(Tail::Value(self.expr(e, env)?)),
+        }
+    }
+
+    fn finish_tail(&mut self, mut t: Tail<'p>) -> Res<Value> {
+        let mut iterations = 0usize;
+        loop {
+            match t {
+                Tail::Value(v) => return Ok(v),
+                Tail::Call(def, args, span) => {
+                    iterations += 1;
+                    if iterations > MAX_TAIL_ITERATIONS {
+                        return Err(self.error(
+                            format!(
+                                "Recursion detected calling function '{}'",
+                                def.def.name.name
+                            ),
+                            span,
+                        ));
+                    }
+                    let Some(denv) = def.env.upgrade() else {
+                        return Ok(Value::Undef);
+                    };
+                    let frame = self.bind_params(&def.def.params, &args, &denv, def.file, span)?;
+                    if self.stack.len() > MAX_CALL_DEPTH {
+                        return Err(self.error(
+                            format!(
+                                "Recursion detected calling function '{}'",
+                                def.def.name.name
+                            ),
+                            span,
+                        ));
+                    }
+                    self.stack.push(frame.clone());
+                    let r = self.tail(&def.def.body, &frame);
+                    self.stack.pop();
+                    t = r?;
+                }
+                Tail::Closure(c, args, span) => {
+                    iterations += 1;
+                    if iterations > MAX_TAIL_ITERATIONS {
+                        return Err(self.error("Recursion detected calling function", span));
+                    }
+                    let Some((params, body, cenv)) = self.closures.get(c.id).cloned() else {
+                        return Ok(Value::Undef);
+                    };
+                    let file = cenv.file;
+                    let frame = self.bind_params(params, &args, &cenv, file, span)?;
+                    if self.stack.len() > MAX_CALL_DEPTH {
+                        return Err(self.error("Recursion detected calling function", span));
+                    }
+                    self.stack.push(frame.clone());
+                    let r = self.tail(body, &frame);
+                    self.stack.pop();
+                    t = r?;
+                }
+            }
+        }
+    }
+
+    fn call(
+        &mut self,
+        callee: &'p Expr,
+        args: &'p [Argument],
+        span: Span,
+        env: &Rc<Frame<'p>>,
+    ) -> Res<Tail<'p>> {
+        if let ExprKind::Var(name) = &callee.kind {
+            // A variable holding a function literal comes first.
+            if let Some(Value::Function(c)) = self.try_var(name, env) {
+                let a = self.args(args, env)?;
+                return Ok(Tail::Closure(c, a, span));
+            }
+            if let Some(def) = self.find_function(name, env) {
+                let a = self.args(args, env)?;
+                return Ok(Tail::Call(def, a, span));
+            }
+            if name.as_str() == "parent_module" {
+                let a = self.args(args, env)?;
+                return Ok(Tail::Value(self.parent_module(&a, span)));
+            }
+            let a = self.args(args, env)?;
+            let mut warnings = Vec::new();
+            let r = builtins::call(name, &a, &mut warnings);
+            for w in warnings {
+                self.warn(w, span);
+            }
+            return match r {
+                Some(v) => Ok(Tail::Value(v)),
+                None => {
+                    self.warn(format!("Ignoring unknown function '{name}'"), span);
+                    Ok(Tail::Value(Value::Undef))
+                }
+            };
+        }
+        let f = self.expr(callee, env)?;
+        let a = self.args(args, env)?;
+        match f {
+            Value::Function(c) => Ok(Tail::Closure(c, a, span)),
+            other => {
+                self.warn(
+                    format!("Can't call function on {}", other.type_name()),
+                    span,
+                );
+                Ok(Tail::Value(Value::Undef))
+            }
+        }
+    }
+
+    fn parent_module(&mut self, args: &[Arg], span: Span) -> Value {
+        let n = match args.first().map(|a| &a.value) {
+            None => 1.0,
+            Some(Value::Number(n)) => *n,
+            Some(_) => 1.0,
+        };
+        let depth = self.modules.len();
+        if n < 0.0 || (n as usize) >= depth {
+            self.warn(
+                format!(
+                    "Parent module index ({n}) greater than the number of modules on the stack"
+                ),
+                span,
+            );
+            return Value::Undef;
+        }
+        Value::string(&self.modules[depth - 1 - n as usize])
+    }
+
+    /// Evaluates call arguments in the caller's frame.
+    pub(crate) fn args(&mut self, args: &'p [Argument], env: &Rc<Frame<'p>>) -> Res<Vec<Arg>> {
+        let mut out = Vec::with_capacity(args.len());
+        for a in args.iter() {
+            let value = self.expr(&a.value, env)?;
+            out.push(Arg {
+                name: a.name.as_ref().map(|n| n.name.clone()),
+                value,
+            });
+        }
+        Ok(out)
+    }
+
+    /// A frame below `denv` with `params` bound: defaults (evaluated in the defining frame), then
+    /// named arguments by name and positional ones in order.
+    fn bind_params(
+        &mut self,
+        params: &'p [Param],
+        args: &[Arg],
+        denv: &Rc<Frame<'p>>,
+        file: usize,
+        span: Span,
+    ) -> Res<Rc<Frame<'p>>> {
+        self.bind_params_with(params, args, denv, file, span, None)
+    }
+
+    /// [`Interp::bind_params`] for a module call, whose frame also holds the call's children.
+    pub(crate) fn bind_params_with(
+        &mut self,
+        params: &'p [Param],
+        args: &[Arg],
+        denv: &Rc<Frame<'p>>,
+        file: usize,
+        span: Span,
+        children: Option<Children<'p>>,
+    ) -> Res<Rc<Frame<'p>>> {
+        let frame = Rc::new(Frame {
+            vars: RefCell::new(Vec::new()),
+            funcs: RefCell::new(Vec::new()),
+            mods: RefCell::new(Vec::new()),
+            parent: Some(denv.clone()),
+            children,
+            file,
+        });
+        for p in params.iter() {
+            let v = match &p.default {
+                Some(d) => self.expr(d, denv)?,
+                None => Value::Undef,
+            };
+            frame.set(&p.name.name, v);
+        }
+        let mut pos = 0;
+        for a in args {
+            match &a.name {
+                Some(n) => {
+                    if !params.iter().any(|p| p.name.name == *n) && !n.starts_with('$') {
+                        self.warn(format!("variable {n} not specified as parameter"), span);
+                    }
+                    frame.set(n, a.value.clone());
+                }
+                None => {
+                    if let Some(p) = params.get(pos) {
+                        frame.set(&p.name.name, a.value.clone());
+                    }
+                    pos += 1;
+                }
+            }
+        }
+        Ok(frame)
+    }
+
+    /// `let`-style sequential assignment into `frame` (later arguments see earlier ones).
+    pub(crate) fn bind_sequential(
+        &mut self,
+        args: &'p [Argument],
+        frame: &Rc<Frame<'p>>,
+    ) -> Res<()> {
+        self.stack.push(frame.clone());
+        let mut r = Ok(());
+        for a in args.iter() {
+            match self.expr(&a.value, frame) {
+                Ok(v) => {
+                    if let Some(n) = &a.name {
+                        frame.set(&n.name, v);
+                    }
+                }
+                Err(e) => {
+                    r = Err(e);
+                    break;
+                }
+            }
+        }
+        self.stack.pop();
+        r
+    }
+
+    pub(crate) fn echo_line(&mut self, args: &'p [Argument], env: &Rc<Frame<'p>>) -> Res<String> {
+        let mut line = String::from("ECHO: ");
+        for (i, a) in args.iter().enumerate() {
+            let v = self.expr(&a.value, env)?;
+            if i > 0 {
+                line.push_str(", ");
+            }
+            if let Some(n) = &a.name {
+                line.push_str(&n.name);
+                line.push_str(" = ");
+            }
+            v.write_repr(&mut line);
+        }
+        Ok(line)
+    }
+
+    pub(crate) fn assert(
+        &mut self,
+        args: &'p [Argument],
+        span: Span,
+        env: &Rc<Frame<'p>>,
+    ) -> Res<()> {
+        let Some(cond) = args.first() else {
+            return Err(self.error("Assertion without condition", span));
+        };
+        let v = self.expr(&cond.value, env)?;
+        if v.truthy() {
+            return Ok(());
+        }
+        let text = crate::syntax::print::expr(&cond.value);
+        let msg = match args.get(1) {
+            Some(m) => {
+                let m = self.expr(&m.value, env)?;
+                format!("Assertion '{text}' failed: {}", m.repr())
+            }
+            None => format!("Assertion '{text}' failed"),
+        };
+        Err(self.error(msg, span))
+    }
+
+    // --------------------------------------------------------------------- comprehensions
+
+    fn element(&mut self, el: &'p Element, env: &Rc<Frame<'p>>, out: &mut Vec<Value>) -> Res<()> {
+        let c = match el {
+            Element::Expr(e) => {
+                out.push(self.expr(e, env)?);
+                return Ok(());
+            }
+            Element::Comp(c) => c,
+        };
+        match &c.kind {
+            CompKind::For(args, body) => self.lc_for(args, body, env, out),
+            CompKind::ForC {
+                init,
+                cond,
+                update,
+                body,
+            } => {
+                let mut frame = env.child();
+                self.bind_sequential(init, &frame)?;
+                let mut n = 0;
+                loop {
+                    self.stack.push(frame.clone());
+                    let go = self.expr(cond, &frame);
+                    self.stack.pop();
+                    if !go?.truthy() {
+                        break;
+                    }
+                    n += 1;
+                    if n > MAX_FOR_C_ITERATIONS {
+                        self.warn_plain("For loop counter exceeded limit");
+                        break;
+                    }
+                    self.stack.push(frame.clone());
+                    let r = self.element(body, &frame, out);
+                    self.stack.pop();
+                    r?;
+                    let next = env.child();
+                    for (k, v) in frame.vars.borrow().iter() {
+                        next.set(k, v.clone());
+                    }
+                    self.stack.push(frame.clone());
+                    let mut vals = Vec::new();
+                    for a in update.iter() {
+                        let v = self.expr(&a.value, &frame);
+                        vals.push((a.name.as_ref(), v));
+                    }
+                    self.stack.pop();
+                    for (n, v) in vals {
+                        if let Some(n) = n {
+                            next.set(&n.name, v?);
+                        }
+                    }
+                    frame = next;
+                }
+                Ok(())
+            }
+            CompKind::Each(body) => {
+                let mut inner = Vec::new();
+                self.element(body, env, &mut inner)?;
+                let splice = matches!(body, Element::Comp(_));
+                for v in inner {
+                    match v {
+                        Value::Vector(items) if !splice => out.extend(items.iter().cloned()),
+                        Value::Range(r) => out.extend(self.range_values(r).map(Value::Number)),
+                        Value::String(s) if !splice => out.extend(
+                            s.chars()
+                                .map(|ch| Value::string(ch.encode_utf8(&mut [0; 4]))),
+                        ),
+                        Value::Undef if !splice => {}
+                        other if splice => match other {
+                            Value::Vector(items) => out.extend(items.iter().cloned()),
+                            o => out.push(o),
+                        },
+                        other => out.push(other),
+                    }
+                }
+                Ok(())
+            }
+            CompKind::If {
+                cond,
+                then,
+                otherwise,
+            } => {
+                if self.expr(cond, env)?.truthy() {
+                    self.element(then, env, out)
+                } else if let Some(o) = otherwise {
+                    self.element(o, env, out)
+                } else {
+                    Ok(())
+                }
+            }
+            CompKind::Let(args, body) => {
+                let frame = env.child();
+                self.bind_sequential(args, &frame)?;
+                self.stack.push(frame.clone());
+                let r = self.element(body, &frame, out);
+                self.stack.pop();
+                r
+            }
+        }
+    }
+
+    fn lc_for(
+        &mut self,
+        args: &'p [Argument],
+        body: &'p Element,
+        env: &Rc<Frame<'p>>,
+        out: &mut Vec<Value>,
+    ) -> Res<()> {
+        let Some((first, rest)) = args.split_first() else {
+            return self.element(body, env, out);
+        };
+        let list = self.expr(&first.value, env)?;
+        let items = self.iteration(&list, first.value.span);
+        for v in items {
+            let frame = env.child();
+            if let Some(n) = &first.name {
+                frame.set(&n.name, v);
+            }
+            self.stack.push(frame.clone());
+            let r = self.lc_for(rest, body, &frame, out);
+            self.stack.pop();
+            r?;
+        }
+        Ok(())
+    }
+
+    /// The values a `for` iterates over: vector elements, range values, string characters;
+    /// `undef` none; anything else once.
+    pub(crate) fn iteration(&mut self, v: &Value, span: Span) -> Vec<Value> {
+        match v {
+            Value::Vector(items) => items.to_vec(),
+            Value::Range(r) => {
+                let n = range_len(r);
+                if n >= MAX_RANGE_ELEMENTS {
+                    self.warn(
+                        format!("Bad range parameter in for statement: too many elements ({n})"),
+                        span,
+                    );
+                    return Vec::new();
+                }
+                self.range_values(*r).map(Value::Number).collect()
+            }
+            Value::String(s) => s
+                .chars()
+                .map(|c| Value::string(c.encode_utf8(&mut [0; 4])))
+                .collect(),
+            Value::Undef => Vec::new(),
+            other => vec![other.clone()],
+        }
+    }
+
+    fn range_values(&self, r: Range) -> impl Iterator<Item = f64> {
+        let n = range_len(&r).min(MAX_RANGE_ELEMENTS);
+        (0..n).map(move |i| r.begin + i as f64 * r.step)
+    }
+}
+
+/// OpenSCAD's element count of a range: `floor((end - begin) / step) + 1`, none when the step
+/// points away from the end, is zero or is not finite.
+pub fn range_len(r: &Range) -> u64 {
+    if !(r.begin.is_finite() && r.step.is_finite() && r.end.is_finite()) || r.step == 0.0 {
+        return 0;
+    }
+    if (r.step > 0.0 && r.begin > r.end) || (r.step < 0.0 && r.begin < r.end) {
+        return 0;
+    }
+    let steps = ((r.end - r.begin) / r.step).next_up_toward_zero_free();
+    if !steps.is_finite() || steps < 0.0 {
+        return 0;
+    }
+    (steps.floor() as u64).saturating_add(1)
+}
+
+trait NextUp {
+    fn next_up_toward_zero_free(self) -> f64;
+}
+
+impl NextUp for f64 {
+    /// `nextafter(x, +inf)`: absorbs the rounding error of `(end - begin) / step`.
+    fn next_up_toward_zero_free(self) -> f64 {
+        self.next_up()
+    }
+}

@@ -1,0 +1,178 @@
+//! Loading a model: the main file and every file it includes or uses, parsed up front.
+//!
+//! `include` and `use` paths are literal, so all files can be found before evaluation starts:
+//! relative to the including file's folder first, then each folder of `OPENSCADPATH`. A file
+//! that cannot be found gives OpenSCAD's warning and is skipped.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use crate::diag::{Diagnostic, FileId, SourceMap};
+use crate::syntax::{self, ast};
+
+/// One loaded source file.
+#[derive(Debug)]
+pub struct LoadedFile {
+    /// Its id in the source map.
+    pub id: FileId,
+    /// The canonical path.
+    pub path: PathBuf,
+    /// The name OpenSCAD prints in messages: the path relative to the main file's folder.
+    pub display: String,
+    /// The syntax tree.
+    pub ast: ast::File,
+}
+
+/// The main file and everything it includes or uses.
+#[derive(Debug, Default)]
+pub struct Program {
+    /// Every file's text, for diagnostics.
+    pub sources: SourceMap,
+    /// The files; index 0 is the main file.
+    pub files: Vec<LoadedFile>,
+    /// `(file index, path as written)` → index of the file it resolves to.
+    pub resolved: HashMap<(usize, String), usize>,
+    /// Warnings of the loading phase, in OpenSCAD's wording (`WARNING: Can't open ...`).
+    pub log: Vec<String>,
+    /// Warnings of the parser, as diagnostics.
+    pub warnings: Vec<Diagnostic>,
+}
+
+/// Why loading failed: the main file could not be read, or a file has a syntax error.
+#[derive(Debug)]
+pub enum LoadError {
+    /// The main file could not be read.
+    Io(String),
+    /// A syntax error (with the warnings before it), and the sources to render it.
+    Syntax(Vec<Diagnostic>, Box<SourceMap>),
+}
+
+fn library_dirs() -> Vec<PathBuf> {
+    std::env::var_os("OPENSCADPATH")
+        .map(|p| std::env::split_paths(&p).collect())
+        .unwrap_or_default()
+}
+
+/// Finds `written` relative to `dir`, then in `OPENSCADPATH`.
+fn find(dir: &Path, written: &str) -> Option<PathBuf> {
+    let candidates = std::iter::once(dir.to_path_buf()).chain(library_dirs());
+    for base in candidates {
+        let p = base.join(written);
+        if p.is_file() {
+            return Some(std::fs::canonicalize(&p).unwrap_or(p));
+        }
+    }
+    None
+}
+
+fn display_name(main_dir: &Path, path: &Path) -> String {
+    match path.strip_prefix(main_dir) {
+        Ok(rel) => rel.to_string_lossy().into_owned(),
+        Err(_) => path.to_string_lossy().into_owned(),
+    }
+}
+
+impl Program {
+    /// Loads `path` and, recursively, every file it includes or uses.
+    pub fn load(path: &Path) -> Result<Program, LoadError> {
+        let bytes = std::fs::read(path)
+            .map_err(|e| LoadError::Io(format!("cannot read `{}`: {e}", path.display())))?;
+        let (text, _) = syntax::decode_source(&bytes);
+        let canon = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        Program::from_text(&canon, &path.display().to_string(), text)
+    }
+
+    /// Loads a model given as text, as if it were the file `path` (which need not exist;
+    /// includes resolve relative to its folder).
+    pub fn from_text(path: &Path, display: &str, text: String) -> Result<Program, LoadError> {
+        let mut prog = Program::default();
+        let main_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let display = Path::new(display)
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| display.to_string());
+        prog.add(path.to_path_buf(), display, text)?;
+        let mut next = 0;
+        while next < prog.files.len() {
+            let dir = prog.files[next]
+                .path
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_default();
+            let mut refs = Vec::new();
+            collect_paths(&prog.files[next].ast.stmts, &mut refs);
+            for (written, is_use) in refs {
+                if prog.resolved.contains_key(&(next, written.clone())) {
+                    continue;
+                }
+                match find(&dir, &written) {
+                    Some(p) => {
+                        let idx = match prog.files.iter().position(|f| f.path == p) {
+                            Some(i) => i,
+                            None => {
+                                let bytes = std::fs::read(&p).unwrap_or_default();
+                                let (text, _) = syntax::decode_source(&bytes);
+                                let name = display_name(&main_dir, &p);
+                                prog.add(p, name, text)?
+                            }
+                        };
+                        prog.resolved.insert((next, written), idx);
+                    }
+                    None if is_use => prog
+                        .log
+                        .push(format!("WARNING: Can't open library '{written}'.")),
+                    None => prog
+                        .log
+                        .push(format!("WARNING: Can't open include file '{written}'.")),
+                }
+            }
+            next += 1;
+        }
+        Ok(prog)
+    }
+
+    fn add(&mut self, path: PathBuf, display: String, text: String) -> Result<usize, LoadError> {
+        let id = self.sources.add(display.clone(), text);
+        match syntax::parse(self.sources.text(id), id) {
+            Ok(p) => {
+                self.warnings.extend(p.warnings);
+                self.files.push(LoadedFile {
+                    id,
+                    path,
+                    display,
+                    ast: p.ast,
+                });
+                Ok(self.files.len() - 1)
+            }
+            Err(d) => Err(LoadError::Syntax(
+                d,
+                Box::new(std::mem::take(&mut self.sources)),
+            )),
+        }
+    }
+}
+
+/// Every `include`/`use` path written anywhere in `stmts`, in source order.
+fn collect_paths(stmts: &[ast::Stmt], out: &mut Vec<(String, bool)>) {
+    use ast::{InstanceKind, StmtKind};
+    for s in stmts {
+        match &s.kind {
+            StmtKind::Include(p) => out.push((p.path.clone(), false)),
+            StmtKind::Use(p) => out.push((p.path.clone(), true)),
+            StmtKind::Block(b) => collect_paths(b, out),
+            StmtKind::ModuleDef(m) => collect_paths(std::slice::from_ref(&m.body), out),
+            StmtKind::Instance(i) => match &i.kind {
+                InstanceKind::Call { child, .. } => collect_paths(std::slice::from_ref(child), out),
+                InstanceKind::If {
+                    then, otherwise, ..
+                } => {
+                    collect_paths(std::slice::from_ref(then), out);
+                    if let Some(o) = otherwise {
+                        collect_paths(std::slice::from_ref(o), out);
+                    }
+                }
+            },
+            _ => {}
+        }
+    }
+}

@@ -1,0 +1,862 @@
+//! Module instantiation: user modules, `children()`, control-flow modules and the built-in
+//! primitives, transforms and operations, each with OpenSCAD 2021.01's argument handling.
+
+use std::rc::Rc;
+
+use super::builtins::Arg;
+use super::color::parse_color;
+use super::interp::{Children, Frame, Interp, MAX_CALL_DEPTH, Res};
+use super::node::{Fragments, IDENTITY, Matrix, Node, NodeKind, Tags};
+use super::trig::{cos_deg, sin_deg};
+use super::value::{Value, write_number};
+use crate::diag::Span;
+use crate::syntax::ast::*;
+
+/// Arguments of a built-in module bound to its positional parameter names.
+struct Bound {
+    named: Vec<(Name, Value)>,
+}
+
+impl Bound {
+    fn new(args: &[Arg], positional: &[&str]) -> Bound {
+        let mut named: Vec<(Name, Value)> = Vec::new();
+        let mut pos = 0;
+        for a in args {
+            let key = match &a.name {
+                Some(n) => n.clone(),
+                None => {
+                    let Some(p) = positional.get(pos) else {
+                        pos += 1;
+                        continue;
+                    };
+                    pos += 1;
+                    Name::new(p)
+                }
+            };
+            match named.iter_mut().find(|(n, _)| *n == key) {
+                Some(slot) => slot.1 = a.value.clone(),
+                None => named.push((key, a.value.clone())),
+            }
+        }
+        Bound { named }
+    }
+
+    fn get(&self, name: &str) -> Value {
+        self.named
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.clone())
+            .unwrap_or(Value::Undef)
+    }
+
+    fn num(&self, name: &str) -> Option<f64> {
+        self.get(name).as_number()
+    }
+
+    fn bool_or(&self, name: &str, default: bool) -> bool {
+        match self.get(name) {
+            Value::Bool(b) => b,
+            _ => default,
+        }
+    }
+}
+
+fn vec_of_numbers(v: &Value) -> Option<Vec<f64>> {
+    let items = v.as_vector()?;
+    items.iter().map(Value::as_number).collect()
+}
+
+fn group(children: Vec<Node>, span: Span) -> Node {
+    Node::new(NodeKind::Group, children, span)
+}
+
+fn translation(v: [f64; 3]) -> Matrix {
+    let mut m = IDENTITY;
+    m[0][3] = v[0];
+    m[1][3] = v[1];
+    m[2][3] = v[2];
+    m
+}
+
+fn mat3(m3: [[f64; 3]; 3]) -> Matrix {
+    let mut m = IDENTITY;
+    for i in 0..3 {
+        for j in 0..3 {
+            m[i][j] = m3[i][j];
+        }
+    }
+    m
+}
+
+/// `rotate([x, y, z])`: about X, then Y, then Z (M = Rz·Ry·Rx).
+fn rotation_xyz(a: [f64; 3]) -> Matrix {
+    let (sx, cx) = (sin_deg(a[0]), cos_deg(a[0]));
+    let (sy, cy) = (sin_deg(a[1]), cos_deg(a[1]));
+    let (sz, cz) = (sin_deg(a[2]), cos_deg(a[2]));
+    mat3([
+        [cy * cz, cz * sx * sy - cx * sz, cx * cz * sy + sx * sz],
+        [cy * sz, cx * cz + sx * sy * sz, -cz * sx + cx * sy * sz],
+        [-sy, cy * sx, cx * cy],
+    ])
+}
+
+/// `rotate(a, v)`: `a` degrees about the axis `v` (normalised; zero axis → identity).
+fn rotation_axis(a: f64, v: [f64; 3]) -> Matrix {
+    let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if len == 0.0 || !len.is_finite() {
+        return IDENTITY;
+    }
+    let (x, y, z) = (v[0] / len, v[1] / len, v[2] / len);
+    let (s, c) = (sin_deg(a), cos_deg(a));
+    let t = 1.0 - c;
+    mat3([
+        [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+        [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+        [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+    ])
+}
+
+impl<'p> Interp<'p> {
+    /// One module instantiation (with its modifiers) in `frame`.
+    pub(crate) fn instance(
+        &mut self,
+        inst: &'p Instance,
+        span: Span,
+        frame: &Rc<Frame<'p>>,
+        file: usize,
+    ) -> Res<Option<Node>> {
+        let mut tags = Tags::default();
+        for m in inst.modifiers.iter() {
+            match m {
+                Modifier::Root => tags.root = true,
+                Modifier::Highlight => tags.highlight = true,
+                Modifier::Background => tags.background = true,
+                Modifier::Disable => return Ok(None),
+            }
+        }
+        let node = match &inst.kind {
+            InstanceKind::If {
+                cond,
+                then,
+                otherwise,
+            } => {
+                if self.expr(cond, frame)?.truthy() {
+                    Some(group(self.child_scope(then, frame, file)?, span))
+                } else if let Some(o) = otherwise {
+                    Some(group(self.child_scope(o, frame, file)?, span))
+                } else {
+                    Some(group(Vec::new(), span))
+                }
+            }
+            InstanceKind::Call { name, args, child } => {
+                self.call_module(name, args, child, span, frame, file)?
+            }
+        };
+        Ok(node.map(|mut n| {
+            n.tags.root |= tags.root;
+            n.tags.highlight |= tags.highlight;
+            n.tags.background |= tags.background;
+            n
+        }))
+    }
+
+    fn call_module(
+        &mut self,
+        name: &'p Ident,
+        args: &'p [Argument],
+        child: &'p Stmt,
+        span: Span,
+        frame: &Rc<Frame<'p>>,
+        file: usize,
+    ) -> Res<Option<Node>> {
+        if let Some(def) = self.find_module(&name.name, frame) {
+            let a = self.args(args, frame)?;
+            return self.user_module(def, a, child, span, frame, file).map(Some);
+        }
+        let n = name.name.as_str();
+        match n {
+            "children" => {
+                let a = self.args(args, frame)?;
+                return self.children(&a, span, frame);
+            }
+            "echo" => {
+                let line = self.echo_line(args, frame)?;
+                self.log.push(line);
+                return self.optional_group(child, frame, file, span);
+            }
+            "assert" => {
+                self.assert(args, span, frame)?;
+                return self.optional_group(child, frame, file, span);
+            }
+            "let" => {
+                let f = frame.child();
+                self.bind_sequential(args, &f)?;
+                self.stack.push(f.clone());
+                let r = self.child_scope(child, &f, file);
+                self.stack.pop();
+                return Ok(Some(group(r?, span)));
+            }
+            "for" | "intersection_for" => {
+                let mut nodes = Vec::new();
+                self.for_module(args, child, frame, file, &mut nodes)?;
+                let kind = if n == "for" {
+                    NodeKind::Group
+                } else {
+                    NodeKind::Intersection
+                };
+                return Ok(Some(Node::new(kind, nodes, span)));
+            }
+            _ => {}
+        }
+        let a = self.args(args, frame)?;
+        let kind = match self.builtin_module(n, &a, span) {
+            Some(k) => k,
+            None => {
+                self.warn(format!("Ignoring unknown module '{n}'"), span);
+                return Ok(None);
+            }
+        };
+        let children = self.builtin_children(child, &a, frame, file)?;
+        Ok(Some(Node::new(kind, children, span)))
+    }
+
+    /// The children of a built-in module: a scope below the caller's frame that also sees the
+    /// call's `$` arguments.
+    fn builtin_children(
+        &mut self,
+        child: &'p Stmt,
+        args: &[Arg],
+        frame: &Rc<Frame<'p>>,
+        file: usize,
+    ) -> Res<Vec<Node>> {
+        if matches!(child.kind, StmtKind::Empty) {
+            return Ok(Vec::new());
+        }
+        let f = frame.child();
+        for a in args {
+            if let Some(n) = &a.name
+                && n.starts_with('$')
+            {
+                f.set(n, a.value.clone());
+            }
+        }
+        self.stack.push(f.clone());
+        let r = self.child_scope(child, &f, file);
+        self.stack.pop();
+        r
+    }
+
+    fn optional_group(
+        &mut self,
+        child: &'p Stmt,
+        frame: &Rc<Frame<'p>>,
+        file: usize,
+        span: Span,
+    ) -> Res<Option<Node>> {
+        if matches!(child.kind, StmtKind::Empty) {
+            return Ok(None);
+        }
+        Ok(Some(group(self.child_scope(child, frame, file)?, span)))
+    }
+
+    fn for_module(
+        &mut self,
+        args: &'p [Argument],
+        child: &'p Stmt,
+        frame: &Rc<Frame<'p>>,
+        file: usize,
+        out: &mut Vec<Node>,
+    ) -> Res<()> {
+        let Some((first, rest)) = args.split_first() else {
+            out.extend(self.child_scope(child, frame, file)?);
+            return Ok(());
+        };
+        let list = self.expr(&first.value, frame)?;
+        for v in self.iteration(&list, first.value.span) {
+            let f = frame.child();
+            if let Some(n) = &first.name {
+                f.set(&n.name, v);
+            }
+            self.stack.push(f.clone());
+            let r = self.for_module(rest, child, &f, file, out);
+            self.stack.pop();
+            r?;
+        }
+        Ok(())
+    }
+
+    fn user_module(
+        &mut self,
+        def: super::interp::Def<'p, ModuleDef>,
+        args: Vec<Arg>,
+        child: &'p Stmt,
+        span: Span,
+        caller: &Rc<Frame<'p>>,
+        file: usize,
+    ) -> Res<Node> {
+        if self.stack.len() > MAX_CALL_DEPTH {
+            return Err(self.error(
+                format!("Recursion detected calling module '{}'", def.def.name.name),
+                span,
+            ));
+        }
+        let Some(denv) = def.env.upgrade() else {
+            return Ok(group(Vec::new(), span));
+        };
+        let children = Children {
+            stmt: child,
+            env: caller.clone(),
+            file,
+        };
+        let n_children = self
+            .collect(std::slice::from_ref(child), file)
+            .instances
+            .len();
+        let mframe = self.bind_params_with(
+            &def.def.params,
+            &args,
+            &denv,
+            def.file,
+            span,
+            Some(children),
+        )?;
+        mframe.set(&Name::new("$children"), Value::Number(n_children as f64));
+        self.stack.push(mframe.clone());
+        self.modules.push(def.def.name.name.clone());
+        let body = mframe.child();
+        self.stack.push(body.clone());
+        let r = self.scope(std::slice::from_ref(&*def.def.body), &body, def.file);
+        self.stack.pop();
+        self.modules.pop();
+        self.stack.pop();
+        Ok(group(r?, span))
+    }
+
+    /// `children()`, `children(i)`, `children([i, j])`, `children([a : b])`.
+    fn children(&mut self, args: &[Arg], span: Span, frame: &Rc<Frame<'p>>) -> Res<Option<Node>> {
+        let mut f = Some(frame);
+        let ch = loop {
+            match f {
+                Some(fr) => {
+                    if let Some(c) = fr.children.clone() {
+                        break c;
+                    }
+                    f = fr.parent.as_ref();
+                }
+                None => return Ok(None),
+            }
+        };
+        let collected = self.collect(std::slice::from_ref(ch.stmt), ch.file);
+        let count = collected.instances.len();
+        // The children's scope: its assignments, evaluated below the caller's frame.
+        let scope = ch.env.child();
+        self.stack.push(scope.clone());
+        let r = (|| -> Res<Option<Node>> {
+            for (name, e) in &collected.assignments {
+                let v = self.expr(e, &scope)?;
+                scope.set(name, v);
+            }
+            let pick = |it: &mut Self, i: usize| -> Res<Option<Node>> {
+                let (inst, sp, fl) = collected.instances[i];
+                it.instance(inst, sp, &scope, fl)
+            };
+            match args.first().map(|a| &a.value) {
+                None => {
+                    let mut nodes = Vec::new();
+                    for i in 0..count {
+                        nodes.extend(pick(self, i)?);
+                    }
+                    Ok(Some(group(nodes, span)))
+                }
+                Some(Value::Number(n)) => {
+                    let i = *n;
+                    if i < 0.0 || i >= count as f64 || i.is_nan() {
+                        self.warn_plain(format!(
+                            "Children index ({}) out of bounds ({count} children)",
+                            super::value::fmt_number(i)
+                        ));
+                        return Ok(None);
+                    }
+                    pick(self, i as usize)
+                }
+                Some(Value::Vector(items)) => {
+                    let mut nodes = Vec::new();
+                    for v in items.iter() {
+                        match v.as_number() {
+                            Some(i) if i >= 0.0 && i < count as f64 => {
+                                nodes.extend(pick(self, i as usize)?)
+                            }
+                            Some(i) => self.warn_plain(format!(
+                                "Children index ({}) out of bounds ({count} children)",
+                                super::value::fmt_number(i)
+                            )),
+                            None => {}
+                        }
+                    }
+                    Ok(Some(group(nodes, span)))
+                }
+                Some(Value::Range(r)) => {
+                    let mut nodes = Vec::new();
+                    let n = super::interp::range_len(r).min(10_000);
+                    for k in 0..n {
+                        let i = r.begin + k as f64 * r.step;
+                        if i >= 0.0 && i < count as f64 {
+                            nodes.extend(pick(self, i as usize)?);
+                        } else {
+                            self.warn_plain(format!(
+                                "Children index ({}) out of bounds ({count} children)",
+                                super::value::fmt_number(i)
+                            ));
+                        }
+                    }
+                    Ok(Some(group(nodes, span)))
+                }
+                Some(_) => {
+                    self.warn_plain("Bad parameter type for children, only accept: empty, number, vector, range.");
+                    Ok(None)
+                }
+            }
+        })();
+        self.stack.pop();
+        r
+    }
+
+    /// The value of `$name`: a `$` argument of the call, else the dynamic binding.
+    fn special(&mut self, name: &str, args: &[Arg], span: Span) -> Value {
+        if let Some(a) = args.iter().rev().find(|a| a.name.as_deref() == Some(name)) {
+            return a.value.clone();
+        }
+        let root = self.stack[0].clone();
+        let _ = span;
+        self.lookup_special(name, &root)
+    }
+
+    fn fragments(&mut self, args: &[Arg], span: Span) -> Fragments {
+        let get =
+            |it: &mut Self, n: &str, d: f64| it.special(n, args, span).as_number().unwrap_or(d);
+        Fragments {
+            fn_: get(self, "$fn", 0.0),
+            fa: get(self, "$fa", 12.0),
+            fs: get(self, "$fs", 2.0),
+        }
+    }
+
+    /// A radius from `d`/`r` (diameter wins, with OpenSCAD's warning if both are given).
+    fn radius(&mut self, b: &Bound, d: &str, r: &str, span: Span) -> Option<f64> {
+        let dv = b.num(d);
+        let rv = b.num(r);
+        match (dv, rv) {
+            (Some(dv), Some(_)) => {
+                self.warn(
+                    format!("Ignoring radius variable '{r}' as diameter '{d}' is defined too."),
+                    span,
+                );
+                Some(dv / 2.0)
+            }
+            (Some(dv), None) => Some(dv / 2.0),
+            (None, rv) => rv,
+        }
+    }
+
+    fn builtin_module(&mut self, name: &str, a: &[Arg], span: Span) -> Option<NodeKind> {
+        Some(match name {
+            "group" => NodeKind::Group,
+            "union" => NodeKind::Union,
+            "difference" => NodeKind::Difference,
+            "intersection" => NodeKind::Intersection,
+            "cube" => {
+                let b = Bound::new(a, &["size", "center"]);
+                let size = match b.get("size") {
+                    Value::Number(s) => [s; 3],
+                    v => match vec_of_numbers(&v) {
+                        Some(s) if s.len() == 3 => [s[0], s[1], s[2]],
+                        _ => [1.0; 3],
+                    },
+                };
+                NodeKind::Cube {
+                    size,
+                    center: b.bool_or("center", false),
+                }
+            }
+            "sphere" => {
+                let b = Bound::new(a, &["r"]);
+                let r = self.radius(&b, "d", "r", span).unwrap_or(1.0);
+                NodeKind::Sphere {
+                    r,
+                    frag: self.fragments(a, span),
+                }
+            }
+            "cylinder" => {
+                let b = Bound::new(a, &["h", "r1", "r2", "center"]);
+                let r = self.radius(&b, "d", "r", span);
+                let r1 = self.radius(&b, "d1", "r1", span);
+                let r2 = self.radius(&b, "d2", "r2", span);
+                let mut rr1 = 1.0;
+                let mut rr2 = 1.0;
+                if let Some(r) = r {
+                    rr1 = r;
+                    rr2 = r;
+                }
+                if let Some(r1) = r1 {
+                    rr1 = r1;
+                }
+                if let Some(r2) = r2 {
+                    rr2 = r2;
+                }
+                NodeKind::Cylinder {
+                    h: b.num("h").unwrap_or(1.0),
+                    r1: rr1,
+                    r2: rr2,
+                    center: b.bool_or("center", false),
+                    frag: self.fragments(a, span),
+                }
+            }
+            "polyhedron" => {
+                let b = Bound::new(a, &["points", "faces", "convexity", "triangles"]);
+                let mut faces = b.get("faces");
+                if faces.is_undef() {
+                    let t = b.get("triangles");
+                    if !t.is_undef() {
+                        self.warn_plain("DEPRECATED: polyhedron(triangles=[]) will be removed in future releases. Use polyhedron(faces=[]) instead.");
+                        faces = t;
+                    }
+                }
+                NodeKind::Polyhedron {
+                    points: b.get("points"),
+                    faces,
+                    convexity: b.num("convexity").unwrap_or(1.0),
+                }
+            }
+            "translate" => {
+                let b = Bound::new(a, &["v"]);
+                let v = vec_of_numbers(&b.get("v")).unwrap_or_default();
+                let t = [
+                    v.first().copied().unwrap_or(0.0),
+                    v.get(1).copied().unwrap_or(0.0),
+                    v.get(2).copied().unwrap_or(0.0),
+                ];
+                NodeKind::Transform(if v.len() >= 2 {
+                    translation(t)
+                } else {
+                    IDENTITY
+                })
+            }
+            "rotate" => {
+                let b = Bound::new(a, &["a", "v"]);
+                let m = match b.get("a") {
+                    Value::Vector(items) => {
+                        let c = |i: usize| items.get(i).and_then(Value::as_number).unwrap_or(0.0);
+                        rotation_xyz([c(0), c(1), c(2)])
+                    }
+                    Value::Number(angle) => match vec_of_numbers(&b.get("v")) {
+                        Some(v) if v.len() == 3 => rotation_axis(angle, [v[0], v[1], v[2]]),
+                        _ => rotation_xyz([0.0, 0.0, angle]),
+                    },
+                    _ => IDENTITY,
+                };
+                NodeKind::Transform(m)
+            }
+            "scale" => {
+                let b = Bound::new(a, &["v"]);
+                let s = match b.get("v") {
+                    Value::Number(s) => [s; 3],
+                    v => {
+                        let v = vec_of_numbers(&v).unwrap_or_default();
+                        [
+                            v.first().copied().unwrap_or(1.0),
+                            v.get(1).copied().unwrap_or(1.0),
+                            v.get(2).copied().unwrap_or(1.0),
+                        ]
+                    }
+                };
+                let mut m = IDENTITY;
+                m[0][0] = s[0];
+                m[1][1] = s[1];
+                m[2][2] = s[2];
+                NodeKind::Transform(m)
+            }
+            "mirror" => {
+                let b = Bound::new(a, &["v"]);
+                let v = vec_of_numbers(&b.get("v")).unwrap_or_else(|| vec![1.0, 0.0, 0.0]);
+                let (x, y, z) = (
+                    v.first().copied().unwrap_or(0.0),
+                    v.get(1).copied().unwrap_or(0.0),
+                    v.get(2).copied().unwrap_or(0.0),
+                );
+                let l2 = x * x + y * y + z * z;
+                if l2 == 0.0 || !l2.is_finite() {
+                    NodeKind::Transform(IDENTITY)
+                } else {
+                    let l = l2.sqrt();
+                    let (x, y, z) = (x / l, y / l, z / l);
+                    NodeKind::Transform(mat3([
+                        [1.0 - 2.0 * x * x, -2.0 * y * x, -2.0 * z * x],
+                        [-2.0 * x * y, 1.0 - 2.0 * y * y, -2.0 * z * y],
+                        [-2.0 * x * z, -2.0 * y * z, 1.0 - 2.0 * z * z],
+                    ]))
+                }
+            }
+            "multmatrix" => {
+                let b = Bound::new(a, &["m"]);
+                let mut m = IDENTITY;
+                if let Some(rows) = b.get("m").as_vector() {
+                    for (i, row) in rows.iter().take(4).enumerate() {
+                        if let Some(cols) = row.as_vector() {
+                            for (j, c) in cols.iter().take(4).enumerate() {
+                                if let Some(x) = c.as_number() {
+                                    m[i][j] = x;
+                                }
+                            }
+                        }
+                    }
+                }
+                if m[3][3] != 1.0 && m[3][3] != 0.0 && m[3][3].is_finite() {
+                    let w = m[3][3];
+                    for row in &mut m {
+                        for x in row.iter_mut() {
+                            *x /= w;
+                        }
+                    }
+                }
+                NodeKind::Transform(m)
+            }
+            "color" => {
+                let b = Bound::new(a, &["c", "alpha"]);
+                let mut c = [-1.0, -1.0, -1.0, 1.0];
+                match b.get("c") {
+                    Value::Vector(items) => {
+                        c = [1.0; 4];
+                        for (i, v) in items.iter().take(4).enumerate() {
+                            if let Some(x) = v.as_number() {
+                                c[i] = x;
+                            }
+                        }
+                    }
+                    Value::String(s) => match parse_color(&s) {
+                        Some(rgba) => c = rgba,
+                        None => {
+                            self.warn(format!("Unable to parse color \"{s}\""), span);
+                            self.log
+                                .push("Please see https://en.wikipedia.org/wiki/Web_colors".into());
+                        }
+                    },
+                    _ => {}
+                }
+                if let Some(alpha) = b.num("alpha") {
+                    c[3] = alpha;
+                }
+                NodeKind::Color(c)
+            }
+            "render" => {
+                let b = Bound::new(a, &["convexity"]);
+                let mut args = String::from("convexity = ");
+                write_number(&mut args, b.num("convexity").unwrap_or(1.0));
+                NodeKind::Other {
+                    name: "render",
+                    args,
+                }
+            }
+            "hull" => NodeKind::Other {
+                name: "hull",
+                args: String::new(),
+            },
+            "minkowski" => {
+                let b = Bound::new(a, &["convexity"]);
+                let mut args = String::from("convexity = ");
+                write_number(&mut args, b.num("convexity").unwrap_or(0.0));
+                NodeKind::Other {
+                    name: "minkowski",
+                    args,
+                }
+            }
+            _ => return self.other_module(name, a, span),
+        })
+    }
+
+    /// Modules this renderer keeps by name with OpenSCAD's printed arguments.
+    fn other_module(&mut self, name: &str, a: &[Arg], span: Span) -> Option<NodeKind> {
+        let mut out = String::new();
+        let frag = |it: &mut Self, out: &mut String| {
+            let f = it.fragments(a, span);
+            out.push_str("$fn = ");
+            write_number(out, f.fn_);
+            out.push_str(", $fa = ");
+            write_number(out, f.fa);
+            out.push_str(", $fs = ");
+            write_number(out, f.fs);
+        };
+        let num = |out: &mut String, v: f64| write_number(out, v);
+        let name: &'static str = match name {
+            "square" => {
+                let b = Bound::new(a, &["size", "center"]);
+                let size = match b.get("size") {
+                    Value::Number(s) => [s, s],
+                    v => match vec_of_numbers(&v) {
+                        Some(s) if s.len() >= 2 => [s[0], s[1]],
+                        _ => [1.0, 1.0],
+                    },
+                };
+                out.push_str("size = [");
+                num(&mut out, size[0]);
+                out.push_str(", ");
+                num(&mut out, size[1]);
+                out.push_str(&format!("], center = {}", b.bool_or("center", false)));
+                "square"
+            }
+            "circle" => {
+                let b = Bound::new(a, &["r"]);
+                let r = self.radius(&b, "d", "r", span).unwrap_or(1.0);
+                frag(self, &mut out);
+                out.push_str(", r = ");
+                num(&mut out, r);
+                "circle"
+            }
+            "polygon" => {
+                let b = Bound::new(a, &["points", "paths", "convexity"]);
+                out.push_str("points = ");
+                b.get("points").write_repr(&mut out);
+                out.push_str(", paths = ");
+                b.get("paths").write_repr(&mut out);
+                out.push_str(", convexity = ");
+                num(&mut out, b.num("convexity").unwrap_or(1.0));
+                "polygon"
+            }
+            "linear_extrude" => {
+                let b = Bound::new(
+                    a,
+                    &["height", "center", "convexity", "twist", "slices", "scale"],
+                );
+                let height = b.num("height").or(b.num("h")).unwrap_or(100.0);
+                out.push_str("height = ");
+                num(&mut out, height);
+                out.push_str(&format!(
+                    ", center = {}, convexity = ",
+                    b.bool_or("center", false)
+                ));
+                num(&mut out, b.num("convexity").unwrap_or(1.0));
+                let twist = b.num("twist").unwrap_or(0.0);
+                if twist != 0.0 {
+                    out.push_str(", twist = ");
+                    num(&mut out, twist);
+                }
+                let slices = b.num("slices");
+                if let Some(sl) = slices {
+                    out.push_str(", slices = ");
+                    num(&mut out, sl);
+                }
+                let scale = match b.get("scale") {
+                    Value::Number(s) => [s, s],
+                    v => match vec_of_numbers(&v) {
+                        Some(s) if s.len() >= 2 => [s[0], s[1]],
+                        _ => [1.0, 1.0],
+                    },
+                };
+                out.push_str(", scale = [");
+                num(&mut out, scale[0]);
+                out.push_str(", ");
+                num(&mut out, scale[1]);
+                out.push(']');
+                if slices.is_none() {
+                    out.push_str(", ");
+                    frag(self, &mut out);
+                }
+                "linear_extrude"
+            }
+            "rotate_extrude" => {
+                let b = Bound::new(a, &["angle", "convexity"]);
+                out.push_str("angle = ");
+                num(&mut out, b.num("angle").unwrap_or(360.0));
+                out.push_str(", convexity = ");
+                num(&mut out, b.num("convexity").unwrap_or(2.0));
+                out.push_str(", ");
+                frag(self, &mut out);
+                "rotate_extrude"
+            }
+            "projection" => {
+                let b = Bound::new(a, &["cut"]);
+                out.push_str(&format!("cut = {}, convexity = ", b.bool_or("cut", false)));
+                num(&mut out, b.num("convexity").unwrap_or(0.0));
+                "projection"
+            }
+            "offset" => {
+                let b = Bound::new(a, &["r"]);
+                if let Some(d) = b.num("delta") {
+                    out.push_str("delta = ");
+                    num(&mut out, d);
+                    out.push_str(&format!(", chamfer = {}", b.bool_or("chamfer", false)));
+                } else {
+                    out.push_str("r = ");
+                    num(&mut out, b.num("r").unwrap_or(1.0));
+                }
+                out.push_str(", ");
+                frag(self, &mut out);
+                "offset"
+            }
+            "resize" => {
+                let b = Bound::new(a, &["newsize", "auto", "convexity"]);
+                let mut size = [0.0; 3];
+                match b.get("newsize") {
+                    Value::Number(s) => size = [s; 3],
+                    v => {
+                        if let Some(items) = v.as_vector() {
+                            for (i, x) in items.iter().take(3).enumerate() {
+                                size[i] = x.as_number().unwrap_or(0.0);
+                            }
+                        }
+                    }
+                }
+                let mut auto = [false; 3];
+                match b.get("auto") {
+                    Value::Bool(t) => auto = [t; 3],
+                    Value::Vector(items) => {
+                        for (i, x) in items.iter().take(3).enumerate() {
+                            auto[i] = x.truthy();
+                        }
+                    }
+                    _ => {}
+                }
+                out.push_str("newsize = [");
+                for (i, x) in size.iter().enumerate() {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    num(&mut out, *x);
+                }
+                out.push_str("], auto = [");
+                for (i, x) in auto.iter().enumerate() {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    out.push(if *x { '1' } else { '0' });
+                }
+                out.push_str("], convexity = ");
+                num(&mut out, b.num("convexity").unwrap_or(0.0));
+                "resize"
+            }
+            "text" => {
+                let b = Bound::new(a, &["text", "size", "font"]);
+                let s = |v: Value, d: &str| match v {
+                    Value::String(s) => s.to_string(),
+                    _ => d.to_string(),
+                };
+                out.push_str(&format!("text = \"{}\", size = ", s(b.get("text"), "")));
+                num(&mut out, b.num("size").unwrap_or(10.0));
+                out.push_str(", spacing = ");
+                num(&mut out, b.num("spacing").unwrap_or(1.0));
+                out.push_str(&format!(
+                    ", font = \"{}\", direction = \"{}\", language = \"{}\", script = \"{}\", halign = \"{}\", valign = \"{}\", ",
+                    s(b.get("font"), ""),
+                    s(b.get("direction"), "ltr"),
+                    s(b.get("language"), "en"),
+                    s(b.get("script"), "Latn"),
+                    s(b.get("halign"), "left"),
+                    s(b.get("valign"), "baseline"),
+                ));
+                frag(self, &mut out);
+                "text"
+            }
+            _ => return None,
+        };
+        Some(NodeKind::Other { name, args: out })
+    }
+}

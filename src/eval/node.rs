@@ -1,0 +1,257 @@
+//! The evaluated node tree, as OpenSCAD builds it, and its `.csg` dump.
+//!
+//! Every module instantiation that produces geometry becomes a [`Node`]: primitives, transforms
+//! (each one a `multmatrix`), colours, booleans, groups (user modules, `for`, `if`, `children()`)
+//! and the modules this renderer does not draw yet, which keep their printed arguments so that
+//! the dump matches OpenSCAD's. The `csg` module lowers this tree to the normalised CSG tree.
+
+use std::fmt::Write;
+
+use super::value::{Value, write_number};
+use crate::diag::Span;
+
+/// A 4×4 row-major affine matrix (the last row is `0 0 0 1` for the transforms OpenSCAD makes,
+/// except what `multmatrix` is given).
+pub type Matrix = [[f64; 4]; 4];
+
+/// The identity matrix.
+pub const IDENTITY: Matrix = [
+    [1.0, 0.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0, 0.0],
+    [0.0, 0.0, 1.0, 0.0],
+    [0.0, 0.0, 0.0, 1.0],
+];
+
+/// The modifiers a node carries (`*` removes the node instead).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Tags {
+    /// `!`: show only this subtree.
+    pub root: bool,
+    /// `#`: highlight.
+    pub highlight: bool,
+    /// `%`: background.
+    pub background: bool,
+}
+
+/// The fragment settings a round primitive was instantiated with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fragments {
+    /// `$fn`
+    pub fn_: f64,
+    /// `$fa`
+    pub fa: f64,
+    /// `$fs`
+    pub fs: f64,
+}
+
+/// What a node is.
+#[derive(Clone, Debug)]
+pub enum NodeKind {
+    /// `group()`: user modules, `for`, `if`, `children()`, `let`, `echo`, `assert` with children.
+    Group,
+    /// `union()`
+    Union,
+    /// `difference()`
+    Difference,
+    /// `intersection()` (also `intersection_for`)
+    Intersection,
+    /// `multmatrix(m)`: every transform.
+    Transform(Matrix),
+    /// `color([r, g, b, a])`
+    Color([f64; 4]),
+    /// `cube(size, center)`
+    Cube {
+        /// Edge lengths.
+        size: [f64; 3],
+        /// Centred on the origin, else corner at the origin.
+        center: bool,
+    },
+    /// `sphere(r)`
+    Sphere {
+        /// Radius.
+        r: f64,
+        /// `$fn $fa $fs`.
+        frag: Fragments,
+    },
+    /// `cylinder(h, r1, r2, center)`
+    Cylinder {
+        /// Height.
+        h: f64,
+        /// Bottom radius.
+        r1: f64,
+        /// Top radius.
+        r2: f64,
+        /// Centred on z = 0, else from z = 0 to h.
+        center: bool,
+        /// `$fn $fa $fs`.
+        frag: Fragments,
+    },
+    /// `polyhedron(points, faces, convexity)`, with the values as given.
+    Polyhedron {
+        /// The points argument.
+        points: Value,
+        /// The faces argument.
+        faces: Value,
+        /// Convexity.
+        convexity: f64,
+    },
+    /// A module kept by name with its printed arguments (2D shapes, extrusions, `render`,
+    /// `hull`, `minkowski`, `resize`, `text`, `import`, ...), not rendered yet.
+    Other {
+        /// The module name as OpenSCAD prints it.
+        name: &'static str,
+        /// The argument list exactly as OpenSCAD prints it.
+        args: String,
+    },
+}
+
+/// One node of the evaluated tree.
+#[derive(Clone, Debug)]
+pub struct Node {
+    /// What it is.
+    pub kind: NodeKind,
+    /// Its modifiers.
+    pub tags: Tags,
+    /// Its children.
+    pub children: Vec<Node>,
+    /// The instantiation it came from.
+    pub span: Span,
+}
+
+impl Node {
+    /// A node without modifiers.
+    pub fn new(kind: NodeKind, children: Vec<Node>, span: Span) -> Node {
+        Node {
+            kind,
+            tags: Tags::default(),
+            children,
+            span,
+        }
+    }
+}
+
+fn fragments(out: &mut String, f: &Fragments) {
+    out.push_str("$fn = ");
+    write_number(out, f.fn_);
+    out.push_str(", $fa = ");
+    write_number(out, f.fa);
+    out.push_str(", $fs = ");
+    write_number(out, f.fs);
+}
+
+fn numbers(out: &mut String, v: &[f64]) {
+    out.push('[');
+    for (i, x) in v.iter().enumerate() {
+        if i > 0 {
+            out.push_str(", ");
+        }
+        write_number(out, *x);
+    }
+    out.push(']');
+}
+
+/// The `name(args)` head of a node as OpenSCAD prints it.
+pub fn head(kind: &NodeKind, out: &mut String) {
+    match kind {
+        NodeKind::Group => out.push_str("group()"),
+        NodeKind::Union => out.push_str("union()"),
+        NodeKind::Difference => out.push_str("difference()"),
+        NodeKind::Intersection => out.push_str("intersection()"),
+        NodeKind::Transform(m) => {
+            out.push_str("multmatrix([");
+            for (i, row) in m.iter().enumerate() {
+                if i > 0 {
+                    out.push_str(", ");
+                }
+                numbers(out, row);
+            }
+            out.push_str("])");
+        }
+        NodeKind::Color(c) => {
+            out.push_str("color(");
+            numbers(out, c);
+            out.push(')');
+        }
+        NodeKind::Cube { size, center } => {
+            out.push_str("cube(size = ");
+            numbers(out, size);
+            let _ = write!(out, ", center = {center})");
+        }
+        NodeKind::Sphere { r, frag } => {
+            out.push_str("sphere(");
+            fragments(out, frag);
+            out.push_str(", r = ");
+            write_number(out, *r);
+            out.push(')');
+        }
+        NodeKind::Cylinder {
+            h,
+            r1,
+            r2,
+            center,
+            frag,
+        } => {
+            out.push_str("cylinder(");
+            fragments(out, frag);
+            for (name, v) in [("h", h), ("r1", r1), ("r2", r2)] {
+                let _ = write!(out, ", {name} = ");
+                write_number(out, *v);
+            }
+            let _ = write!(out, ", center = {center})");
+        }
+        NodeKind::Polyhedron {
+            points,
+            faces,
+            convexity,
+        } => {
+            out.push_str("polyhedron(points = ");
+            points.write_repr(out);
+            out.push_str(", faces = ");
+            faces.write_repr(out);
+            out.push_str(", convexity = ");
+            write_number(out, *convexity);
+            out.push(')');
+        }
+        NodeKind::Other { name, args } => {
+            let _ = write!(out, "{name}({args})");
+        }
+    }
+}
+
+fn write_node(node: &Node, indent: usize, out: &mut String) {
+    if node.tags.root {
+        out.push('!');
+    }
+    if node.tags.highlight {
+        out.push('#');
+    }
+    if node.tags.background {
+        out.push('%');
+    }
+    for _ in 0..indent {
+        out.push('\t');
+    }
+    head(&node.kind, out);
+    if node.children.is_empty() {
+        out.push_str(";\n");
+    } else {
+        out.push_str(" {\n");
+        for c in &node.children {
+            write_node(c, indent + 1, out);
+        }
+        for _ in 0..indent {
+            out.push('\t');
+        }
+        out.push_str("}\n");
+    }
+}
+
+/// The `.csg` dump of the top-level nodes, as `openscad -o x.csg` writes it.
+pub fn dump_csg(top: &[Node]) -> String {
+    let mut out = String::new();
+    for n in top {
+        write_node(n, 0, &mut out);
+    }
+    out.push('\n');
+    out
+}
