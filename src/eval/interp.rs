@@ -143,6 +143,8 @@ pub(crate) struct Interp<'p> {
     collected: HashMap<(usize, *const Stmt, usize), Rc<Collected<'p>>>,
     libraries: HashMap<usize, Rc<Frame<'p>>>,
     include_stack: Vec<usize>,
+    /// Set by `children(i)` with one number: OpenSCAD then drops the call's modifiers.
+    pub(crate) last_children_single: bool,
 }
 
 /// Evaluates a loaded program.
@@ -158,10 +160,13 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         collected: HashMap::new(),
         libraries: HashMap::new(),
         include_stack: vec![0],
+        last_children_single: false,
     };
+    it.overwrite_warnings(0);
     let root = it.builtin_frame();
     it.stack.push(root.clone());
     let file = root.child();
+    it.stack.push(file.clone());
     let result = it.scope(&prog.files[0].ast.stmts, &file, 0);
     let (top, aborted) = match result {
         Ok(nodes) => (nodes, false),
@@ -226,6 +231,56 @@ impl<'p> Interp<'p> {
     }
 
     // ------------------------------------------------------------------------------- messages
+
+    /// OpenSCAD's parser warns, in source order, about every name assigned twice in one scope.
+    fn overwrite_warnings(&mut self, file: usize) {
+        fn walk(it: &mut Interp<'_>, stmts: &[Stmt], file: usize, seen: &mut Vec<(Name, usize)>) {
+            for s in stmts {
+                match &s.kind {
+                    StmtKind::Assign(a) => {
+                        let line = it.line(file, s.span);
+                        match seen.iter_mut().find(|(n, _)| *n == a.name.name) {
+                            Some(slot) => {
+                                let msg = format!(
+                                    "{} was assigned on line {} but was overwritten",
+                                    a.name.name, slot.1
+                                );
+                                let loc = it.location(file, s.span);
+                                it.log.push(format!("WARNING: {msg} {loc}"));
+                                slot.1 = line;
+                            }
+                            None => seen.push((a.name.name.clone(), line)),
+                        }
+                    }
+                    StmtKind::Block(b) => walk(it, b, file, seen),
+                    StmtKind::ModuleDef(m) => {
+                        walk(it, std::slice::from_ref(&m.body), file, &mut Vec::new())
+                    }
+                    StmtKind::Instance(i) => match &i.kind {
+                        InstanceKind::Call { child, .. } => {
+                            walk(it, std::slice::from_ref(child), file, &mut Vec::new())
+                        }
+                        InstanceKind::If {
+                            then, otherwise, ..
+                        } => {
+                            walk(it, std::slice::from_ref(then), file, &mut Vec::new());
+                            if let Some(o) = otherwise {
+                                walk(it, std::slice::from_ref(o), file, &mut Vec::new());
+                            }
+                        }
+                    },
+                    _ => {}
+                }
+            }
+        }
+        let stmts = &self.prog.files[file].ast.stmts;
+        walk(self, stmts, file, &mut Vec::new());
+    }
+
+    fn line(&self, file: usize, span: Span) -> usize {
+        let f = &self.prog.files[file];
+        self.prog.sources.get(f.id).line_col(span.start as usize).0
+    }
 
     fn location(&self, file: usize, span: Span) -> String {
         let f = &self.prog.files[file];

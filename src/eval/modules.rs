@@ -88,31 +88,45 @@ fn mat3(m3: [[f64; 3]; 3]) -> Matrix {
     m
 }
 
-/// `rotate([x, y, z])`: about X, then Y, then Z (M = Rz·Ry·Rx).
+fn mul3(a: [[f64; 3]; 3], b: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut m = [[0.0; 3]; 3];
+    for (i, row) in m.iter_mut().enumerate() {
+        for (j, e) in row.iter_mut().enumerate() {
+            *e = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+        }
+    }
+    m
+}
+
+/// `rotate([x, y, z])`: about X, then Y, then Z (M = Rz·Ry·Rx, multiplied out so that a NaN
+/// angle spreads as it does in OpenSCAD).
 fn rotation_xyz(a: [f64; 3]) -> Matrix {
     let (sx, cx) = (sin_deg(a[0]), cos_deg(a[0]));
     let (sy, cy) = (sin_deg(a[1]), cos_deg(a[1]));
     let (sz, cz) = (sin_deg(a[2]), cos_deg(a[2]));
-    mat3([
-        [cy * cz, cz * sx * sy - cx * sz, cx * cz * sy + sx * sz],
-        [cy * sz, cx * cz + sx * sy * sz, -cz * sx + cx * sy * sz],
-        [-sy, cy * sx, cx * cy],
-    ])
+    let rx = [[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]];
+    let ry = [[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]];
+    let rz = [[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]];
+    mat3(mul3(mul3(rz, ry), rx))
 }
 
-/// `rotate(a, v)`: `a` degrees about the axis `v` (normalised; zero axis → identity).
+/// `rotate(a, v)`: `a` degrees about the axis `v`, dividing by |v| as little as possible (as
+/// OpenSCAD's `angle_axis_degrees`); a zero axis gives the identity.
 fn rotation_axis(a: f64, v: [f64; 3]) -> Matrix {
-    let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    if len == 0.0 || !len.is_finite() {
+    let s = sin_deg(a);
+    let c = cos_deg(a);
+    let m = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    if !(m > 0.0) {
         return IDENTITY;
     }
-    let (x, y, z) = (v[0] / len, v[1] / len, v[2] / len);
-    let (s, c) = (sin_deg(a), cos_deg(a));
-    let t = 1.0 - c;
+    let k = (1.0 - c) / m;
+    let cv = [v[0] * k, v[1] * k, v[2] * k];
+    let n = m.sqrt();
+    let us = [v[0] / n * s, v[1] / n * s, v[2] / n * s];
     mat3([
-        [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
-        [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
-        [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+        [cv[0] * v[0] + c, cv[1] * v[0] - us[2], cv[2] * v[0] + us[1]],
+        [cv[0] * v[1] + us[2], cv[1] * v[1] + c, cv[2] * v[1] - us[0]],
+        [cv[0] * v[2] - us[1], cv[1] * v[2] + us[0], cv[2] * v[2] + c],
     ])
 }
 
@@ -145,11 +159,20 @@ impl<'p> Interp<'p> {
                 } else if let Some(o) = otherwise {
                     Some(group(self.child_scope(o, frame, file)?, span))
                 } else {
-                    Some(group(Vec::new(), span))
+                    None
                 }
             }
             InstanceKind::Call { name, args, child } => {
-                self.call_module(name, args, child, span, frame, file)?
+                let node = self.call_module(name, args, child, span, frame, file)?;
+                // OpenSCAD 2021.01 loses the modifier of `children(i)` with one index.
+                if name.name == "children"
+                    && args.len() == 1
+                    && matches!(node, Some(_))
+                    && self.last_children_single
+                {
+                    return Ok(node);
+                }
+                node
             }
         };
         Ok(node.map(|mut n| {
@@ -268,11 +291,21 @@ impl<'p> Interp<'p> {
         out: &mut Vec<Node>,
     ) -> Res<()> {
         let Some((first, rest)) = args.split_first() else {
-            out.extend(self.child_scope(child, frame, file)?);
             return Ok(());
         };
         let list = self.expr(&first.value, frame)?;
         for v in self.iteration(&list, first.value.span) {
+            if rest.is_empty() {
+                let f = frame.child();
+                if let Some(n) = &first.name {
+                    f.set(&n.name, v);
+                }
+                self.stack.push(f.clone());
+                let r = self.child_scope(child, &f, file);
+                self.stack.pop();
+                out.extend(r?);
+                continue;
+            }
             let f = frame.child();
             if let Some(n) = &first.name {
                 f.set(&n.name, v);
@@ -346,6 +379,7 @@ impl<'p> Interp<'p> {
                 None => return Ok(None),
             }
         };
+        self.last_children_single = false;
         let collected = self.collect(std::slice::from_ref(ch.stmt), ch.file);
         let count = collected.instances.len();
         // The children's scope: its assignments, evaluated below the caller's frame.
@@ -369,6 +403,7 @@ impl<'p> Interp<'p> {
                     Ok(Some(group(nodes, span)))
                 }
                 Some(Value::Number(n)) => {
+                    self.last_children_single = true;
                     let i = *n;
                     if i < 0.0 || i >= count as f64 || i.is_nan() {
                         self.warn_plain(format!(
@@ -587,13 +622,16 @@ impl<'p> Interp<'p> {
                 if l2 == 0.0 || !l2.is_finite() {
                     NodeKind::Transform(IDENTITY)
                 } else {
-                    let l = l2.sqrt();
-                    let (x, y, z) = (x / l, y / l, z / l);
-                    NodeKind::Transform(mat3([
-                        [1.0 - 2.0 * x * x, -2.0 * y * x, -2.0 * z * x],
-                        [-2.0 * x * y, 1.0 - 2.0 * y * y, -2.0 * z * y],
-                        [-2.0 * x * z, -2.0 * y * z, 1.0 - 2.0 * z * z],
-                    ]))
+                    // I - 2 v vᵀ / |v|² (no square root: exact zeros stay exact).
+                    let v = [x, y, z];
+                    let mut m3 = [[0.0; 3]; 3];
+                    for (i, row) in m3.iter_mut().enumerate() {
+                        for (j, e) in row.iter_mut().enumerate() {
+                            let d = if i == j { 1.0 } else { 0.0 };
+                            *e = d - 2.0 * v[i] * v[j] / l2;
+                        }
+                    }
+                    NodeKind::Transform(mat3(m3))
                 }
             }
             "multmatrix" => {

@@ -219,14 +219,11 @@ pub fn head(kind: &NodeKind, out: &mut String) {
 }
 
 fn write_node(node: &Node, indent: usize, out: &mut String) {
-    if node.tags.root {
-        out.push('!');
+    if node.tags.background {
+        out.push('%');
     }
     if node.tags.highlight {
         out.push('#');
-    }
-    if node.tags.background {
-        out.push('%');
     }
     for _ in 0..indent {
         out.push('\t');

@@ -5,21 +5,26 @@ use std::f64::consts::FRAC_1_SQRT_2;
 /// √3 / 2.
 const SQRT3_2: f64 = 0.866_025_403_784_438_6;
 
+/// Beyond this the angle has no accurate fraction of a turn left: the result is NaN.
+const TRIG_HUGE: f64 = (1u64 << 26) as f64 * 360.0 * (1u64 << 26) as f64;
+
+/// Reduces to [0, 360), or NaN when that is meaningless.
 fn reduce(x: f64) -> f64 {
     if (0.0..360.0).contains(&x) {
         x
+    } else if x < TRIG_HUGE && x > -TRIG_HUGE {
+        x - 360.0 * (x / 360.0).floor()
     } else {
-        let r = x % 360.0;
-        if r < 0.0 { r + 360.0 } else { r }
+        f64::NAN
     }
 }
 
 /// `sin(x°)`: exact 0, ±0.5, ±√½, ±√3/2, ±1 at multiples of 30° and 45°.
 pub fn sin_deg(x: f64) -> f64 {
-    if !x.is_finite() {
+    let mut x = reduce(x);
+    if x.is_nan() {
         return f64::NAN;
     }
-    let mut x = reduce(x);
     let oppose = x >= 180.0;
     if oppose {
         x -= 180.0;
@@ -41,10 +46,10 @@ pub fn sin_deg(x: f64) -> f64 {
 
 /// `cos(x°)`: exact at multiples of 30° and 45°.
 pub fn cos_deg(x: f64) -> f64 {
-    if !x.is_finite() {
+    let mut x = reduce(x);
+    if x.is_nan() {
         return f64::NAN;
     }
-    let mut x = reduce(x);
     let mut oppose = false;
     if x >= 180.0 {
         x -= 180.0;

@@ -29,22 +29,59 @@ pub fn write_number(out: &mut String, v: f64) {
         out.push('0');
         return;
     }
-    let sci = format!("{v:.5e}");
-    let (mant, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
-    let exp: i32 = exp.parse().unwrap_or(0);
-    let trim = |s: &str| -> String {
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s.to_string()
+    // Six significant digits, ties rounded away from zero as double-conversion's
+    // `ToPrecision` does (Rust's formatting rounds ties to even). 40 digits are exact enough to
+    // see a tie.
+    let exact = format!("{:.40e}", v.abs());
+    let (mant, exp) = exact.split_once('e').unwrap_or((&exact, "0"));
+    let mut exp: i32 = exp.parse().unwrap_or(0);
+    let digits: Vec<u8> = mant.bytes().filter(u8::is_ascii_digit).collect();
+    let mut sig: u32 = digits[..6]
+        .iter()
+        .fold(0, |a, d| a * 10 + u32::from(d - b'0'));
+    if digits.get(6).is_some_and(|&d| d >= b'5') {
+        sig += 1;
+        if sig == 1_000_000 {
+            sig = 100_000;
+            exp += 1;
         }
-    };
+    }
+    let mut ds = sig.to_string().into_bytes();
+    while ds.len() > 1 && ds.last() == Some(&b'0') {
+        ds.pop();
+    }
+    let ds = String::from_utf8(ds).unwrap_or_default();
+    if v < 0.0 {
+        out.push('-');
+    }
     if -6 < exp && exp < 6 {
-        let decimals = (5 - exp).max(0) as usize;
-        out.push_str(&trim(&format!("{v:.decimals$}")));
+        if exp < 0 {
+            out.push_str("0.");
+            for _ in 0..(-exp - 1) {
+                out.push('0');
+            }
+            out.push_str(&ds);
+        } else {
+            let int_len = exp as usize + 1;
+            if ds.len() <= int_len {
+                out.push_str(&ds);
+                for _ in ds.len()..int_len {
+                    out.push('0');
+                }
+            } else {
+                out.push_str(&ds[..int_len]);
+                out.push('.');
+                out.push_str(&ds[int_len..]);
+            }
+        }
     } else {
+        out.push_str(&ds[..1]);
+        if ds.len() > 1 {
+            out.push('.');
+            out.push_str(&ds[1..]);
+        }
         let sign = if exp < 0 { '-' } else { '+' };
-        let _ = write!(out, "{}e{sign}{}", trim(mant), exp.abs());
+        let _ = write!(out, "e{sign}{}", exp.abs());
     }
 }
 
