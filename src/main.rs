@@ -138,14 +138,10 @@ fn run_eval(cli: &Cli, format: &str) -> ExitCode {
     if !cli.quiet {
         eprint!("{log}");
     }
+    // Like OpenSCAD, a model whose evaluation stopped (failed assertion, recursion) still has a
+    // complete `.csg` (the empty tree) and `.echo` (ending with the error); the exit code says
+    // it failed.
     let bytes = match format {
-        "csg" if result.aborted => {
-            eprintln!(
-                "scadbeam: evaluation failed; `{}` not written",
-                cli.output.display()
-            );
-            return ExitCode::from(EXIT_MODEL_ERROR);
-        }
         "csg" => dump_csg(&result.top),
         _ => log,
     };

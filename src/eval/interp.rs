@@ -809,6 +809,11 @@ impl<'p> Interp<'p> {
         env: &Rc<Frame<'p>>,
     ) -> Res<Tail<'p>> {
         if let ExprKind::Var(name) = &callee.kind {
+            if name.starts_with('$') {
+                self.args(args, env)?;
+                self.warn("Can't call function on dynamically scoped variable", span);
+                return Ok(Tail::Value(Value::Undef));
+            }
             // A variable holding a function literal comes first.
             if let Some(Value::Function(c)) = self.try_var(name, env) {
                 let a = self.args(args, env)?;

@@ -432,7 +432,14 @@ impl<'p> Interp<'p> {
                 }
                 Some(Value::Range(r)) => {
                     let mut nodes = Vec::new();
-                    let n = super::interp::range_len(r).min(10_000);
+                    let n = super::interp::range_len(r);
+                    if n > 10_000 {
+                        self.warn(
+                            format!("Bad range parameter for children: too many elements ({n})"),
+                            span,
+                        );
+                        return Ok(None);
+                    }
                     for k in 0..n {
                         let i = r.begin + k as f64 * r.step;
                         if i >= 0.0 && i < count as f64 {
@@ -446,8 +453,14 @@ impl<'p> Interp<'p> {
                     }
                     Ok(Some(group(nodes, span)))
                 }
-                Some(_) => {
-                    self.warn_plain("Bad parameter type for children, only accept: empty, number, vector, range.");
+                Some(other) => {
+                    self.warn(
+                        format!(
+                            "Bad parameter type ({}) for children, only accept: empty, number, vector, range",
+                            other.repr()
+                        ),
+                        span,
+                    );
                     Ok(None)
                 }
             }
