@@ -592,10 +592,10 @@ impl<'p> Interp<'p> {
                 match (b, s, en) {
                     (Value::Number(b), None, Value::Number(en)) => {
                         let (b, en) = if b > en {
-                            self.warn(
-                                "DEPRECATED: Using ranges of the form [begin:end] with begin value greater than the end value is deprecated",
-                                e.span,
-                            );
+                            let loc = self.location(self.file_of(e.span), e.span);
+                            self.log.push(format!(
+                                "DEPRECATED: Using ranges of the form [begin:end] with begin value greater than the end value is deprecated {loc}"
+                            ));
                             (en, b)
                         } else {
                             (b, en)
@@ -682,8 +682,10 @@ impl<'p> Interp<'p> {
             }
             ExprKind::Function(params, body) => self.closure(e, params, body, env),
             ExprKind::Let(..) | ExprKind::Assert(..) | ExprKind::Echo(..) | ExprKind::Call(..) => {
-                let t = self.tail(e, env)?;
-                self.finish_tail(t)?
+                let base = self.stack.len();
+                let r = self.tail(e, env).and_then(|t| self.finish_tail(t, base));
+                self.stack.truncate(base);
+                r?
             }
         })
     }
@@ -721,9 +723,13 @@ impl<'p> Interp<'p> {
                 let frame = env.child();
                 self.bind_sequential(args, &frame)?;
                 self.stack.push(frame.clone());
-                let r = self.tail(body, &frame);
-                self.stack.pop();
-                r
+                let r = self.tail(body, &frame)?;
+                // A call in tail position keeps the `let`'s `$` variables (OpenSCAD's "config
+                // variables" survive tail recursion); `finish_tail` unwinds the stack.
+                if matches!(r, Tail::Value(_)) {
+                    self.stack.pop();
+                }
+                Ok(r)
             }
             ExprKind::Assert(args, body) => {
                 self.assert(args, e.span, env)?;
@@ -745,7 +751,9 @@ impl<'p> Interp<'p> {
         }
     }
 
-    fn finish_tail(&mut self, mut t: Tail<'p>) -> Res<Value> {
+    /// Runs tail calls until a value results. Frames above `base` belong to the chain; each
+    /// iteration replaces them by one frame of the `$` variables they set, then the callee's.
+    fn finish_tail(&mut self, mut t: Tail<'p>, base: usize) -> Res<Value> {
         let mut iterations = 0usize;
         loop {
             match t {
@@ -774,10 +782,9 @@ impl<'p> Interp<'p> {
                             span,
                         ));
                     }
+                    self.carry_specials(base);
                     self.stack.push(frame.clone());
-                    let r = self.tail(&def.def.body, &frame);
-                    self.stack.pop();
-                    t = r?;
+                    t = self.tail(&def.def.body, &frame)?;
                 }
                 Tail::Closure(c, args, span) => {
                     iterations += 1;
@@ -792,12 +799,30 @@ impl<'p> Interp<'p> {
                     if self.stack.len() > MAX_CALL_DEPTH {
                         return Err(self.error("Recursion detected calling function", span));
                     }
+                    self.carry_specials(base);
                     self.stack.push(frame.clone());
-                    let r = self.tail(body, &frame);
-                    self.stack.pop();
-                    t = r?;
+                    t = self.tail(body, &frame)?;
                 }
             }
+        }
+    }
+
+    /// Replaces the frames above `base` by one holding just the `$` variables they set.
+    fn carry_specials(&mut self, base: usize) {
+        if self.stack.len() <= base {
+            return;
+        }
+        let carry = Frame::new(None, 0);
+        for f in &self.stack[base..] {
+            for (n, v) in f.vars.borrow().iter() {
+                if n.starts_with('$') {
+                    carry.set(n, v.clone());
+                }
+            }
+        }
+        self.stack.truncate(base);
+        if !carry.vars.borrow().is_empty() {
+            self.stack.push(carry);
         }
     }
 
@@ -1007,7 +1032,10 @@ impl<'p> Interp<'p> {
             }
             None => format!("Assertion '{text}' failed"),
         };
-        Err(self.error(msg, span))
+        let abort = self.error(msg, span);
+        let loc = self.location(self.file_of(span), span);
+        self.log.push(format!("TRACE: called by 'assert' {loc}"));
+        Err(abort)
     }
 
     // --------------------------------------------------------------------- comprehensions

@@ -405,7 +405,14 @@ impl<'p> Interp<'p> {
                 Some(Value::Number(n)) => {
                     self.last_children_single = true;
                     let i = *n;
-                    if i < 0.0 || i >= count as f64 || i.is_nan() {
+                    if i < 0.0 {
+                        self.warn_plain(format!(
+                            "Negative children index ({}) not allowed",
+                            super::value::fmt_number(i)
+                        ));
+                        return Ok(None);
+                    }
+                    if i >= count as f64 || i.is_nan() {
                         self.warn_plain(format!(
                             "Children index ({}) out of bounds ({count} children)",
                             super::value::fmt_number(i)
