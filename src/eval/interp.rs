@@ -430,6 +430,13 @@ impl<'p> Interp<'p> {
     // ------------------------------------------------------------------------------- lookups
 
     fn lookup_var(&mut self, name: &str, env: &Rc<Frame<'p>>, span: Span) -> Value {
+        // `$children` belongs to the module whose code this is (children of a call see their
+        // caller's count, not the callee's), so it is found lexically first.
+        if name == "$children"
+            && let Some(v) = self.try_var(name, env)
+        {
+            return v;
+        }
         if name.starts_with('$') {
             for f in self.stack.iter().rev() {
                 if let Some(v) = f.get_local(name) {
@@ -607,6 +614,17 @@ impl<'p> Interp<'p> {
                         })
                     }
                     (Value::Number(b), Some(Value::Number(s)), Value::Number(en)) => {
+                        if s < 0.0 && b < en {
+                            self.warn(
+                                "begin is smaller than the end, but step is negative",
+                                e.span,
+                            );
+                        } else if s > 0.0 && b > en {
+                            self.warn(
+                                "begin is greater than the end, but step is positive",
+                                e.span,
+                            );
+                        }
                         Value::Range(Range {
                             begin: b,
                             step: s,
@@ -753,7 +771,22 @@ impl<'p> Interp<'p> {
 
     /// Runs tail calls until a value results. Frames above `base` belong to the chain; each
     /// iteration replaces them by one frame of the `$` variables they set, then the callee's.
-    fn finish_tail(&mut self, mut t: Tail<'p>, base: usize) -> Res<Value> {
+    fn finish_tail(&mut self, t: Tail<'p>, base: usize) -> Res<Value> {
+        let first = match &t {
+            Tail::Call(def, _, span) => Some((def.def.name.name.clone(), *span)),
+            Tail::Closure(_, _, span) => Some((Name::new("function"), *span)),
+            Tail::Value(_) => None,
+        };
+        let r = self.run_tail(t, base);
+        if r.is_err()
+            && let Some((name, span)) = first
+        {
+            self.trace(&name, span);
+        }
+        r
+    }
+
+    fn run_tail(&mut self, mut t: Tail<'p>, base: usize) -> Res<Value> {
         let mut iterations = 0usize;
         loop {
             match t {
@@ -1032,10 +1065,13 @@ impl<'p> Interp<'p> {
             }
             None => format!("Assertion '{text}' failed"),
         };
-        let abort = self.error(msg, span);
+        Err(self.error(msg, span))
+    }
+
+    /// Adds OpenSCAD's `TRACE: called by 'name'` line while an error unwinds through a call.
+    pub(crate) fn trace(&mut self, name: &str, span: Span) {
         let loc = self.location(self.file_of(span), span);
-        self.log.push(format!("TRACE: called by 'assert' {loc}"));
-        Err(abort)
+        self.log.push(format!("TRACE: called by '{name}' {loc}"));
     }
 
     // --------------------------------------------------------------------- comprehensions
@@ -1197,29 +1233,30 @@ impl<'p> Interp<'p> {
     }
 }
 
-/// OpenSCAD's element count of a range: `floor((end - begin) / step) + 1`, none when the step
-/// points away from the end, is zero or is not finite.
+/// OpenSCAD's element count of a range (`RangeType::numValues`, a 32-bit count): none when the
+/// step points away from the end or a value is NaN; one when begin equals end or the step is
+/// infinite; the 32-bit maximum when an end is infinite or the step is zero; else
+/// `floor((end - begin) / step) + 1`.
 pub fn range_len(r: &Range) -> u64 {
-    if !(r.begin.is_finite() && r.step.is_finite() && r.end.is_finite()) || r.step == 0.0 {
+    const MAX: u64 = u32::MAX as u64;
+    let (b, s, e) = (r.begin, r.step, r.end);
+    if b.is_nan() || s.is_nan() || e.is_nan() {
         return 0;
     }
-    if (r.step > 0.0 && r.begin > r.end) || (r.step < 0.0 && r.begin < r.end) {
+    if (s < 0.0 && b < e) || (s >= 0.0 && b > e) {
         return 0;
     }
-    let steps = ((r.end - r.begin) / r.step).next_up_toward_zero_free();
-    if !steps.is_finite() || steps < 0.0 {
-        return 0;
+    if b == e || s.is_infinite() {
+        return 1;
     }
-    (steps.floor() as u64).saturating_add(1)
-}
-
-trait NextUp {
-    fn next_up_toward_zero_free(self) -> f64;
-}
-
-impl NextUp for f64 {
-    /// `nextafter(x, +inf)`: absorbs the rounding error of `(end - begin) / step`.
-    fn next_up_toward_zero_free(self) -> f64 {
-        self.next_up()
+    if b.is_infinite() || e.is_infinite() || s == 0.0 {
+        return MAX;
+    }
+    // nextafter absorbs the rounding error of the division ([0:0.1:0.3] has 4 values).
+    let steps = ((e - b) / s).next_up().floor();
+    if steps >= MAX as f64 {
+        MAX
+    } else {
+        steps as u64 + 1
     }
 }

@@ -163,7 +163,13 @@ impl<'p> Interp<'p> {
                 }
             }
             InstanceKind::Call { name, args, child } => {
-                let node = self.call_module(name, args, child, span, frame, file)?;
+                let node = match self.call_module(name, args, child, span, frame, file) {
+                    Ok(n) => n,
+                    Err(abort) => {
+                        self.trace(&name.name, span);
+                        return Err(abort);
+                    }
+                };
                 // OpenSCAD 2021.01 loses the modifier of `children(i)` with one index.
                 if name.name == "children"
                     && args.len() == 1
@@ -356,6 +362,11 @@ impl<'p> Interp<'p> {
         mframe.set(&Name::new("$children"), Value::Number(n_children as f64));
         self.stack.push(mframe.clone());
         self.modules.push(def.def.name.name.clone());
+        mframe.set(
+            &Name::new("$parent_modules"),
+            Value::Number(self.modules.len() as f64),
+        );
+        self.warn_parameter_literals(def.def, def.file);
         let body = mframe.child();
         self.stack.push(body.clone());
         let r = self.scope(std::slice::from_ref(&*def.def.body), &body, def.file);
@@ -363,6 +374,26 @@ impl<'p> Interp<'p> {
         self.modules.pop();
         self.stack.pop();
         Ok(group(r?, span))
+    }
+
+    /// OpenSCAD warns, at each call, when a module body assigns a literal to a parameter.
+    fn warn_parameter_literals(&mut self, def: &'p ModuleDef, file: usize) {
+        let c = self.collect(std::slice::from_ref(&*def.body), file);
+        for (name, e) in &c.assignments {
+            let literal = matches!(
+                e.kind,
+                ExprKind::Number(_) | ExprKind::String(_) | ExprKind::Bool(_) | ExprKind::Undef
+            );
+            if literal && def.params.iter().any(|p| p.name.name == **name) {
+                self.warn(
+                    format!(
+                        "Module {}: Parameter {name} is overwritten with a literal",
+                        def.name.name
+                    ),
+                    e.span,
+                );
+            }
+        }
     }
 
     /// `children()`, `children(i)`, `children([i, j])`, `children([a : b])`.
