@@ -29,6 +29,8 @@ pub const MAX_TAIL_ITERATIONS: usize = 1_000_000;
 pub const MAX_RANGE_ELEMENTS: u64 = 1_000_000;
 /// Most iterations of a C-style `for` comprehension.
 pub const MAX_FOR_C_ITERATIONS: usize = 1_000_000;
+/// Most `TRACE:` lines after an error.
+pub const MAX_TRACE_LINES: usize = 5;
 /// Most elements of one vector.
 pub const MAX_VECTOR_LEN: usize = 100_000_000;
 
@@ -145,6 +147,8 @@ pub(crate) struct Interp<'p> {
     include_stack: Vec<usize>,
     /// Set by `children(i)` with one number: OpenSCAD then drops the call's modifiers.
     pub(crate) last_children_single: bool,
+    /// TRACE lines printed for the current error.
+    traces: usize,
 }
 
 /// Evaluates a loaded program.
@@ -161,6 +165,7 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         libraries: HashMap::new(),
         include_stack: vec![0],
         last_children_single: false,
+        traces: 0,
     };
     it.overwrite_warnings(0);
     let root = it.builtin_frame();
@@ -172,11 +177,29 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         Ok(nodes) => (nodes, false),
         Err(Abort) => (Vec::new(), true),
     };
+    let roots = count_roots(&top);
+    if roots.len() > 1 {
+        let loc = it.location(it.file_of(roots[1]), roots[1]);
+        it.log
+            .push(format!("WARNING: More than one Root Modifier (!) {loc}"));
+    }
     Evaluated {
         top: select_root(top),
         log: it.log,
         aborted,
     }
+}
+
+/// The spans of all `!` nodes, depth first.
+fn count_roots(nodes: &[Node]) -> Vec<Span> {
+    let mut out = Vec::new();
+    for n in nodes {
+        if n.tags.root {
+            out.push(n.span);
+        }
+        out.extend(count_roots(&n.children));
+    }
+    out
 }
 
 /// With a `!` node anywhere, only the first one (depth first) is shown.
@@ -306,6 +329,7 @@ impl<'p> Interp<'p> {
     }
 
     pub(crate) fn error(&mut self, msg: impl AsRef<str>, span: Span) -> Abort {
+        self.traces = 0;
         let loc = self.location(self.file_of(span), span);
         self.log.push(format!("ERROR: {} {loc}", msg.as_ref()));
         Abort
@@ -984,17 +1008,22 @@ impl<'p> Interp<'p> {
             frame.set(&p.name.name, v);
         }
         let mut pos = 0;
+        let mut given: Vec<&Name> = Vec::new();
         for a in args {
             match &a.name {
                 Some(n) => {
-                    if !params.iter().any(|p| p.name.name == *n) && !n.starts_with('$') {
+                    if given.contains(&n) {
+                        self.warn(format!("argument {n} supplied more than once"), span);
+                    } else if !params.iter().any(|p| p.name.name == *n) && !n.starts_with('$') {
                         self.warn(format!("variable {n} not specified as parameter"), span);
                     }
+                    given.push(n);
                     frame.set(n, a.value.clone());
                 }
                 None => {
                     if let Some(p) = params.get(pos) {
                         frame.set(&p.name.name, a.value.clone());
+                        given.push(&p.name.name);
                     }
                     pos += 1;
                 }
@@ -1051,7 +1080,8 @@ impl<'p> Interp<'p> {
         env: &Rc<Frame<'p>>,
     ) -> Res<()> {
         let Some(cond) = args.first() else {
-            return Err(self.error("Assertion without condition", span));
+            self.warn("Ignoring unknown variable 'condition'", span);
+            return Err(self.error("Assertion failed", span));
         };
         let v = self.expr(&cond.value, env)?;
         if v.truthy() {
@@ -1070,6 +1100,11 @@ impl<'p> Interp<'p> {
 
     /// Adds OpenSCAD's `TRACE: called by 'name'` line while an error unwinds through a call.
     pub(crate) fn trace(&mut self, name: &str, span: Span) {
+        // OpenSCAD prints at most five frames of the call stack.
+        if self.traces >= MAX_TRACE_LINES {
+            return;
+        }
+        self.traces += 1;
         let loc = self.location(self.file_of(span), span);
         self.log.push(format!("TRACE: called by '{name}' {loc}"));
     }
@@ -1104,29 +1139,18 @@ impl<'p> Interp<'p> {
                     }
                     n += 1;
                     if n > MAX_FOR_C_ITERATIONS {
-                        self.warn_plain("For loop counter exceeded limit");
-                        break;
+                        return Err(self.error("For loop counter exceeded limit", c.span));
                     }
                     self.stack.push(frame.clone());
                     let r = self.element(body, &frame, out);
                     self.stack.pop();
                     r?;
+                    // The updates run in order, each seeing the ones before it.
                     let next = env.child();
                     for (k, v) in frame.vars.borrow().iter() {
                         next.set(k, v.clone());
                     }
-                    self.stack.push(frame.clone());
-                    let mut vals = Vec::new();
-                    for a in update.iter() {
-                        let v = self.expr(&a.value, &frame);
-                        vals.push((a.name.as_ref(), v));
-                    }
-                    self.stack.pop();
-                    for (n, v) in vals {
-                        if let Some(n) = n {
-                            next.set(&n.name, v?);
-                        }
-                    }
+                    self.bind_sequential(update, &next)?;
                     frame = next;
                 }
                 Ok(())
