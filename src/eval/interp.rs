@@ -311,6 +311,12 @@ impl<'p> Interp<'p> {
         format!("in file {}, line {line}", f.display)
     }
 
+    /// The folder of the file that `span` is in.
+    pub(crate) fn source_dir(&self, span: Span) -> std::path::PathBuf {
+        let f = &self.prog.files[self.file_of(span)];
+        f.path.parent().map(|p| p.to_path_buf()).unwrap_or_default()
+    }
+
     fn file_of(&self, span: Span) -> usize {
         self.prog
             .files

@@ -376,6 +376,16 @@ impl<'p> Interp<'p> {
         Ok(group(r?, span))
     }
 
+    /// The modification time (seconds) of a file named relative to the code's file, or 0.
+    fn timestamp(&self, file: &str, span: Span) -> u64 {
+        let dir = self.source_dir(span);
+        std::fs::metadata(dir.join(file))
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+            .map_or(0, |d| d.as_secs())
+    }
+
     /// OpenSCAD warns, at each call, when a module body assigns a literal to a parameter.
     fn warn_parameter_literals(&mut self, def: &'p ModuleDef, file: usize) {
         let c = self.collect(std::slice::from_ref(&*def.body), file);
@@ -943,6 +953,56 @@ impl<'p> Interp<'p> {
                 ));
                 frag(self, &mut out);
                 "text"
+            }
+            "import" => {
+                let b = Bound::new(a, &["file", "layer", "convexity", "origin", "scale"]);
+                let file = match b.get("file") {
+                    Value::String(f) => f.to_string(),
+                    _ => String::new(),
+                };
+                let layer = match b.get("layer") {
+                    Value::String(l) => l.to_string(),
+                    _ => String::new(),
+                };
+                let origin = vec_of_numbers(&b.get("origin"))
+                    .filter(|o| o.len() == 2)
+                    .unwrap_or(vec![0.0, 0.0]);
+                out.push_str(&format!(
+                    "file = \"{file}\", layer = \"{layer}\", origin = ["
+                ));
+                num(&mut out, origin[0]);
+                out.push_str(", ");
+                num(&mut out, origin[1]);
+                out.push(']');
+                if file.to_ascii_lowercase().ends_with(".svg") {
+                    out.push_str(&format!(
+                        ", center = {}, dpi = ",
+                        b.bool_or("center", false)
+                    ));
+                    num(&mut out, b.num("dpi").unwrap_or(72.0));
+                }
+                out.push_str(", scale = ");
+                num(&mut out, b.num("scale").unwrap_or(1.0));
+                out.push_str(", convexity = ");
+                num(&mut out, b.num("convexity").unwrap_or(1.0));
+                out.push_str(", ");
+                frag(self, &mut out);
+                out.push_str(&format!(", timestamp = {}", self.timestamp(&file, span)));
+                "import"
+            }
+            "surface" => {
+                let b = Bound::new(a, &["file", "center", "convexity"]);
+                let file = match b.get("file") {
+                    Value::String(f) => f.to_string(),
+                    _ => String::new(),
+                };
+                out.push_str(&format!(
+                    "file = \"{file}\", center = {}, invert = {}, timestamp = {}",
+                    b.bool_or("center", false),
+                    b.bool_or("invert", false),
+                    self.timestamp(&file, span)
+                ));
+                "surface"
             }
             _ => return None,
         };
