@@ -6,7 +6,7 @@ use std::rc::Rc;
 use super::builtins::Arg;
 use super::color::parse_color;
 use super::interp::{Children, Frame, Interp, MAX_CALL_DEPTH, Res};
-use super::node::{Fragments, IDENTITY, Matrix, Node, NodeKind, Tags};
+use super::node::{Fragments, IDENTITY, Matrix, Node, NodeKind, Tags, int, write_number_g};
 use super::trig::{cos_deg, sin_deg};
 use super::value::{Value, write_number};
 use crate::diag::Span;
@@ -379,9 +379,13 @@ impl<'p> Interp<'p> {
     /// The modification time (seconds) of a file named relative to the code's file, or 0.
     fn timestamp(&self, file: &str, span: Span) -> u64 {
         let dir = self.source_dir(span);
+        if file.is_empty() {
+            return 0;
+        }
         std::fs::metadata(dir.join(file))
-            .and_then(|m| m.modified())
             .ok()
+            .filter(|m| m.is_file())
+            .and_then(|m| m.modified().ok())
             .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
             .map_or(0, |d| d.as_secs())
     }
@@ -748,8 +752,10 @@ impl<'p> Interp<'p> {
             }
             "render" => {
                 let b = Bound::new(a, &["convexity"]);
-                let mut args = String::from("convexity = ");
-                write_number(&mut args, b.num("convexity").unwrap_or(1.0));
+                let args = format!(
+                    "convexity = {}",
+                    super::node::int(b.num("convexity").unwrap_or(1.0))
+                );
                 NodeKind::Other {
                     name: "render",
                     args,
@@ -761,8 +767,7 @@ impl<'p> Interp<'p> {
             },
             "minkowski" => {
                 let b = Bound::new(a, &["convexity"]);
-                let mut args = String::from("convexity = ");
-                write_number(&mut args, b.num("convexity").unwrap_or(0.0));
+                let args = format!("convexity = {}", int(b.num("convexity").unwrap_or(0.0)));
                 NodeKind::Other {
                     name: "minkowski",
                     args,
@@ -777,21 +782,17 @@ impl<'p> Interp<'p> {
         let mut out = String::new();
         let frag = |it: &mut Self, out: &mut String| {
             let f = it.fragments(a, span);
-            out.push_str("$fn = ");
-            write_number(out, f.fn_);
-            out.push_str(", $fa = ");
-            write_number(out, f.fa);
-            out.push_str(", $fs = ");
-            write_number(out, f.fs);
+            super::node::fragments(out, &f);
         };
-        let num = |out: &mut String, v: f64| write_number(out, v);
+        let num = |out: &mut String, v: f64| write_number_g(out, v);
+        let int = |out: &mut String, v: f64| out.push_str(&super::node::int(v).to_string());
         let name: &'static str = match name {
             "square" => {
                 let b = Bound::new(a, &["size", "center"]);
                 let size = match b.get("size") {
                     Value::Number(s) => [s, s],
                     v => match vec_of_numbers(&v) {
-                        Some(s) if s.len() >= 2 => [s[0], s[1]],
+                        Some(s) if s.len() == 2 => [s[0], s[1]],
                         _ => [1.0, 1.0],
                     },
                 };
@@ -817,7 +818,7 @@ impl<'p> Interp<'p> {
                 out.push_str(", paths = ");
                 b.get("paths").write_repr(&mut out);
                 out.push_str(", convexity = ");
-                num(&mut out, b.num("convexity").unwrap_or(1.0));
+                int(&mut out, b.num("convexity").unwrap_or(1.0));
                 "polygon"
             }
             "linear_extrude" => {
@@ -825,23 +826,23 @@ impl<'p> Interp<'p> {
                     a,
                     &["height", "center", "convexity", "twist", "slices", "scale"],
                 );
-                let height = b.num("height").or(b.num("h")).unwrap_or(100.0);
+                let height = b.num("height").unwrap_or(100.0);
                 out.push_str("height = ");
                 num(&mut out, height);
                 out.push_str(&format!(
                     ", center = {}, convexity = ",
                     b.bool_or("center", false)
                 ));
-                num(&mut out, b.num("convexity").unwrap_or(1.0));
+                int(&mut out, b.num("convexity").unwrap_or(1.0));
                 let twist = b.num("twist").unwrap_or(0.0);
                 if twist != 0.0 {
                     out.push_str(", twist = ");
                     num(&mut out, twist);
                 }
-                let slices = b.num("slices");
+                let slices = b.num("slices").filter(|&s| super::node::int(s) > 0);
                 if let Some(sl) = slices {
                     out.push_str(", slices = ");
-                    num(&mut out, sl);
+                    int(&mut out, sl);
                 }
                 let scale = match b.get("scale") {
                     Value::Number(s) => [s, s],
@@ -866,7 +867,7 @@ impl<'p> Interp<'p> {
                 out.push_str("angle = ");
                 num(&mut out, b.num("angle").unwrap_or(360.0));
                 out.push_str(", convexity = ");
-                num(&mut out, b.num("convexity").unwrap_or(2.0));
+                int(&mut out, b.num("convexity").unwrap_or(2.0));
                 out.push_str(", ");
                 frag(self, &mut out);
                 "rotate_extrude"
@@ -874,7 +875,7 @@ impl<'p> Interp<'p> {
             "projection" => {
                 let b = Bound::new(a, &["cut"]);
                 out.push_str(&format!("cut = {}, convexity = ", b.bool_or("cut", false)));
-                num(&mut out, b.num("convexity").unwrap_or(0.0));
+                int(&mut out, b.num("convexity").unwrap_or(0.0));
                 "projection"
             }
             "offset" => {
@@ -895,11 +896,11 @@ impl<'p> Interp<'p> {
                 let b = Bound::new(a, &["newsize", "auto", "convexity"]);
                 let mut size = [0.0; 3];
                 match b.get("newsize") {
-                    Value::Number(s) => size = [s; 3],
+                    Value::Number(s) => size = [s.max(0.0); 3],
                     v => {
                         if let Some(items) = v.as_vector() {
                             for (i, x) in items.iter().take(3).enumerate() {
-                                size[i] = x.as_number().unwrap_or(0.0);
+                                size[i] = x.as_number().unwrap_or(0.0).max(0.0);
                             }
                         }
                     }
@@ -929,7 +930,7 @@ impl<'p> Interp<'p> {
                     out.push(if *x { '1' } else { '0' });
                 }
                 out.push_str("], convexity = ");
-                num(&mut out, b.num("convexity").unwrap_or(0.0));
+                int(&mut out, b.num("convexity").unwrap_or(0.0));
                 "resize"
             }
             "text" => {
@@ -942,12 +943,25 @@ impl<'p> Interp<'p> {
                 num(&mut out, b.num("size").unwrap_or(10.0));
                 out.push_str(", spacing = ");
                 num(&mut out, b.num("spacing").unwrap_or(1.0));
+                // HarfBuzz guesses the script from the text: Latin letters give "Latn", digits
+                // and symbols alone give none.
+                let text = s(b.get("text"), "");
+                let script = match b.get("script") {
+                    Value::String(sc) => Some(sc.to_string()),
+                    _ if text.chars().any(|c| c.is_ascii_alphabetic()) => Some("Latn".into()),
+                    _ => None,
+                };
                 out.push_str(&format!(
-                    ", font = \"{}\", direction = \"{}\", language = \"{}\", script = \"{}\", halign = \"{}\", valign = \"{}\", ",
+                    ", font = \"{}\", direction = \"{}\", language = \"{}\", ",
                     s(b.get("font"), ""),
                     s(b.get("direction"), "ltr"),
                     s(b.get("language"), "en"),
-                    s(b.get("script"), "Latn"),
+                ));
+                if let Some(sc) = script {
+                    out.push_str(&format!("script = \"{sc}\", "));
+                }
+                out.push_str(&format!(
+                    "halign = \"{}\", valign = \"{}\", ",
                     s(b.get("halign"), "left"),
                     s(b.get("valign"), "baseline"),
                 ));
@@ -984,7 +998,7 @@ impl<'p> Interp<'p> {
                 out.push_str(", scale = ");
                 num(&mut out, b.num("scale").unwrap_or(1.0));
                 out.push_str(", convexity = ");
-                num(&mut out, b.num("convexity").unwrap_or(1.0));
+                int(&mut out, b.num("convexity").unwrap_or(1.0));
                 out.push_str(", ");
                 frag(self, &mut out);
                 out.push_str(&format!(", timestamp = {}", self.timestamp(&file, span)));

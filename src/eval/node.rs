@@ -8,6 +8,32 @@
 use std::fmt::Write;
 
 use super::value::{Value, write_number};
+
+/// Appends `v` as C++'s `ostream << double` prints it (`%g`, 6 significant digits, ties to
+/// even, exponent of at least two digits: `1e+06`, `1e-05`). OpenSCAD prints the plain number
+/// fields of primitive nodes this way; values (points, matrices) print as [`write_number`].
+pub fn write_number_g(out: &mut String, v: f64) {
+    if v.is_nan() || v.is_infinite() || v == 0.0 {
+        return write_number(out, v);
+    }
+    let sci = format!("{v:.5e}");
+    let (mant, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    let trim = |s: &str| -> String {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s.to_string()
+        }
+    };
+    if (-4..6).contains(&exp) {
+        let decimals = (5 - exp).max(0) as usize;
+        out.push_str(&trim(&format!("{v:.decimals$}")));
+    } else {
+        let sign = if exp < 0 { '-' } else { '+' };
+        let _ = write!(out, "{}e{sign}{:02}", trim(mant), exp.abs());
+    }
+}
 use crate::diag::Span;
 
 /// A 4×4 row-major affine matrix (the last row is `0 0 0 1` for the transforms OpenSCAD makes,
@@ -130,24 +156,36 @@ impl Node {
     }
 }
 
-fn fragments(out: &mut String, f: &Fragments) {
+/// `$fn = .., $fa = .., $fs = ..` as primitive nodes print them.
+pub fn fragments(out: &mut String, f: &Fragments) {
     out.push_str("$fn = ");
-    write_number(out, f.fn_);
+    write_number_g(out, f.fn_);
     out.push_str(", $fa = ");
-    write_number(out, f.fa);
+    write_number_g(out, f.fa);
     out.push_str(", $fs = ");
-    write_number(out, f.fs);
+    write_number_g(out, f.fs);
 }
 
-fn numbers(out: &mut String, v: &[f64]) {
+/// `[a, b, c]` with `write`.
+fn numbers_with(out: &mut String, v: &[f64], write: fn(&mut String, f64)) {
     out.push('[');
     for (i, x) in v.iter().enumerate() {
         if i > 0 {
             out.push_str(", ");
         }
-        write_number(out, *x);
+        write(out, *x);
     }
     out.push(']');
+}
+
+/// `[a, b, c]` as node fields print.
+pub fn numbers_g(out: &mut String, v: &[f64]) {
+    numbers_with(out, v, write_number_g);
+}
+
+/// An integer parameter (convexity, slices) as OpenSCAD stores it: truncated.
+pub fn int(v: f64) -> i64 {
+    if v.is_finite() { v as i64 } else { 0 }
 }
 
 /// The `name(args)` head of a node as OpenSCAD prints it.
@@ -163,25 +201,25 @@ pub fn head(kind: &NodeKind, out: &mut String) {
                 if i > 0 {
                     out.push_str(", ");
                 }
-                numbers(out, row);
+                numbers_with(out, row, write_number);
             }
             out.push_str("])");
         }
         NodeKind::Color(c) => {
             out.push_str("color(");
-            numbers(out, c);
+            numbers_g(out, c);
             out.push(')');
         }
         NodeKind::Cube { size, center } => {
             out.push_str("cube(size = ");
-            numbers(out, size);
+            numbers_g(out, size);
             let _ = write!(out, ", center = {center})");
         }
         NodeKind::Sphere { r, frag } => {
             out.push_str("sphere(");
             fragments(out, frag);
             out.push_str(", r = ");
-            write_number(out, *r);
+            write_number_g(out, *r);
             out.push(')');
         }
         NodeKind::Cylinder {
@@ -195,7 +233,7 @@ pub fn head(kind: &NodeKind, out: &mut String) {
             fragments(out, frag);
             for (name, v) in [("h", h), ("r1", r1), ("r2", r2)] {
                 let _ = write!(out, ", {name} = ");
-                write_number(out, *v);
+                write_number_g(out, *v);
             }
             let _ = write!(out, ", center = {center})");
         }
@@ -208,8 +246,7 @@ pub fn head(kind: &NodeKind, out: &mut String) {
             points.write_repr(out);
             out.push_str(", faces = ");
             faces.write_repr(out);
-            out.push_str(", convexity = ");
-            write_number(out, *convexity);
+            let _ = write!(out, ", convexity = {}", int(*convexity));
             out.push(')');
         }
         NodeKind::Other { name, args } => {
