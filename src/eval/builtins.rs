@@ -14,7 +14,7 @@
 
 use std::cell::RefCell;
 
-use super::ops::{cmp_less, deep, equal, range_len, x86_f64_to_u32};
+use super::ops::{self, cmp_less, deep, equal, range_len, x86_f64_to_u32};
 use super::value::Value;
 use crate::syntax::ast::Name;
 
@@ -1008,9 +1008,16 @@ mod tests {
                 "resetting number of results to 1"
             ]
         );
-        let (v, w) = run("rands", &[n(0.0), n(1.0), n(1e300)]);
-        assert_eq!(v.matches(',').count(), MAX_RANDS - 1);
-        assert_eq!(w.len(), 1);
+        let mut w = Vec::new();
+        let v = call("rands", &args(&[n(0.0), n(1.0), n(1e300)]), &mut w);
+        assert_eq!(
+            v.as_ref().and_then(Value::as_vector).map(<[Value]>::len),
+            Some(MAX_RANDS)
+        );
+        assert_eq!(
+            w,
+            ["rands() cannot create 1e+300 results, limited to 10000000"]
+        );
     }
 
     #[test]
@@ -1141,36 +1148,18 @@ mod tests {
     }
 
     #[test]
-    fn deep_vectors_do_not_overflow() {
+    fn deep_vectors_are_fast_and_do_not_overflow() {
         let mut v = n(65.0);
         for _ in 0..200_000 {
             v = Value::vector(vec![v]);
         }
+        let pair = Value::vector(vec![v.clone(), v.clone()]);
+        let mut w = Vec::new();
         assert_eq!(run("chr", std::slice::from_ref(&v)).0, "\"A\"");
-        assert_eq!(
-            run("max", &[Value::vector(vec![v.clone(), v.clone()])])
-                .1
-                .len(),
-            0
-        );
-        assert_eq!(
-            run(
-                "search",
-                &[
-                    Value::vector(vec![v.clone()]),
-                    Value::vector(vec![v.clone()])
-                ]
-            )
-            .0,
-            "[0]"
-        );
-        // Drop iteratively-ish: unwrap layers so the test's own drop cannot overflow.
-        let mut cur = v;
-        while let Value::Vector(rc) = cur {
-            cur = match std::rc::Rc::try_unwrap(rc) {
-                Ok(mut inner) => inner.pop().unwrap_or_default(),
-                Err(_) => Value::Undef,
-            };
-        }
+        let max = call("max", &args(std::slice::from_ref(&pair)), &mut w);
+        assert!(max.is_some_and(|m| ops::equal(&m, &v)));
+        assert_eq!(run("search", &[pair.clone(), pair.clone()]).0, "[0, 0]");
+        assert!(w.is_empty());
+        drop((pair, v));
     }
 }

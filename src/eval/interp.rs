@@ -1027,9 +1027,15 @@ impl<'p> Interp<'p> {
                     frame.set(n, a.value.clone());
                 }
                 None => {
-                    if let Some(p) = params.get(pos) {
-                        frame.set(&p.name.name, a.value.clone());
-                        given.push(&p.name.name);
+                    match params.get(pos) {
+                        Some(p) => {
+                            frame.set(&p.name.name, a.value.clone());
+                            given.push(&p.name.name);
+                        }
+                        None if pos == params.len() => {
+                            self.warn("Too many unnamed arguments supplied", span);
+                        }
+                        None => {}
                     }
                     pos += 1;
                 }
@@ -1085,21 +1091,48 @@ impl<'p> Interp<'p> {
         span: Span,
         env: &Rc<Frame<'p>>,
     ) -> Res<()> {
-        let Some(cond) = args.first() else {
-            self.warn("Ignoring unknown variable 'condition'", span);
-            return Err(self.error("Assertion failed", span));
+        // Parameters `condition` and `message`, by name or position.
+        let mut cond = None;
+        let mut message = None;
+        let mut pos = 0;
+        for a in args.iter() {
+            match a.name.as_ref().map(|n| n.name.as_str()) {
+                Some("condition") => cond = Some(&a.value),
+                Some("message") => message = Some(&a.value),
+                Some(_) => {}
+                None => {
+                    match pos {
+                        0 => cond = Some(&a.value),
+                        1 => message = Some(&a.value),
+                        _ => {}
+                    }
+                    pos += 1;
+                }
+            }
+        }
+        let (ok, text) = match cond {
+            Some(c) => (
+                self.expr(c, env)?.truthy(),
+                Some(crate::syntax::print::expr(c)),
+            ),
+            None => {
+                self.warn("Ignoring unknown variable 'condition'", span);
+                (false, None)
+            }
         };
-        let v = self.expr(&cond.value, env)?;
-        if v.truthy() {
+        if ok {
             return Ok(());
         }
-        let text = crate::syntax::print::expr(&cond.value);
-        let msg = match args.get(1) {
+        let head = match text {
+            Some(t) => format!("Assertion '{t}' failed"),
+            None => "Assertion failed".to_string(),
+        };
+        let msg = match message {
             Some(m) => {
-                let m = self.expr(&m.value, env)?;
-                format!("Assertion '{text}' failed: {}", m.repr())
+                let m = self.expr(m, env)?;
+                format!("{head}: {}", m.repr())
             }
-            None => format!("Assertion '{text}' failed"),
+            None => head,
         };
         Err(self.error(msg, span))
     }

@@ -61,6 +61,67 @@ impl Bound {
     }
 }
 
+/// Every parameter name a built-in module accepts in OpenSCAD 2021.01 (named arguments not in
+/// the list get "variable x not specified as parameter").
+fn builtin_params(name: &str) -> Option<&'static [&'static str]> {
+    Some(match name {
+        "group" | "union" | "difference" | "intersection" | "hull" => &[],
+        "cube" => &["size", "center"],
+        "sphere" => &["r", "d"],
+        "cylinder" => &["h", "r1", "r2", "center", "r", "d", "d1", "d2"],
+        "polyhedron" => &["points", "faces", "convexity", "triangles"],
+        "translate" | "scale" | "mirror" => &["v"],
+        "rotate" => &["a", "v"],
+        "multmatrix" => &["m"],
+        "color" => &["c", "alpha"],
+        "render" | "minkowski" => &["convexity"],
+        "resize" => &["newsize", "auto", "convexity"],
+        "square" => &["size", "center"],
+        "circle" => &["r", "d"],
+        "polygon" => &["points", "paths", "convexity"],
+        "linear_extrude" => &[
+            "file",
+            "layer",
+            "height",
+            "origin",
+            "scale",
+            "center",
+            "twist",
+            "slices",
+            "convexity",
+        ],
+        "rotate_extrude" => &["file", "layer", "origin", "scale", "convexity", "angle"],
+        "projection" => &["cut", "convexity"],
+        "offset" => &["r", "delta", "chamfer"],
+        "text" => &[
+            "text",
+            "size",
+            "font",
+            "direction",
+            "language",
+            "script",
+            "halign",
+            "valign",
+            "spacing",
+        ],
+        "import" => &[
+            "file",
+            "layer",
+            "convexity",
+            "origin",
+            "scale",
+            "width",
+            "height",
+            "filename",
+            "layername",
+            "center",
+            "dpi",
+        ],
+        "surface" => &["file", "center", "convexity", "invert"],
+        _ => return None,
+    })
+}
+
 fn vec_of_numbers(v: &Value) -> Option<Vec<f64>> {
     let items = v.as_vector()?;
     items.iter().map(Value::as_number).collect()
@@ -559,6 +620,16 @@ impl<'p> Interp<'p> {
     }
 
     fn builtin_module(&mut self, name: &str, a: &[Arg], span: Span) -> Option<NodeKind> {
+        if let Some(known) = builtin_params(name) {
+            for arg in a {
+                if let Some(n) = &arg.name
+                    && !n.starts_with('$')
+                    && !known.contains(&n.as_str())
+                {
+                    self.warn(format!("variable {n} not specified as parameter"), span);
+                }
+            }
+        }
         Some(match name {
             "group" => NodeKind::Group,
             "union" => NodeKind::Union,
@@ -568,9 +639,19 @@ impl<'p> Interp<'p> {
                 let b = Bound::new(a, &["size", "center"]);
                 let size = match b.get("size") {
                     Value::Number(s) => [s; 3],
+                    Value::Undef => [1.0; 3],
                     v => match vec_of_numbers(&v) {
                         Some(s) if s.len() == 3 => [s[0], s[1], s[2]],
-                        _ => [1.0; 3],
+                        _ => {
+                            self.warn(
+                                format!(
+                                    "Unable to convert cube(size={}, ...) parameter to a number or a vec3 of numbers",
+                                    v.repr()
+                                ),
+                                span,
+                            );
+                            [1.0; 3]
+                        }
                     },
                 };
                 NodeKind::Cube {
@@ -591,6 +672,9 @@ impl<'p> Interp<'p> {
                 let r = self.radius(&b, "d", "r", span);
                 let r1 = self.radius(&b, "d1", "r1", span);
                 let r2 = self.radius(&b, "d2", "r2", span);
+                if r.is_some() && (r1.is_some() || r2.is_some()) {
+                    self.warn("Cylinder parameters ambiguous", span);
+                }
                 let mut rr1 = 1.0;
                 let mut rr2 = 1.0;
                 if let Some(r) = r {
@@ -629,7 +713,17 @@ impl<'p> Interp<'p> {
             }
             "translate" => {
                 let b = Bound::new(a, &["v"]);
-                let v = vec_of_numbers(&b.get("v")).unwrap_or_default();
+                let vv = b.get("v");
+                let v = vec_of_numbers(&vv).unwrap_or_default();
+                if !(2..=3).contains(&v.len()) {
+                    self.warn(
+                        format!(
+                            "Unable to convert translate({}) parameter to a vec3 or vec2 of numbers",
+                            vv.repr()
+                        ),
+                        span,
+                    );
+                }
                 let t = [
                     v.first().copied().unwrap_or(0.0),
                     v.get(1).copied().unwrap_or(0.0),
@@ -643,7 +737,33 @@ impl<'p> Interp<'p> {
             }
             "rotate" => {
                 let b = Bound::new(a, &["a", "v"]);
-                let m = match b.get("a") {
+                let av = b.get("a");
+                let ok = match &av {
+                    Value::Number(x) => x.is_finite(),
+                    Value::Vector(items) => {
+                        items.len() <= 3
+                            && items
+                                .iter()
+                                .all(|x| x.as_number().is_some_and(f64::is_finite))
+                    }
+                    _ => false,
+                };
+                if !ok {
+                    self.warn(
+                        format!("Problem converting rotate(a={}) parameter", av.repr()),
+                        span,
+                    );
+                } else if matches!(av, Value::Vector(_)) && !b.get("v").is_undef() {
+                    self.warn(
+                        format!(
+                            "When parameter a is supplied as vector, v is ignored rotate(a={}, v={})",
+                            av.repr(),
+                            b.get("v").repr()
+                        ),
+                        span,
+                    );
+                }
+                let m = match av {
                     Value::Vector(items) => {
                         let c = |i: usize| items.get(i).and_then(Value::as_number).unwrap_or(0.0);
                         rotation_xyz([c(0), c(1), c(2)])
@@ -661,7 +781,17 @@ impl<'p> Interp<'p> {
                 let s = match b.get("v") {
                     Value::Number(s) => [s; 3],
                     v => {
+                        let vv = v.clone();
                         let v = vec_of_numbers(&v).unwrap_or_default();
+                        if !(2..=3).contains(&v.len()) {
+                            self.warn(
+                                format!(
+                                    "Unable to convert scale({}) parameter to a number, a vec3 or vec2 of numbers or a number",
+                                    vv.repr()
+                                ),
+                                span,
+                            );
+                        }
                         [
                             v.first().copied().unwrap_or(1.0),
                             v.get(1).copied().unwrap_or(1.0),

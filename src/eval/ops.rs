@@ -375,12 +375,15 @@ fn compare(op: Cmp, a: &Value, b: &Value) -> Result<bool, String> {
         (Value::Bool(x), Value::Bool(y)) => Ok(op.apply(x, y)),
         (Value::String(x), Value::String(y)) => Ok(op.apply(x.as_bytes(), y.as_bytes())),
         (Value::Range(x), Value::Range(y)) => Ok(range_compare(op, x, y)),
-        (Value::Vector(x), Value::Vector(y)) => deep(|| match op {
-            Cmp::Lt => vec_less(x, y),
-            Cmp::Gt => vec_less(y, x),
-            Cmp::Le => vec_less(y, x).map(|r| !r),
-            Cmp::Ge => vec_less(x, y).map(|r| !r),
-        }),
+        (Value::Vector(x), Value::Vector(y)) => {
+            let (lt, gt) = deep(|| vec_less_both(x, y));
+            match op {
+                Cmp::Lt => lt,
+                Cmp::Gt => gt,
+                Cmp::Le => gt.map(|r| !r),
+                Cmp::Ge => lt.map(|r| !r),
+            }
+        }
         (Value::Undef, Value::Undef) => Err(format!(
             "operation undefined (undefined {} undefined)",
             op.symbol()
@@ -399,20 +402,45 @@ pub(crate) fn cmp_less(a: &Value, b: &Value) -> bool {
     compare(Cmp::Lt, a, b).unwrap_or(false)
 }
 
-/// Lexicographic `x < y`; an undefined element comparison is the result, with the index added.
-fn vec_less(x: &[Value], y: &[Value]) -> Result<bool, String> {
+/// `a < b` and `b < a` at once (for vectors both in one pass, see [`vec_less_both`]).
+fn less_both(a: &Value, b: &Value) -> (Result<bool, String>, Result<bool, String>) {
+    match (a, b) {
+        (Value::Vector(x), Value::Vector(y)) => deep(|| vec_less_both(x, y)),
+        _ => (compare(Cmp::Lt, a, b), compare(Cmp::Lt, b, a)),
+    }
+}
+
+/// 2021.01's lexicographic `x < y` and `y < x` of two vectors.
+///
+/// For `x < y` OpenSCAD walks the elements: an undefined `x[i] < y[i]` is the result (with
+/// "in vector comparison at index i" added), a true one makes the result true, and a true
+/// `y[i] < x[i]` makes it false; if all are equal the shorter vector is the lesser. Computing
+/// both directions together visits each pair of elements once, where evaluating `x[i] < y[i]`
+/// and `y[i] < x[i]` separately would take time exponential in the nesting depth.
+fn vec_less_both(x: &[Value], y: &[Value]) -> (Result<bool, String>, Result<bool, String>) {
+    let mut fwd: Option<Result<bool, String>> = None;
+    let mut bwd: Option<Result<bool, String>> = None;
     for (i, (p, q)) in x.iter().zip(y).enumerate() {
-        match compare(Cmp::Lt, p, q) {
-            Err(m) => return Err(format!("{m}\n\tin vector comparison at index {i}")),
-            Ok(true) => return Ok(true),
-            Ok(false) => {
-                if compare(Cmp::Lt, q, p).unwrap_or(false) {
-                    return Ok(false);
-                }
-            }
+        if fwd.is_some() && bwd.is_some() {
+            break;
+        }
+        let (lt, gt) = less_both(p, q);
+        let decide = |this: &Result<bool, String>, other: &Result<bool, String>| match this {
+            Err(m) => Some(Err(format!("{m}\n\tin vector comparison at index {i}"))),
+            Ok(true) => Some(Ok(true)),
+            Ok(false) => matches!(other, Ok(true)).then_some(Ok(false)),
+        };
+        if fwd.is_none() {
+            fwd = decide(&lt, &gt);
+        }
+        if bwd.is_none() {
+            bwd = decide(&gt, &lt);
         }
     }
-    Ok(x.len() < y.len())
+    (
+        fwd.unwrap_or(Ok(x.len() < y.len())),
+        bwd.unwrap_or(Ok(y.len() < x.len())),
+    )
 }
 
 /// The number of values of a range, as 2021.01's `RangeType::numValues` counts them
