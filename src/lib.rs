@@ -5,6 +5,7 @@
 
 #![warn(missing_docs)]
 
+pub mod csg;
 pub mod diag;
 pub mod eval;
 pub mod output;

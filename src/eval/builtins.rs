@@ -14,7 +14,7 @@
 
 use std::cell::RefCell;
 
-use super::ops::{self, cmp_less, deep, equal, range_len, x86_f64_to_u32};
+use super::ops::{cmp_less, deep, equal, range_len, x86_f64_to_u32};
 use super::value::Value;
 use crate::syntax::ast::Name;
 
@@ -1157,9 +1157,14 @@ mod tests {
         let mut w = Vec::new();
         assert_eq!(run("chr", std::slice::from_ref(&v)).0, "\"A\"");
         let max = call("max", &args(std::slice::from_ref(&pair)), &mut w);
-        assert!(max.is_some_and(|m| ops::equal(&m, &v)));
+        assert!(max.is_some_and(|m| equal(&m, &v)));
         assert_eq!(run("search", &[pair.clone(), pair.clone()]).0, "[0, 0]");
         assert!(w.is_empty());
-        drop((pair, v));
+        drop(pair);
+        // Value's own drop recurses; take the nest apart from the outside.
+        while let Value::Vector(rc) = v {
+            v = std::rc::Rc::try_unwrap(rc)
+                .map_or(Value::Undef, |mut e| e.pop().unwrap_or_default());
+        }
     }
 }
