@@ -303,7 +303,7 @@ fn lower_node(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
                     .push("dropping a subtree under a singular or non-finite transform".into());
                 return None;
             }
-            st.transform = st.transform * a;
+            st.transform *= a;
             union(lower_children(&n.children, st, scene))
         }
         NodeKind::Color(c) => {
@@ -314,7 +314,7 @@ fn lower_node(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
         }
         NodeKind::Cube { size, center } => {
             let s = DVec3::from_array(*size);
-            if !(s.x > 0.0 && s.y > 0.0 && s.z > 0.0) || !s.is_finite() {
+            if !(positive(s.x) && positive(s.y) && positive(s.z)) {
                 return None;
             }
             let offset = if *center { -s / 2.0 } else { DVec3::ZERO };
@@ -322,7 +322,7 @@ fn lower_node(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
             Some(leaf(Primitive::Cube, local, unit_box(0.0), st, n.span))
         }
         NodeKind::Sphere { r, frag } => {
-            if !(*r > 0.0) || !r.is_finite() {
+            if !positive(*r) {
                 return None;
             }
             let local = DAffine3::from_scale(DVec3::splat(*r));
@@ -339,13 +339,7 @@ fn lower_node(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
             frag,
         } => {
             let rmax = r1.max(*r2);
-            if !(*h > 0.0)
-                || !h.is_finite()
-                || !(rmax > 0.0)
-                || !rmax.is_finite()
-                || *r1 < 0.0
-                || *r2 < 0.0
-            {
+            if !positive(*h) || !positive(rmax) || *r1 < 0.0 || *r2 < 0.0 {
                 return None;
             }
             let z0 = if *center { -h / 2.0 } else { 0.0 };
@@ -391,6 +385,11 @@ fn lower_node(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
             }
         },
     }
+}
+
+/// Finite and greater than zero.
+fn positive(x: f64) -> bool {
+    x > 0.0 && x.is_finite()
 }
 
 fn unit_box(lo: f64) -> Aabb {

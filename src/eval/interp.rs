@@ -15,7 +15,7 @@ use std::rc::{Rc, Weak};
 
 use super::builtins::{self, Arg};
 use super::load::Program;
-use super::node::{Node, NodeKind, Tags};
+use super::node::Node;
 use super::ops;
 use super::value::{Closure, Range, Value};
 use crate::diag::Span;
@@ -25,8 +25,10 @@ use crate::syntax::ast::*;
 pub const MAX_CALL_DEPTH: usize = 10_000;
 /// Most iterations of a tail-recursive function call.
 pub const MAX_TAIL_ITERATIONS: usize = 1_000_000;
-/// Most elements of a range that `for` iterates over.
+/// Most elements of a range that a list comprehension's `for` iterates over (fewer are refused).
 pub const MAX_RANGE_ELEMENTS: u64 = 1_000_000;
+/// The `for` module refuses ranges of this many elements or more (OpenSCAD 2021.01).
+pub const MAX_FOR_MODULE_RANGE: u64 = 10_000;
 /// Most iterations of a C-style `for` comprehension.
 pub const MAX_FOR_C_ITERATIONS: usize = 1_000_000;
 /// Most `TRACE:` lines after an error.
@@ -609,7 +611,15 @@ impl<'p> Interp<'p> {
     // ---------------------------------------------------------------------------- expressions
 
     pub(crate) fn expr(&mut self, e: &'p Expr, env: &Rc<Frame<'p>>) -> Res<Value> {
-        stacker::maybe_grow(256 * 1024, 4 * 1024 * 1024, || self.expr_inner(e, env))
+        // The stack is checked every 8 nested expressions: far fewer than fit in the red zone.
+        self.depth += 1;
+        let r = if self.depth.is_multiple_of(8) {
+            stacker::maybe_grow(512 * 1024, 8 * 1024 * 1024, || self.expr_inner(e, env))
+        } else {
+            self.expr_inner(e, env)
+        };
+        self.depth -= 1;
+        r
     }
 
     fn expr_inner(&mut self, e: &'p Expr, env: &Rc<Frame<'p>>) -> Res<Value> {
@@ -1251,8 +1261,9 @@ impl<'p> Interp<'p> {
             return self.element(body, env, out);
         };
         let list = self.expr(&first.value, env)?;
-        let items = self.iteration(&list, first.value.span);
-        for v in items {
+        let items = self.iteration(&list, first.value.span, MAX_RANGE_ELEMENTS);
+        for k in 0..items.len() {
+            let v = items.get(k);
             let frame = env.child();
             if let Some(n) = &first.name {
                 frame.set(&n.name, v);
@@ -1266,33 +1277,65 @@ impl<'p> Interp<'p> {
     }
 
     /// The values a `for` iterates over: vector elements, range values, string characters;
-    /// `undef` none; anything else once.
-    pub(crate) fn iteration(&mut self, v: &Value, span: Span) -> Vec<Value> {
+    /// `undef` none; anything else once. Ranges of `limit` elements or more are refused with
+    /// OpenSCAD's warning.
+    pub(crate) fn iteration(&mut self, v: &Value, span: Span, limit: u64) -> Iteration {
         match v {
-            Value::Vector(items) => items.to_vec(),
+            Value::Vector(items) => Iteration::Vector(items.clone()),
             Value::Range(r) => {
                 let n = range_len(r);
-                if n >= MAX_RANGE_ELEMENTS {
+                if n >= limit {
                     self.warn(
                         format!("Bad range parameter in for statement: too many elements ({n})"),
                         span,
                     );
-                    return Vec::new();
+                    return Iteration::Values(Vec::new());
                 }
-                self.range_values(*r).map(Value::Number).collect()
+                Iteration::Range(*r, n)
             }
-            Value::String(s) => s
-                .chars()
-                .map(|c| Value::string(c.encode_utf8(&mut [0; 4])))
-                .collect(),
-            Value::Undef => Vec::new(),
-            other => vec![other.clone()],
+            Value::String(s) => Iteration::Values(
+                s.chars()
+                    .map(|c| Value::string(c.encode_utf8(&mut [0; 4])))
+                    .collect(),
+            ),
+            Value::Undef => Iteration::Values(Vec::new()),
+            other => Iteration::Values(vec![other.clone()]),
         }
     }
 
     fn range_values(&self, r: Range) -> impl Iterator<Item = f64> {
         let n = range_len(&r).min(MAX_RANGE_ELEMENTS);
         (0..n).map(move |i| r.begin + i as f64 * r.step)
+    }
+}
+
+/// What a `for` iterates over, without copying a vector.
+pub(crate) enum Iteration {
+    /// A vector's elements.
+    Vector(Rc<Vec<Value>>),
+    /// A range and its element count.
+    Range(Range, u64),
+    /// Explicit values.
+    Values(Vec<Value>),
+}
+
+impl Iteration {
+    /// Number of iterations.
+    pub(crate) fn len(&self) -> usize {
+        match self {
+            Iteration::Vector(v) => v.len(),
+            Iteration::Range(_, n) => *n as usize,
+            Iteration::Values(v) => v.len(),
+        }
+    }
+
+    /// The `i`-th value.
+    pub(crate) fn get(&self, i: usize) -> Value {
+        match self {
+            Iteration::Vector(v) => v[i].clone(),
+            Iteration::Range(r, _) => Value::Number(r.begin + i as f64 * r.step),
+            Iteration::Values(v) => v[i].clone(),
+        }
     }
 }
 

@@ -8,7 +8,7 @@ use super::color::parse_color;
 use super::interp::{Children, Frame, Interp, MAX_CALL_DEPTH, Res};
 use super::node::{Fragments, IDENTITY, Matrix, Node, NodeKind, Tags, int, write_number_g};
 use super::trig::{cos_deg, sin_deg};
-use super::value::{Value, write_number};
+use super::value::Value;
 use crate::diag::Span;
 use crate::syntax::ast::*;
 
@@ -177,7 +177,7 @@ fn rotation_axis(a: f64, v: [f64; 3]) -> Matrix {
     let s = sin_deg(a);
     let c = cos_deg(a);
     let m = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-    if !(m > 0.0) {
+    if m.is_nan() || m <= 0.0 {
         return IDENTITY;
     }
     let k = (1.0 - c) / m;
@@ -234,7 +234,7 @@ impl<'p> Interp<'p> {
                 // OpenSCAD 2021.01 loses the modifier of `children(i)` with one index.
                 if name.name == "children"
                     && args.len() == 1
-                    && matches!(node, Some(_))
+                    && node.is_some()
                     && self.last_children_single
                 {
                     return Ok(node);
@@ -361,7 +361,9 @@ impl<'p> Interp<'p> {
             return Ok(());
         };
         let list = self.expr(&first.value, frame)?;
-        for v in self.iteration(&list, first.value.span) {
+        let items = self.iteration(&list, first.value.span, super::interp::MAX_FOR_MODULE_RANGE);
+        for k in 0..items.len() {
+            let v = items.get(k);
             if rest.is_empty() {
                 let f = frame.child();
                 if let Some(n) = &first.name {
@@ -729,11 +731,11 @@ impl<'p> Interp<'p> {
                     v.get(1).copied().unwrap_or(0.0),
                     v.get(2).copied().unwrap_or(0.0),
                 ];
-                NodeKind::Transform(if v.len() >= 2 {
+                NodeKind::Transform(Box::new(if v.len() >= 2 {
                     translation(t)
                 } else {
                     IDENTITY
-                })
+                }))
             }
             "rotate" => {
                 let b = Bound::new(a, &["a", "v"]);
@@ -774,7 +776,7 @@ impl<'p> Interp<'p> {
                     },
                     _ => IDENTITY,
                 };
-                NodeKind::Transform(m)
+                NodeKind::Transform(Box::new(m))
             }
             "scale" => {
                 let b = Bound::new(a, &["v"]);
@@ -803,7 +805,7 @@ impl<'p> Interp<'p> {
                 m[0][0] = s[0];
                 m[1][1] = s[1];
                 m[2][2] = s[2];
-                NodeKind::Transform(m)
+                NodeKind::Transform(Box::new(m))
             }
             "mirror" => {
                 let b = Bound::new(a, &["v"]);
@@ -815,7 +817,7 @@ impl<'p> Interp<'p> {
                 );
                 let l2 = x * x + y * y + z * z;
                 if l2 == 0.0 || !l2.is_finite() {
-                    NodeKind::Transform(IDENTITY)
+                    NodeKind::Transform(Box::new(IDENTITY))
                 } else {
                     // I - 2 v vᵀ / |v|² (no square root: exact zeros stay exact).
                     let v = [x, y, z];
@@ -826,7 +828,7 @@ impl<'p> Interp<'p> {
                             *e = d - 2.0 * v[i] * v[j] / l2;
                         }
                     }
-                    NodeKind::Transform(mat3(m3))
+                    NodeKind::Transform(Box::new(mat3(m3)))
                 }
             }
             "multmatrix" => {
@@ -851,7 +853,7 @@ impl<'p> Interp<'p> {
                         }
                     }
                 }
-                NodeKind::Transform(m)
+                NodeKind::Transform(Box::new(m))
             }
             "color" => {
                 let b = Bound::new(a, &["c", "alpha"]);

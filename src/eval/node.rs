@@ -82,7 +82,7 @@ pub enum NodeKind {
     /// `intersection()` (also `intersection_for`)
     Intersection,
     /// `multmatrix(m)`: every transform.
-    Transform(Matrix),
+    Transform(Box<Matrix>),
     /// `color([r, g, b, a])`
     Color([f64; 4]),
     /// `cube(size, center)`

@@ -1,0 +1,91 @@
+//! Evaluation benchmarks (issue 3): scadbeam's evaluator against `openscad -o x.echo` on the
+//! same models, in the same run, and the `.csg` dump's throughput.
+//!
+//! Models are in `benches/models/`: a fractal tree of modules (9,841 branches), for-loops making
+//! 100,000 primitives, and a function-heavy computation (recursive quicksort of 30,000 numbers
+//! with list comprehensions, naive Fibonacci). scadbeam is timed in-process (load, parse and
+//! evaluate: what `-o x.echo` does before writing); OpenSCAD as a subprocess, whose start-up
+//! (measured on an empty model as `openscad/empty`) is included in its figures.
+
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
+use scadbeam::eval::{Program, evaluate, node::dump_csg};
+
+#[cfg(feature = "mimalloc")]
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+fn models() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/models")
+}
+
+fn have_openscad() -> bool {
+    Command::new("openscad")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+fn run_openscad(dir: &Path, file: &str) {
+    let out = std::env::temp_dir().join(format!("scadbeam-bench-{}.echo", std::process::id()));
+    let st = Command::new("openscad")
+        .arg("-o")
+        .arg(&out)
+        .arg(file)
+        .current_dir(dir)
+        .output()
+        .expect("openscad runs");
+    assert!(st.status.success());
+}
+
+fn bench_eval(c: &mut Criterion) {
+    let dir = models();
+    let oracle = have_openscad();
+    if !oracle {
+        println!("eval: openscad not found, timing scadbeam only");
+    }
+    let mut g = c.benchmark_group("eval");
+    g.sampling_mode(SamplingMode::Flat)
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(8));
+    for name in ["tree", "loop", "functions"] {
+        let path = dir.join(format!("{name}.scad"));
+        g.bench_function(format!("{name}/scadbeam"), |b| {
+            b.iter(|| {
+                let prog = Program::load(&path).expect("loads");
+                black_box(evaluate(&prog))
+            })
+        });
+        if oracle {
+            g.bench_function(format!("{name}/openscad"), |b| {
+                b.iter(|| run_openscad(&dir, &format!("{name}.scad")))
+            });
+        }
+    }
+    if oracle {
+        let empty = std::env::temp_dir().join("scadbeam-bench-empty.scad");
+        std::fs::write(&empty, "").expect("write");
+        g.bench_function("empty/openscad", |b| {
+            b.iter(|| run_openscad(empty.parent().unwrap(), "scadbeam-bench-empty.scad"))
+        });
+    }
+    g.finish();
+}
+
+fn bench_dump(c: &mut Criterion) {
+    let prog = Program::load(&models().join("loop.scad")).expect("loads");
+    let ev = evaluate(&prog);
+    let bytes = dump_csg(&ev.top).len();
+    let mut g = c.benchmark_group("csg_dump");
+    g.throughput(Throughput::Bytes(bytes as u64))
+        .sample_size(10);
+    g.bench_function("loop", |b| b.iter(|| black_box(dump_csg(&ev.top))));
+    g.finish();
+}
+
+criterion_group!(benches, bench_eval, bench_dump);
+criterion_main!(benches);
