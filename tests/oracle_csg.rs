@@ -8,10 +8,12 @@
 //! prints file names in messages relative to the main file's folder (included files) or to the
 //! working folder (the main file), so this is what makes the two texts comparable.
 //!
-//! A file matches when both programs exit with the same code and wrote byte-identical files (or
-//! both wrote none). Nothing is normalised, not even a missing or extra newline at the end: that
-//! is a real difference in what we write, and it is reported as "differs only in trailing
-//! newlines" so it is easy to spot.
+//! A file matches when both programs wrote byte-identical files (or both wrote none) and ours did
+//! not time out. Nothing is normalised, not even a missing or extra newline at the end: that is a
+//! real difference in what we write, and it is reported as "differs only in trailing newlines" so
+//! it is easy to spot. Exit codes are not part of the match (`scadbeam` may exit 1 on a run-time
+//! error where OpenSCAD 2021.01 exits 0); equal pairs whose exit codes differ are counted and
+//! listed apart.
 //!
 //! `tests/oracle/known-differences.tsv` lists the (file, kind) pairs known to differ, with a
 //! reason. The test fails on any other difference and on any listed pair that now matches, so the
@@ -182,7 +184,8 @@ fn run(program: &Path, model: &Path, out: &Path) -> Exit {
         .spawn()
         .unwrap_or_else(|e| panic!("cannot run {}: {e}", program.display()));
     let deadline = Instant::now() + TIMEOUT;
-    let mut nap = Duration::from_millis(1);
+    // Most runs take a few milliseconds: poll often (a `waitpid` each time costs nothing).
+    let mut nap = Duration::from_micros(200);
     loop {
         if let Some(st) = child.try_wait().expect("wait") {
             return exit_of(st);
@@ -193,7 +196,7 @@ fn run(program: &Path, model: &Path, out: &Path) -> Exit {
             return Exit::Timeout;
         }
         std::thread::sleep(nap);
-        nap = (nap * 2).min(Duration::from_millis(20));
+        nap = (nap * 2).min(Duration::from_millis(2));
     }
 }
 
@@ -312,9 +315,12 @@ fn show(line: Option<&[u8]>) -> String {
     }
 }
 
-/// How two outcomes differ, in a few lines; `None` when they are equal.
+/// How two outcomes differ, in a few lines; `None` when they are equal: both wrote the same bytes
+/// or both wrote nothing, and ours did not time out. A different exit code alone is not a
+/// difference (the test counts it apart), but it is mentioned when the texts differ.
 fn describe(ours: &Outcome, theirs: &Outcome) -> Option<String> {
-    if ours == theirs {
+    let text = text_difference(ours.text.as_deref(), theirs.text.as_deref());
+    if text.is_none() && ours.exit != Exit::Timeout {
         return None;
     }
     let mut parts = Vec::new();
@@ -324,42 +330,45 @@ fn describe(ours: &Outcome, theirs: &Outcome) -> Option<String> {
             ours.exit, theirs.exit
         ));
     }
-    match (&ours.text, &theirs.text) {
-        (None, None) => {}
-        (None, Some(_)) => parts.push("ours wrote no file, theirs did".into()),
-        (Some(_), None) => parts.push("ours wrote a file, theirs did not".into()),
-        (Some(a), Some(b)) if a == b => {}
-        (Some(a), Some(b)) => {
-            let (ta, tb) = (a.trim_ascii_end(), b.trim_ascii_end());
-            let nl = |t: &[u8]| t.iter().rev().take_while(|&&c| c == b'\n').count();
-            if ta == tb && a.len() - ta.len() == nl(a) && b.len() - tb.len() == nl(b) {
-                parts.push(format!(
-                    "differs only in trailing newlines: ours ends with {}, theirs with {}",
-                    nl(a),
-                    nl(b)
-                ));
-            } else {
-                fn lines(t: &[u8]) -> Vec<&[u8]> {
-                    let mut v: Vec<&[u8]> = t.split(|&c| c == b'\n').collect();
-                    if v.last().is_some_and(|l| l.is_empty()) {
-                        v.pop(); // after the final newline
-                    }
-                    v
-                }
-                let (la, lb) = (lines(a), lines(b));
-                let i = (0..la.len().max(lb.len()))
-                    .find(|&i| la.get(i) != lb.get(i))
-                    .unwrap_or(0);
-                parts.push(format!(
-                    "first difference at line {}:\n      ours:   {}\n      theirs: {}",
-                    i + 1,
-                    show(la.get(i).copied()),
-                    show(lb.get(i).copied())
-                ));
-            }
-        }
-    }
+    parts.extend(text);
     Some(parts.join("; "))
+}
+
+/// How two written files differ: one not written, only trailing newlines, or the first
+/// differing line. Nothing is normalised.
+fn text_difference(ours: Option<&[u8]>, theirs: Option<&[u8]>) -> Option<String> {
+    let (a, b) = match (ours, theirs) {
+        (None, None) => return None,
+        (None, Some(_)) => return Some("ours wrote no file, theirs did".into()),
+        (Some(_), None) => return Some("ours wrote a file, theirs did not".into()),
+        (Some(a), Some(b)) if a == b => return None,
+        (Some(a), Some(b)) => (a, b),
+    };
+    let nl = |t: &[u8]| t.iter().rev().take_while(|&&c| c == b'\n').count();
+    if a[..a.len() - nl(a)] == b[..b.len() - nl(b)] {
+        return Some(format!(
+            "differs only in trailing newlines: ours ends with {}, theirs with {}",
+            nl(a),
+            nl(b)
+        ));
+    }
+    fn lines(t: &[u8]) -> Vec<&[u8]> {
+        let mut v: Vec<&[u8]> = t.split(|&c| c == b'\n').collect();
+        if v.last().is_some_and(|l| l.is_empty()) {
+            v.pop(); // after the final newline
+        }
+        v
+    }
+    let (la, lb) = (lines(a), lines(b));
+    let i = (0..la.len().max(lb.len()))
+        .find(|&i| la.get(i) != lb.get(i))
+        .unwrap_or(0);
+    Some(format!(
+        "first difference at line {}:\n      ours:   {}\n      theirs: {}",
+        i + 1,
+        show(la.get(i).copied()),
+        show(lb.get(i).copied())
+    ))
 }
 
 /// `tests/oracle/known-differences.tsv`: (file, kind) -> reason.
@@ -403,8 +412,13 @@ fn known_differences(accepted: &BTreeSet<&str>) -> BTreeMap<(String, Kind), Stri
     known
 }
 
-/// Writes both sides of every difference (and a TSV of them) under `dir`.
-fn write_diffs(dir: &Path, diffs: &[(&str, Kind, &Outcome, &Outcome, &str)]) {
+/// A differing pair: file, kind, ours, theirs, description.
+type Diff<'a> = (&'a str, Kind, &'a Outcome, &'a Outcome, &'a str);
+
+/// Writes both sides of every difference, a TSV of them (`differences.tsv`, in the format of
+/// the known-differences list) and the equal pairs whose exit codes differ (`exit-codes.tsv`)
+/// under `dir`.
+fn write_diffs(dir: &Path, diffs: &[Diff], exit_only: &[String]) {
     let _ = fs::remove_dir_all(dir);
     let mut tsv = String::from("file\tkind\treason\n");
     for (rel, kind, ours, theirs, why) in diffs {
@@ -420,6 +434,12 @@ fn write_diffs(dir: &Path, diffs: &[(&str, Kind, &Outcome, &Outcome, &str)]) {
     }
     fs::create_dir_all(dir).unwrap();
     fs::write(dir.join("differences.tsv"), tsv).unwrap();
+    let mut codes = String::from("file\tkind\texit codes\n");
+    for l in exit_only {
+        codes.push_str(l);
+        codes.push('\n');
+    }
+    fs::write(dir.join("exit-codes.tsv"), codes).unwrap();
 }
 
 fn check(sel: Selection) {
@@ -483,7 +503,7 @@ fn check(sel: Selection) {
     // Ours, on THREADS threads.
     let started = Instant::now();
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<(usize, Kind, Outcome)>> = Mutex::new(Vec::new());
+    let results: Mutex<Vec<(usize, Kind, Outcome, Duration)>> = Mutex::new(Vec::new());
     std::thread::scope(|s| {
         for _ in 0..THREADS {
             s.spawn(|| {
@@ -494,8 +514,10 @@ fn check(sel: Selection) {
                     let _ = fs::remove_dir_all(&dir);
                     fs::create_dir_all(&dir).unwrap();
                     for &kind in &kinds {
+                        let t = Instant::now();
                         let o = our_outcome(&ours_prog, &corpus.join(rel), &dir, kind);
-                        results.lock().unwrap().push((i, kind, o));
+                        let t = t.elapsed();
+                        results.lock().unwrap().push((i, kind, o, t));
                     }
                 }
             });
@@ -503,18 +525,37 @@ fn check(sel: Selection) {
     });
     let ours_time = started.elapsed();
     let mut results = results.into_inner().unwrap();
-    results.sort_by_key(|(i, k, _)| (*i, *k));
+    results.sort_by_key(|r| std::cmp::Reverse(r.3));
+    let slowest: Vec<String> = results
+        .iter()
+        .take(5)
+        .map(|(i, k, _, t)| format!("{} [{}] {:.2}s", files[*i], k.ext(), t.as_secs_f64()))
+        .collect();
+    println!("slowest runs of ours: {}", slowest.join(", "));
+    results.sort_by_key(|r| (r.0, r.1));
 
     // Compare.
     let theirs: Vec<Outcome> = results
         .iter()
-        .map(|(i, k, _)| oracle_outcome(&cache, &files[*i], *k))
+        .map(|(i, k, ..)| oracle_outcome(&cache, &files[*i], *k))
         .collect();
     let mut pass: BTreeMap<Kind, usize> = BTreeMap::new();
     let mut diffs = Vec::new();
-    for ((i, kind, ours), theirs) in results.iter().zip(&theirs) {
+    let mut exit_only = Vec::new(); // equal texts, different exit codes
+    for ((i, kind, ours, _), theirs) in results.iter().zip(&theirs) {
         match describe(ours, theirs) {
-            None => *pass.entry(*kind).or_default() += 1,
+            None => {
+                *pass.entry(*kind).or_default() += 1;
+                if ours.exit != theirs.exit {
+                    exit_only.push(format!(
+                        "{}\t{}\tours {}, theirs {}",
+                        files[*i],
+                        kind.ext(),
+                        ours.exit,
+                        theirs.exit
+                    ));
+                }
+            }
             Some(why) => diffs.push((files[*i].as_str(), *kind, ours, theirs, why)),
         }
     }
@@ -522,10 +563,10 @@ fn check(sel: Selection) {
         .iter()
         .map(|(r, k, o, t, w)| (*r, *k, *o, *t, w.as_str()))
         .collect();
-    write_diffs(&work.join("differences"), &diff_rows);
+    write_diffs(&work.join("differences"), &diff_rows, &exit_only);
     if let Ok(dir) = std::env::var("SCADBEAM_ORACLE_DIFFS") {
         let dir = Path::new(&dir).join(sel.name());
-        write_diffs(&dir, &diff_rows);
+        write_diffs(&dir, &diff_rows, &exit_only);
         say(&format!(
             "wrote {} differing pairs to {}/{{ours,theirs}}",
             diffs.len(),
@@ -556,6 +597,17 @@ fn check(sel: Selection) {
         ours_time.as_secs_f64()
     );
     say(&summary);
+    if !exit_only.is_empty() {
+        say(&format!(
+            "  ({} equal pairs exit with another code than OpenSCAD: {})",
+            exit_only.len(),
+            work.join("differences/exit-codes.tsv").display()
+        ));
+        println!(
+            "equal texts, other exit code:\n  {}",
+            exit_only.join("\n  ")
+        );
+    }
 
     // Check against the list of known differences.
     let in_selection: BTreeSet<&str> = files.iter().map(String::as_str).collect();
@@ -589,8 +641,10 @@ fn check(sel: Selection) {
     if let Selection::Core = sel {
         for &k in &kinds {
             let p = pass.get(&k).copied().unwrap_or(0);
+            #[allow(clippy::absurd_extreme_comparisons)] // while MIN_CORE_PASS is 0
+            let enough = p >= MIN_CORE_PASS;
             assert!(
-                p >= MIN_CORE_PASS,
+                enough,
                 "only {p} core-only files match for .{}, MIN_CORE_PASS is {MIN_CORE_PASS}",
                 k.ext()
             );
@@ -635,5 +689,15 @@ fn describe_reports_the_first_difference() {
     assert_eq!(
         describe(&o(2, None), &o(0, Some(""))).unwrap(),
         "exit code: ours 2, theirs 0; ours wrote no file, theirs did"
+    );
+    // Same text, other exit code: equal (counted apart by the test).
+    assert_eq!(describe(&o(1, Some("a\n")), &o(0, Some("a\n"))), None);
+    let timeout = Outcome {
+        exit: Exit::Timeout,
+        text: None,
+    };
+    assert_eq!(
+        describe(&timeout, &o(0, None)).unwrap(),
+        "exit code: ours timeout (20s), theirs 0"
     );
 }
