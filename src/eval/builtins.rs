@@ -640,16 +640,13 @@ const SQRT3: f64 = 1.732_050_807_568_877_2;
 /// Beyond this the reduction to one revolution loses all precision: the result is NaN.
 const TRIG_HUGE_VAL: f64 = (1u64 << 26) as f64 * 360.0 * (1u64 << 26) as f64;
 
-/// Reduces `x` to [0, 360) as `sin_degrees`/`cos_degrees` do; `None` for |x| too large or NaN
-/// handled by the caller's comparisons.
+/// Reduces `x` to [0, 360) as `sin_degrees`/`cos_degrees` do; `None` (a NaN result) when |x|
+/// is too large for that, or infinite, or NaN.
 fn reduce_360(x: f64) -> Option<f64> {
     if (0.0..360.0).contains(&x) {
         Some(x)
     } else if x < TRIG_HUGE_VAL && x > -TRIG_HUGE_VAL {
         Some(x - 360.0 * (x / 360.0).floor())
-    } else if x.is_nan() {
-        // NaN fails both range tests in C++ and is then reduced (staying NaN).
-        Some(x)
     } else {
         None
     }
@@ -710,7 +707,7 @@ fn cos_degrees(x: f64) -> f64 {
 
 /// C++'s `int cycles = floor(x)` on x86-64: out of range (and NaN) gives `INT_MIN`.
 fn x86_f64_to_i32(x: f64) -> i32 {
-    if x.is_finite() && x >= -2_147_483_648.0 && x < 2_147_483_648.0 {
+    if (-2_147_483_648.0..2_147_483_648.0).contains(&x) {
         x as i32
     } else {
         i32::MIN
@@ -721,11 +718,11 @@ fn x86_f64_to_i32(x: f64) -> i32 {
 fn tan_degrees(x: f64) -> f64 {
     let cycles = x86_f64_to_i32((x / 180.0).floor());
     let mut x = x;
-    if (0.0..180.0).contains(&x) {
-    } else if (x < TRIG_HUGE_VAL && x > -TRIG_HUGE_VAL) || x.is_nan() {
+    if !(0.0..180.0).contains(&x) {
+        if !(x < TRIG_HUGE_VAL && x > -TRIG_HUGE_VAL) {
+            return f64::NAN;
+        }
         x -= 180.0 * f64::from(cycles);
-    } else {
-        return f64::NAN;
     }
     let oppose = x > 90.0;
     if oppose {

@@ -179,7 +179,8 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         Ok(nodes) => (nodes, false),
         Err(Abort) => (Vec::new(), true),
     };
-    let roots = count_roots(&top);
+    let mut roots = count_roots(&top);
+    roots.dedup();
     if roots.len() > 1 {
         let loc = it.location(it.file_of(roots[1]), roots[1]);
         it.log
@@ -921,6 +922,15 @@ impl<'p> Interp<'p> {
                 let a = self.args(args, env)?;
                 return Ok(Tail::Call(def, a, span));
             }
+            if name.as_str() == "is_undef"
+                && let [arg] = args
+                && let ExprKind::Var(v) = &arg.value.kind
+                && !v.starts_with('$')
+            {
+                // is_undef(x) asks; it does not warn about an unknown x.
+                let known = self.try_var(v, env);
+                return Ok(Tail::Value(Value::Bool(known.is_none_or(|x| x.is_undef()))));
+            }
             if name.as_str() == "parent_module" {
                 let a = self.args(args, env)?;
                 return Ok(Tail::Value(self.parent_module(&a, span)));
@@ -1028,10 +1038,12 @@ impl<'p> Interp<'p> {
         for a in args {
             match &a.name {
                 Some(n) => {
-                    if given.contains(&n) {
+                    if !params.iter().any(|p| p.name.name == *n) {
+                        if !n.starts_with('$') {
+                            self.warn(format!("variable {n} not specified as parameter"), span);
+                        }
+                    } else if given.contains(&n) {
                         self.warn(format!("argument {n} supplied more than once"), span);
-                    } else if !params.iter().any(|p| p.name.name == *n) && !n.starts_with('$') {
-                        self.warn(format!("variable {n} not specified as parameter"), span);
                     }
                     given.push(n);
                     frame.set(n, a.value.clone());
@@ -1350,6 +1362,9 @@ pub fn range_len(r: &Range) -> u64 {
         return 0;
     }
     if (s < 0.0 && b < e) || (s >= 0.0 && b > e) {
+        return 0;
+    }
+    if s == 0.0 && b == e {
         return 0;
     }
     if b == e || s.is_infinite() {

@@ -536,6 +536,10 @@ impl<'p> Interp<'p> {
                             Some(i) if i >= 0.0 && i < count as f64 => {
                                 nodes.extend(pick(self, i as usize)?)
                             }
+                            Some(i) if i < 0.0 => self.warn_plain(format!(
+                                "Negative children index ({}) not allowed",
+                                super::value::fmt_number(i)
+                            )),
                             Some(i) => self.warn_plain(format!(
                                 "Children index ({}) out of bounds ({count} children)",
                                 super::value::fmt_number(i)
@@ -750,9 +754,26 @@ impl<'p> Interp<'p> {
                     }
                     _ => false,
                 };
+                let vv = b.get("v");
                 if !ok {
+                    let v_text = if vv.is_undef() {
+                        String::new()
+                    } else {
+                        format!(", v={}", vv.repr())
+                    };
                     self.warn(
-                        format!("Problem converting rotate(a={}) parameter", av.repr()),
+                        format!(
+                            "Problem converting rotate(a={}{v_text}) parameter",
+                            av.repr()
+                        ),
+                        span,
+                    );
+                } else if matches!(av, Value::Number(_))
+                    && !vv.is_undef()
+                    && !vec_of_numbers(&vv).is_some_and(|v| v.len() == 3)
+                {
+                    self.warn(
+                        format!("Problem converting rotate(..., v={}) parameter", vv.repr()),
                         span,
                     );
                 } else if matches!(av, Value::Vector(_)) && !b.get("v").is_undef() {

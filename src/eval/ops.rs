@@ -302,9 +302,8 @@ fn div(a: &Value, b: &Value) -> Result<Value, String> {
 /// A number as current OpenSCAD's bitwise operators see it: truncated to an `int64_t` the way
 /// x86-64 converts (NaN, infinities and values out of range give `i64::MIN`).
 fn to_int64(x: f64) -> i64 {
-    let t = x.trunc();
-    if t.is_finite() && t >= -9_223_372_036_854_775_808.0 && t < 9_223_372_036_854_775_808.0 {
-        t as i64
+    if (-9_223_372_036_854_775_808.0..9_223_372_036_854_775_808.0).contains(&x) {
+        x as i64
     } else {
         i64::MIN
     }
@@ -528,12 +527,7 @@ fn next_toward(x: f64, toward: f64) -> f64 {
 /// A C++ `double` → `uint32_t` conversion as GCC does it on x86-64 (through a 64-bit signed
 /// conversion, keeping the low 32 bits); values outside `int64_t` give 0.
 pub(crate) fn x86_f64_to_u32(x: f64) -> u32 {
-    let t = x.trunc();
-    if t.is_finite() && t >= -9_223_372_036_854_775_808.0 && t < 9_223_372_036_854_775_808.0 {
-        (t as i64) as u32
-    } else {
-        0
-    }
+    to_int64(x) as u32
 }
 
 /// 2021.01's `RangeType` comparisons: by begin, then step, then number of values; an empty
@@ -556,7 +550,7 @@ fn range_compare(op: Cmp, x: &Range, y: &Range) -> bool {
 /// A number used as an index, as 2021.01 converts it: truncated toward zero when it fits in a
 /// `uint32_t` (so `-0.5` is 0), else `u32::MAX` (never a valid index).
 fn index_of(d: f64) -> u32 {
-    if d.is_finite() && d > -1.0 && d < 4_294_967_296.0 {
+    if d > -1.0 && d < 4_294_967_296.0 {
         d as u32
     } else {
         u32::MAX
