@@ -5,8 +5,14 @@
 //! works because the names happen to be in order). Wrong argument counts or types give `undef`
 //! and, where 2021.01 prints one, its warning (`abs() parameter could not be converted`).
 //!
+//! 2021.01 also evaluates a built-in's arguments lazily: only those the built-in reads, in the
+//! order it reads them, and again at each read (`abs(1, f())` never evaluates `f()`; `lookup`
+//! reads a bad first argument twice, once more for its warning). [`call_lazy`] reproduces that
+//! for an evaluator that passes unevaluated arguments; [`call`] takes evaluated ones.
+//!
 //! Not here: `parent_module` (it needs the module stack, the evaluator has it), `echo`, `assert`
-//! and `let` (expressions), `dxf_dim`/`dxf_cross` (they read DXF files).
+//! and `let` (expressions), `dxf_dim`/`dxf_cross` (they read DXF files). `is_undef(x)` of a
+//! plain variable must look it up without the unknown-variable warning; that is the caller's.
 //!
 //! A few of 2021.01's warnings are printed *without* a location (the second line of the
 //! infinite-`rands` warnings, `chr` of a range of 10000 values or more); they are pushed like the
@@ -15,7 +21,7 @@
 use std::cell::RefCell;
 
 use super::ops::{cmp_less, deep, equal, range_len, x86_f64_to_u32};
-use super::value::Value;
+use super::value::{Value, fmt_number};
 use crate::syntax::ast::Name;
 
 /// One evaluated call argument.
@@ -30,12 +36,46 @@ pub struct Arg {
 /// Calls the built-in function `name`, or returns `None` if there is none of that name.
 /// Warnings (OpenSCAD's wording, without location) are pushed to `warnings`.
 pub fn call(name: &str, args: &[Arg], warnings: &mut Vec<String>) -> Option<Value> {
-    let mut c = Call {
-        name,
-        args,
-        warnings,
-        undef: Value::Undef,
-    };
+    call_lazy(name, &mut Evaluated { args, warnings })
+}
+
+/// What a built-in needs from its caller: its arguments, evaluated on demand, and a place for
+/// warnings (in order with whatever evaluating the arguments prints).
+pub(crate) trait Caller {
+    /// How many arguments the call has (named ones included: names are ignored).
+    fn arg_count(&self) -> usize;
+    /// Evaluates argument `i` (`i < arg_count()`), again at each call, as 2021.01 does.
+    fn arg(&mut self, i: usize) -> Value;
+    /// Reports a warning (OpenSCAD's wording, without location).
+    fn warn(&mut self, msg: String);
+}
+
+/// [`Caller`] of arguments already evaluated.
+struct Evaluated<'a> {
+    args: &'a [Arg],
+    warnings: &'a mut Vec<String>,
+}
+
+impl Caller for Evaluated<'_> {
+    fn arg_count(&self) -> usize {
+        self.args.len()
+    }
+
+    fn arg(&mut self, i: usize) -> Value {
+        self.args
+            .get(i)
+            .map(|a| a.value.clone())
+            .unwrap_or_default()
+    }
+
+    fn warn(&mut self, msg: String) {
+        self.warnings.push(msg);
+    }
+}
+
+/// [`call`] with arguments evaluated only when, and as often as, 2021.01's built-in reads them.
+pub(crate) fn call_lazy(name: &str, caller: &mut dyn Caller) -> Option<Value> {
+    let mut c = Call { name, c: caller };
     Some(match name {
         "abs" => c.num1(f64::abs),
         "sign" => c.num1(|x| {
@@ -66,20 +106,20 @@ pub fn call(name: &str, args: &[Arg], warnings: &mut Vec<String>) -> Option<Valu
         "max" => c.min_max(false),
         "rands" => c.rands(),
         "len" => c.len(),
-        "str" => Value::string(&args.iter().map(|a| a.value.to_str()).collect::<String>()),
-        "chr" => {
+        "str" => {
             let mut s = String::new();
-            for a in args {
-                chr_into(&mut s, &a.value, c.warnings);
+            for i in 0..c.count() {
+                s.push_str(&c.arg(i).to_str());
             }
             Value::string(&s)
         }
+        "chr" => c.chr(),
         "ord" => c.ord(),
-        "concat" => concat(args),
+        "concat" => c.concat(),
         "lookup" => c.lookup(),
         "search" => c.search(),
         "version" => version(),
-        "version_num" => version_num(args),
+        "version_num" => c.version_num(),
         "norm" => c.norm(),
         "cross" => c.cross(),
         "is_undef" => c.is(|v| matches!(v, Value::Undef)),
@@ -92,23 +132,33 @@ pub fn call(name: &str, args: &[Arg], warnings: &mut Vec<String>) -> Option<Valu
     })
 }
 
-/// One call in progress: the function's name, its arguments and where warnings go.
+/// One call in progress: the function's name and its caller.
 struct Call<'a> {
     name: &'a str,
-    args: &'a [Arg],
-    warnings: &'a mut Vec<String>,
-    /// What a missing argument reads as.
-    undef: Value,
+    c: &'a mut dyn Caller,
 }
 
 impl Call<'_> {
-    /// The `i`th argument's value (positional, names ignored); `undef` past the end.
-    fn arg(&self, i: usize) -> &Value {
-        self.args.get(i).map_or(&self.undef, |a| &a.value)
+    fn count(&self) -> usize {
+        self.c.arg_count()
     }
 
-    fn warn(&mut self, msg: String) {
-        self.warnings.push(msg);
+    /// Evaluates the `i`th argument (positional, names ignored); `undef` past the end.
+    fn arg(&mut self, i: usize) -> Value {
+        if i < self.c.arg_count() {
+            self.c.arg(i)
+        } else {
+            Value::Undef
+        }
+    }
+
+    /// The `i`th argument if it is a number.
+    fn number(&mut self, i: usize) -> Option<f64> {
+        self.arg(i).as_number()
+    }
+
+    fn warn(&mut self, msg: impl Into<String>) {
+        self.c.warn(msg.into());
     }
 
     /// `undef` with "name() number of parameters does not match".
@@ -128,45 +178,45 @@ impl Call<'_> {
 
     /// A function of one number.
     fn num1(&mut self, f: impl FnOnce(f64) -> f64) -> Value {
-        if self.args.len() != 1 {
+        if self.count() != 1 {
             return self.count_mismatch();
         }
-        match self.arg(0) {
-            Value::Number(x) => Value::Number(f(*x)),
-            _ => self.not_converted(),
+        match self.number(0) {
+            Some(x) => Value::Number(f(x)),
+            None => self.not_converted(),
         }
     }
 
-    /// A function of two numbers.
+    /// A function of two numbers (both are evaluated, first to last).
     fn num2(&mut self, f: impl FnOnce(f64, f64) -> f64) -> Value {
-        if self.args.len() != 2 {
+        if self.count() != 2 {
             return self.count_mismatch();
         }
-        match (self.arg(0), self.arg(1)) {
-            (Value::Number(x), Value::Number(y)) => Value::Number(f(*x, *y)),
+        match (self.number(0), self.number(1)) {
+            (Some(x), Some(y)) => Value::Number(f(x, y)),
             _ => self.not_converted(),
         }
     }
 
     /// `is_xxx(v)`.
     fn is(&mut self, f: impl FnOnce(&Value) -> bool) -> Value {
-        if self.args.len() != 1 {
+        if self.count() != 1 {
             return self.count_mismatch();
         }
-        Value::Bool(f(self.arg(0)))
+        Value::Bool(f(&self.arg(0)))
     }
 
     /// `log(x)` (base 10) or `log(b, x)`, computed as `ln(x) / ln(b)` like OpenSCAD.
     fn log(&mut self) -> Value {
-        let n = self.args.len();
+        let n = self.count();
         if n != 1 && n != 2 {
             return self.count_mismatch();
         }
-        let Value::Number(first) = *self.arg(0) else {
+        let Some(first) = self.number(0) else {
             return self.not_converted();
         };
         let (base, x) = if n == 2 {
-            let Value::Number(x) = *self.arg(1) else {
+            let Some(x) = self.number(1) else {
                 return self.not_converted();
             };
             (first, x)
@@ -177,17 +227,17 @@ impl Call<'_> {
     }
 
     /// `min`/`max` of one vector (any comparable elements, `<` as OpenSCAD's `cmp_less`) or of
-    /// numbers.
+    /// numbers (read up to the first that is not a number).
     fn min_max(&mut self, is_min: bool) -> Value {
-        let n = self.args.len();
+        let n = self.count();
         if n == 0 {
             return self.count_mismatch();
         }
+        let first = self.arg(0);
         if n == 1
-            && let Value::Vector(v) = self.arg(0)
-            && let Some(first) = v.first()
+            && let Value::Vector(v) = &first
+            && let Some(mut best) = v.first()
         {
-            let mut best = first;
             for e in &v[1..] {
                 let better = if is_min {
                     cmp_less(e, best)
@@ -200,11 +250,11 @@ impl Call<'_> {
             }
             return best.clone();
         }
-        let Value::Number(mut val) = *self.arg(0) else {
+        let Value::Number(mut val) = first else {
             return self.not_converted();
         };
-        for a in &self.args[1..] {
-            let Value::Number(x) = a.value else {
+        for i in 1..n {
+            let Some(x) = self.number(i) else {
                 return self.not_converted();
             };
             if (is_min && x < val) || (!is_min && x > val) {
@@ -217,48 +267,48 @@ impl Call<'_> {
     /// `rands(min, max, n[, seed])`: OpenSCAD 2021.01's sequence (a `std::mt19937` seeded with
     /// a hash of the double seed, shared by all calls: a call without seed continues it).
     fn rands(&mut self) -> Value {
-        let n = self.args.len();
+        let n = self.count();
         if n != 3 && n != 4 {
             return self.count_mismatch();
         }
-        let Value::Number(mut min) = *self.arg(0) else {
+        let Some(mut min) = self.number(0) else {
             return Value::Undef;
         };
         if !min.is_finite() {
-            self.warn("rands() range min cannot be infinite".into());
+            self.warn("rands() range min cannot be infinite");
             min = -f64::MAX / 2.0;
             self.warn(format!("resetting to {min:.6}"));
         }
-        let Value::Number(mut max) = *self.arg(1) else {
+        let Some(mut max) = self.number(1) else {
             return Value::Undef;
         };
         if !max.is_finite() {
-            self.warn("rands() range max cannot be infinite".into());
+            self.warn("rands() range max cannot be infinite");
             max = f64::MAX / 2.0;
             self.warn(format!("resetting to {max:.6}"));
         }
         if max < min {
             std::mem::swap(&mut min, &mut max);
         }
-        let Value::Number(count) = *self.arg(2) else {
+        let Some(count) = self.number(2) else {
             return Value::Undef;
         };
         let mut count = count.abs();
         if !count.is_finite() {
-            self.warn("rands() cannot create an infinite number of results".into());
-            self.warn("resetting number of results to 1".into());
+            self.warn("rands() cannot create an infinite number of results");
+            self.warn("resetting number of results to 1");
             count = 1.0;
         }
         if count >= MAX_RANDS as f64 + 1.0 {
             self.warn(format!(
                 "rands() cannot create {} results, limited to {MAX_RANDS}",
-                super::value::fmt_number(count)
+                fmt_number(count)
             ));
             count = MAX_RANDS as f64;
         }
         let count = count as usize;
         if n > 3 {
-            let Value::Number(seed) = *self.arg(3) else {
+            let Some(seed) = self.number(3) else {
                 return Value::Undef;
             };
             RNG.with(|r| r.borrow_mut().seed(hash_floating_point(seed)));
@@ -278,7 +328,7 @@ impl Call<'_> {
 
     /// `len(v)`: elements of a vector or code points of a string.
     fn len(&mut self) -> Value {
-        if self.args.len() != 1 {
+        if self.count() != 1 {
             return self.count_mismatch();
         }
         match self.arg(0) {
@@ -288,9 +338,19 @@ impl Call<'_> {
         }
     }
 
+    /// `chr(...)`: the characters of all arguments.
+    fn chr(&mut self) -> Value {
+        let mut s = String::new();
+        for i in 0..self.count() {
+            let v = self.arg(i);
+            chr_into(&mut s, &v, self.c);
+        }
+        Value::string(&s)
+    }
+
     /// `ord(s)`: the code point of the first character.
     fn ord(&mut self) -> Value {
-        match self.args.len() {
+        match self.count() {
             0 => return Value::Undef,
             1 => {}
             n => {
@@ -306,27 +366,39 @@ impl Call<'_> {
                 .next()
                 .map_or(Value::Undef, |c| Value::Number(f64::from(u32::from(c)))),
             v => {
-                let msg = format!("ord() argument {} is not of type string", v.repr());
-                self.warn(msg);
+                self.warn(format!("ord() argument {} is not of type string", v.repr()));
                 Value::Undef
             }
         }
     }
 
+    /// `concat(...)`: vectors are spliced, other values appended.
+    fn concat(&mut self) -> Value {
+        let mut out = Vec::new();
+        for i in 0..self.count() {
+            match self.arg(i) {
+                Value::Vector(v) => out.extend(v.iter().cloned()),
+                v => out.push(v),
+            }
+        }
+        Value::vector(out)
+    }
+
     /// `lookup(key, [[k, v], ...])`: linear interpolation, clamped at the ends.
     fn lookup(&mut self) -> Value {
-        if self.args.len() != 2 {
+        if self.count() != 2 {
             return self.count_mismatch();
         }
-        let p = match *self.arg(0) {
-            Value::Number(p) if p.is_finite() => p,
-            ref v => {
-                let msg = format!("lookup({}, ...) first argument is not a number", v.repr());
-                self.warn(msg);
-                return Value::Undef;
-            }
+        let Some(p) = self.number(0).filter(|p| p.is_finite()) else {
+            // 2021.01 evaluates the argument once more for the message.
+            let again = self.arg(0).repr();
+            self.warn(format!(
+                "lookup({again}, ...) first argument is not a number"
+            ));
+            return Value::Undef;
         };
-        let table = self.arg(1).as_vector().unwrap_or_default();
+        let table = self.arg(1);
+        let table = table.as_vector().unwrap_or_default();
         let Some((mut low_p, mut low_v)) = table.first().and_then(vec2) else {
             return Value::Undef;
         };
@@ -351,32 +423,27 @@ impl Call<'_> {
 
     /// `search(match, table[, num_returns_per_match[, index_col_num]])`, every form of 2021.01.
     fn search(&mut self) -> Value {
-        if self.args.len() < 2 {
+        let n = self.count();
+        if n < 2 {
             return self.count_mismatch();
         }
-        let find = self.arg(0).clone();
-        let table = self.arg(1).clone();
-        let as_u32 = |v: &Value| x86_f64_to_u32(v.as_number().unwrap_or(0.0));
-        let per_match = if self.args.len() > 2 {
-            as_u32(self.arg(2))
-        } else {
-            1
-        };
-        let col = if self.args.len() > 3 {
-            as_u32(self.arg(3))
-        } else {
-            0
-        };
+        let find = self.arg(0);
+        let table = self.arg(1);
+        // `(unsigned int)` of the double, as GCC converts on x86-64 (-1 is 4294967295).
+        let mut as_u32 = |i: usize| x86_f64_to_u32(self.number(i).unwrap_or(0.0));
+        let per_match = if n > 2 { as_u32(2) } else { 1 };
+        let col = if n > 3 { as_u32(3) } else { 0 };
         let found = |n: &mut u32| {
             *n += 1;
             per_match > 1 && *n >= per_match
         };
         let num = |j: usize| Value::Number(j as f64);
+        let entries = table.as_vector().unwrap_or_default();
         match &find {
             Value::Number(_) => {
                 let mut out = Vec::new();
                 let mut count = 0;
-                for (j, e) in table.as_vector().unwrap_or_default().iter().enumerate() {
+                for (j, e) in entries.iter().enumerate() {
                     if matches_entry(&find, e, col) {
                         out.push(num(j));
                         count += 1;
@@ -389,16 +456,16 @@ impl Call<'_> {
             }
             Value::String(f) => {
                 let mut out = Vec::new();
+                // A string table is searched by character; anything else as a vector.
                 let table_chars: Option<Vec<char>> = match &table {
                     Value::String(t) => Some(t.chars().collect()),
                     _ => None,
                 };
-                let entries = table.as_vector().unwrap_or_default();
                 for fc in f.chars() {
                     let mut count = 0;
                     let mut result = Vec::new();
-                    let n = table_chars.as_ref().map_or(entries.len(), Vec::len);
-                    for j in 0..n {
+                    let len = table_chars.as_ref().map_or(entries.len(), Vec::len);
+                    for j in 0..len {
                         let hit = match &table_chars {
                             Some(t) => t[j] == fc,
                             None => {
@@ -411,6 +478,7 @@ impl Call<'_> {
                                     ));
                                     return Value::vector(Vec::new());
                                 };
+                                // The first character of the cell as `str()` prints it.
                                 cell.to_str().chars().next().unwrap_or('\0') == fc
                             }
                         };
@@ -440,7 +508,7 @@ impl Call<'_> {
                 for key in keys.iter() {
                     let mut count = 0;
                     let mut result = Vec::new();
-                    for (j, e) in table.as_vector().unwrap_or_default().iter().enumerate() {
+                    for (j, e) in entries.iter().enumerate() {
                         if matches_entry(key, e, col) {
                             if per_match == 1 {
                                 count += 1;
@@ -463,9 +531,28 @@ impl Call<'_> {
         }
     }
 
+    /// `version_num([y, m, d])` = `y * 10000 + m * 100 + d`; `[y, m]` counts as day 0. Without
+    /// an argument, of `version()`.
+    fn version_num(&mut self) -> Value {
+        let v = if self.count() == 0 {
+            version()
+        } else {
+            self.arg(0)
+        };
+        let (y, m, d) = match v.as_vector() {
+            Some([Value::Number(y), Value::Number(m)]) => (*y, *m, 0.0),
+            Some([Value::Number(y), Value::Number(m), Value::Number(d)]) => (*y, *m, *d),
+            // 2021.01 accepts any 2-vector but then reads uninitialised memory for
+            // non-numbers: some number.
+            Some([_, _]) => (0.0, 0.0, 0.0),
+            _ => return Value::Undef,
+        };
+        Value::Number(y * 10000.0 + m * 100.0 + d)
+    }
+
     /// `norm(v)`: the Euclidean length of a vector of numbers.
     fn norm(&mut self) -> Value {
-        if self.args.len() != 1 {
+        if self.count() != 1 {
             return self.count_mismatch();
         }
         let Value::Vector(v) = self.arg(0) else {
@@ -474,7 +561,7 @@ impl Call<'_> {
         let mut sum = 0.0;
         for e in v.iter() {
             let Value::Number(x) = e else {
-                self.warn("Incorrect arguments to norm()".into());
+                self.warn("Incorrect arguments to norm()");
                 return Value::Undef;
             };
             sum += x * x;
@@ -484,12 +571,13 @@ impl Call<'_> {
 
     /// `cross(a, b)`: of two 3-vectors, or the z of two 2-vectors.
     fn cross(&mut self) -> Value {
-        if self.args.len() != 2 {
-            self.warn("Invalid number of parameters for cross()".into());
+        if self.count() != 2 {
+            self.warn("Invalid number of parameters for cross()");
             return Value::Undef;
         }
-        let (Value::Vector(a), Value::Vector(b)) = (self.arg(0), self.arg(1)) else {
-            self.warn("Invalid type of parameters for cross()".into());
+        let (a, b) = (self.arg(0), self.arg(1));
+        let (Value::Vector(a), Value::Vector(b)) = (a, b) else {
+            self.warn("Invalid type of parameters for cross()");
             return Value::Undef;
         };
         let num = |v: &Value| v.as_number().unwrap_or(0.0);
@@ -497,22 +585,22 @@ impl Call<'_> {
             return Value::Number(num(&a[0]) * num(&b[1]) - num(&a[1]) * num(&b[0]));
         }
         if a.len() != 3 || b.len() != 3 {
-            self.warn("Invalid vector size of parameter for cross()".into());
+            self.warn("Invalid vector size of parameter for cross()");
             return Value::Undef;
         }
         let mut x = [0.0; 3];
         let mut y = [0.0; 3];
         for i in 0..3 {
             let (Value::Number(p), Value::Number(q)) = (&a[i], &b[i]) else {
-                self.warn("Invalid value in parameter vector for cross()".into());
+                self.warn("Invalid value in parameter vector for cross()");
                 return Value::Undef;
             };
             if p.is_nan() || q.is_nan() {
-                self.warn("Invalid value (NaN) in parameter vector for cross()".into());
+                self.warn("Invalid value (NaN) in parameter vector for cross()");
                 return Value::Undef;
             }
             if p.is_infinite() || q.is_infinite() {
-                self.warn("Invalid value (INF) in parameter vector for cross()".into());
+                self.warn("Invalid value (INF) in parameter vector for cross()");
                 return Value::Undef;
             }
             (x[i], y[i]) = (*p, *q);
@@ -543,18 +631,6 @@ fn vec2(v: &Value) -> Option<(f64, f64)> {
     }
 }
 
-/// `concat(...)`: vectors are spliced, other values appended.
-fn concat(args: &[Arg]) -> Value {
-    let mut out = Vec::new();
-    for a in args {
-        match &a.value {
-            Value::Vector(v) => out.extend(v.iter().cloned()),
-            v => out.push(v.clone()),
-        }
-    }
-    Value::vector(out)
-}
-
 /// Ranges with this many values or more give `""` from `chr` (2021.01's `MAX_RANGE_STEPS`).
 const MAX_RANGE_STEPS: u32 = 10000;
 
@@ -563,65 +639,45 @@ const MAX_RANDS: usize = 10_000_000;
 
 /// Appends `chr(v)`: a number's character (nothing for 0, negatives, surrogates, or past
 /// U+10FFFF), the characters of a vector's or a range's elements; other values add nothing.
-fn chr_into(out: &mut String, v: &Value, warnings: &mut Vec<String>) {
+fn chr_into(out: &mut String, v: &Value, c: &mut dyn Caller) {
     match v {
         Value::Number(x) => {
             if *x > 0.0
-                && let Some(c) = char::from_u32(x86_f64_to_u32(*x))
-                && c != '\0'
+                && let Some(ch) = char::from_u32(x86_f64_to_u32(*x))
+                && ch != '\0'
             {
-                out.push(c);
+                out.push(ch);
             }
         }
         Value::Vector(v) => deep(|| {
             for e in v.iter() {
-                chr_into(out, e, warnings);
+                chr_into(out, e, c);
             }
         }),
         Value::Range(r) => {
             let n = range_len(r);
             if n >= MAX_RANGE_STEPS {
-                warnings.push(format!(
+                c.warn(format!(
                     "Bad range parameter in for statement: too many elements ({n})."
                 ));
                 return;
             }
             // A zero step never reaches here (it counts as u32::MAX values).
             for i in 0..n {
-                chr_into(
-                    out,
-                    &Value::Number(r.begin + r.step * f64::from(i)),
-                    warnings,
-                );
+                chr_into(out, &Value::Number(r.begin + r.step * f64::from(i)), c);
             }
         }
         _ => {}
     }
 }
 
-/// `version()`: `[2021, 1, 0]`.
+/// `version()`: `[2021, 1, 0]` (its arguments are not evaluated).
 fn version() -> Value {
     Value::vector(vec![
         Value::Number(2021.0),
         Value::Number(1.0),
         Value::Number(0.0),
     ])
-}
-
-/// `version_num([y, m, d])` = `y * 10000 + m * 100 + d`; `[y, m]` counts as day 0. Without an
-/// argument, of `version()`.
-fn version_num(args: &[Arg]) -> Value {
-    let v = match args.first() {
-        None => version(),
-        Some(a) => a.value.clone(),
-    };
-    let (y, m, d) = match v.as_vector() {
-        Some([Value::Number(y), Value::Number(m)]) => (*y, *m, 0.0),
-        Some([Value::Number(y), Value::Number(m), Value::Number(d)]) => (*y, *m, *d),
-        // 2021.01 reads uninitialised memory for a 2-vector of non-numbers; undef here.
-        _ => return Value::Undef,
-    };
-    Value::Number(y * 10000.0 + m * 100.0 + d)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1165,3 +1221,7 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "/tmp/gen/fuzz_harness.rs"]
+mod fuzz_harness;

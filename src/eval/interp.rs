@@ -314,6 +314,12 @@ impl<'p> Interp<'p> {
         format!("in file {}, line {line}", f.display)
     }
 
+    /// The main file's folder.
+    pub(crate) fn main_dir(&self) -> std::path::PathBuf {
+        let f = &self.prog.files[0];
+        f.path.parent().map(|p| p.to_path_buf()).unwrap_or_default()
+    }
+
     /// The folder of the file that `span` is in.
     pub(crate) fn source_dir(&self, span: Span) -> std::path::PathBuf {
         let f = &self.prog.files[self.file_of(span)];
@@ -1038,10 +1044,8 @@ impl<'p> Interp<'p> {
         for a in args {
             match &a.name {
                 Some(n) => {
-                    if !params.iter().any(|p| p.name.name == *n) {
-                        if !n.starts_with('$') {
-                            self.warn(format!("variable {n} not specified as parameter"), span);
-                        }
+                    if !params.iter().any(|p| p.name.name == *n) && !n.starts_with('$') {
+                        self.warn(format!("variable {n} not specified as parameter"), span);
                     } else if given.contains(&n) {
                         self.warn(format!("argument {n} supplied more than once"), span);
                     }

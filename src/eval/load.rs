@@ -47,10 +47,23 @@ pub enum LoadError {
     Syntax(Vec<Diagnostic>, Box<SourceMap>),
 }
 
+/// Where `include`/`use` look after the including file's folder, as OpenSCAD does:
+/// `OPENSCADPATH`, the user library folder, then the installed OpenSCAD's built-in libraries
+/// (where MCAD lives), if any.
 fn library_dirs() -> Vec<PathBuf> {
-    std::env::var_os("OPENSCADPATH")
+    let mut dirs: Vec<PathBuf> = std::env::var_os("OPENSCADPATH")
         .map(|p| std::env::split_paths(&p).collect())
-        .unwrap_or_default()
+        .unwrap_or_default();
+    if let Some(home) = std::env::var_os("HOME") {
+        dirs.push(Path::new(&home).join(".local/share/OpenSCAD/libraries"));
+    }
+    for d in [
+        "/usr/share/openscad/libraries",
+        "/usr/local/share/openscad/libraries",
+    ] {
+        dirs.push(PathBuf::from(d));
+    }
+    dirs
 }
 
 /// Finds `written` relative to `dir`, then in `OPENSCADPATH`.
@@ -65,11 +78,22 @@ fn find(dir: &Path, written: &str) -> Option<PathBuf> {
     None
 }
 
-fn display_name(main_dir: &Path, path: &Path) -> String {
-    match path.strip_prefix(main_dir) {
-        Ok(rel) => rel.to_string_lossy().into_owned(),
-        Err(_) => path.to_string_lossy().into_owned(),
+/// `path` relative to `main_dir` (with `..` where needed), as OpenSCAD names files.
+pub(crate) fn display_name(main_dir: &Path, path: &Path) -> String {
+    let a: Vec<_> = main_dir.components().collect();
+    let b: Vec<_> = path.components().collect();
+    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    if common == 0 {
+        return path.to_string_lossy().into_owned();
     }
+    let mut rel = PathBuf::new();
+    for _ in common..a.len() {
+        rel.push("..");
+    }
+    for c in &b[common..] {
+        rel.push(c);
+    }
+    rel.to_string_lossy().into_owned()
 }
 
 impl Program {

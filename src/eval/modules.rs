@@ -1,6 +1,7 @@
 //! Module instantiation: user modules, `children()`, control-flow modules and the built-in
 //! primitives, transforms and operations, each with OpenSCAD 2021.01's argument handling.
 
+use std::path::Path;
 use std::rc::Rc;
 
 use super::builtins::Arg;
@@ -306,6 +307,25 @@ impl<'p> Interp<'p> {
                 return Ok(None);
             }
         };
+        let leaf = matches!(
+            kind,
+            NodeKind::Cube { .. }
+                | NodeKind::Sphere { .. }
+                | NodeKind::Cylinder { .. }
+                | NodeKind::Polyhedron { .. }
+        ) || matches!(
+            kind,
+            NodeKind::Other {
+                name: "square" | "circle" | "polygon" | "text" | "import" | "surface",
+                ..
+            }
+        );
+        if leaf {
+            if !matches!(child.kind, StmtKind::Empty) {
+                self.warn(format!("module {n}() does not support child modules"), span);
+            }
+            return Ok(Some(Node::new(kind, Vec::new(), span)));
+        }
         let children = self.builtin_children(child, &a, frame, file)?;
         Ok(Some(Node::new(kind, children, span)))
     }
@@ -437,6 +457,20 @@ impl<'p> Interp<'p> {
         self.modules.pop();
         self.stack.pop();
         Ok(group(r?, span))
+    }
+
+    /// A path written in the code of `span`'s file, as OpenSCAD prints it: relative to the main
+    /// file's folder.
+    fn relative_to_main(&self, file: &str, span: Span) -> String {
+        if file.is_empty() || Path::new(file).is_absolute() {
+            return file.to_string();
+        }
+        let dir = self.source_dir(span);
+        let main = self.main_dir();
+        if dir == main {
+            return file.to_string();
+        }
+        super::load::display_name(&main, &dir.join(file))
     }
 
     /// The modification time (seconds) of a file named relative to the code's file, or 0.
@@ -627,13 +661,15 @@ impl<'p> Interp<'p> {
 
     fn builtin_module(&mut self, name: &str, a: &[Arg], span: Span) -> Option<NodeKind> {
         if let Some(known) = builtin_params(name) {
+            let mut seen: Vec<&str> = Vec::new();
             for arg in a {
-                if let Some(n) = &arg.name
-                    && !n.starts_with('$')
-                    && !known.contains(&n.as_str())
-                {
+                let Some(n) = &arg.name else { continue };
+                if !n.starts_with('$') && !known.contains(&n.as_str()) {
                     self.warn(format!("variable {n} not specified as parameter"), span);
+                } else if seen.contains(&n.as_str()) {
+                    self.warn(format!("argument {n} supplied more than once"), span);
                 }
+                seen.push(n);
             }
         }
         Some(match name {
@@ -756,11 +792,12 @@ impl<'p> Interp<'p> {
                 };
                 let vv = b.get("v");
                 if !ok {
-                    let v_text = if vv.is_undef() {
-                        String::new()
-                    } else {
-                        format!(", v={}", vv.repr())
-                    };
+                    let v_text =
+                        if vv.is_undef() || vec_of_numbers(&vv).is_some_and(|v| v.len() == 3) {
+                            String::new()
+                        } else {
+                            format!(", v={}", vv.repr())
+                        };
                     self.warn(
                         format!(
                             "Problem converting rotate(a={}{v_text}) parameter",
@@ -830,7 +867,22 @@ impl<'p> Interp<'p> {
             }
             "mirror" => {
                 let b = Bound::new(a, &["v"]);
-                let v = vec_of_numbers(&b.get("v")).unwrap_or_else(|| vec![1.0, 0.0, 0.0]);
+                let vv = b.get("v");
+                let v = match vec_of_numbers(&vv) {
+                    Some(v) if (2..=3).contains(&v.len()) => v,
+                    _ => {
+                        if !vv.is_undef() || a.iter().any(|x| x.name.is_none()) {
+                            self.warn(
+                                format!(
+                                    "Unable to convert mirror({}) parameter to a vec3 or vec2 of numbers",
+                                    vv.repr()
+                                ),
+                                span,
+                            );
+                        }
+                        vec![1.0, 0.0, 0.0]
+                    }
+                };
                 let (x, y, z) = (
                     v.first().copied().unwrap_or(0.0),
                     v.get(1).copied().unwrap_or(0.0),
@@ -1050,10 +1102,13 @@ impl<'p> Interp<'p> {
                 let mut size = [0.0; 3];
                 match b.get("newsize") {
                     Value::Number(s) => size = [s.max(0.0); 3],
+                    Value::Vector(ref items) if items.len() == 1 => {
+                        size = [items[0].as_number().unwrap_or(0.0).max(0.0); 3]
+                    }
                     v => {
                         if let Some(items) = v.as_vector() {
                             for (i, x) in items.iter().take(3).enumerate() {
-                                size[i] = x.as_number().unwrap_or(0.0).max(0.0);
+                                size[i] = x.as_number().unwrap_or(0.0);
                             }
                         }
                     }
@@ -1135,7 +1190,8 @@ impl<'p> Interp<'p> {
                     .filter(|o| o.len() == 2)
                     .unwrap_or(vec![0.0, 0.0]);
                 out.push_str(&format!(
-                    "file = \"{file}\", layer = \"{layer}\", origin = ["
+                    "file = \"{}\", layer = \"{layer}\", origin = [",
+                    self.relative_to_main(&file, span)
                 ));
                 num(&mut out, origin[0]);
                 out.push_str(", ");
