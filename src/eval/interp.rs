@@ -1040,13 +1040,20 @@ impl<'p> Interp<'p> {
             frame.set(&p.name.name, v);
         }
         let mut pos = 0;
+        // OpenSCAD first warns about names that are not parameters, then about duplicates.
+        for a in args {
+            if let Some(n) = &a.name
+                && !n.starts_with('$')
+                && !params.iter().any(|p| p.name.name == *n)
+            {
+                self.warn(format!("variable {n} not specified as parameter"), span);
+            }
+        }
         let mut given: Vec<&Name> = Vec::new();
         for a in args {
             match &a.name {
                 Some(n) => {
-                    if !params.iter().any(|p| p.name.name == *n) && !n.starts_with('$') {
-                        self.warn(format!("variable {n} not specified as parameter"), span);
-                    } else if given.contains(&n) {
+                    if given.contains(&n) {
                         self.warn(format!("argument {n} supplied more than once"), span);
                     }
                     given.push(n);
