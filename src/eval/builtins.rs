@@ -689,8 +689,8 @@ const DEG2RAD: f64 = 0.017_453_292_519_943_295;
 const RAD2DEG: f64 = 57.295_779_513_082_32;
 /// sqrt(3/4).
 const SQRT3_4: f64 = 0.866_025_403_784_438_6;
-/// sqrt(1/3).
-const SQRT1_3: f64 = 0.577_350_269_189_625_8;
+/// sqrt(1/3), as 2021.01 writes it (`0.57735026918962573106`, one ulp below the true value).
+const SQRT1_3: f64 = 0.577_350_269_189_625_7;
 /// sqrt(3).
 const SQRT3: f64 = 1.732_050_807_568_877_2;
 /// Beyond this the reduction to one revolution loses all precision: the result is NaN.

@@ -871,7 +871,7 @@ impl<'p> Interp<'p> {
                 let v = match vec_of_numbers(&vv) {
                     Some(v) if (2..=3).contains(&v.len()) => v,
                     _ => {
-                        if !vv.is_undef() || a.iter().any(|x| x.name.is_none()) {
+                        {
                             self.warn(
                                 format!(
                                     "Unable to convert mirror({}) parameter to a vec3 or vec2 of numbers",
@@ -1038,7 +1038,7 @@ impl<'p> Interp<'p> {
                     ", center = {}, convexity = ",
                     b.bool_or("center", false)
                 ));
-                int(&mut out, b.num("convexity").unwrap_or(1.0));
+                int(&mut out, b.num("convexity").unwrap_or(1.0).max(1.0));
                 let twist = b.num("twist").unwrap_or(0.0);
                 if twist != 0.0 {
                     out.push_str(", twist = ");
@@ -1220,7 +1220,8 @@ impl<'p> Interp<'p> {
                     _ => String::new(),
                 };
                 out.push_str(&format!(
-                    "file = \"{file}\", center = {}, invert = {}, timestamp = {}",
+                    "file = \"{}\", center = {}, invert = {}, timestamp = {}",
+                    self.relative_to_main(&file, span),
                     b.bool_or("center", false),
                     b.bool_or("invert", false),
                     self.timestamp(&file, span)
