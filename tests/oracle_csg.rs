@@ -44,7 +44,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// Every core-only file that must match, per output kind. Raise it as the evaluator grows.
-const MIN_CORE_PASS: usize = 0;
+const MIN_CORE_PASS: usize = 250;
 /// How long one run of ours may take before it is killed and counted as a difference.
 const TIMEOUT: Duration = Duration::from_secs(20);
 /// Parallel runs of ours (and of the oracle in `generate`).
@@ -641,7 +641,6 @@ fn check(sel: Selection) {
     if let Selection::Core = sel {
         for &k in &kinds {
             let p = pass.get(&k).copied().unwrap_or(0);
-            #[allow(clippy::absurd_extreme_comparisons)] // while MIN_CORE_PASS is 0
             let enough = p >= MIN_CORE_PASS;
             assert!(
                 enough,
