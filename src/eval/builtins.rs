@@ -7,7 +7,7 @@
 //!
 //! 2021.01 also evaluates a built-in's arguments lazily: only those the built-in reads, in the
 //! order it reads them, and again at each read (`abs(1, f())` never evaluates `f()`; `lookup`
-//! reads a bad first argument twice, once more for its warning). [`call_lazy`] reproduces that
+//! reads a bad first argument twice, once more for its warning). `call_lazy` reproduces that
 //! for an evaluator that passes unevaluated arguments; [`call`] takes evaluated ones.
 //!
 //! Not here: `parent_module` (it needs the module stack, the evaluator has it), `echo`, `assert`
@@ -1220,8 +1220,103 @@ mod tests {
                 .map_or(Value::Undef, |mut e| e.pop().unwrap_or_default());
         }
     }
-}
 
-#[cfg(test)]
-#[path = "/tmp/gen/fuzz_harness.rs"]
-mod fuzz_harness;
+    /// Records the order in which a built-in reads its arguments and warns.
+    struct Recorder {
+        values: Vec<Value>,
+        log: Vec<String>,
+    }
+
+    impl Caller for Recorder {
+        fn arg_count(&self) -> usize {
+            self.values.len()
+        }
+
+        fn arg(&mut self, i: usize) -> Value {
+            self.log.push(format!("arg {i}"));
+            self.values.get(i).cloned().unwrap_or_default()
+        }
+
+        fn warn(&mut self, msg: String) {
+            self.log.push(msg);
+        }
+    }
+
+    fn reads(name: &str, values: &[Value]) -> Vec<String> {
+        let mut r = Recorder {
+            values: values.to_vec(),
+            log: Vec::new(),
+        };
+        let _ = call_lazy(name, &mut r);
+        r.log
+    }
+
+    #[test]
+    fn arguments_are_read_as_2021_01_reads_them() {
+        let s = Value::string("a");
+        assert_eq!(
+            reads("abs", &[n(1.0), n(2.0)]),
+            ["abs() number of parameters does not match"]
+        );
+        assert_eq!(reads("sin", &[n(1.0)]), ["arg 0"]);
+        assert_eq!(
+            reads("pow", &[s.clone(), n(2.0)]),
+            ["arg 0", "arg 1", "pow() parameter could not be converted"]
+        );
+        assert_eq!(
+            reads("log", &[s.clone(), n(2.0)]),
+            ["arg 0", "log() parameter could not be converted"]
+        );
+        assert_eq!(
+            reads("max", &[n(1.0), s.clone(), n(3.0)]),
+            ["arg 0", "arg 1", "max() parameter could not be converted"]
+        );
+        assert_eq!(
+            reads("max", &[s.clone(), n(1.0)]),
+            ["arg 0", "max() parameter could not be converted"]
+        );
+        assert_eq!(
+            reads("lookup", &[s.clone(), v(&[])]),
+            [
+                "arg 0",
+                "arg 0",
+                "lookup(\"a\", ...) first argument is not a number"
+            ]
+        );
+        let log = reads("rands", &[n(f64::INFINITY), s.clone(), n(1.0)]);
+        assert_eq!(log[..2], ["arg 0", "rands() range min cannot be infinite"]);
+        assert!(log[2].starts_with("resetting to -8988"));
+        assert_eq!(log[3..], ["arg 1"]);
+        assert_eq!(reads("version", &[n(1.0)]), Vec::<String>::new());
+        assert_eq!(
+            reads("ord", &[s.clone(), s.clone()]),
+            ["ord() called with 2 arguments, only 1 argument expected"]
+        );
+        assert_eq!(
+            reads("cross", &[n(1.0)]),
+            ["Invalid number of parameters for cross()"]
+        );
+        let big = Value::Range(crate::eval::value::Range {
+            begin: 0.0,
+            step: 1.0,
+            end: 1e6,
+        });
+        assert_eq!(
+            reads("chr", &[n(65.0), big, n(66.0)]),
+            [
+                "arg 0",
+                "arg 1",
+                "Bad range parameter in for statement: too many elements (1000001).",
+                "arg 2"
+            ]
+        );
+        assert_eq!(
+            reads("search", &[s.clone(), s, n(0.0), n(0.0)]),
+            ["arg 0", "arg 1", "arg 2", "arg 3"]
+        );
+    }
+
+    fn v(items: &[Value]) -> Value {
+        Value::vector(items.to_vec())
+    }
+}

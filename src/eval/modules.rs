@@ -807,7 +807,7 @@ impl<'p> Interp<'p> {
                     );
                 } else if matches!(av, Value::Number(_))
                     && !vv.is_undef()
-                    && !vec_of_numbers(&vv).is_some_and(|v| v.len() == 3)
+                    && vec_of_numbers(&vv).is_none_or(|v| v.len() != 3)
                 {
                     self.warn(
                         format!("Problem converting rotate(..., v={}) parameter", vv.repr()),

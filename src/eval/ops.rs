@@ -33,7 +33,19 @@ pub(crate) fn deep<R>(f: impl FnOnce() -> R) -> R {
     stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, f)
 }
 
-/// `a op b` for every binary operator except `&&` and `||`.
+/// `a op b` for every binary operator except `&&` and `||` (those short-circuit in the
+/// evaluator; given here they are an `Err`).
+///
+/// - `+ -`: numbers; vectors element-wise, truncated to the shorter.
+/// - `*`: numbers; vector × number and number × vector element-wise; vector × vector as a dot
+///   product, matrix × vector, vector × matrix or matrix × matrix, with 2021.01's checks and
+///   messages (`vector*vector requires matching lengths (2 != 1)`, ...).
+/// - `/`: numbers, vector / number, number / vector. `%`: C `fmod` of numbers. `^`: `pow`.
+/// - `< <= > >=`: numbers, bools, strings (bytewise), vectors (lexicographically), ranges.
+/// - `== !=`: [`equal`], never an error.
+/// - `| & << >>`: current OpenSCAD's integer operators (truncated to 64 bits).
+///
+/// Any other combination is `Err("undefined operation (number + string)")` or the like.
 pub fn binary(op: BinOp, a: &Value, b: &Value) -> Result<Value, String> {
     deep(|| match op {
         BinOp::Or | BinOp::And => Err(format!(
@@ -71,7 +83,8 @@ fn undefined_operation(a: &Value, op: &str, b: &Value) -> String {
     )
 }
 
-/// `op a`.
+/// `op a`: `!` (truthiness), `+` (the value itself, as 2021.01 parses it), `-` (numbers, and
+/// vectors element by element) and `~` (current OpenSCAD's bitwise not of an integer).
 pub fn unary(op: UnOp, a: &Value) -> Result<Value, String> {
     match op {
         UnOp::Not => Ok(Value::Bool(!a.truthy())),
