@@ -843,8 +843,18 @@ fn atan2_degrees(y: f64, x: f64) -> f64 {
 thread_local! {
     /// The generator every `rands` call shares (2021.01's `deterministic_rng`), seeded with
     /// mt19937's default seed until a call passes one.
-    static RNG: RefCell<Mt19937> = RefCell::new(Mt19937::new(5489));
+    static RNG: RefCell<Mt19937> = RefCell::new(Mt19937::new(DEFAULT_SEED));
 }
+
+/// Puts the generator of unseeded `rands` calls back to its initial state (as at the start of a
+/// process), so that an evaluation does not depend on the ones before it in the same thread.
+#[allow(dead_code)] // for the evaluator
+pub(crate) fn reset_rands() {
+    RNG.with(|r| r.borrow_mut().seed(DEFAULT_SEED));
+}
+
+/// The seed unseeded `rands` start from (OpenSCAD uses the time and process id).
+const DEFAULT_SEED: u32 = 5489;
 
 /// The 32-bit Mersenne Twister (`std::mt19937`).
 struct Mt19937 {
@@ -1032,6 +1042,9 @@ mod tests {
 
     #[test]
     fn rands_without_seed_continues_the_sequence() {
+        reset_rands();
+        let (fresh, _) = run("rands", &[n(0.0), n(1.0), n(3.0)]);
+        assert_eq!(fresh, rands(0.0, 1.0, 3.0, f64::from(DEFAULT_SEED)));
         let both = rands(0.0, 1.0, 2.0, 42.0);
         let first = rands(0.0, 1.0, 1.0, 42.0);
         let (second, _) = run("rands", &[n(0.0), n(1.0), n(1.0)]);
