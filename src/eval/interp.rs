@@ -707,8 +707,10 @@ impl<'p> Interp<'p> {
                 Value::Bool(a.truthy() || self.expr(b, env)?.truthy())
             }
             ExprKind::Binary(op, a, b) => {
-                let a = self.expr(a, env)?;
+                // OpenSCAD 2021.01 evaluates the right operand first (visible in the order of
+                // warnings).
                 let b = self.expr(b, env)?;
+                let a = self.expr(a, env)?;
                 match ops::binary(*op, &a, &b) {
                     Ok(v) => v,
                     Err(m) => {
@@ -941,15 +943,23 @@ impl<'p> Interp<'p> {
                 let a = self.args(args, env)?;
                 return Ok(Tail::Value(self.parent_module(&a, span)));
             }
-            let a = self.args(args, env)?;
-            let mut warnings = Vec::new();
-            let r = builtins::call(name, &a, &mut warnings);
-            for w in warnings {
-                self.warn(w, span);
+            // Built-ins read (and evaluate) their arguments lazily, in OpenSCAD's order.
+            let mut caller = LazyArgs {
+                it: self,
+                args,
+                env,
+                span,
+                aborted: false,
+            };
+            let r = builtins::call_lazy(name, &mut caller);
+            if caller.aborted {
+                return Err(Abort);
             }
             return match r {
                 Some(v) => Ok(Tail::Value(v)),
                 None => {
+                    // Unknown function: OpenSCAD still evaluates the arguments.
+                    self.args(args, env)?;
                     self.warn(format!("Ignoring unknown function '{name}'"), span);
                     Ok(Tail::Value(Value::Undef))
                 }
@@ -1329,6 +1339,39 @@ impl<'p> Interp<'p> {
     fn range_values(&self, r: Range) -> impl Iterator<Item = f64> {
         let n = range_len(&r).min(MAX_RANGE_ELEMENTS);
         (0..n).map(move |i| r.begin + i as f64 * r.step)
+    }
+}
+
+/// The arguments of a built-in call, evaluated when the built-in reads them.
+struct LazyArgs<'i, 'p> {
+    it: &'i mut Interp<'p>,
+    args: &'p [Argument],
+    env: &'i Rc<Frame<'p>>,
+    span: Span,
+    /// An argument's evaluation stopped (failed `assert`): the call returns the abort.
+    aborted: bool,
+}
+
+impl builtins::Caller for LazyArgs<'_, '_> {
+    fn arg_count(&self) -> usize {
+        self.args.len()
+    }
+
+    fn arg(&mut self, i: usize) -> Value {
+        if self.aborted {
+            return Value::Undef;
+        }
+        match self.it.expr(&self.args[i].value, self.env) {
+            Ok(v) => v,
+            Err(Abort) => {
+                self.aborted = true;
+                Value::Undef
+            }
+        }
+    }
+
+    fn warn(&mut self, msg: String) {
+        self.it.warn(msg, self.span);
     }
 }
 
