@@ -15,8 +15,8 @@
 //! plain variable must look it up without the unknown-variable warning; that is the caller's.
 //!
 //! A few of 2021.01's warnings are printed *without* a location (the second line of the
-//! infinite-`rands` warnings, `chr` of a range of 10000 values or more); they are pushed like the
-//! others, so the caller prints them with its location.
+//! infinite-`rands` warnings, `chr` of a range of 10000 values or more); they go through
+//! [`Caller::warn_plain`].
 
 use std::cell::RefCell;
 
@@ -48,6 +48,10 @@ pub(crate) trait Caller {
     fn arg(&mut self, i: usize) -> Value;
     /// Reports a warning (OpenSCAD's wording, without location).
     fn warn(&mut self, msg: String);
+    /// Reports a warning that OpenSCAD prints without a location.
+    fn warn_plain(&mut self, msg: String) {
+        self.warn(msg);
+    }
 }
 
 /// [`Caller`] of arguments already evaluated.
@@ -159,6 +163,10 @@ impl Call<'_> {
 
     fn warn(&mut self, msg: impl Into<String>) {
         self.c.warn(msg.into());
+    }
+
+    fn warn_plain(&mut self, msg: impl Into<String>) {
+        self.c.warn_plain(msg.into());
     }
 
     /// `undef` with "name() number of parameters does not match".
@@ -277,7 +285,7 @@ impl Call<'_> {
         if !min.is_finite() {
             self.warn("rands() range min cannot be infinite");
             min = -f64::MAX / 2.0;
-            self.warn(format!("resetting to {min:.6}"));
+            self.warn_plain(format!("resetting to {min:.6}"));
         }
         let Some(mut max) = self.number(1) else {
             return Value::Undef;
@@ -285,7 +293,7 @@ impl Call<'_> {
         if !max.is_finite() {
             self.warn("rands() range max cannot be infinite");
             max = f64::MAX / 2.0;
-            self.warn(format!("resetting to {max:.6}"));
+            self.warn_plain(format!("resetting to {max:.6}"));
         }
         if max < min {
             std::mem::swap(&mut min, &mut max);
@@ -296,7 +304,7 @@ impl Call<'_> {
         let mut count = count.abs();
         if !count.is_finite() {
             self.warn("rands() cannot create an infinite number of results");
-            self.warn("resetting number of results to 1");
+            self.warn_plain("resetting number of results to 1");
             count = 1.0;
         }
         if count >= MAX_RANDS as f64 + 1.0 {
@@ -657,7 +665,7 @@ fn chr_into(out: &mut String, v: &Value, c: &mut dyn Caller) {
         Value::Range(r) => {
             let n = range_len(r);
             if n >= MAX_RANGE_STEPS {
-                c.warn(format!(
+                c.warn_plain(format!(
                     "Bad range parameter in for statement: too many elements ({n})."
                 ));
                 return;

@@ -179,6 +179,7 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         Ok(nodes) => (nodes, false),
         Err(Abort) => (Vec::new(), true),
     };
+    it.camera_warnings(&file);
     let mut roots = count_roots(&top);
     roots.dedup();
     if roots.len() > 1 {
@@ -257,6 +258,40 @@ impl<'p> Interp<'p> {
     }
 
     // ------------------------------------------------------------------------------- messages
+
+    /// OpenSCAD's warnings when the file sets the camera through `$vpt $vpr $vpd $vpf`.
+    fn camera_warnings(&mut self, file: &Rc<Frame<'p>>) {
+        let mut any = false;
+        for (name, vector) in [
+            ("$vpt", true),
+            ("$vpr", true),
+            ("$vpd", false),
+            ("$vpf", false),
+        ] {
+            let Some(v) = file.get_local(name) else {
+                continue;
+            };
+            any = true;
+            let ok = if vector {
+                v.as_vector().is_some_and(|items| {
+                    (2..=3).contains(&items.len()) && items.iter().all(|x| x.as_number().is_some())
+                })
+            } else {
+                v.as_number().is_some()
+            };
+            if !ok {
+                let what = if vector {
+                    "a vec3 or vec2 of numbers"
+                } else {
+                    "a number"
+                };
+                self.warn_plain(format!("Unable to convert {name}={} to {what}", v.repr()));
+            }
+        }
+        if any {
+            self.warn_plain("Viewall and autocenter disabled in favor of $vp*");
+        }
+    }
 
     /// OpenSCAD's parser warns, in source order, about every name assigned twice in one scope.
     fn overwrite_warnings(&mut self, file: usize) {
@@ -933,10 +968,13 @@ impl<'p> Interp<'p> {
             if name.as_str() == "is_undef"
                 && let [arg] = args
                 && let ExprKind::Var(v) = &arg.value.kind
-                && !v.starts_with('$')
             {
                 // is_undef(x) asks; it does not warn about an unknown x.
-                let known = self.try_var(v, env);
+                let known = if v.starts_with('$') {
+                    Some(self.lookup_special(v, env))
+                } else {
+                    self.try_var(v, env)
+                };
                 return Ok(Tail::Value(Value::Bool(known.is_none_or(|x| x.is_undef()))));
             }
             if name.as_str() == "parent_module" {
@@ -1372,6 +1410,10 @@ impl builtins::Caller for LazyArgs<'_, '_> {
 
     fn warn(&mut self, msg: String) {
         self.it.warn(msg, self.span);
+    }
+
+    fn warn_plain(&mut self, msg: String) {
+        self.it.warn_plain(msg);
     }
 }
 
