@@ -151,6 +151,8 @@ pub(crate) struct Interp<'p> {
     pub(crate) last_children_single: bool,
     /// TRACE lines printed for the current error.
     traces: usize,
+    /// Whether any instantiation carried a `!` modifier.
+    pub(crate) saw_root: bool,
 }
 
 /// Evaluates a loaded program.
@@ -168,6 +170,7 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         include_stack: vec![0],
         last_children_single: false,
         traces: 0,
+        saw_root: false,
     };
     it.overwrite_warnings(0);
     let root = it.builtin_frame();
@@ -180,15 +183,21 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         Err(Abort) => (Vec::new(), true),
     };
     it.camera_warnings(&file);
-    let mut roots = count_roots(&top);
-    roots.dedup();
-    if roots.len() > 1 {
-        let loc = it.location(it.file_of(roots[1]), roots[1]);
-        it.log
-            .push(format!("WARNING: More than one Root Modifier (!) {loc}"));
-    }
+    // Only a model that used `!` needs the walks for the root node.
+    let top = if it.saw_root {
+        let mut roots = count_roots(&top);
+        roots.dedup();
+        if roots.len() > 1 {
+            let loc = it.location(it.file_of(roots[1]), roots[1]);
+            it.log
+                .push(format!("WARNING: More than one Root Modifier (!) {loc}"));
+        }
+        select_root(top)
+    } else {
+        top
+    };
     Evaluated {
-        top: select_root(top),
+        top,
         log: it.log,
         aborted,
     }

@@ -204,7 +204,10 @@ impl<'p> Interp<'p> {
         let mut tags = Tags::default();
         for m in inst.modifiers.iter() {
             match m {
-                Modifier::Root => tags.root = true,
+                Modifier::Root => {
+                    tags.root = true;
+                    self.saw_root = true;
+                }
                 Modifier::Highlight => tags.highlight = true,
                 Modifier::Background => tags.background = true,
                 Modifier::Disable => return Ok(None),
