@@ -255,7 +255,13 @@ fn lower_children(nodes: &[Node], st: State, scene: &mut Scene) -> Vec<Csg> {
         .collect()
 }
 
-fn lower_node(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
+fn lower_node(n: &Node, st: State, scene: &mut Scene) -> Option<Csg> {
+    stacker::maybe_grow(128 * 1024, 4 * 1024 * 1024, || {
+        lower_node_inner(n, st, scene)
+    })
+}
+
+fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
     if n.tags.background && !st.flags.background {
         // `%` leaves the model: drawn beside it, never part of a boolean.
         let mut bst = st;

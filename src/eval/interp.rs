@@ -1429,7 +1429,7 @@ impl builtins::Caller for LazyArgs<'_, '_> {
 /// What a `for` iterates over, without copying a vector.
 pub(crate) enum Iteration {
     /// A vector's elements.
-    Vector(Rc<Vec<Value>>),
+    Vector(Rc<super::value::List>),
     /// A range and its element count.
     Range(Range, u64),
     /// Explicit values.

@@ -201,6 +201,19 @@ impl<'p> Interp<'p> {
         frame: &Rc<Frame<'p>>,
         file: usize,
     ) -> Res<Option<Node>> {
+        // Module recursion nests deeply: continue on a new stack segment when this one runs low.
+        stacker::maybe_grow(256 * 1024, 8 * 1024 * 1024, || {
+            self.instance_inner(inst, span, frame, file)
+        })
+    }
+
+    fn instance_inner(
+        &mut self,
+        inst: &'p Instance,
+        span: Span,
+        frame: &Rc<Frame<'p>>,
+        file: usize,
+    ) -> Res<Option<Node>> {
         let mut tags = Tags::default();
         for m in inst.modifiers.iter() {
             match m {

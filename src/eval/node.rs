@@ -144,6 +144,16 @@ pub struct Node {
     pub span: Span,
 }
 
+impl Drop for Node {
+    /// Iterative, so that a tree as deep as the recursion limit allows drops on any stack.
+    fn drop(&mut self) {
+        let mut stack = std::mem::take(&mut self.children);
+        while let Some(mut n) = stack.pop() {
+            stack.append(&mut n.children);
+        }
+    }
+}
+
 impl Node {
     /// A node without modifiers.
     pub fn new(kind: NodeKind, children: Vec<Node>, span: Span) -> Node {
@@ -256,6 +266,12 @@ pub fn head(kind: &NodeKind, out: &mut String) {
 }
 
 fn write_node(node: &Node, indent: usize, out: &mut String) {
+    stacker::maybe_grow(128 * 1024, 4 * 1024 * 1024, || {
+        write_node_inner(node, indent, out)
+    })
+}
+
+fn write_node_inner(node: &Node, indent: usize, out: &mut String) {
     if node.tags.background {
         out.push('%');
     }

@@ -32,6 +32,37 @@ impl fmt::Debug for Closure {
     }
 }
 
+/// The elements of a vector value. Dropping it is iterative, so a vector nested a million deep
+/// (a tail-recursive function can build one) does not overflow the stack.
+#[derive(Clone, Debug, Default)]
+pub struct List(pub Vec<Value>);
+
+impl std::ops::Deref for List {
+    type Target = Vec<Value>;
+    fn deref(&self) -> &Vec<Value> {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for List {
+    fn deref_mut(&mut self) -> &mut Vec<Value> {
+        &mut self.0
+    }
+}
+
+impl Drop for List {
+    fn drop(&mut self) {
+        let mut stack = std::mem::take(&mut self.0);
+        while let Some(v) = stack.pop() {
+            if let Value::Vector(rc) = v
+                && let Ok(mut inner) = Rc::try_unwrap(rc)
+            {
+                stack.append(&mut inner.0);
+            }
+        }
+    }
+}
+
 /// An OpenSCAD value.
 #[derive(Clone, Debug, Default)]
 pub enum Value {
@@ -45,7 +76,7 @@ pub enum Value {
     /// A UTF-8 string (length and indexing count code points).
     String(Rc<str>),
     /// A vector of values.
-    Vector(Rc<Vec<Value>>),
+    Vector(Rc<List>),
     /// A range.
     Range(Range),
     /// A function literal.
@@ -55,7 +86,7 @@ pub enum Value {
 impl Value {
     /// A vector value.
     pub fn vector(v: Vec<Value>) -> Value {
-        Value::Vector(Rc::new(v))
+        Value::Vector(Rc::new(List(v)))
     }
 
     /// A string value.
@@ -116,6 +147,10 @@ impl Value {
     /// Appends the value as `echo` and the `.csg` dump print it: strings in double quotes (not
     /// escaped), vectors as `[a, b]`, ranges as `[b : s : e]`.
     pub fn write_repr(&self, out: &mut String) {
+        stacker::maybe_grow(256 * 1024, 8 * 1024 * 1024, || self.write_repr_inner(out))
+    }
+
+    fn write_repr_inner(&self, out: &mut String) {
         match self {
             Value::Undef => out.push_str("undef"),
             Value::Bool(b) => out.push_str(if *b { "true" } else { "false" }),

@@ -1,0 +1,64 @@
+//! Hostile models: evaluation limits end in OpenSCAD's errors, never in a crash or a hang.
+
+use scadbeam::eval::{Program, evaluate};
+
+fn run(src: &str) -> scadbeam::eval::Evaluated {
+    let prog = Program::from_text(
+        std::path::Path::new("/nonexistent/limits.scad"),
+        "limits.scad",
+        src.into(),
+    )
+    .expect("parses");
+    evaluate(&prog)
+}
+
+#[test]
+fn a_vector_nested_200000_deep_prints_and_drops() {
+    // Tail recursion may build it (up to a million iterations).
+    let ev = run("function f(n, acc = []) = n == 0 ? acc : f(n - 1, [acc]);\necho(f(200000));");
+    assert!(!ev.aborted);
+    assert!(ev.log[0].starts_with("ECHO: [[[[["));
+    assert_eq!(ev.log[0].len(), "ECHO: ".len() + 2 * 200_000 + 2);
+}
+
+#[test]
+fn deep_non_tail_recursion_is_an_error() {
+    let ev = run("function f(n) = n == 0 ? 0 : 1 + f(n - 1);\necho(f(1000000));");
+    assert!(ev.aborted);
+    assert!(
+        ev.log[0].starts_with("ERROR: Recursion detected calling function 'f'"),
+        "{:?}",
+        &ev.log[..1]
+    );
+}
+
+#[test]
+fn infinite_tail_recursion_is_an_error() {
+    let ev = run("function f(n) = f(n + 1);\necho(f(0));");
+    assert!(ev.aborted);
+    assert!(ev.log[0].starts_with("ERROR: Recursion detected calling function 'f'"));
+}
+
+#[test]
+fn deep_module_recursion_is_an_error() {
+    let ev = run("module m(n) { m(n + 1); }\nm(0);");
+    assert!(ev.aborted);
+    assert!(ev.log[0].starts_with("ERROR: Recursion detected calling module 'm'"));
+    // At most five TRACE lines, as OpenSCAD.
+    assert!(ev.log.iter().filter(|l| l.starts_with("TRACE:")).count() <= 5);
+}
+
+#[test]
+fn endless_c_style_loop_stops() {
+    let ev = run("x = [for (i = 0; true; i = i + 1) i];");
+    assert!(ev.aborted);
+    assert!(ev.log[0].starts_with("ERROR: For loop counter exceeded limit"));
+}
+
+#[test]
+fn huge_ranges_are_refused() {
+    let ev = run("for (i = [0 : 1e9]) cube(); x = [for (i = [0 : 1e9]) i];");
+    assert!(!ev.aborted);
+    assert_eq!(ev.log.len(), 2);
+    assert!(ev.log.iter().all(|l| l.contains("Bad range parameter")));
+}
