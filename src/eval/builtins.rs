@@ -717,7 +717,7 @@ fn reduce_360(x: f64) -> Option<f64> {
 }
 
 /// `sin` of degrees.
-fn sin_degrees(x: f64) -> f64 {
+pub(crate) fn sin_degrees(x: f64) -> f64 {
     let Some(mut x) = reduce_360(x) else {
         return f64::NAN;
     };
@@ -741,7 +741,7 @@ fn sin_degrees(x: f64) -> f64 {
 }
 
 /// `cos` of degrees.
-fn cos_degrees(x: f64) -> f64 {
+pub(crate) fn cos_degrees(x: f64) -> f64 {
     let Some(mut x) = reduce_360(x) else {
         return f64::NAN;
     };

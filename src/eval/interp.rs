@@ -53,6 +53,9 @@ impl<T> Clone for Def<'_, T> {
     }
 }
 
+/// A frame's functions or modules by name.
+pub(crate) type DefTable<'p, T> = RefCell<Vec<(Name, Def<'p, T>)>>;
+
 /// The children of a user module call: the child statement and the caller's frame.
 #[derive(Clone)]
 pub(crate) struct Children<'p> {
@@ -64,8 +67,8 @@ pub(crate) struct Children<'p> {
 /// One scope's bindings.
 pub(crate) struct Frame<'p> {
     vars: RefCell<Vec<(Name, Value)>>,
-    funcs: RefCell<Vec<(Name, Def<'p, FunctionDef>)>>,
-    mods: RefCell<Vec<(Name, Def<'p, ModuleDef>)>>,
+    funcs: DefTable<'p, FunctionDef>,
+    mods: DefTable<'p, ModuleDef>,
     pub(crate) parent: Option<Rc<Frame<'p>>>,
     pub(crate) children: Option<Children<'p>>,
     /// The file whose code runs in this frame (for `use` lookups and messages).
@@ -469,31 +472,38 @@ impl<'p> Interp<'p> {
     }
 
     fn define(&mut self, c: &Collected<'p>, frame: &Rc<Frame<'p>>) {
+        /// Binds each definition in `table`, a later one replacing an earlier of the same name.
+        fn bind<'p, T>(
+            table: &DefTable<'p, T>,
+            defs: impl Iterator<Item = (&'p Name, &'p T, usize)>,
+            env: &Weak<Frame<'p>>,
+        ) {
+            let mut table = table.borrow_mut();
+            for (name, def, file) in defs {
+                let d = Def {
+                    def,
+                    env: env.clone(),
+                    file,
+                };
+                match table.iter_mut().find(|(n, _)| n == name) {
+                    Some(slot) => slot.1 = d,
+                    None => table.push((name.clone(), d)),
+                }
+            }
+        }
         let weak = Rc::downgrade(frame);
-        for (f, file) in c.functions.iter().zip(&c.function_files) {
-            let d = Def {
-                def: *f,
-                env: weak.clone(),
-                file: *file,
-            };
-            let mut funcs = frame.funcs.borrow_mut();
-            match funcs.iter_mut().find(|(n, _)| *n == f.name.name) {
-                Some(slot) => slot.1 = d,
-                None => funcs.push((f.name.name.clone(), d)),
-            }
-        }
-        for (m, file) in c.modules.iter().zip(&c.module_files) {
-            let d = Def {
-                def: *m,
-                env: weak.clone(),
-                file: *file,
-            };
-            let mut mods = frame.mods.borrow_mut();
-            match mods.iter_mut().find(|(n, _)| *n == m.name.name) {
-                Some(slot) => slot.1 = d,
-                None => mods.push((m.name.name.clone(), d)),
-            }
-        }
+        let funcs = c.functions.iter().zip(&c.function_files);
+        bind(
+            &frame.funcs,
+            funcs.map(|(f, file)| (&f.name.name, *f, *file)),
+            &weak,
+        );
+        let mods = c.modules.iter().zip(&c.module_files);
+        bind(
+            &frame.mods,
+            mods.map(|(m, file)| (&m.name.name, *m, *file)),
+            &weak,
+        );
     }
 
     /// The children of a child statement in a new scope below `env`.
@@ -611,22 +621,38 @@ impl<'p> Interp<'p> {
         frame
     }
 
-    fn find_function(&mut self, name: &str, env: &Rc<Frame<'p>>) -> Option<Def<'p, FunctionDef>> {
-        let n = name.to_string();
+    /// A definition named `name`: through the lexical chain of `env`, then in the libraries
+    /// the code's file `use`s. `table` picks the functions or the modules of a frame.
+    fn find_def<T>(
+        &mut self,
+        name: &str,
+        env: &Rc<Frame<'p>>,
+        table: for<'f> fn(&'f Frame<'p>) -> &'f DefTable<'p, T>,
+    ) -> Option<Def<'p, T>> {
+        let find = |fr: &Frame<'p>| {
+            table(fr)
+                .borrow()
+                .iter()
+                .find(|(k, _)| k == name)
+                .map(|(_, d)| d.clone())
+        };
         let mut f = Some(env);
         while let Some(fr) = f {
-            if let Some((_, d)) = fr.funcs.borrow().iter().find(|(k, _)| *k == n) {
-                return Some(d.clone());
+            if let Some(d) = find(fr) {
+                return Some(d);
             }
             f = fr.parent.as_ref();
         }
         for lib in self.used_libraries(env.file) {
-            let frame = self.library(lib);
-            if let Some((_, d)) = frame.funcs.borrow().iter().find(|(k, _)| *k == n) {
-                return Some(d.clone());
+            if let Some(d) = find(&self.library(lib)) {
+                return Some(d);
             }
         }
         None
+    }
+
+    fn find_function(&mut self, name: &str, env: &Rc<Frame<'p>>) -> Option<Def<'p, FunctionDef>> {
+        self.find_def(name, env, |f| &f.funcs)
     }
 
     pub(crate) fn find_module(
@@ -634,20 +660,7 @@ impl<'p> Interp<'p> {
         name: &str,
         env: &Rc<Frame<'p>>,
     ) -> Option<Def<'p, ModuleDef>> {
-        let mut f = Some(env);
-        while let Some(fr) = f {
-            if let Some((_, d)) = fr.mods.borrow().iter().find(|(k, _)| k == name) {
-                return Some(d.clone());
-            }
-            f = fr.parent.as_ref();
-        }
-        for lib in self.used_libraries(env.file) {
-            let frame = self.library(lib);
-            if let Some((_, d)) = frame.mods.borrow().iter().find(|(k, _)| k == name) {
-                return Some(d.clone());
-            }
-        }
-        None
+        self.find_def(name, env, |f| &f.mods)
     }
 }
 

@@ -7,7 +7,6 @@ pub mod load;
 mod modules;
 pub mod node;
 pub mod ops;
-pub mod trig;
 pub mod value;
 
 pub use interp::{Evaluated, evaluate};

@@ -5,10 +5,10 @@ use std::path::Path;
 use std::rc::Rc;
 
 use super::builtins::Arg;
+use super::builtins::{cos_degrees as cos_deg, sin_degrees as sin_deg};
 use super::color::parse_color;
 use super::interp::{Children, Frame, Interp, MAX_CALL_DEPTH, Res};
 use super::node::{Fragments, IDENTITY, Matrix, Node, NodeKind, Tags, int, write_number_g};
-use super::trig::{cos_deg, sin_deg};
 use super::value::Value;
 use crate::diag::Span;
 use crate::syntax::ast::*;
