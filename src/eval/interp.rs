@@ -718,7 +718,9 @@ impl<'p> Interp<'p> {
                         })
                     }
                     (Value::Number(b), Some(Value::Number(s)), Value::Number(en)) => {
-                        if s < 0.0 && b < en {
+                        if !(b.is_finite() && s.is_finite() && en.is_finite()) {
+                            // OpenSCAD checks the direction only of finite ranges.
+                        } else if s < 0.0 && b < en {
                             self.warn(
                                 "begin is smaller than the end, but step is negative",
                                 e.span,
@@ -1463,6 +1465,8 @@ impl Iteration {
     pub(crate) fn get(&self, i: usize) -> Value {
         match self {
             Iteration::Vector(v) => v[i].clone(),
+            // OpenSCAD starts at `begin` itself (an infinite step would make 0·inf = NaN).
+            Iteration::Range(r, _) if i == 0 => Value::Number(r.begin),
             Iteration::Range(r, _) => Value::Number(r.begin + i as f64 * r.step),
             Iteration::Values(v) => v[i].clone(),
         }
