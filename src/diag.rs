@@ -238,10 +238,9 @@ pub fn render(diags: &[Diagnostic], sources: &SourceMap, opts: RenderOptions) ->
         let mut report = Report::build(kind, (name.clone(), range.clone()))
             .with_config(config)
             .with_message(&d.message);
-        let mut label = Label::new((name.clone(), range));
-        if let Some(l) = &d.label {
-            label = label.with_message(l);
-        }
+        // ariadne draws the underline only for a label with a message.
+        let label =
+            Label::new((name.clone(), range)).with_message(d.label.as_deref().unwrap_or("here"));
         report.add_label(label);
         for h in &d.hints {
             report.add_help(h);

@@ -136,7 +136,21 @@ fn run_eval(cli: &Cli, format: &str) -> ExitCode {
         log.push('\n');
     }
     if !cli.quiet {
-        eprint!("{log}");
+        // On stderr, lines with a place in the source are shown as diagnostics with a snippet;
+        // the others (ECHO, TRACE, ...) as OpenSCAD prints them.
+        let mut located = result.diagnostics.iter().peekable();
+        for (i, line) in result.log.iter().enumerate() {
+            match located.peek() {
+                Some((at, d)) if *at == i => {
+                    eprint!(
+                        "{}",
+                        diag::render(std::slice::from_ref(d), &prog.sources, opts)
+                    );
+                    located.next();
+                }
+                _ => eprintln!("{line}"),
+            }
+        }
     }
     // Like OpenSCAD, a model whose evaluation stopped (failed assertion, recursion) still has a
     // complete `.csg` (the empty tree) and `.echo` (ending with the error); the exit code says

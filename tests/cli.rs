@@ -137,3 +137,64 @@ fn output_is_deterministic() {
     let run = || ast_to_stdout(&model, &[]).stdout;
     assert_eq!(run(), run());
 }
+
+#[test]
+fn csg_and_echo_outputs_with_warnings_as_diagnostics() {
+    let d = tmpdir("eval");
+    let model = d.join("m.scad");
+    std::fs::write(
+        &model,
+        "x = y + 1;\necho(x = x);\ntranslate([1, 0, 0]) cube(2);\n",
+    )
+    .unwrap();
+    let csg = d.join("m.csg");
+    let o = bin().arg(&model).arg("-o").arg(&csg).output().unwrap();
+    assert!(o.status.success());
+    assert_eq!(
+        std::fs::read_to_string(&csg).unwrap(),
+        "multmatrix([[1, 0, 0, 1], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]) {\n\tcube(size = [2, 2, 2], center = false);\n}\n\n"
+    );
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.contains("Ignoring unknown variable 'y'"), "{err}");
+    assert!(err.contains("m.scad:1:5"), "{err}");
+    assert!(err.contains("x = y + 1;"), "{err}");
+    assert!(err.contains("ECHO: x = undef"), "{err}");
+    let echo = d.join("m.echo");
+    assert!(
+        bin()
+            .arg(&model)
+            .arg("-o")
+            .arg(&echo)
+            .arg("-q")
+            .status()
+            .unwrap()
+            .success()
+    );
+    assert_eq!(
+        std::fs::read_to_string(&echo).unwrap(),
+        "WARNING: Ignoring unknown variable 'y' in file m.scad, line 1\n\
+         WARNING: undefined operation (undefined + number) in file m.scad, line 1\n\
+         ECHO: x = undef\n"
+    );
+}
+
+#[test]
+fn failed_assertion_exits_1_and_still_writes_the_echo() {
+    let d = tmpdir("assert");
+    let model = d.join("a.scad");
+    std::fs::write(&model, "echo(1);\nassert(false, \"boom\");\n").unwrap();
+    let echo = d.join("a.echo");
+    let o = bin()
+        .arg(&model)
+        .arg("-o")
+        .arg(&echo)
+        .arg("-q")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(
+        std::fs::read_to_string(&echo).unwrap(),
+        "ECHO: 1\nERROR: Assertion 'false' failed: \"boom\" in file a.scad, line 2\n\
+         TRACE: called by 'assert' in file a.scad, line 2\n"
+    );
+}

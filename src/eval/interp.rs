@@ -133,6 +133,9 @@ pub struct Evaluated {
     pub top: Vec<Node>,
     /// The echo and warning lines, as `openscad -o x.echo` writes them.
     pub log: Vec<String>,
+    /// The log lines that have a place in the source, as diagnostics (for terminals):
+    /// `(index into log, diagnostic)`.
+    pub diagnostics: Vec<(usize, crate::diag::Diagnostic)>,
     /// Whether evaluation stopped at an error (failed assertion, recursion).
     pub aborted: bool,
 }
@@ -140,6 +143,7 @@ pub struct Evaluated {
 pub(crate) struct Interp<'p> {
     prog: &'p Program,
     pub(crate) log: Vec<String>,
+    diagnostics: Vec<(usize, crate::diag::Diagnostic)>,
     pub(crate) stack: Vec<Rc<Frame<'p>>>,
     pub(crate) modules: Vec<Name>,
     depth: usize,
@@ -163,6 +167,7 @@ pub fn evaluate(prog: &Program) -> Evaluated {
     let mut it = Interp {
         prog,
         log: prog.log.clone(),
+        diagnostics: Vec::new(),
         stack: Vec::new(),
         modules: Vec::new(),
         depth: 0,
@@ -202,6 +207,7 @@ pub fn evaluate(prog: &Program) -> Evaluated {
     Evaluated {
         top,
         log: it.log,
+        diagnostics: it.diagnostics,
         aborted,
     }
 }
@@ -383,6 +389,10 @@ impl<'p> Interp<'p> {
 
     pub(crate) fn warn(&mut self, msg: impl AsRef<str>, span: Span) {
         let loc = self.location(self.file_of(span), span);
+        self.diagnostics.push((
+            self.log.len(),
+            crate::diag::Diagnostic::warning(span, msg.as_ref()),
+        ));
         self.log.push(format!("WARNING: {} {loc}", msg.as_ref()));
     }
 
@@ -393,6 +403,10 @@ impl<'p> Interp<'p> {
     pub(crate) fn error(&mut self, msg: impl AsRef<str>, span: Span) -> Abort {
         self.traces = 0;
         let loc = self.location(self.file_of(span), span);
+        self.diagnostics.push((
+            self.log.len(),
+            crate::diag::Diagnostic::error(span, msg.as_ref()),
+        ));
         self.log.push(format!("ERROR: {} {loc}", msg.as_ref()));
         Abort
     }
