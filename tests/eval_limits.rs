@@ -62,3 +62,10 @@ fn huge_ranges_are_refused() {
     assert_eq!(ev.log.len(), 2);
     assert!(ev.log.iter().all(|l| l.contains("Bad range parameter")));
 }
+
+#[test]
+fn function_literals_made_in_a_loop_keep_their_iteration() {
+    // Loop frames are reused between iterations unless something captured them.
+    let ev = run("fs = [for (i = [0:2]) function() i];\necho([for (f = fs) f()]);");
+    assert_eq!(ev.log, ["ECHO: [0, 1, 2]"]);
+}

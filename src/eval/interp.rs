@@ -1371,9 +1371,10 @@ impl<'p> Interp<'p> {
         };
         let list = self.expr(&first.value, env)?;
         let items = self.iteration(&list, first.value.span, MAX_RANGE_ELEMENTS);
+        let mut frame = env.child();
         for k in 0..items.len() {
             let v = items.get(k);
-            let frame = env.child();
+            frame = self.reuse_frame(frame, env);
             if let Some(n) = &first.name {
                 frame.set(&n.name, v);
             }
@@ -1383,6 +1384,19 @@ impl<'p> Interp<'p> {
             r?;
         }
         Ok(())
+    }
+
+    /// The frame for a loop's next iteration: the last one emptied if nothing kept it (no
+    /// function literal captured it), else a new one below `env`.
+    pub(crate) fn reuse_frame(&self, frame: Rc<Frame<'p>>, env: &Rc<Frame<'p>>) -> Rc<Frame<'p>> {
+        if Rc::strong_count(&frame) == 1 && Rc::weak_count(&frame) == 0 {
+            frame.vars.borrow_mut().clear();
+            frame.funcs.borrow_mut().clear();
+            frame.mods.borrow_mut().clear();
+            frame
+        } else {
+            env.child()
+        }
     }
 
     /// The values a `for` iterates over: vector elements, range values, string characters;

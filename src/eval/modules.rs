@@ -398,10 +398,12 @@ impl<'p> Interp<'p> {
         };
         let list = self.expr(&first.value, frame)?;
         let items = self.iteration(&list, first.value.span, super::interp::MAX_FOR_MODULE_RANGE);
+        let mut reused = frame.child();
         for k in 0..items.len() {
             let v = items.get(k);
             if rest.is_empty() {
-                let f = frame.child();
+                reused = self.reuse_frame(reused, frame);
+                let f = reused.clone();
                 if let Some(n) = &first.name {
                     f.set(&n.name, v);
                 }
