@@ -65,7 +65,9 @@ fn huge_ranges_are_refused() {
 
 #[test]
 fn function_literals_made_in_a_loop_keep_their_iteration() {
-    // Loop frames are reused between iterations unless something captured them.
+    // Loop frames are reused between iterations unless something captured them. OpenSCAD
+    // 2021.01 prints [2, 2, 2] here (its closures see the loop variable's last value); scadbeam
+    // keeps each iteration's value, as a user expects.
     let ev = run("fs = [for (i = [0:2]) function() i];\necho([for (f = fs) f()]);");
     assert_eq!(ev.log, ["ECHO: [0, 1, 2]"]);
 }
