@@ -9,7 +9,7 @@
 //! - Functions called in tail position (through `?:`, `let`, `assert`, `echo`) are iterated,
 //!   not recursed, as OpenSCAD does.
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 use std::rc::{Rc, Weak};
 
@@ -73,6 +73,8 @@ pub(crate) struct Frame<'p> {
     pub(crate) children: Option<Children<'p>>,
     /// The file whose code runs in this frame (for `use` lookups and messages).
     file: usize,
+    /// Whether any `$` variable is bound here: dynamic lookups skip the other frames.
+    specials: Cell<bool>,
 }
 
 impl<'p> Frame<'p> {
@@ -84,6 +86,7 @@ impl<'p> Frame<'p> {
             parent,
             children: None,
             file,
+            specials: Cell::new(false),
         })
     }
 
@@ -92,6 +95,9 @@ impl<'p> Frame<'p> {
     }
 
     pub(crate) fn set(&self, name: &Name, v: Value) {
+        if name.starts_with('$') {
+            self.specials.set(true);
+        }
         let mut vars = self.vars.borrow_mut();
         match vars.iter_mut().find(|(n, _)| n == name) {
             Some(slot) => slot.1 = v,
@@ -545,7 +551,7 @@ impl<'p> Interp<'p> {
             return v;
         }
         if name.starts_with('$') {
-            for f in self.stack.iter().rev() {
+            for f in self.stack.iter().rev().filter(|f| f.specials.get()) {
                 if let Some(v) = f.get_local(name) {
                     return v;
                 }
@@ -577,7 +583,7 @@ impl<'p> Interp<'p> {
 
     /// The dynamic binding of a `$` name (no warning if unknown: `undef`).
     pub(crate) fn lookup_special(&mut self, name: &str, env: &Rc<Frame<'p>>) -> Value {
-        for f in self.stack.iter().rev() {
+        for f in self.stack.iter().rev().filter(|f| f.specials.get()) {
             if let Some(v) = f.get_local(name) {
                 return v;
             }
@@ -1117,6 +1123,7 @@ impl<'p> Interp<'p> {
             parent: Some(denv.clone()),
             children,
             file,
+            specials: Cell::new(false),
         });
         for p in params.iter() {
             let v = match &p.default {
@@ -1391,6 +1398,7 @@ impl<'p> Interp<'p> {
     pub(crate) fn reuse_frame(&self, frame: Rc<Frame<'p>>, env: &Rc<Frame<'p>>) -> Rc<Frame<'p>> {
         if Rc::strong_count(&frame) == 1 && Rc::weak_count(&frame) == 0 {
             frame.vars.borrow_mut().clear();
+            frame.specials.set(false);
             frame.funcs.borrow_mut().clear();
             frame.mods.borrow_mut().clear();
             frame
