@@ -145,12 +145,14 @@ pub struct Node {
 }
 
 impl Drop for Node {
-    /// Iterative, so that a tree as deep as the recursion limit allows drops on any stack.
+    /// Recursion on `stacker`, so that a tree as deep as the recursion limit allows drops on any
+    /// stack (an iterative drop would move every node once more).
     fn drop(&mut self) {
-        let mut stack = std::mem::take(&mut self.children);
-        while let Some(mut n) = stack.pop() {
-            stack.append(&mut n.children);
+        if self.children.is_empty() {
+            return;
         }
+        let children = std::mem::take(&mut self.children);
+        stacker::maybe_grow(64 * 1024, 1024 * 1024, move || drop(children));
     }
 }
 
