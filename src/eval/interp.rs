@@ -79,12 +79,21 @@ pub(crate) struct Frame<'p> {
 
 impl<'p> Frame<'p> {
     fn new(parent: Option<Rc<Frame<'p>>>, file: usize) -> Rc<Frame<'p>> {
+        Frame::with_children(parent, file, None)
+    }
+
+    /// A frame that may hold the children of a module call.
+    fn with_children(
+        parent: Option<Rc<Frame<'p>>>,
+        file: usize,
+        children: Option<Children<'p>>,
+    ) -> Rc<Frame<'p>> {
         Rc::new(Frame {
             vars: RefCell::new(Vec::new()),
             funcs: RefCell::new(Vec::new()),
             mods: RefCell::new(Vec::new()),
             parent,
-            children: None,
+            children,
             file,
             specials: Cell::new(false),
         })
@@ -1116,15 +1125,7 @@ impl<'p> Interp<'p> {
         span: Span,
         children: Option<Children<'p>>,
     ) -> Res<Rc<Frame<'p>>> {
-        let frame = Rc::new(Frame {
-            vars: RefCell::new(Vec::new()),
-            funcs: RefCell::new(Vec::new()),
-            mods: RefCell::new(Vec::new()),
-            parent: Some(denv.clone()),
-            children,
-            file,
-            specials: Cell::new(false),
-        });
+        let frame = Frame::with_children(Some(denv.clone()), file, children);
         for p in params.iter() {
             let v = match &p.default {
                 Some(d) => self.expr(d, denv)?,
