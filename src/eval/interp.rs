@@ -64,9 +64,20 @@ pub(crate) struct Children<'p> {
     pub(crate) file: usize,
 }
 
+/// A name's length and first 7 bytes in one word: most comparisons of names then need no
+/// string comparison (and names of up to 7 bytes none at all).
+fn name_key(name: &str) -> u64 {
+    let b = name.as_bytes();
+    let mut k = b.len().min(255) as u64;
+    for (i, &c) in b.iter().take(7).enumerate() {
+        k |= u64::from(c) << (8 * (i + 1));
+    }
+    k
+}
+
 /// One scope's bindings.
 pub(crate) struct Frame<'p> {
-    vars: RefCell<Vec<(Name, Value)>>,
+    vars: RefCell<Vec<(u64, Name, Value)>>,
     funcs: DefTable<'p, FunctionDef>,
     mods: DefTable<'p, ModuleDef>,
     pub(crate) parent: Option<Rc<Frame<'p>>>,
@@ -107,19 +118,23 @@ impl<'p> Frame<'p> {
         if name.starts_with('$') {
             self.specials.set(true);
         }
+        let key = name_key(name);
         let mut vars = self.vars.borrow_mut();
-        match vars.iter_mut().find(|(n, _)| n == name) {
-            Some(slot) => slot.1 = v,
-            None => vars.push((name.clone(), v)),
+        match vars.iter_mut().find(|(k, n, _)| *k == key && n == name) {
+            Some(slot) => slot.2 = v,
+            None => vars.push((key, name.clone(), v)),
         }
     }
 
     fn get_local(&self, name: &str) -> Option<Value> {
+        let key = name_key(name);
+        // Names of up to 7 bytes are equal exactly when their keys are.
+        let short = name.len() <= 7;
         self.vars
             .borrow()
             .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| v.clone())
+            .find(|(k, n, _)| *k == key && (short || n == name))
+            .map(|(_, _, v)| v.clone())
     }
 }
 
@@ -984,7 +999,7 @@ impl<'p> Interp<'p> {
         }
         let carry = Frame::new(None, 0);
         for f in &self.stack[base..] {
-            for (n, v) in f.vars.borrow().iter() {
+            for (_, n, v) in f.vars.borrow().iter() {
                 if n.starts_with('$') {
                     carry.set(n, v.clone());
                 }
@@ -1313,7 +1328,7 @@ impl<'p> Interp<'p> {
                     r?;
                     // The updates run in order, each seeing the ones before it.
                     let next = env.child();
-                    for (k, v) in frame.vars.borrow().iter() {
+                    for (_, k, v) in frame.vars.borrow().iter() {
                         next.set(k, v.clone());
                     }
                     self.bind_sequential(update, &next)?;
