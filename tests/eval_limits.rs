@@ -71,3 +71,11 @@ fn function_literals_made_in_a_loop_keep_their_iteration() {
     let ev = run("fs = [for (i = [0:2]) function() i];\necho([for (f = fs) f()]);");
     assert_eq!(ev.log, ["ECHO: [0, 1, 2]"]);
 }
+
+#[test]
+fn unseeded_rands_do_not_depend_on_earlier_evaluations() {
+    // Each evaluation starts the shared generator afresh (watch mode evaluates many times).
+    let a = run("echo(rands(0, 1, 3));");
+    let b = run("echo(rands(0, 1, 3));");
+    assert_eq!(a.log, b.log);
+}

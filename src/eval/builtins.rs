@@ -856,7 +856,6 @@ thread_local! {
 
 /// Puts the generator of unseeded `rands` calls back to its initial state (as at the start of a
 /// process), so that an evaluation does not depend on the ones before it in the same thread.
-#[allow(dead_code)] // for the evaluator
 pub(crate) fn reset_rands() {
     RNG.with(|r| r.borrow_mut().seed(DEFAULT_SEED));
 }

@@ -210,6 +210,8 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         traces: 0,
         saw_root: false,
     };
+    // Unseeded rands() start from the same state in every evaluation (watch mode, tests).
+    builtins::reset_rands();
     it.overwrite_warnings(0);
     let root = it.builtin_frame();
     it.stack.push(root.clone());
@@ -598,9 +600,6 @@ impl<'p> Interp<'p> {
             }
             f = fr.parent.as_ref();
         }
-        if let Some(v) = self.library_var(env.file, name) {
-            return v;
-        }
         self.warn(format!("Ignoring unknown variable '{name}'"), span);
         Value::Undef
     }
@@ -613,11 +612,6 @@ impl<'p> Interp<'p> {
             }
         }
         self.try_var(name, env).unwrap_or(Value::Undef)
-    }
-
-    /// A used library's top-level variables are visible to its own code only.
-    fn library_var(&mut self, _file: usize, _name: &str) -> Option<Value> {
-        None
     }
 
     /// A variable's value without a warning if it is unknown.
@@ -957,7 +951,8 @@ impl<'p> Interp<'p> {
                     let Some(denv) = def.env.upgrade() else {
                         return Ok(Value::Undef);
                     };
-                    let frame = self.bind_params(&def.def.params, &args, &denv, def.file, span)?;
+                    let frame =
+                        self.bind_params(&def.def.params, &args, &denv, def.file, span, None)?;
                     if self.stack.len() > MAX_CALL_DEPTH {
                         return Err(self.error(
                             format!(
@@ -980,7 +975,7 @@ impl<'p> Interp<'p> {
                         return Ok(Value::Undef);
                     };
                     let file = cenv.file;
-                    let frame = self.bind_params(params, &args, &cenv, file, span)?;
+                    let frame = self.bind_params(params, &args, &cenv, file, span, None)?;
                     if self.stack.len() > MAX_CALL_DEPTH {
                         return Err(self.error("Recursion detected calling function", span));
                     }
@@ -1118,20 +1113,9 @@ impl<'p> Interp<'p> {
     }
 
     /// A frame below `denv` with `params` bound: defaults (evaluated in the defining frame), then
-    /// named arguments by name and positional ones in order.
-    fn bind_params(
-        &mut self,
-        params: &'p [Param],
-        args: &[Arg],
-        denv: &Rc<Frame<'p>>,
-        file: usize,
-        span: Span,
-    ) -> Res<Rc<Frame<'p>>> {
-        self.bind_params_with(params, args, denv, file, span, None)
-    }
-
-    /// [`Interp::bind_params`] for a module call, whose frame also holds the call's children.
-    pub(crate) fn bind_params_with(
+    /// named arguments by name and positional ones in order. A module call's frame also holds
+    /// the call's `children`.
+    pub(crate) fn bind_params(
         &mut self,
         params: &'p [Param],
         args: &[Arg],

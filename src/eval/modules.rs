@@ -452,7 +452,7 @@ impl<'p> Interp<'p> {
             .collect(std::slice::from_ref(child), file)
             .instances
             .len();
-        let mframe = self.bind_params_with(
+        let mframe = self.bind_params(
             &def.def.params,
             &args,
             &denv,
@@ -641,18 +641,16 @@ impl<'p> Interp<'p> {
     }
 
     /// The value of `$name`: a `$` argument of the call, else the dynamic binding.
-    fn special(&mut self, name: &str, args: &[Arg], span: Span) -> Value {
+    fn special(&mut self, name: &str, args: &[Arg]) -> Value {
         if let Some(a) = args.iter().rev().find(|a| a.name.as_deref() == Some(name)) {
             return a.value.clone();
         }
         let root = self.stack[0].clone();
-        let _ = span;
         self.lookup_special(name, &root)
     }
 
-    fn fragments(&mut self, args: &[Arg], span: Span) -> Fragments {
-        let get =
-            |it: &mut Self, n: &str, d: f64| it.special(n, args, span).as_number().unwrap_or(d);
+    fn fragments(&mut self, args: &[Arg]) -> Fragments {
+        let get = |it: &mut Self, n: &str, d: f64| it.special(n, args).as_number().unwrap_or(d);
         Fragments {
             fn_: get(self, "$fn", 0.0),
             fa: get(self, "$fa", 12.0),
@@ -724,7 +722,7 @@ impl<'p> Interp<'p> {
                 let r = self.radius(&b, "d", "r", span).unwrap_or(1.0);
                 NodeKind::Sphere {
                     r,
-                    frag: self.fragments(a, span),
+                    frag: self.fragments(a),
                 }
             }
             "cylinder" => {
@@ -752,7 +750,7 @@ impl<'p> Interp<'p> {
                     r1: rr1,
                     r2: rr2,
                     center: b.bool_or("center", false),
-                    frag: self.fragments(a, span),
+                    frag: self.fragments(a),
                 }
             }
             "polyhedron" => {
@@ -1004,7 +1002,7 @@ impl<'p> Interp<'p> {
     fn other_module(&mut self, name: &str, a: &[Arg], span: Span) -> Option<NodeKind> {
         let mut out = String::new();
         let frag = |it: &mut Self, out: &mut String| {
-            let f = it.fragments(a, span);
+            let f = it.fragments(a);
             super::node::fragments(out, &f);
         };
         let num = |out: &mut String, v: f64| write_number_g(out, v);
