@@ -69,6 +69,21 @@ fn format_of(cli: &Cli) -> Result<String, String> {
     }
 }
 
+/// How diagnostics are drawn on stderr: in colour on a terminal.
+fn stderr_options() -> RenderOptions {
+    RenderOptions {
+        color: std::io::stderr().is_terminal(),
+        ascii: false,
+    }
+}
+
+/// Writes the output; `Some(exit code)` if that failed.
+fn write(cli: &Cli, bytes: &[u8]) -> Option<ExitCode> {
+    let e = scadbeam::output::write_output(&cli.output, bytes).err()?;
+    eprintln!("scadbeam: cannot write `{}`: {e}", cli.output.display());
+    Some(ExitCode::from(EXIT_USAGE))
+}
+
 fn run(cli: &Cli) -> ExitCode {
     let format = match format_of(cli) {
         Ok(f) => f,
@@ -89,10 +104,7 @@ fn run(cli: &Cli) -> ExitCode {
     };
     let mut sources = SourceMap::new();
     let file = sources.add(cli.model.clone(), text);
-    let opts = RenderOptions {
-        color: std::io::stderr().is_terminal(),
-        ascii: false,
-    };
+    let opts = stderr_options();
     let parsed = match scadbeam::syntax::parse(sources.text(file), file) {
         Ok(p) => p,
         Err(diags) => {
@@ -104,20 +116,13 @@ fn run(cli: &Cli) -> ExitCode {
         eprint!("{}", diag::render(&parsed.warnings, &sources, opts));
     }
     let out = scadbeam::syntax::dump::dump(&parsed.ast, sources.text(file));
-    if let Err(e) = scadbeam::output::write_output(&cli.output, out.as_bytes()) {
-        eprintln!("scadbeam: cannot write `{}`: {e}", cli.output.display());
-        return ExitCode::from(EXIT_USAGE);
-    }
-    ExitCode::SUCCESS
+    write(cli, out.as_bytes()).unwrap_or(ExitCode::SUCCESS)
 }
 
 /// `-o x.csg` / `-o x.echo`: evaluate the model.
 fn run_eval(cli: &Cli, format: &str) -> ExitCode {
     use scadbeam::eval::{LoadError, Program, evaluate, node::dump_csg};
-    let opts = RenderOptions {
-        color: std::io::stderr().is_terminal(),
-        ascii: false,
-    };
+    let opts = stderr_options();
     let prog = match Program::load(&cli.model) {
         Ok(p) => p,
         Err(LoadError::Io(e)) => return usage_error(e),
@@ -159,9 +164,8 @@ fn run_eval(cli: &Cli, format: &str) -> ExitCode {
         "csg" => dump_csg(&result.top),
         _ => log,
     };
-    if let Err(e) = scadbeam::output::write_output(&cli.output, bytes.as_bytes()) {
-        eprintln!("scadbeam: cannot write `{}`: {e}", cli.output.display());
-        return ExitCode::from(EXIT_USAGE);
+    if let Some(failed) = write(cli, bytes.as_bytes()) {
+        return failed;
     }
     if result.aborted {
         ExitCode::from(EXIT_MODEL_ERROR)
