@@ -767,7 +767,7 @@ impl Eval {
                 text: Rc::from("function"),
             })),
             ExprKind::Call(callee, args) => {
-                let ExprKind::Var(name) = &callee.kind else {
+                let ExprKind::Var(name, _) = &callee.kind else {
                     panic!("only built-in calls in the table");
                 };
                 let args: Vec<Arg> = args

@@ -9,8 +9,8 @@
 //! - Functions called in tail position (through `?:`, `let`, `assert`, `echo`) are iterated,
 //!   not recursed, as OpenSCAD does.
 
+use rustc_hash::FxHashMap as HashMap;
 use std::cell::{Cell, RefCell};
-use std::collections::HashMap;
 use std::rc::{Rc, Weak};
 
 use super::builtins::{self, Arg};
@@ -76,6 +76,12 @@ fn name_key(name: &str) -> u64 {
 }
 
 /// One scope's bindings.
+///
+/// Frames made by the same construct of the program (the same `let`, function, loop or block)
+/// share a `layout`, and once `sealed` hold the same names in the same order unless `dynamic`
+/// (a name outside the construct's own was bound, such as an argument that is not a
+/// parameter). Variable lookups remember where they found a name along a chain of such frames
+/// (see [`Interp::lookup_var`]) and skip the search next time.
 pub(crate) struct Frame<'p> {
     vars: RefCell<Vec<(u64, Name, Value)>>,
     funcs: DefTable<'p, FunctionDef>,
@@ -86,17 +92,27 @@ pub(crate) struct Frame<'p> {
     file: usize,
     /// Whether any `$` variable is bound here: dynamic lookups skip the other frames.
     specials: Cell<bool>,
+    /// The construct that made the frame (an address in the program), 0 for none.
+    layout: usize,
+    /// Whether the construct has bound all its names.
+    sealed: Cell<bool>,
+    /// Whether a name was bound that other frames of the same layout may lack.
+    dynamic: Cell<bool>,
+    /// A module call's `$children` and `$parent_modules`, kept apart from `vars` so that
+    /// lookups of other `$` names pass module frames by.
+    module: Cell<Option<(usize, usize)>>,
 }
 
 impl<'p> Frame<'p> {
-    fn new(parent: Option<Rc<Frame<'p>>>, file: usize) -> Rc<Frame<'p>> {
-        Frame::with_children(parent, file, None)
+    fn new(parent: Option<Rc<Frame<'p>>>, file: usize, layout: usize) -> Rc<Frame<'p>> {
+        Frame::with_children(parent, file, layout, None)
     }
 
     /// A frame that may hold the children of a module call.
-    fn with_children(
+    pub(crate) fn with_children(
         parent: Option<Rc<Frame<'p>>>,
         file: usize,
+        layout: usize,
         children: Option<Children<'p>>,
     ) -> Rc<Frame<'p>> {
         Rc::new(Frame {
@@ -107,11 +123,36 @@ impl<'p> Frame<'p> {
             children,
             file,
             specials: Cell::new(false),
+            layout,
+            sealed: Cell::new(false),
+            dynamic: Cell::new(false),
+            module: Cell::new(None),
         })
     }
 
+    /// A frame below this one whose lookups are never remembered.
     pub(crate) fn child(self: &Rc<Self>) -> Rc<Frame<'p>> {
-        Frame::new(Some(self.clone()), self.file)
+        Frame::new(Some(self.clone()), self.file, 0)
+    }
+
+    /// A frame below this one made by the construct at `layout` (its address).
+    pub(crate) fn child_of<T>(self: &Rc<Self>, layout: *const T) -> Rc<Frame<'p>> {
+        Frame::new(Some(self.clone()), self.file, layout as usize)
+    }
+
+    /// A frame below this one with an explicit layout id (see [`tagged`]).
+    pub(crate) fn child_with(self: &Rc<Self>, layout: usize) -> Rc<Frame<'p>> {
+        Frame::new(Some(self.clone()), self.file, layout)
+    }
+
+    /// Marks the frame's own names as all bound.
+    pub(crate) fn seal(&self) {
+        self.sealed.set(true);
+    }
+
+    /// Whether lookups may pass through this frame on a remembered path.
+    fn clean(&self) -> bool {
+        self.sealed.get() && !self.dynamic.get() && self.layout != 0
     }
 
     pub(crate) fn set(&self, name: &Name, v: Value) {
@@ -122,20 +163,127 @@ impl<'p> Frame<'p> {
         let mut vars = self.vars.borrow_mut();
         match vars.iter_mut().find(|(k, n, _)| *k == key && n == name) {
             Some(slot) => slot.2 = v,
-            None => vars.push((key, name.clone(), v)),
+            None => {
+                if self.sealed.get() && !name.starts_with('$') {
+                    self.dynamic.set(true);
+                }
+                vars.push((key, name.clone(), v))
+            }
         }
     }
 
+    /// Makes a loop's frame, which nothing else holds, the next iteration's: the loop variable
+    /// (if any) bound to `v` and nothing else (the body may have defined functions or modules).
+    fn rebind_loop(&self, name: Option<&Name>, v: Value) {
+        let mut vars = self.vars.borrow_mut();
+        match (name, vars.as_mut_slice()) {
+            (Some(n), [(_, old, slot)]) if old == n && !self.dynamic.get() => *slot = v,
+            _ => {
+                vars.clear();
+                drop(vars);
+                self.specials.set(false);
+                self.dynamic.set(false);
+                self.funcs.borrow_mut().clear();
+                self.mods.borrow_mut().clear();
+                if let Some(n) = name {
+                    self.set(n, v);
+                }
+                return;
+            }
+        }
+        drop(vars);
+        let defs = !self.funcs.borrow().is_empty() || !self.mods.borrow().is_empty();
+        if defs {
+            self.funcs.borrow_mut().clear();
+            self.mods.borrow_mut().clear();
+        }
+    }
+
+    /// Binds a name that other frames of this layout may not have.
+    fn set_extra(&self, name: &Name, v: Value) {
+        if !name.starts_with('$') {
+            self.dynamic.set(true);
+        }
+        self.set(name, v);
+    }
+
     fn get_local(&self, name: &str) -> Option<Value> {
-        let key = name_key(name);
+        if let Some((children, parents)) = self.module.get() {
+            match name {
+                "$children" => return Some(Value::Number(children as f64)),
+                "$parent_modules" => return Some(Value::Number(parents as f64)),
+                _ => {}
+            }
+        }
+        self.find_local(name_key(name), name).map(|(_, v)| v)
+    }
+
+    /// Sets a module call's `$children` and `$parent_modules`.
+    pub(crate) fn set_module_info(&self, children: usize, parent_modules: usize) {
+        self.module.set(Some((children, parent_modules)));
+    }
+
+    /// Whether a dynamic lookup of `name` must look into this frame.
+    #[inline]
+    fn may_hold_dollar(&self, module_name: bool) -> bool {
+        self.specials.get() || (module_name && self.module.get().is_some())
+    }
+
+    /// The slot and value of `name` (whose key is `key`).
+    fn find_local(&self, key: u64, name: &str) -> Option<(usize, Value)> {
         // Names of up to 7 bytes are equal exactly when their keys are.
         let short = name.len() <= 7;
         self.vars
             .borrow()
             .iter()
-            .find(|(k, n, _)| *k == key && (short || n == name))
-            .map(|(_, _, v)| v.clone())
+            .enumerate()
+            .find(|(_, (k, n, _))| *k == key && (short || n == name))
+            .map(|(i, (_, _, v))| (i, v.clone()))
     }
+}
+
+/// A layout for a second kind of frame made by the construct at `p`: program nodes are at
+/// least 8-byte aligned, so `tag` (1 to 7) keeps it apart from the construct's own layout.
+pub(crate) fn tagged<T>(p: *const T, tag: usize) -> usize {
+    p as usize | tag
+}
+
+/// The value of `name` where `cache` remembers it, if the chain from `env` is the remembered one
+/// and every frame passed is still clean (see [`Interp::lookup_var`]). The binding's slot is
+/// checked to hold the name unless its frame is clean too (clean frames of one layout hold
+/// their names in one order).
+#[inline(always)]
+fn remembered<'p>(name: &Name, cache: &VarCache, env: &Frame<'p>) -> Option<Value> {
+    let sig = cache.sig.get();
+    if sig == 0 {
+        return None;
+    }
+    let pos = cache.pos.get();
+    let (hops, slot) = (pos >> 16, (pos & 0xffff) as usize);
+    let mut f: &Frame<'p> = env;
+    let mut s = mix(0, f.layout);
+    for _ in 0..hops {
+        if !f.clean() {
+            return None;
+        }
+        f = f.parent.as_deref()?;
+        s = mix(s, f.layout);
+    }
+    if (s | 1) != sig {
+        return None;
+    }
+    let vars = f.vars.borrow();
+    let (_, n, v) = vars.get(slot)?;
+    if !f.clean() && n != name {
+        return None;
+    }
+    Some(v.clone())
+}
+
+/// Folds one more frame's layout into a path signature.
+#[inline]
+fn mix(sig: u64, layout: usize) -> u64 {
+    (sig.rotate_left(23) ^ layout as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
 }
 
 /// A scope's statements sorted as OpenSCAD stores them.
@@ -201,10 +349,10 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         stack: Vec::new(),
         modules: Vec::new(),
         depth: 0,
-        closure_text: HashMap::new(),
+        closure_text: HashMap::default(),
         closures: Vec::new(),
-        collected: HashMap::new(),
-        libraries: HashMap::new(),
+        collected: HashMap::default(),
+        libraries: HashMap::default(),
         include_stack: vec![0],
         last_children_single: false,
         traces: 0,
@@ -215,7 +363,7 @@ pub fn evaluate(prog: &Program) -> Evaluated {
     it.overwrite_warnings(0);
     let root = it.builtin_frame();
     it.stack.push(root.clone());
-    let file = root.child();
+    let file = root.child_of(prog.files[0].ast.stmts.as_ptr());
     it.stack.push(file.clone());
     let result = it.scope(&prog.files[0].ast.stmts, &file, 0);
     let (top, aborted) = match result {
@@ -275,7 +423,8 @@ fn select_root(top: Vec<Node>) -> Vec<Node> {
 
 impl<'p> Interp<'p> {
     fn builtin_frame(&self) -> Rc<Frame<'p>> {
-        let f = Frame::new(None, 0);
+        // The address of the interpreter's program stands for the built-in scope's layout.
+        let f = Frame::new(None, 0, self.prog as *const Program as usize);
         for (n, v) in [
             ("$fn", Value::Number(0.0)),
             ("$fs", Value::Number(2.0)),
@@ -304,6 +453,7 @@ impl<'p> Interp<'p> {
         ] {
             f.set(&Name::new(n), v);
         }
+        f.seal();
         f
     }
 
@@ -508,6 +658,7 @@ impl<'p> Interp<'p> {
             let v = self.expr(e, frame)?;
             frame.set(name, v);
         }
+        frame.seal();
         let mut nodes = Vec::new();
         for (inst, span, f) in &c.instances {
             if let Some(n) = self.instance(inst, *span, frame, *f)? {
@@ -559,7 +710,7 @@ impl<'p> Interp<'p> {
         env: &Rc<Frame<'p>>,
         file: usize,
     ) -> Res<Vec<Node>> {
-        let frame = env.child();
+        let frame = env.child_of(stmt);
         self.stack.push(frame.clone());
         let r = self.scope(std::slice::from_ref(stmt), &frame, file);
         self.stack.pop();
@@ -568,7 +719,53 @@ impl<'p> Interp<'p> {
 
     // ------------------------------------------------------------------------------- lookups
 
-    fn lookup_var(&mut self, name: &str, env: &Rc<Frame<'p>>, span: Span) -> Value {
+    /// An ordinary variable's value, or `undef` with a warning.
+    ///
+    /// The first lookup searches the lexical chain by name. When every frame it passed was
+    /// clean (sealed, not dynamic, with a layout), `cache` remembers the signature of the
+    /// chain's layouts and the binding's position; later lookups from a chain with the same
+    /// signature read that slot directly (after checking that it holds the name). Clean frames
+    /// of one layout hold the same names, so no frame passed can have gained this one.
+    fn lookup_var(
+        &mut self,
+        name: &Name,
+        cache: &VarCache,
+        env: &Rc<Frame<'p>>,
+        span: Span,
+    ) -> Value {
+        if name.starts_with('$') {
+            return self.lookup_dollar(name, env, span);
+        }
+        if let Some(v) = remembered(name, cache, env) {
+            return v;
+        }
+        let key = name_key(name);
+        let mut f: &Frame<'p> = env;
+        let mut s = mix(0, f.layout);
+        let mut hops = 0u32;
+        let mut clean = true;
+        loop {
+            if let Some((slot, v)) = f.find_local(key, name) {
+                if clean && hops < 0x8000 && slot < 0x1_0000 {
+                    cache.sig.set(s | 1);
+                    cache.pos.set((hops << 16) | slot as u32);
+                }
+                return v;
+            }
+            clean &= f.clean();
+            match f.parent.as_deref() {
+                Some(p) => f = p,
+                None => break,
+            }
+            s = mix(s, f.layout);
+            hops += 1;
+        }
+        self.warn(format!("Ignoring unknown variable '{name}'"), span);
+        Value::Undef
+    }
+
+    /// A `$` variable's value: `$children` lexically first, then through the stack of frames.
+    fn lookup_dollar(&mut self, name: &str, env: &Rc<Frame<'p>>, span: Span) -> Value {
         // `$children` belongs to the module whose code this is (children of a call see their
         // caller's count, not the callee's), so it is found lexically first.
         if name == "$children"
@@ -576,40 +773,31 @@ impl<'p> Interp<'p> {
         {
             return v;
         }
-        if name.starts_with('$') {
-            for f in self.stack.iter().rev().filter(|f| f.specials.get()) {
-                if let Some(v) = f.get_local(name) {
-                    return v;
-                }
-            }
-            // Frames not on the stack (a lexical chain) can hold `$` names too.
-            let mut f = Some(env);
-            while let Some(fr) = f {
-                if let Some(v) = fr.get_local(name) {
-                    return v;
-                }
-                f = fr.parent.as_ref();
-            }
-            self.warn(format!("Ignoring unknown variable '{name}'"), span);
-            return Value::Undef;
+        if let Some(v) = self.dynamic_binding(name) {
+            return v;
         }
-        let mut f = Some(env);
-        while let Some(fr) = f {
-            if let Some(v) = fr.get_local(name) {
-                return v;
-            }
-            f = fr.parent.as_ref();
+        // Frames not on the stack (a lexical chain) can hold `$` names too.
+        if let Some(v) = self.try_var(name, env) {
+            return v;
         }
         self.warn(format!("Ignoring unknown variable '{name}'"), span);
         Value::Undef
     }
 
+    /// The innermost binding of a `$` name on the stack of frames.
+    fn dynamic_binding(&self, name: &str) -> Option<Value> {
+        let module_name = name == "$children" || name == "$parent_modules";
+        self.stack
+            .iter()
+            .rev()
+            .filter(|f| f.may_hold_dollar(module_name))
+            .find_map(|f| f.get_local(name))
+    }
+
     /// The dynamic binding of a `$` name (no warning if unknown: `undef`).
     pub(crate) fn lookup_special(&mut self, name: &str, env: &Rc<Frame<'p>>) -> Value {
-        for f in self.stack.iter().rev().filter(|f| f.specials.get()) {
-            if let Some(v) = f.get_local(name) {
-                return v;
-            }
+        if let Some(v) = self.dynamic_binding(name) {
+            return v;
         }
         self.try_var(name, env).unwrap_or(Value::Undef)
     }
@@ -645,7 +833,11 @@ impl<'p> Interp<'p> {
             return f.clone();
         }
         let root = self.stack[0].clone();
-        let frame = Frame::new(Some(root), lib);
+        let frame = Frame::new(
+            Some(root),
+            lib,
+            self.prog.files[lib].ast.stmts.as_ptr() as usize,
+        );
         self.libraries.insert(lib, frame.clone());
         let c = self.collect(&self.prog.files[lib].ast.stmts, lib);
         self.define(&c, &frame);
@@ -655,6 +847,7 @@ impl<'p> Interp<'p> {
                 frame.set(name, v);
             }
         }
+        frame.seal();
         self.stack.pop();
         frame
     }
@@ -712,7 +905,18 @@ enum Tail<'p> {
 impl<'p> Interp<'p> {
     // ---------------------------------------------------------------------------- expressions
 
+    #[inline]
     pub(crate) fn expr(&mut self, e: &'p Expr, env: &Rc<Frame<'p>>) -> Res<Value> {
+        // The commonest leaves need neither the stack check nor the big match.
+        match &e.kind {
+            ExprKind::Number(n) => return Ok(Value::Number(*n)),
+            ExprKind::Var(n, cache) => {
+                if let Some(v) = remembered(n, cache, env) {
+                    return Ok(v);
+                }
+            }
+            _ => {}
+        }
         // The stack is checked every 8 nested expressions: far fewer than fit in the red zone.
         self.depth += 1;
         let r = if self.depth.is_multiple_of(8) {
@@ -730,53 +934,9 @@ impl<'p> Interp<'p> {
             ExprKind::Bool(b) => Value::Bool(*b),
             ExprKind::Number(n) => Value::Number(*n),
             ExprKind::String(s) => Value::string(s),
-            ExprKind::Var(n) => self.lookup_var(n, env, e.span),
+            ExprKind::Var(n, cache) => self.lookup_var(n, cache, env, e.span),
             ExprKind::Range { start, step, end } => {
-                let b = self.expr(start, env)?;
-                let s = match step {
-                    Some(s) => Some(self.expr(s, env)?),
-                    None => None,
-                };
-                let en = self.expr(end, env)?;
-                match (b, s, en) {
-                    (Value::Number(b), None, Value::Number(en)) => {
-                        let (b, en) = if b > en {
-                            let loc = self.location(self.file_of(e.span), e.span);
-                            self.log.push(format!(
-                                "DEPRECATED: Using ranges of the form [begin:end] with begin value greater than the end value is deprecated {loc}"
-                            ));
-                            (en, b)
-                        } else {
-                            (b, en)
-                        };
-                        Value::Range(Range {
-                            begin: b,
-                            step: 1.0,
-                            end: en,
-                        })
-                    }
-                    (Value::Number(b), Some(Value::Number(s)), Value::Number(en)) => {
-                        if !(b.is_finite() && s.is_finite() && en.is_finite()) {
-                            // OpenSCAD checks the direction only of finite ranges.
-                        } else if s < 0.0 && b < en {
-                            self.warn(
-                                "begin is smaller than the end, but step is negative",
-                                e.span,
-                            );
-                        } else if s > 0.0 && b > en {
-                            self.warn(
-                                "begin is greater than the end, but step is positive",
-                                e.span,
-                            );
-                        }
-                        Value::Range(Range {
-                            begin: b,
-                            step: s,
-                            end: en,
-                        })
-                    }
-                    _ => Value::Undef,
-                }
+                self.range(e, start, step.as_deref(), end, env)?
             }
             ExprKind::Vector(elems) => {
                 let mut out = Vec::new();
@@ -808,6 +968,11 @@ impl<'p> Interp<'p> {
                 // warnings).
                 let b = self.expr(b, env)?;
                 let a = self.expr(a, env)?;
+                if let (Value::Number(x), Value::Number(y)) = (&a, &b)
+                    && let Some(v) = ops::binary_numbers(*op, *x, *y)
+                {
+                    return Ok(v);
+                }
                 match ops::binary(*op, &a, &b) {
                     Ok(v) => v,
                     Err(m) => {
@@ -854,6 +1019,65 @@ impl<'p> Interp<'p> {
         })
     }
 
+    /// `[start : end]` or `[start : step : end]`, with OpenSCAD's warnings.
+    #[inline(never)]
+    fn range(
+        &mut self,
+        e: &'p Expr,
+        start: &'p Expr,
+        step: Option<&'p Expr>,
+        end: &'p Expr,
+        env: &Rc<Frame<'p>>,
+    ) -> Res<Value> {
+        Ok({
+            let b = self.expr(start, env)?;
+            let s = match step {
+                Some(s) => Some(self.expr(s, env)?),
+                None => None,
+            };
+            let en = self.expr(end, env)?;
+            match (b, s, en) {
+                (Value::Number(b), None, Value::Number(en)) => {
+                    let (b, en) = if b > en {
+                        let loc = self.location(self.file_of(e.span), e.span);
+                        self.log.push(format!(
+                        "DEPRECATED: Using ranges of the form [begin:end] with begin value greater than the end value is deprecated {loc}"
+                    ));
+                        (en, b)
+                    } else {
+                        (b, en)
+                    };
+                    Value::Range(Range {
+                        begin: b,
+                        step: 1.0,
+                        end: en,
+                    })
+                }
+                (Value::Number(b), Some(Value::Number(s)), Value::Number(en)) => {
+                    if !(b.is_finite() && s.is_finite() && en.is_finite()) {
+                        // OpenSCAD checks the direction only of finite ranges.
+                    } else if s < 0.0 && b < en {
+                        self.warn(
+                            "begin is smaller than the end, but step is negative",
+                            e.span,
+                        );
+                    } else if s > 0.0 && b > en {
+                        self.warn(
+                            "begin is greater than the end, but step is positive",
+                            e.span,
+                        );
+                    }
+                    Value::Range(Range {
+                        begin: b,
+                        step: s,
+                        end: en,
+                    })
+                }
+                _ => Value::Undef,
+            }
+        })
+    }
+
     fn closure(
         &mut self,
         e: &'p Expr,
@@ -884,8 +1108,9 @@ impl<'p> Interp<'p> {
                 }
             }
             ExprKind::Let(args, body) => {
-                let frame = env.child();
+                let frame = env.child_of(e);
                 self.bind_sequential(args, &frame)?;
+                frame.seal();
                 self.stack.push(frame.clone());
                 let r = self.tail(body, &frame)?;
                 // A call in tail position keeps the `let`'s `$` variables (OpenSCAD's "config
@@ -951,8 +1176,9 @@ impl<'p> Interp<'p> {
                     let Some(denv) = def.env.upgrade() else {
                         return Ok(Value::Undef);
                     };
-                    let frame =
-                        self.bind_params(&def.def.params, &args, &denv, def.file, span, None)?;
+                    let layout = def.def as *const FunctionDef as usize;
+                    let frame = Frame::new(Some(denv.clone()), def.file, layout);
+                    self.bind_params(&def.def.params, &args, &denv, span, &frame)?;
                     if self.stack.len() > MAX_CALL_DEPTH {
                         return Err(self.error(
                             format!(
@@ -975,7 +1201,9 @@ impl<'p> Interp<'p> {
                         return Ok(Value::Undef);
                     };
                     let file = cenv.file;
-                    let frame = self.bind_params(params, &args, &cenv, file, span, None)?;
+                    let layout = body as *const Expr as usize;
+                    let frame = Frame::new(Some(cenv.clone()), file, layout);
+                    self.bind_params(params, &args, &cenv, span, &frame)?;
                     if self.stack.len() > MAX_CALL_DEPTH {
                         return Err(self.error("Recursion detected calling function", span));
                     }
@@ -992,7 +1220,7 @@ impl<'p> Interp<'p> {
         if self.stack.len() <= base {
             return;
         }
-        let carry = Frame::new(None, 0);
+        let carry = Frame::new(None, 0, 0);
         for f in &self.stack[base..] {
             for (_, n, v) in f.vars.borrow().iter() {
                 if n.starts_with('$') {
@@ -1013,7 +1241,7 @@ impl<'p> Interp<'p> {
         span: Span,
         env: &Rc<Frame<'p>>,
     ) -> Res<Tail<'p>> {
-        if let ExprKind::Var(name) = &callee.kind {
+        if let ExprKind::Var(name, _) = &callee.kind {
             if name.starts_with('$') {
                 self.args(args, env)?;
                 self.warn("Can't call function on dynamically scoped variable", span);
@@ -1030,7 +1258,7 @@ impl<'p> Interp<'p> {
             }
             if name.as_str() == "is_undef"
                 && let [arg] = args
-                && let ExprKind::Var(v) = &arg.value.kind
+                && let ExprKind::Var(v, _) = &arg.value.kind
             {
                 // is_undef(x) asks; it does not warn about an unknown x.
                 let known = if v.starts_with('$') {
@@ -1112,19 +1340,17 @@ impl<'p> Interp<'p> {
         Ok(out)
     }
 
-    /// A frame below `denv` with `params` bound: defaults (evaluated in the defining frame), then
-    /// named arguments by name and positional ones in order. A module call's frame also holds
-    /// the call's `children`.
+    /// Binds `params` in `frame` (a new frame below `denv`): defaults (evaluated in the defining
+    /// frame), then named arguments by name and positional ones in order; a named argument that
+    /// is not a parameter is bound too (and makes the frame dynamic). Seals the frame.
     pub(crate) fn bind_params(
         &mut self,
         params: &'p [Param],
         args: &[Arg],
         denv: &Rc<Frame<'p>>,
-        file: usize,
         span: Span,
-        children: Option<Children<'p>>,
-    ) -> Res<Rc<Frame<'p>>> {
-        let frame = Frame::with_children(Some(denv.clone()), file, children);
+        frame: &Rc<Frame<'p>>,
+    ) -> Res<()> {
         for p in params.iter() {
             let v = match &p.default {
                 Some(d) => self.expr(d, denv)?,
@@ -1150,7 +1376,11 @@ impl<'p> Interp<'p> {
                         self.warn(format!("argument {n} supplied more than once"), span);
                     }
                     given.push(n);
-                    frame.set(n, a.value.clone());
+                    if params.iter().any(|p| p.name.name == *n) {
+                        frame.set(n, a.value.clone());
+                    } else {
+                        frame.set_extra(n, a.value.clone());
+                    }
                 }
                 None => {
                     match params.get(pos) {
@@ -1167,7 +1397,8 @@ impl<'p> Interp<'p> {
                 }
             }
         }
-        Ok(frame)
+        frame.seal();
+        Ok(())
     }
 
     /// `let`-style sequential assignment into `frame` (later arguments see earlier ones).
@@ -1356,8 +1587,9 @@ impl<'p> Interp<'p> {
                 }
             }
             CompKind::Let(args, body) => {
-                let frame = env.child();
+                let frame = env.child_of(&**c);
                 self.bind_sequential(args, &frame)?;
+                frame.seal();
                 self.stack.push(frame.clone());
                 let r = self.element(body, &frame, out);
                 self.stack.pop();
@@ -1378,32 +1610,59 @@ impl<'p> Interp<'p> {
         };
         let list = self.expr(&first.value, env)?;
         let items = self.iteration(&list, first.value.span, MAX_RANGE_ELEMENTS);
-        let mut frame = env.child();
+        let layout = first as *const Argument as usize;
+        let mut frame = env.child_with(layout);
+        // The loop's frame stays on the stack for all iterations (one reference there, one here).
+        self.stack.push(frame.clone());
+        let top = self.stack.len() - 1;
+        let mut r = Ok(());
         for k in 0..items.len() {
             let v = items.get(k);
-            frame = self.reuse_frame(frame, env);
-            if let Some(n) = &first.name {
-                frame.set(&n.name, v);
+            if k > 0 {
+                if Rc::strong_count(&frame) == 2 && Rc::weak_count(&frame) == 0 {
+                    frame.rebind_loop(first.name.as_ref().map(|n| &n.name), v);
+                } else {
+                    frame = env.child_with(layout);
+                    self.stack[top] = frame.clone();
+                    if let Some(n) = &first.name {
+                        frame.set(&n.name, v);
+                    }
+                    frame.seal();
+                }
+            } else {
+                if let Some(n) = &first.name {
+                    frame.set(&n.name, v);
+                }
+                frame.seal();
             }
-            self.stack.push(frame.clone());
-            let r = self.lc_for(rest, body, &frame, out);
-            self.stack.pop();
-            r?;
+            r = self.lc_for(rest, body, &frame, out);
+            if r.is_err() {
+                break;
+            }
         }
-        Ok(())
+        self.stack.truncate(top);
+        r
     }
 
     /// The frame for a loop's next iteration: the last one emptied if nothing kept it (no
     /// function literal captured it), else a new one below `env`.
-    pub(crate) fn reuse_frame(&self, frame: Rc<Frame<'p>>, env: &Rc<Frame<'p>>) -> Rc<Frame<'p>> {
+    pub(crate) fn reuse_frame(
+        &self,
+        frame: Rc<Frame<'p>>,
+        env: &Rc<Frame<'p>>,
+        layout: usize,
+    ) -> Rc<Frame<'p>> {
         if Rc::strong_count(&frame) == 1 && Rc::weak_count(&frame) == 0 {
             frame.vars.borrow_mut().clear();
             frame.specials.set(false);
+            frame.sealed.set(false);
+            frame.dynamic.set(false);
+            frame.module.set(None);
             frame.funcs.borrow_mut().clear();
             frame.mods.borrow_mut().clear();
             frame
         } else {
-            env.child()
+            env.child_with(layout)
         }
     }
 

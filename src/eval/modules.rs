@@ -296,8 +296,9 @@ impl<'p> Interp<'p> {
                 return self.optional_group(child, frame, file, span);
             }
             "let" => {
-                let f = frame.child();
+                let f = frame.child_of(name);
                 self.bind_sequential(args, &f)?;
+                f.seal();
                 self.stack.push(f.clone());
                 let r = self.child_scope(child, &f, file);
                 self.stack.pop();
@@ -358,7 +359,8 @@ impl<'p> Interp<'p> {
         if matches!(child.kind, StmtKind::Empty) {
             return Ok(Vec::new());
         }
-        let f = frame.child();
+        // Only `$` names are bound here, so the frame is clean for ordinary lookups.
+        let f = frame.child_with(super::interp::tagged(child, 1));
         for a in args {
             if let Some(n) = &a.name
                 && n.starts_with('$')
@@ -366,6 +368,7 @@ impl<'p> Interp<'p> {
                 f.set(n, a.value.clone());
             }
         }
+        f.seal();
         self.stack.push(f.clone());
         let r = self.child_scope(child, &f, file);
         self.stack.pop();
@@ -398,25 +401,28 @@ impl<'p> Interp<'p> {
         };
         let list = self.expr(&first.value, frame)?;
         let items = self.iteration(&list, first.value.span, super::interp::MAX_FOR_MODULE_RANGE);
-        let mut reused = frame.child();
+        let layout = first as *const Argument as usize;
+        let mut reused = frame.child_with(layout);
         for k in 0..items.len() {
             let v = items.get(k);
             if rest.is_empty() {
-                reused = self.reuse_frame(reused, frame);
+                reused = self.reuse_frame(reused, frame, layout);
                 let f = reused.clone();
                 if let Some(n) = &first.name {
                     f.set(&n.name, v);
                 }
+                f.seal();
                 self.stack.push(f.clone());
                 let r = self.child_scope(child, &f, file);
                 self.stack.pop();
                 out.extend(r?);
                 continue;
             }
-            let f = frame.child();
+            let f = frame.child_with(layout);
             if let Some(n) = &first.name {
                 f.set(&n.name, v);
             }
+            f.seal();
             self.stack.push(f.clone());
             let r = self.for_module(rest, child, &f, file, out);
             self.stack.pop();
@@ -452,23 +458,14 @@ impl<'p> Interp<'p> {
             .collect(std::slice::from_ref(child), file)
             .instances
             .len();
-        let mframe = self.bind_params(
-            &def.def.params,
-            &args,
-            &denv,
-            def.file,
-            span,
-            Some(children),
-        )?;
-        mframe.set(&Name::new("$children"), Value::Number(n_children as f64));
+        let layout = def.def as *const ModuleDef as usize;
+        let mframe = Frame::with_children(Some(denv.clone()), def.file, layout, Some(children));
+        self.bind_params(&def.def.params, &args, &denv, span, &mframe)?;
         self.stack.push(mframe.clone());
         self.modules.push(def.def.name.name.clone());
-        mframe.set(
-            &Name::new("$parent_modules"),
-            Value::Number(self.modules.len() as f64),
-        );
+        mframe.set_module_info(n_children, self.modules.len());
         self.warn_parameter_literals(def.def, def.file);
-        let body = mframe.child();
+        let body = mframe.child_of(&*def.def.body);
         self.stack.push(body.clone());
         let r = self.scope(std::slice::from_ref(&*def.def.body), &body, def.file);
         self.stack.pop();
@@ -543,13 +540,14 @@ impl<'p> Interp<'p> {
         let collected = self.collect(std::slice::from_ref(ch.stmt), ch.file);
         let count = collected.instances.len();
         // The children's scope: its assignments, evaluated below the caller's frame.
-        let scope = ch.env.child();
+        let scope = ch.env.child_with(super::interp::tagged(ch.stmt, 2));
         self.stack.push(scope.clone());
         let r = (|| -> Res<Option<Node>> {
             for (name, e) in &collected.assignments {
                 let v = self.expr(e, &scope)?;
                 scope.set(name, v);
             }
+            scope.seal();
             let pick = |it: &mut Self, i: usize| -> Res<Option<Node>> {
                 let (inst, sp, fl) = collected.instances[i];
                 it.instance(inst, sp, &scope, fl)

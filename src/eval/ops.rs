@@ -74,6 +74,27 @@ pub fn binary(op: BinOp, a: &Value, b: &Value) -> Result<Value, String> {
     })
 }
 
+/// `x op y` for two numbers, the evaluator's fast path: the same results as [`binary`] for the
+/// arithmetic and comparison operators, `None` for the others.
+#[inline]
+pub fn binary_numbers(op: BinOp, x: f64, y: f64) -> Option<Value> {
+    Some(match op {
+        BinOp::Eq => Value::Bool(x == y),
+        BinOp::Ne => Value::Bool(x != y),
+        BinOp::Lt => Value::Bool(x < y),
+        BinOp::Le => Value::Bool(x <= y),
+        BinOp::Gt => Value::Bool(x > y),
+        BinOp::Ge => Value::Bool(x >= y),
+        BinOp::Add => Value::Number(x + y),
+        BinOp::Sub => Value::Number(x - y),
+        BinOp::Mul => Value::Number(x * y),
+        BinOp::Div => Value::Number(x / y),
+        BinOp::Mod => Value::Number(x % y),
+        BinOp::Pow => Value::Number(x.powf(y)),
+        _ => return None,
+    })
+}
+
 /// `"undefined operation (number + string)"`.
 fn undefined_operation(a: &Value, op: &str, b: &Value) -> String {
     format!(
@@ -880,5 +901,58 @@ mod tests {
                 let _ = member(a, m);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod fast_path_tests {
+    use super::*;
+
+    /// The evaluator's number fast path gives exactly what the general operator gives.
+    #[test]
+    fn binary_numbers_agrees_with_binary() {
+        let xs = [
+            0.0,
+            -0.0,
+            1.0,
+            -2.5,
+            3.0,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let ops = [
+            BinOp::Eq,
+            BinOp::Ne,
+            BinOp::Lt,
+            BinOp::Le,
+            BinOp::Gt,
+            BinOp::Ge,
+            BinOp::Add,
+            BinOp::Sub,
+            BinOp::Mul,
+            BinOp::Div,
+            BinOp::Mod,
+            BinOp::Pow,
+        ];
+        for op in ops {
+            for &x in &xs {
+                for &y in &xs {
+                    let fast = binary_numbers(op, x, y).expect("a number operator");
+                    let slow = binary(op, &Value::Number(x), &Value::Number(y)).expect("defined");
+                    let same = match (&fast, &slow) {
+                        (Value::Bool(a), Value::Bool(b)) => a == b,
+                        // NaNs all print as `nan`; their sign bits may differ.
+                        (Value::Number(a), Value::Number(b)) => {
+                            a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+                        }
+                        _ => false,
+                    };
+                    assert!(same, "{x} {op:?} {y}: {fast:?} vs {slow:?}");
+                }
+            }
+        }
+        assert!(binary_numbers(BinOp::BitAnd, 1.0, 1.0).is_none());
     }
 }

@@ -296,6 +296,35 @@ impl UnOp {
     }
 }
 
+/// Where the evaluator last found a variable: a signature of the chain of scopes it searched and
+/// the position of the binding (see `eval::interp`). Not part of the syntax: it compares equal
+/// to any other, clones empty and prints as nothing.
+#[derive(Default)]
+pub struct VarCache {
+    /// Signature of the scope chain (0: nothing remembered).
+    pub sig: std::cell::Cell<u64>,
+    /// Scopes up (high 16 bits) and slot in that scope (low 16 bits).
+    pub pos: std::cell::Cell<u32>,
+}
+
+impl Clone for VarCache {
+    fn clone(&self) -> Self {
+        VarCache::default()
+    }
+}
+
+impl PartialEq for VarCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for VarCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("_")
+    }
+}
+
 /// The kinds of expression.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ExprKind {
@@ -307,8 +336,8 @@ pub enum ExprKind {
     Number(f64),
     /// A string literal, escapes decoded.
     String(String),
-    /// A variable.
-    Var(Name),
+    /// A variable, with the evaluator's memo of where it was last found.
+    Var(Name, VarCache),
     /// `[start : end]` or `[start : step : end]`.
     Range {
         /// First value.

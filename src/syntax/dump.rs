@@ -189,7 +189,7 @@ impl Dumper<'_> {
             ExprKind::Bool(b) => self.line(&format!("{b}"), sp),
             ExprKind::Number(v) => self.line(&format!("number {}", number(*v)), sp),
             ExprKind::String(s) => self.line(&format!("string \"{}\"", s.escape_debug()), sp),
-            ExprKind::Var(n) => self.line(&format!("var {n}"), sp),
+            ExprKind::Var(n, _) => self.line(&format!("var {n}"), sp),
             ExprKind::Range { start, step, end } => {
                 self.line("range", sp);
                 self.nest(|d| {

@@ -960,7 +960,7 @@ impl<'s> Parser<'s> {
                             )),
                     );
                 }
-                Word::Ident(n) => ExprKind::Var(n.into()),
+                Word::Ident(n) => ExprKind::Var(n.into(), VarCache::default()),
             };
             let (r, ()) = self.after(rest)?;
             return Ok((r, self.mk(start, kind)));

@@ -133,7 +133,7 @@ pub fn expr(e: &Expr) -> String {
         ExprKind::Number(v) if *v == 0.0 && v.is_sign_negative() => "-0".into(),
         ExprKind::Number(v) => number(*v),
         ExprKind::String(s) => string(s),
-        ExprKind::Var(n) => n.to_string(),
+        ExprKind::Var(n, _) => n.to_string(),
         ExprKind::Range { start, step, end } => match step {
             Some(s) => format!("[{} : {} : {}]", expr(start), expr(s), expr(end)),
             None => format!("[{} : {}]", expr(start), expr(end)),
@@ -147,7 +147,7 @@ pub fn expr(e: &Expr) -> String {
         ExprKind::Binary(op, a, b) => format!("({} {} {})", expr(a), op.symbol(), expr(b)),
         ExprKind::Ternary(c, a, b) => format!("({} ? {} : {})", expr(c), expr(a), expr(b)),
         ExprKind::Call(f, a) => match &f.kind {
-            ExprKind::Var(n) => format!("{n}({})", args(a)),
+            ExprKind::Var(n, _) => format!("{n}({})", args(a)),
             _ => format!("({})({})", expr(f), args(a)),
         },
         ExprKind::Index(v, i) => format!("{}[{}]", expr(v), expr(i)),

@@ -1,0 +1,77 @@
+//! Lexical scoping where the evaluator's remembered lookups (`VarCache`) could go wrong: the
+//! same expression evaluated under frames that hold different names. Expected lines are what
+//! OpenSCAD 2021.01 prints for the same model (`openscad x.scad -o x.echo`).
+
+use scadbeam::eval::{Program, evaluate};
+
+fn echo(src: &str) -> Vec<String> {
+    let prog = Program::from_text(
+        std::path::Path::new("/nonexistent/scoping.scad"),
+        "scoping.scad",
+        src.into(),
+    )
+    .expect("parses");
+    let ev = evaluate(&prog);
+    assert!(!ev.aborted);
+    ev.log
+        .into_iter()
+        .filter(|l| l.starts_with("ECHO"))
+        .collect()
+}
+
+#[test]
+fn an_argument_that_is_not_a_parameter_shadows_only_in_its_call() {
+    let src = "x = 1;\nfunction f() = x;\necho(f(), f(x = 2), f(), f(x = 3));\n\
+               module m() echo(x);\nm(); m(x = 5); m();";
+    assert_eq!(
+        echo(src),
+        ["ECHO: 1, 2, 1, 3", "ECHO: 1", "ECHO: 5", "ECHO: 1"]
+    );
+}
+
+#[test]
+fn a_global_assigned_later_is_seen_once_assigned() {
+    // `g()` first finds the built-in PI, then the file's own.
+    let src = "function g() = PI;\na = g();\nPI = 3;\nb = g();\necho(a, b);";
+    assert_eq!(echo(src), ["ECHO: 3.14159, 3"]);
+}
+
+#[test]
+fn loop_frames_reused_or_captured_keep_their_own_values() {
+    let src = "echo([for (i = [0:3]) let(j = i * 2) [for (k = [0:i]) j + k]]);\n\
+               fs = [for (i = [0:2]) function() i];\necho([for (h = fs) h()]);";
+    // The second line is scadbeam's documented deviation (2021.01 prints [2, 2, 2]).
+    assert_eq!(
+        echo(src),
+        [
+            "ECHO: [[0], [2, 3], [4, 5, 6], [6, 7, 8, 9]]",
+            "ECHO: [0, 1, 2]"
+        ]
+    );
+}
+
+#[test]
+fn a_file_included_in_two_scopes_sees_each_scope() {
+    let dir = std::env::temp_dir().join(format!("scadbeam-scoping-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    std::fs::write(dir.join("sub/inc.scad"), "function h() = y;\n").unwrap();
+    let main = dir.join("main.scad");
+    std::fs::write(
+        &main,
+        "module p() { y = 1; include <sub/inc.scad> echo(h()); }\n\
+         module q() { y = 2; include <sub/inc.scad> echo(h()); }\np(); q(); p(); q();\n",
+    )
+    .unwrap();
+    let prog = Program::load(&main).expect("loads");
+    let ev = evaluate(&prog);
+    let lines: Vec<_> = ev.log.iter().filter(|l| l.starts_with("ECHO")).collect();
+    assert_eq!(lines, ["ECHO: 1", "ECHO: 2", "ECHO: 1", "ECHO: 2"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn children_see_their_callers_scope_under_different_modules() {
+    let src = "module a() { v = 10; children(); }\nmodule b() { w = 20; children(); }\n\
+               v = 1;\nmodule show() echo(v);\na() show(); b() show(); a() show();";
+    assert_eq!(echo(src), ["ECHO: 1", "ECHO: 1", "ECHO: 1"]);
+}
