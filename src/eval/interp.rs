@@ -710,9 +710,21 @@ impl<'p> Interp<'p> {
         env: &Rc<Frame<'p>>,
         file: usize,
     ) -> Res<Vec<Node>> {
+        let stmts = std::slice::from_ref(stmt);
+        let c = self.collect(stmts, file);
+        if c.assignments.is_empty() && c.functions.is_empty() && c.modules.is_empty() {
+            // A scope that binds nothing looks up exactly as its parent does: no frame.
+            let mut nodes = Vec::with_capacity(c.instances.len());
+            for (inst, span, f) in &c.instances {
+                if let Some(n) = self.instance(inst, *span, env, *f)? {
+                    nodes.push(n);
+                }
+            }
+            return Ok(nodes);
+        }
         let frame = env.child_of(stmt);
         self.stack.push(frame.clone());
-        let r = self.scope(std::slice::from_ref(stmt), &frame, file);
+        let r = self.scope(stmts, &frame, file);
         self.stack.pop();
         r
     }

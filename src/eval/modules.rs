@@ -359,6 +359,12 @@ impl<'p> Interp<'p> {
         if matches!(child.kind, StmtKind::Empty) {
             return Ok(Vec::new());
         }
+        if !args
+            .iter()
+            .any(|a| a.name.as_ref().is_some_and(|n| n.starts_with('$')))
+        {
+            return self.child_scope(child, frame, file);
+        }
         // Only `$` names are bound here, so the frame is clean for ordinary lookups.
         let f = frame.child_with(super::interp::tagged(child, 1));
         for a in args {
