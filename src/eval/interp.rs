@@ -338,6 +338,8 @@ pub(crate) struct Interp<'p> {
     traces: usize,
     /// Whether any instantiation carried a `!` modifier.
     pub(crate) saw_root: bool,
+    /// What the program defines anywhere: searches for other names are skipped.
+    names: super::names::NameSets,
 }
 
 /// Evaluates a loaded program.
@@ -357,6 +359,7 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         last_children_single: false,
         traces: 0,
         saw_root: false,
+        names: super::names::NameSets::of(prog.files.iter().map(|f| &f.ast.stmts[..])),
     };
     // Unseeded rands() start from the same state in every evaluation (watch mode, tests).
     builtins::reset_rands();
@@ -895,6 +898,9 @@ impl<'p> Interp<'p> {
     }
 
     fn find_function(&mut self, name: &str, env: &Rc<Frame<'p>>) -> Option<Def<'p, FunctionDef>> {
+        if !self.names.functions.contains(name) {
+            return None;
+        }
         self.find_def(name, env, |f| &f.funcs)
     }
 
@@ -903,6 +909,9 @@ impl<'p> Interp<'p> {
         name: &str,
         env: &Rc<Frame<'p>>,
     ) -> Option<Def<'p, ModuleDef>> {
+        if !self.names.modules.contains(name) {
+            return None;
+        }
         self.find_def(name, env, |f| &f.mods)
     }
 }
@@ -1260,7 +1269,9 @@ impl<'p> Interp<'p> {
                 return Ok(Tail::Value(Value::Undef));
             }
             // A variable holding a function literal comes first.
-            if let Some(Value::Function(c)) = self.try_var(name, env) {
+            if self.names.bindings.contains(name)
+                && let Some(Value::Function(c)) = self.try_var(name, env)
+            {
                 let a = self.args(args, env)?;
                 return Ok(Tail::Closure(c, a, span));
             }

@@ -5,6 +5,7 @@ pub mod color;
 pub mod interp;
 pub mod load;
 mod modules;
+mod names;
 pub mod node;
 pub mod ops;
 pub mod value;
