@@ -78,8 +78,10 @@ fn stderr_options() -> RenderOptions {
 }
 
 /// Writes the output; `Some(exit code)` if that failed.
-fn write(cli: &Cli, bytes: &[u8]) -> Option<ExitCode> {
-    let e = scadbeam::output::write_output(&cli.output, bytes).err()?;
+/// Writes an output text; its raw bytes (see `syntax::decode_source`) go out as the bytes they are.
+fn write(cli: &Cli, text: &str) -> Option<ExitCode> {
+    let bytes = scadbeam::syntax::encode_raw(text);
+    let e = scadbeam::output::write_output(&cli.output, &bytes).err()?;
     eprintln!("scadbeam: cannot write `{}`: {e}", cli.output.display());
     Some(ExitCode::from(EXIT_USAGE))
 }
@@ -116,7 +118,7 @@ fn run(cli: &Cli) -> ExitCode {
         eprint!("{}", diag::render(&parsed.warnings, &sources, opts));
     }
     let out = scadbeam::syntax::dump::dump(&parsed.ast, sources.text(file));
-    write(cli, out.as_bytes()).unwrap_or(ExitCode::SUCCESS)
+    write(cli, &out).unwrap_or(ExitCode::SUCCESS)
 }
 
 /// `-o x.csg` / `-o x.echo`: evaluate the model.
@@ -164,7 +166,7 @@ fn run_eval(cli: &Cli, format: &str) -> ExitCode {
         "csg" => dump_csg(&result.top),
         _ => log,
     };
-    if let Some(failed) = write(cli, bytes.as_bytes()) {
+    if let Some(failed) = write(cli, &bytes) {
         return failed;
     }
     if result.aborted {
@@ -180,7 +182,7 @@ fn read_model(path: &Path, quiet: bool) -> Result<String, String> {
     let (text, latin1) = scadbeam::syntax::decode_source(&bytes);
     if latin1 && !quiet {
         eprintln!(
-            "warning: `{}` is not valid UTF-8; its invalid bytes were read as Latin-1",
+            "warning: `{}` is not valid UTF-8; its invalid bytes are kept as raw bytes",
             path.display()
         );
     }

@@ -275,11 +275,13 @@ fn string_values_are_decoded() {
 }
 
 #[test]
-fn decode_source_reads_invalid_bytes_as_latin1() {
-    let (text, latin1) = syntax::decode_source(b"a\xa0=\xa01;");
-    assert!(latin1);
-    assert_eq!(text, "a\u{a0}=\u{a0}1;");
+fn decode_source_keeps_invalid_bytes_raw() {
+    let (text, raw) = syntax::decode_source(b"a\xa0=\xa01; s=\"\xc4\xd6\";");
+    assert!(raw);
+    assert_eq!(text, "a\u{10fea0}=\u{10fea0}1; s=\"\u{10fec4}\u{10fed6}\";");
+    // A raw no-break space is whitespace, as it is to OpenSCAD.
     assert!(syntax::parse(&text, FileId(0)).is_ok());
+    assert_eq!(&*syntax::encode_raw(&text), b"a\xa0=\xa01; s=\"\xc4\xd6\";");
     let (text, latin1) = syntax::decode_source("é".as_bytes());
     assert!(!latin1);
     assert_eq!(text, "é");

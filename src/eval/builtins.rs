@@ -341,7 +341,7 @@ impl Call<'_> {
         }
         match self.arg(0) {
             Value::Vector(v) => Value::Number(v.len() as f64),
-            Value::String(s) => Value::Number(s.chars().count() as f64),
+            Value::String(s) => Value::Number(super::value::string_len(&s) as f64),
             _ => self.not_converted(),
         }
     }
@@ -369,10 +369,21 @@ impl Call<'_> {
             }
         }
         match self.arg(0) {
-            Value::String(s) => s
-                .chars()
-                .next()
-                .map_or(Value::Undef, |c| Value::Number(f64::from(u32::from(c)))),
+            Value::String(s) => {
+                // OpenSCAD's strings are bytes: one with raw (invalid UTF-8) bytes is refused,
+                // unless its bytes happen to form valid UTF-8.
+                let bytes = crate::syntax::encode_raw(&s);
+                match std::str::from_utf8(&bytes) {
+                    Ok(t) => t
+                        .chars()
+                        .next()
+                        .map_or(Value::Undef, |c| Value::Number(f64::from(u32::from(c)))),
+                    Err(_) => {
+                        self.warn(format!("ord() argument '{s}' is not a valid utf8 string"));
+                        Value::Undef
+                    }
+                }
+            }
             v => {
                 self.warn(format!("ord() argument {} is not of type string", v.repr()));
                 Value::Undef

@@ -1328,10 +1328,7 @@ impl<'p> Interp<'p> {
                     match v {
                         Value::Vector(items) if !splice => out.extend(items.iter().cloned()),
                         Value::Range(r) => out.extend(self.range_values(r).map(Value::Number)),
-                        Value::String(s) if !splice => out.extend(
-                            s.chars()
-                                .map(|ch| Value::string(ch.encode_utf8(&mut [0; 4]))),
-                        ),
+                        Value::String(s) if !splice => out.extend(super::value::string_chars(&s)),
                         Value::Undef if !splice => {}
                         other if splice => match other {
                             Value::Vector(items) => out.extend(items.iter().cloned()),
@@ -1424,11 +1421,7 @@ impl<'p> Interp<'p> {
                 }
                 Iteration::Range(*r, n)
             }
-            Value::String(s) => Iteration::Values(
-                s.chars()
-                    .map(|c| Value::string(c.encode_utf8(&mut [0; 4])))
-                    .collect(),
-            ),
+            Value::String(s) => Iteration::Values(super::value::string_chars(s)),
             Value::Undef => Iteration::Values(Vec::new()),
             other => Iteration::Values(vec![other.clone()]),
         }

@@ -582,10 +582,7 @@ pub fn index(v: &Value, i: &Value) -> Result<Value, String> {
     let i = index_of(*d) as usize;
     Ok(match v {
         Value::Vector(vec) => vec.get(i).cloned().unwrap_or_default(),
-        Value::String(s) => s
-            .chars()
-            .nth(i)
-            .map_or(Value::Undef, |c| Value::string(c.encode_utf8(&mut [0; 4]))),
+        Value::String(s) => super::value::string_char(s, i).unwrap_or_default(),
         Value::Range(r) => match i {
             0 => Value::Number(r.begin),
             1 => Value::Number(r.step),

@@ -83,6 +83,71 @@ pub enum Value {
     Function(Rc<Closure>),
 }
 
+/// How OpenSCAD 2021.01 steps through a string that holds raw bytes (see
+/// [`crate::syntax::decode_source`]): glib's `g_utf8_next_char`, which takes a character's length
+/// from its first byte alone, so an invalid byte may swallow the bytes after it. Returns the
+/// characters (each re-read like source text) and whether the last one runs past the end (glib's
+/// `g_utf8_strlen` does not count it, the string iterator stops at the end with it). `None` when
+/// `s` holds no raw byte: then it is valid UTF-8 and its characters are its code points.
+fn glib_chars(s: &str) -> Option<(Vec<String>, bool)> {
+    use crate::syntax::{decode_source, encode_raw, has_raw};
+    if !has_raw(s) {
+        return None;
+    }
+    let bytes = encode_raw(s);
+    let (mut out, mut at) = (Vec::new(), 0);
+    while at < bytes.len() {
+        let n = match bytes[at] {
+            0xC0..=0xDF => 2,
+            0xE0..=0xEF => 3,
+            0xF0..=0xF7 => 4,
+            0xF8..=0xFB => 5,
+            0xFC..=0xFD => 6,
+            _ => 1,
+        };
+        let end = (at + n).min(bytes.len());
+        out.push(decode_source(&bytes[at..end]).0);
+        if at + n > bytes.len() {
+            return Some((out, true));
+        }
+        at = end;
+    }
+    Some((out, false))
+}
+
+/// The characters of a string as OpenSCAD iterates over them (`for (c = s)`, `each s`).
+pub fn string_chars(s: &str) -> Vec<Value> {
+    match glib_chars(s) {
+        None => s
+            .chars()
+            .map(|c| Value::string(c.encode_utf8(&mut [0; 4])))
+            .collect(),
+        Some((chars, _)) => chars.iter().map(|c| Value::string(c)).collect(),
+    }
+}
+
+/// `len(s)` of a string: code points, or glib's count if it holds raw bytes.
+pub fn string_len(s: &str) -> usize {
+    match glib_chars(s) {
+        None => s.chars().count(),
+        Some((chars, partial)) => chars.len() - usize::from(partial),
+    }
+}
+
+/// `s[i]` of a string, `None` past its end.
+pub fn string_char(s: &str, i: usize) -> Option<Value> {
+    match glib_chars(s) {
+        None => s
+            .chars()
+            .nth(i)
+            .map(|c| Value::string(c.encode_utf8(&mut [0; 4]))),
+        Some((chars, partial)) => chars
+            .get(i)
+            .filter(|_| i + usize::from(partial) < chars.len())
+            .map(|c| Value::string(c)),
+    }
+}
+
 impl Value {
     /// A vector value.
     pub fn vector(v: Vec<Value>) -> Value {

@@ -120,6 +120,9 @@ fn ws_slow(mut i: &str) -> LResult<'_, ()> {
             i = &i[2..];
         } else if i.starts_with('\u{feff}') {
             i = &i[3..];
+        } else if i.starts_with('\u{10fea0}') {
+            // A raw (Latin-1) no-break space, see `syntax::decode_source`.
+            i = &i[4..];
         } else {
             return Ok((i, ()));
         }

@@ -74,9 +74,11 @@ pub fn parse(text: &str, file: FileId) -> Result<Parsed, Vec<Diagnostic>> {
 }
 
 /// Decodes the bytes of a source file. Valid UTF-8 is taken as it is; otherwise each byte that is
-/// not part of a valid UTF-8 sequence is read as the Latin-1 character of the same value (so a
-/// Latin-1 no-break space, byte A0, is whitespace, as it is to OpenSCAD). The flag says whether
-/// any byte was read that way.
+/// not part of a valid UTF-8 sequence is kept as a raw byte: it becomes the private-use character
+/// [`raw_char`] stands for it with, and [`encode_raw`] turns it back into the byte on output. This
+/// is what OpenSCAD does (its strings are bytes): a string literal with invalid UTF-8 is printed
+/// byte for byte, and `ord()` warns that it is not valid UTF-8. A raw no-break space (byte A0) is
+/// whitespace, as it is to OpenSCAD. The flag says whether any byte was kept raw.
 pub fn decode_source(bytes: &[u8]) -> (String, bool) {
     match std::str::from_utf8(bytes) {
         Ok(s) => (s.to_owned(), false),
@@ -84,9 +86,49 @@ pub fn decode_source(bytes: &[u8]) -> (String, bool) {
             let mut out = String::with_capacity(bytes.len() + 16);
             for chunk in bytes.utf8_chunks() {
                 out.push_str(chunk.valid());
-                out.extend(chunk.invalid().iter().map(|&b| b as char));
+                out.extend(chunk.invalid().iter().map(|&b| raw_char(b)));
             }
             (out, true)
         }
     }
+}
+
+/// The code point `raw_char(b)` is `RAW_BASE + b`, for the bytes 80..FF: U+10FE80..U+10FEFF, private
+/// use characters no model is expected to hold (one that does, e.g. from `chr()`, would print them
+/// as those bytes: the price of keeping strings `str`).
+const RAW_BASE: u32 = 0x10_FE00;
+
+/// The character that stands for the raw byte `b` (80..FF: bytes below 80 are always valid).
+pub fn raw_char(b: u8) -> char {
+    debug_assert!(b >= 0x80);
+    char::from_u32(RAW_BASE + u32::from(b)).unwrap_or(char::REPLACEMENT_CHARACTER)
+}
+
+/// The raw byte `c` stands for, if it is one of the [`raw_char`] characters.
+pub fn raw_byte(c: char) -> Option<u8> {
+    let u = u32::from(c);
+    (RAW_BASE + 0x80..=RAW_BASE + 0xFF)
+        .contains(&u)
+        .then(|| (u - RAW_BASE) as u8)
+}
+
+/// Whether `s` holds any raw byte (cheap when it holds none: they all start with byte F4).
+pub fn has_raw(s: &str) -> bool {
+    s.as_bytes().contains(&0xF4) && s.chars().any(|c| raw_byte(c).is_some())
+}
+
+/// The bytes OpenSCAD would have for `s`: the text as UTF-8 with each raw-byte character
+/// replaced by its byte.
+pub fn encode_raw(s: &str) -> std::borrow::Cow<'_, [u8]> {
+    if !has_raw(s) {
+        return std::borrow::Cow::Borrowed(s.as_bytes());
+    }
+    let mut out = Vec::with_capacity(s.len());
+    for c in s.chars() {
+        match raw_byte(c) {
+            Some(b) => out.push(b),
+            None => out.extend_from_slice(c.encode_utf8(&mut [0; 4]).as_bytes()),
+        }
+    }
+    std::borrow::Cow::Owned(out)
 }
