@@ -236,10 +236,11 @@ pub fn evaluate(prog: &Program) -> Evaluated {
     } else {
         top
     };
+    let (log, diagnostics) = super::messages::suppress_repeats(it.log, it.diagnostics);
     Evaluated {
         top,
-        log: it.log,
-        diagnostics: it.diagnostics,
+        log,
+        diagnostics,
         aborted,
     }
 }
@@ -1059,8 +1060,8 @@ impl<'p> Interp<'p> {
             return match r {
                 Some(v) => Ok(Tail::Value(v)),
                 None => {
-                    // Unknown function: OpenSCAD still evaluates the arguments.
-                    self.args(args, env)?;
+                    // Unknown function: 2021.01 does not evaluate the arguments (no warning or
+                    // echo from them).
                     self.warn(format!("Ignoring unknown function '{name}'"), span);
                     Ok(Tail::Value(Value::Undef))
                 }

@@ -4,6 +4,7 @@ pub mod builtins;
 pub mod color;
 pub mod interp;
 pub mod load;
+pub mod messages;
 mod modules;
 pub mod node;
 pub mod ops;
