@@ -150,46 +150,100 @@ fn mat3(m3: [[f64; 3]; 3]) -> Matrix {
     m
 }
 
-fn mul3(a: [[f64; 3]; 3], b: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let mut m = [[0.0; 3]; 3];
-    for (i, row) in m.iter_mut().enumerate() {
+/// What OpenSCAD's `node->matrix.rotate(M)` makes of the 3x3 rotation `M`: the identity times
+/// `M` (Eigen's product, every term summed), so a NaN anywhere in a column of `M` fills that
+/// column, and a zero's sign is that of the sum of the zero terms.
+fn rotated_identity(m3: [[f64; 3]; 3]) -> Matrix {
+    let mut out = [[0.0; 3]; 3];
+    for (i, row) in out.iter_mut().enumerate() {
+        let unit = |k: usize| if k == i { 1.0 } else { 0.0 };
         for (j, e) in row.iter_mut().enumerate() {
-            *e = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+            *e = unit(0) * m3[0][j] + unit(1) * m3[1][j] + unit(2) * m3[2][j];
         }
     }
-    m
+    mat3(out)
 }
 
-/// `rotate([x, y, z])`: about X, then Y, then Z (M = Rz·Ry·Rx, multiplied out so that a NaN
-/// angle spreads as it does in OpenSCAD).
-fn rotation_xyz(a: [f64; 3]) -> Matrix {
-    let (sx, cx) = (sin_deg(a[0]), cos_deg(a[0]));
-    let (sy, cy) = (sin_deg(a[1]), cos_deg(a[1]));
-    let (sz, cz) = (sin_deg(a[2]), cos_deg(a[2]));
-    let rx = [[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]];
-    let ry = [[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]];
-    let rz = [[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]];
-    mat3(mul3(mul3(rz, ry), rx))
+/// `rotate([x, y, z])` as 2021.01 builds it: about X, then Y, then Z, from the product Rz·Ry·Rx
+/// written out term by term, its sines and cosines taken even of a NaN or infinite angle (they
+/// are NaN then). An element that is not a number keeps the angle read before it (2021.01 reads
+/// z, y, x into one variable, starting at 0); a missing z or y is 0.
+fn rotation_xyz(items: &[Value]) -> Matrix {
+    let (mut sx, mut sy, mut sz) = (0.0, 0.0, 0.0);
+    let (mut cx, mut cy, mut cz) = (1.0, 1.0, 1.0);
+    let n = items.len();
+    if n > 0 {
+        let mut a = 0.0;
+        let mut read = |i: usize| {
+            if let Some(x) = items[i].as_number() {
+                a = x;
+            }
+            (sin_deg(a), cos_deg(a))
+        };
+        if n >= 3 {
+            (sz, cz) = read(2);
+        }
+        if n >= 2 {
+            (sy, cy) = read(1);
+        }
+        (sx, cx) = read(0);
+    }
+    rotated_identity([
+        [cy * cz, cz * sx * sy - cx * sz, cx * cz * sy + sx * sz],
+        [cy * sz, cx * cz + sx * sy * sz, -cz * sx + cx * sy * sz],
+        [-sy, cy * sx, cx * cy],
+    ])
 }
 
 /// `rotate(a, v)`: `a` degrees about the axis `v`, dividing by |v| as little as possible (as
-/// OpenSCAD's `angle_axis_degrees`); a zero axis gives the identity.
+/// OpenSCAD's `angle_axis_degrees`); a zero or NaN axis gives the identity.
 fn rotation_axis(a: f64, v: [f64; 3]) -> Matrix {
     let s = sin_deg(a);
     let c = cos_deg(a);
     let m = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     if m.is_nan() || m <= 0.0 {
-        return IDENTITY;
+        return rotated_identity([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
     }
     let k = (1.0 - c) / m;
     let cv = [v[0] * k, v[1] * k, v[2] * k];
     let n = m.sqrt();
     let us = [v[0] / n * s, v[1] / n * s, v[2] / n * s];
-    mat3([
+    rotated_identity([
         [cv[0] * v[0] + c, cv[1] * v[0] - us[2], cv[2] * v[0] + us[1]],
         [cv[0] * v[1] + us[2], cv[1] * v[1] + c, cv[2] * v[1] - us[0]],
         [cv[0] * v[2] - us[1], cv[1] * v[2] + us[0], cv[2] * v[2] + c],
     ])
+}
+
+/// The axis `rotate(a, v)` uses, read as 2021.01's `getVec3(x, y, z, 0)` reads it into
+/// (0, 0, 1): two numbers are x and y with z = 0 (two other values leave x and y, z is 0), three
+/// are read in order up to the first that is not a number; anything else leaves the default.
+/// The flag says whether the conversion succeeded.
+fn rotation_axis_of(v: &Value) -> ([f64; 3], bool) {
+    let mut axis = [0.0, 0.0, 1.0];
+    let Some(items) = v.as_vector() else {
+        return (axis, false);
+    };
+    match items.len() {
+        2 => {
+            if let (Some(x), Some(y)) = (items[0].as_number(), items[1].as_number()) {
+                axis[0] = x;
+                axis[1] = y;
+            }
+            axis[2] = 0.0;
+            (axis, true)
+        }
+        3 => {
+            for (i, item) in items.iter().enumerate() {
+                match item.as_number() {
+                    Some(x) => axis[i] = x,
+                    None => return (axis, false),
+                }
+            }
+            (axis, true)
+        }
+        _ => (axis, false),
+    }
 }
 
 impl<'p> Interp<'p> {
@@ -658,6 +712,29 @@ impl<'p> Interp<'p> {
         }
     }
 
+    /// `$fn`, `$fa`, `$fs` as 2021.01's primitives (cube, sphere, cylinder, polyhedron, square,
+    /// circle, polygon) read them, before anything else: a value that is not a number is 0, and
+    /// `$fs`/`$fa` below 0.01 are raised to 0.01 with a warning (also for the primitives that do
+    /// not use them).
+    fn primitive_fragments(&mut self, args: &[Arg], span: Span) -> Fragments {
+        const F_MINIMUM: f64 = 0.01;
+        let get = |it: &mut Self, n: &str| it.special(n, args).as_number().unwrap_or(0.0);
+        let mut f = Fragments {
+            fn_: get(self, "$fn"),
+            fs: get(self, "$fs"),
+            fa: get(self, "$fa"),
+        };
+        if f.fs < F_MINIMUM {
+            self.warn("$fs too small - clamping to 0.010000", span);
+            f.fs = F_MINIMUM;
+        }
+        if f.fa < F_MINIMUM {
+            self.warn("$fa too small - clamping to 0.010000", span);
+            f.fa = F_MINIMUM;
+        }
+        f
+    }
+
     /// A radius from `d`/`r` (diameter wins, with OpenSCAD's warning if both are given).
     fn radius(&mut self, b: &Bound, d: &str, r: &str, span: Span) -> Option<f64> {
         let dv = b.num(d);
@@ -694,6 +771,7 @@ impl<'p> Interp<'p> {
             "difference" => NodeKind::Difference,
             "intersection" => NodeKind::Intersection,
             "cube" => {
+                self.primitive_fragments(a, span);
                 let b = Bound::new(a, &["size", "center"]);
                 let size = match b.get("size") {
                     Value::Number(s) => [s; 3],
@@ -718,14 +796,13 @@ impl<'p> Interp<'p> {
                 }
             }
             "sphere" => {
+                let frag = self.primitive_fragments(a, span);
                 let b = Bound::new(a, &["r"]);
                 let r = self.radius(&b, "d", "r", span).unwrap_or(1.0);
-                NodeKind::Sphere {
-                    r,
-                    frag: self.fragments(a),
-                }
+                NodeKind::Sphere { r, frag }
             }
             "cylinder" => {
+                let frag = self.primitive_fragments(a, span);
                 let b = Bound::new(a, &["h", "r1", "r2", "center"]);
                 let r = self.radius(&b, "d", "r", span);
                 let r1 = self.radius(&b, "d1", "r1", span);
@@ -750,10 +827,11 @@ impl<'p> Interp<'p> {
                     r1: rr1,
                     r2: rr2,
                     center: b.bool_or("center", false),
-                    frag: self.fragments(a),
+                    frag,
                 }
             }
             "polyhedron" => {
+                self.primitive_fragments(a, span);
                 let b = Bound::new(a, &["points", "faces", "convexity", "triangles"]);
                 let mut faces = b.get("faces");
                 if faces.is_undef() {
@@ -794,61 +872,63 @@ impl<'p> Interp<'p> {
                 }))
             }
             "rotate" => {
+                // As 2021.01's TransformModule: a vector `a` is [x, y, z] angles (and `v` is
+                // ignored); anything else is an angle about `v`, 0 if it is not a finite number.
                 let b = Bound::new(a, &["a", "v"]);
                 let av = b.get("a");
-                let ok = match &av {
-                    Value::Number(x) => x.is_finite(),
-                    Value::Vector(items) => {
-                        items.len() <= 3
-                            && items
-                                .iter()
-                                .all(|x| x.as_number().is_some_and(f64::is_finite))
-                    }
-                    _ => false,
-                };
                 let vv = b.get("v");
-                if !ok {
-                    let v_text =
-                        if vv.is_undef() || vec_of_numbers(&vv).is_some_and(|v| v.len() == 3) {
-                            String::new()
-                        } else {
-                            format!(", v={}", vv.repr())
-                        };
-                    self.warn(
-                        format!(
-                            "Problem converting rotate(a={}{v_text}) parameter",
-                            av.repr()
-                        ),
-                        span,
-                    );
-                } else if matches!(av, Value::Number(_))
-                    && !vv.is_undef()
-                    && vec_of_numbers(&vv).is_none_or(|v| v.len() != 3)
-                {
-                    self.warn(
-                        format!("Problem converting rotate(..., v={}) parameter", vv.repr()),
-                        span,
-                    );
-                } else if matches!(av, Value::Vector(_)) && !b.get("v").is_undef() {
-                    self.warn(
-                        format!(
+                let m = if let Value::Vector(items) = &av {
+                    let ok = items.len() <= 3
+                        && items
+                            .iter()
+                            .all(|x| x.as_number().is_some_and(f64::is_finite));
+                    let warning = match (ok, vv.is_undef()) {
+                        (true, true) => None,
+                        (true, false) => Some(format!(
                             "When parameter a is supplied as vector, v is ignored rotate(a={}, v={})",
                             av.repr(),
-                            b.get("v").repr()
-                        ),
-                        span,
-                    );
-                }
-                let m = match av {
-                    Value::Vector(items) => {
-                        let c = |i: usize| items.get(i).and_then(Value::as_number).unwrap_or(0.0);
-                        rotation_xyz([c(0), c(1), c(2)])
+                            vv.repr()
+                        )),
+                        (false, true) => Some(format!(
+                            "Problem converting rotate(a={}) parameter",
+                            av.repr()
+                        )),
+                        (false, false) => Some(format!(
+                            "Problem converting rotate(a={}, v={}) parameter",
+                            av.repr(),
+                            vv.repr()
+                        )),
+                    };
+                    if let Some(w) = warning {
+                        self.warn(w, span);
                     }
-                    Value::Number(angle) => match vec_of_numbers(&b.get("v")) {
-                        Some(v) if v.len() == 3 => rotation_axis(angle, [v[0], v[1], v[2]]),
-                        _ => rotation_xyz([0.0, 0.0, angle]),
-                    },
-                    _ => IDENTITY,
+                    rotation_xyz(items)
+                } else {
+                    let angle = av.as_number().filter(|x| x.is_finite());
+                    let (axis, axis_ok) = rotation_axis_of(&vv);
+                    let warning = if !vv.is_undef() && !axis_ok {
+                        Some(match angle {
+                            Some(_) => {
+                                format!("Problem converting rotate(..., v={}) parameter", vv.repr())
+                            }
+                            None => format!(
+                                "Problem converting rotate(a={}, v={}) parameter",
+                                av.repr(),
+                                vv.repr()
+                            ),
+                        })
+                    } else if angle.is_none() {
+                        Some(format!(
+                            "Problem converting rotate(a={}) parameter",
+                            av.repr()
+                        ))
+                    } else {
+                        None
+                    };
+                    if let Some(w) = warning {
+                        self.warn(w, span);
+                    }
+                    rotation_axis(angle.unwrap_or(0.0), axis)
                 };
                 NodeKind::Transform(Box::new(m))
             }
@@ -1009,6 +1089,7 @@ impl<'p> Interp<'p> {
         let int = |out: &mut String, v: f64| out.push_str(&super::node::int(v).to_string());
         let name: &'static str = match name {
             "square" => {
+                self.primitive_fragments(a, span);
                 let b = Bound::new(a, &["size", "center"]);
                 let size = match b.get("size") {
                     Value::Number(s) => [s, s],
@@ -1025,14 +1106,16 @@ impl<'p> Interp<'p> {
                 "square"
             }
             "circle" => {
+                let f = self.primitive_fragments(a, span);
                 let b = Bound::new(a, &["r"]);
                 let r = self.radius(&b, "d", "r", span).unwrap_or(1.0);
-                frag(self, &mut out);
+                super::node::fragments(&mut out, &f);
                 out.push_str(", r = ");
                 num(&mut out, r);
                 "circle"
             }
             "polygon" => {
+                self.primitive_fragments(a, span);
                 let b = Bound::new(a, &["points", "paths", "convexity"]);
                 out.push_str("points = ");
                 b.get("points").write_repr(&mut out);
@@ -1100,14 +1183,18 @@ impl<'p> Interp<'p> {
                 "projection"
             }
             "offset" => {
+                // As 2021.01: a numeric r wins over a numeric delta; chamfer only if it is true.
                 let b = Bound::new(a, &["r"]);
-                if let Some(d) = b.num("delta") {
+                if let Some(r) = b.num("r") {
+                    out.push_str("r = ");
+                    num(&mut out, r);
+                } else if let Some(d) = b.num("delta") {
                     out.push_str("delta = ");
                     num(&mut out, d);
-                    out.push_str(&format!(", chamfer = {}", b.bool_or("chamfer", false)));
+                    let chamfer = matches!(b.get("chamfer"), Value::Bool(true));
+                    out.push_str(&format!(", chamfer = {chamfer}"));
                 } else {
-                    out.push_str("r = ");
-                    num(&mut out, b.num("r").unwrap_or(1.0));
+                    out.push_str("r = 1");
                 }
                 out.push_str(", ");
                 frag(self, &mut out);
