@@ -387,10 +387,11 @@ pub fn evaluate(prog: &Program) -> Evaluated {
     } else {
         top
     };
+    let (log, diagnostics) = super::messages::suppress_repeats(it.log, it.diagnostics);
     Evaluated {
         top,
-        log: it.log,
-        diagnostics: it.diagnostics,
+        log,
+        diagnostics,
         aborted,
     }
 }
@@ -1310,8 +1311,8 @@ impl<'p> Interp<'p> {
             return match r {
                 Some(v) => Ok(Tail::Value(v)),
                 None => {
-                    // Unknown function: OpenSCAD still evaluates the arguments.
-                    self.args(args, env)?;
+                    // Unknown function: 2021.01 does not evaluate the arguments (no warning or
+                    // echo from them).
                     self.warn(format!("Ignoring unknown function '{name}'"), span);
                     Ok(Tail::Value(Value::Undef))
                 }
@@ -1582,10 +1583,7 @@ impl<'p> Interp<'p> {
                     match v {
                         Value::Vector(items) if !splice => out.extend(items.iter().cloned()),
                         Value::Range(r) => out.extend(self.range_values(r).map(Value::Number)),
-                        Value::String(s) if !splice => out.extend(
-                            s.chars()
-                                .map(|ch| Value::string(ch.encode_utf8(&mut [0; 4]))),
-                        ),
+                        Value::String(s) if !splice => out.extend(super::value::string_chars(&s)),
                         Value::Undef if !splice => {}
                         other if splice => match other {
                             Value::Vector(items) => out.extend(items.iter().cloned()),
@@ -1706,11 +1704,7 @@ impl<'p> Interp<'p> {
                 }
                 Iteration::Range(*r, n)
             }
-            Value::String(s) => Iteration::Values(
-                s.chars()
-                    .map(|c| Value::string(c.encode_utf8(&mut [0; 4])))
-                    .collect(),
-            ),
+            Value::String(s) => Iteration::Values(super::value::string_chars(s)),
             Value::Undef => Iteration::Values(Vec::new()),
             other => Iteration::Values(vec![other.clone()]),
         }
