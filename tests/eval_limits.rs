@@ -79,3 +79,44 @@ fn unseeded_rands_do_not_depend_on_earlier_evaluations() {
     let b = run("echo(rands(0, 1, 3));");
     assert_eq!(a.log, b.log);
 }
+
+#[test]
+fn mutual_tail_recursion_nests_as_in_2021_01() {
+    // 2021.01 iterates only a function's tail calls to itself: `a` and `b` calling each other
+    // recurse and hit the depth limit (this file's first lines are what `openscad` prints).
+    let ev = run("function a(x) = x <= 0 ? 0 : b(x - 1);\n\
+                  function b(x) = x <= 0 ? 0 : a(x - 1);\necho(named = a(500000));");
+    assert!(ev.aborted);
+    assert_eq!(
+        &ev.log[..3],
+        [
+            "ERROR: Recursion detected calling function 'b' in file limits.scad, line 1",
+            "TRACE: called by 'a' in file limits.scad, line 2",
+            "TRACE: called by 'b' in file limits.scad, line 1",
+        ]
+    );
+    assert_eq!(ev.log.iter().filter(|l| l.starts_with("TRACE")).count(), 12);
+    let ev = run("s = function(x) x <= 0 ? 0 : s(x - 1);\necho(self = s(500000));");
+    assert_eq!(ev.log, ["ECHO: self = 0"]);
+}
+
+#[test]
+fn a_failed_assertion_traces_through_if_and_modules() {
+    let ev = run("module m(n) { if (n > 0) m(n - 1); else assert(false); }\nm(20);");
+    assert!(ev.aborted);
+    let traces: Vec<_> = ev.log.iter().filter(|l| l.starts_with("TRACE")).collect();
+    // 2021.01: assert, then if and m alternating, twelve lines in all.
+    assert_eq!(traces.len(), 12);
+    assert_eq!(
+        traces[0],
+        "TRACE: called by 'assert' in file limits.scad, line 1"
+    );
+    assert_eq!(
+        traces[1],
+        "TRACE: called by 'if' in file limits.scad, line 1"
+    );
+    assert_eq!(
+        traces[2],
+        "TRACE: called by 'm' in file limits.scad, line 1"
+    );
+}

@@ -32,7 +32,7 @@ pub const MAX_FOR_MODULE_RANGE: u64 = 10_000;
 /// Most iterations of a C-style `for` comprehension.
 pub const MAX_FOR_C_ITERATIONS: usize = 1_000_000;
 /// Most `TRACE:` lines after an error.
-pub const MAX_TRACE_LINES: usize = 5;
+pub const MAX_TRACE_LINES: usize = 12;
 /// Most elements of one vector.
 pub const MAX_VECTOR_LEN: usize = 100_000_000;
 
@@ -336,6 +336,8 @@ pub(crate) struct Interp<'p> {
     pub(crate) last_children_single: bool,
     /// TRACE lines printed for the current error.
     traces: usize,
+    /// Set when a call fails its depth check: that call gets no TRACE line of its own.
+    untraced: bool,
     /// Whether any instantiation carried a `!` modifier.
     pub(crate) saw_root: bool,
     /// What the program defines anywhere: searches for other names are skipped.
@@ -358,6 +360,7 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         include_stack: vec![0],
         last_children_single: false,
         traces: 0,
+        untraced: false,
         saw_root: false,
         names: super::names::NameSets::of(prog.files.iter().map(|f| &f.ast.stmts[..])),
     };
@@ -921,7 +924,8 @@ impl<'p> Interp<'p> {
 enum Tail<'p> {
     Value(Value),
     Call(Def<'p, FunctionDef>, Vec<Arg>, Span),
-    Closure(Rc<Closure>, Vec<Arg>, Span),
+    /// A function value, with the name it was called by (`function` for an expression).
+    Closure(Rc<Closure>, Vec<Arg>, Span, Name),
 }
 
 impl<'p> Interp<'p> {
@@ -1167,21 +1171,46 @@ impl<'p> Interp<'p> {
     fn finish_tail(&mut self, t: Tail<'p>, base: usize) -> Res<Value> {
         let first = match &t {
             Tail::Call(def, _, span) => Some((def.def.name.name.clone(), *span)),
-            Tail::Closure(_, _, span) => Some((Name::new("function"), *span)),
+            Tail::Closure(_, _, span, name) => Some((name.clone(), *span)),
             Tail::Value(_) => None,
         };
         let r = self.run_tail(t, base);
         if r.is_err()
             && let Some((name, span)) = first
         {
-            self.trace(&name, span);
+            // The call that hit the depth limit itself is not one of the callers.
+            if !std::mem::take(&mut self.untraced) {
+                self.trace(&name, span);
+            }
         }
         r
     }
 
     fn run_tail(&mut self, mut t: Tail<'p>, base: usize) -> Res<Value> {
         let mut iterations = 0usize;
+        // OpenSCAD 2021.01 iterates a function's calls to itself in tail position; a tail call
+        // to another function (mutual recursion) is a nested call.
+        let mut current = 0usize;
         loop {
+            let callee = match &t {
+                Tail::Value(_) => 0,
+                Tail::Call(def, ..) => def.def as *const FunctionDef as usize,
+                Tail::Closure(c, ..) => self
+                    .closures
+                    .get(c.id)
+                    .map_or(0, |(_, body, _)| *body as *const Expr as usize),
+            };
+            if current != 0 && callee != 0 && callee != current {
+                let nested = self.stack.len();
+                // Mutual recursion nests natively: continue on a new stack segment if needed.
+                let r = stacker::maybe_grow(256 * 1024, 8 * 1024 * 1024, || {
+                    self.finish_tail(t, nested)
+                });
+                self.stack.truncate(nested);
+                t = Tail::Value(r?);
+            } else if callee != 0 {
+                current = callee;
+            }
             match t {
                 Tail::Value(v) => return Ok(v),
                 Tail::Call(def, args, span) => {
@@ -1202,6 +1231,7 @@ impl<'p> Interp<'p> {
                     let frame = Frame::new(Some(denv.clone()), def.file, layout);
                     self.bind_params(&def.def.params, &args, &denv, span, &frame)?;
                     if self.stack.len() > MAX_CALL_DEPTH {
+                        self.untraced = true;
                         return Err(self.error(
                             format!(
                                 "Recursion detected calling function '{}'",
@@ -1214,10 +1244,10 @@ impl<'p> Interp<'p> {
                     self.stack.push(frame.clone());
                     t = self.tail(&def.def.body, &frame)?;
                 }
-                Tail::Closure(c, args, span) => {
+                Tail::Closure(c, args, span, name) => {
                     iterations += 1;
                     if iterations > MAX_TAIL_ITERATIONS {
-                        return Err(self.error("Recursion detected calling function", span));
+                        return Err(self.recursion_error(&name, span));
                     }
                     let Some((params, body, cenv)) = self.closures.get(c.id).cloned() else {
                         return Ok(Value::Undef);
@@ -1227,13 +1257,27 @@ impl<'p> Interp<'p> {
                     let frame = Frame::new(Some(cenv.clone()), file, layout);
                     self.bind_params(params, &args, &cenv, span, &frame)?;
                     if self.stack.len() > MAX_CALL_DEPTH {
-                        return Err(self.error("Recursion detected calling function", span));
+                        self.untraced = true;
+                        return Err(self.recursion_error(&name, span));
                     }
                     self.carry_specials(base);
                     self.stack.push(frame.clone());
                     t = self.tail(body, &frame)?;
                 }
             }
+        }
+    }
+
+    /// OpenSCAD's error for a function value called too deeply: named by the variable it was
+    /// called through.
+    fn recursion_error(&mut self, name: &str, span: Span) -> Abort {
+        if name == "function" {
+            self.error("Recursion detected calling function", span)
+        } else {
+            self.error(
+                format!("Recursion detected calling function '{name}'"),
+                span,
+            )
         }
     }
 
@@ -1274,7 +1318,7 @@ impl<'p> Interp<'p> {
                 && let Some(Value::Function(c)) = self.try_var(name, env)
             {
                 let a = self.args(args, env)?;
-                return Ok(Tail::Closure(c, a, span));
+                return Ok(Tail::Closure(c, a, span, name.clone()));
             }
             if let Some(def) = self.find_function(name, env) {
                 let a = self.args(args, env)?;
@@ -1321,7 +1365,7 @@ impl<'p> Interp<'p> {
         let f = self.expr(callee, env)?;
         let a = self.args(args, env)?;
         match f {
-            Value::Function(c) => Ok(Tail::Closure(c, a, span)),
+            Value::Function(c) => Ok(Tail::Closure(c, a, span, Name::new("function"))),
             other => {
                 self.warn(
                     format!("Can't call function on {}", other.type_name()),
@@ -1520,7 +1564,8 @@ impl<'p> Interp<'p> {
 
     /// Adds OpenSCAD's `TRACE: called by 'name'` line while an error unwinds through a call.
     pub(crate) fn trace(&mut self, name: &str, span: Span) {
-        // OpenSCAD prints at most five frames of the call stack.
+        // OpenSCAD prints at most twelve frames of the call stack (and, like any message, no
+        // more than five equal ones in a row: `messages`).
         if self.traces >= MAX_TRACE_LINES {
             return;
         }

@@ -286,12 +286,20 @@ impl<'p> Interp<'p> {
                 then,
                 otherwise,
             } => {
-                if self.expr(cond, frame)?.truthy() {
-                    Some(group(self.child_scope(then, frame, file)?, span))
-                } else if let Some(o) = otherwise {
-                    Some(group(self.child_scope(o, frame, file)?, span))
+                let branch = if self.expr(cond, frame)?.truthy() {
+                    Some(then)
                 } else {
-                    None
+                    otherwise.as_ref()
+                };
+                match branch {
+                    Some(b) => match self.child_scope(b, frame, file) {
+                        Ok(nodes) => Some(group(nodes, span)),
+                        Err(abort) => {
+                            self.trace("if", span);
+                            return Err(abort);
+                        }
+                    },
+                    None => None,
                 }
             }
             InstanceKind::Call { name, args, child } => {
