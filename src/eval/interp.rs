@@ -172,30 +172,20 @@ impl<'p> Frame<'p> {
         }
     }
 
-    /// Makes a loop's frame, which nothing else holds, the next iteration's: the loop variable
-    /// (if any) bound to `v` and nothing else (the body may have defined functions or modules).
+    /// Makes a comprehension loop's frame, which nothing else holds, the next iteration's: the
+    /// loop variable (if any) bound to `v`. Only the loop binds names in such a frame (a
+    /// comprehension has no statements), so its one variable is the loop's.
     fn rebind_loop(&self, name: Option<&Name>, v: Value) {
         let mut vars = self.vars.borrow_mut();
-        match (name, vars.as_mut_slice()) {
-            (Some(n), [(_, old, slot)]) if old == n && !self.dynamic.get() => *slot = v,
-            _ => {
-                vars.clear();
-                drop(vars);
-                self.specials.set(false);
-                self.dynamic.set(false);
-                self.funcs.borrow_mut().clear();
-                self.mods.borrow_mut().clear();
-                if let Some(n) = name {
-                    self.set(n, v);
-                }
-                return;
-            }
+        if let (Some(_), [(_, _, slot)]) = (name, vars.as_mut_slice()) {
+            *slot = v;
+            return;
         }
+        vars.clear();
         drop(vars);
-        let defs = !self.funcs.borrow().is_empty() || !self.mods.borrow().is_empty();
-        if defs {
-            self.funcs.borrow_mut().clear();
-            self.mods.borrow_mut().clear();
+        self.specials.set(false);
+        if let Some(n) = name {
+            self.set(n, v);
         }
     }
 
@@ -931,7 +921,7 @@ enum Tail<'p> {
 impl<'p> Interp<'p> {
     // ---------------------------------------------------------------------------- expressions
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn expr(&mut self, e: &'p Expr, env: &Rc<Frame<'p>>) -> Res<Value> {
         // The commonest leaves need neither the stack check nor the big match.
         match &e.kind {
@@ -943,6 +933,12 @@ impl<'p> Interp<'p> {
             }
             _ => {}
         }
+        self.expr_checked(e, env)
+    }
+
+    /// [`Interp::expr_inner`] with the stack checked.
+    #[inline(never)]
+    fn expr_checked(&mut self, e: &'p Expr, env: &Rc<Frame<'p>>) -> Res<Value> {
         // The stack is checked every 8 nested expressions: far fewer than fit in the red zone.
         self.depth += 1;
         let r = if self.depth.is_multiple_of(8) {
@@ -1701,13 +1697,44 @@ impl<'p> Interp<'p> {
                 }
                 frame.seal();
             }
-            r = self.lc_for(rest, body, &frame, out);
+            r = if rest.is_empty() {
+                self.lc_body(body, &frame, out)
+            } else {
+                self.lc_for(rest, body, &frame, out)
+            };
             if r.is_err() {
                 break;
             }
         }
         self.stack.truncate(top);
         r
+    }
+
+    /// One iteration's body: the commonest forms (a value, a filtered value) without the
+    /// general element dispatch.
+    #[inline]
+    fn lc_body(&mut self, body: &'p Element, env: &Rc<Frame<'p>>, out: &mut Vec<Value>) -> Res<()> {
+        match body {
+            Element::Expr(e) => {
+                let v = self.expr(e, env)?;
+                out.push(v);
+                Ok(())
+            }
+            Element::Comp(c) => match &c.kind {
+                CompKind::If {
+                    cond,
+                    then: Element::Expr(t),
+                    otherwise: None,
+                } => {
+                    if self.expr(cond, env)?.truthy() {
+                        let v = self.expr(t, env)?;
+                        out.push(v);
+                    }
+                    Ok(())
+                }
+                _ => self.element(body, env, out),
+            },
+        }
     }
 
     /// The frame for a loop's next iteration: the last one emptied if nothing kept it (no

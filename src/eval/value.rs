@@ -64,7 +64,7 @@ impl Drop for List {
 }
 
 /// An OpenSCAD value.
-#[derive(Clone, Debug, Default)]
+#[derive(Debug, Default)]
 pub enum Value {
     /// `undef`
     #[default]
@@ -81,6 +81,32 @@ pub enum Value {
     Range(Range),
     /// A function literal.
     Function(Rc<Closure>),
+}
+
+impl Clone for Value {
+    /// Numbers (most values) are copied inline; the others count a reference.
+    #[inline]
+    fn clone(&self) -> Self {
+        match self {
+            Value::Number(n) => Value::Number(*n),
+            other => other.clone_shared(),
+        }
+    }
+}
+
+impl Value {
+    #[inline(never)]
+    fn clone_shared(&self) -> Value {
+        match self {
+            Value::Undef => Value::Undef,
+            Value::Bool(b) => Value::Bool(*b),
+            Value::Number(n) => Value::Number(*n),
+            Value::String(s) => Value::String(s.clone()),
+            Value::Vector(v) => Value::Vector(v.clone()),
+            Value::Range(r) => Value::Range(*r),
+            Value::Function(f) => Value::Function(f.clone()),
+        }
+    }
 }
 
 /// How OpenSCAD 2021.01 steps through a string that holds raw bytes (see
