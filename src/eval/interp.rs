@@ -891,10 +891,8 @@ impl<'p> Interp<'p> {
         None
     }
 
+    /// A user function named `name` (the caller has checked that the program defines one).
     fn find_function(&mut self, name: &str, env: &Rc<Frame<'p>>) -> Option<Def<'p, FunctionDef>> {
-        if !self.names.functions.contains(name) {
-            return None;
-        }
         self.find_def(name, env, |f| &f.funcs)
     }
 
@@ -1303,20 +1301,30 @@ impl<'p> Interp<'p> {
         span: Span,
         env: &Rc<Frame<'p>>,
     ) -> Res<Tail<'p>> {
-        if let ExprKind::Var(name, _) = &callee.kind {
+        if let ExprKind::Var(name, cache) = &callee.kind {
             if name.starts_with('$') {
                 self.args(args, env)?;
                 self.warn("Can't call function on dynamically scoped variable", span);
                 return Ok(Tail::Value(Value::Undef));
             }
+            let defined = match cache.defined.get() {
+                0 => {
+                    let d = self.names.defined(name);
+                    cache.defined.set(d);
+                    d
+                }
+                d => d,
+            };
             // A variable holding a function literal comes first.
-            if self.names.bindings.contains(name)
+            if defined & super::names::BOUND != 0
                 && let Some(Value::Function(c)) = self.try_var(name, env)
             {
                 let a = self.args(args, env)?;
                 return Ok(Tail::Closure(c, a, span, name.clone()));
             }
-            if let Some(def) = self.find_function(name, env) {
+            if defined & super::names::FUNCTION != 0
+                && let Some(def) = self.find_function(name, env)
+            {
                 let a = self.args(args, env)?;
                 return Ok(Tail::Call(def, a, span));
             }

@@ -4,6 +4,8 @@
 use std::path::Path;
 use std::rc::Rc;
 
+use smallvec::SmallVec;
+
 use super::builtins::Arg;
 use super::builtins::{cos_degrees as cos_deg, sin_degrees as sin_deg};
 use super::color::parse_color;
@@ -14,29 +16,30 @@ use crate::diag::Span;
 use crate::syntax::ast::*;
 
 /// Arguments of a built-in module bound to its positional parameter names.
-struct Bound {
-    named: Vec<(Name, Value)>,
+struct Bound<'a> {
+    /// (name, value) of each argument, a later one of a name replacing an earlier one.
+    named: SmallVec<[(&'a str, &'a Value); 6]>,
 }
 
-impl Bound {
-    fn new(args: &[Arg], positional: &[&str]) -> Bound {
-        let mut named: Vec<(Name, Value)> = Vec::new();
+impl<'a> Bound<'a> {
+    fn new(args: &'a [Arg], positional: &[&'static str]) -> Bound<'a> {
+        let mut named: SmallVec<[(&'a str, &'a Value); 6]> = SmallVec::new();
         let mut pos = 0;
         for a in args {
-            let key = match &a.name {
-                Some(n) => n.clone(),
+            let key: &'a str = match &a.name {
+                Some(n) => n.as_str(),
                 None => {
                     let Some(p) = positional.get(pos) else {
                         pos += 1;
                         continue;
                     };
                     pos += 1;
-                    Name::new(p)
+                    p
                 }
             };
             match named.iter_mut().find(|(n, _)| *n == key) {
-                Some(slot) => slot.1 = a.value.clone(),
-                None => named.push((key, a.value.clone())),
+                Some(slot) => slot.1 = &a.value,
+                None => named.push((key, &a.value)),
             }
         }
         Bound { named }
@@ -45,8 +48,8 @@ impl Bound {
     fn get(&self, name: &str) -> Value {
         self.named
             .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| v.clone())
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| (*v).clone())
             .unwrap_or(Value::Undef)
     }
 

@@ -21,7 +21,25 @@ pub(crate) struct NameSets {
     pub(crate) bindings: FxHashSet<Name>,
 }
 
+/// [`NameSets::defined`]: some scope may bind the name.
+pub(crate) const BOUND: u8 = 2;
+/// [`NameSets::defined`]: some file defines a function of the name.
+pub(crate) const FUNCTION: u8 = 4;
+
 impl NameSets {
+    /// What the program defines of `name` as a callee: [`BOUND`] and [`FUNCTION`] bits, plus
+    /// 1 so that the answer is never 0 (the callee's cache keeps it).
+    pub(crate) fn defined(&self, name: &str) -> u8 {
+        let mut d = 1;
+        if self.bindings.contains(name) {
+            d |= BOUND;
+        }
+        if self.functions.contains(name) {
+            d |= FUNCTION;
+        }
+        d
+    }
+
     /// The names of all of `files`' statements.
     pub(crate) fn of<'a>(files: impl IntoIterator<Item = &'a [Stmt]>) -> NameSets {
         let mut n = NameSets::default();

@@ -305,6 +305,9 @@ pub struct VarCache {
     pub sig: std::cell::Cell<u64>,
     /// Scopes up (high 16 bits) and slot in that scope (low 16 bits).
     pub pos: std::cell::Cell<u32>,
+    /// For the callee of a call: what the program defines of this name (0: not looked at yet;
+    /// see `eval::names`).
+    pub defined: std::cell::Cell<u8>,
 }
 
 impl Clone for VarCache {
