@@ -347,7 +347,8 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         closures: Vec::new(),
         collected: HashMap::default(),
         libraries: HashMap::default(),
-        include_stack: vec![0],
+        // The main file is not on it: it may include itself once, as in 2021.01.
+        include_stack: Vec::new(),
         last_children_single: false,
         traces: 0,
         untraced: false,
@@ -490,40 +491,88 @@ impl<'p> Interp<'p> {
         }
     }
 
-    /// OpenSCAD's parser warns, in source order, about every name assigned twice in one scope.
+    /// OpenSCAD's parser warns, in source order, about every name assigned twice in one scope,
+    /// includes expanded where they are. Each assignment's file and line replace the name's
+    /// earlier ones; 2021.01 words the warning by where both are, and says nothing when the
+    /// earlier one is in an included file and the later one in another file:
+    /// - both in the main file: `x was assigned on line 1 but was overwritten`;
+    /// - both in one included file, or the earlier in the main file: `... on line 1 of "f.scad"
+    ///   but was overwritten`;
+    /// - none for the same statement again (a file included twice).
     fn overwrite_warnings(&mut self, file: usize) {
-        fn walk(it: &mut Interp<'_>, stmts: &[Stmt], file: usize, seen: &mut Vec<(Name, usize)>) {
+        struct Walk {
+            /// Files being included (the main file is not counted, as in 2021.01).
+            stack: Vec<usize>,
+            expanded: usize,
+        }
+        fn walk(
+            it: &mut Interp<'_>,
+            w: &mut Walk,
+            stmts: &[Stmt],
+            file: usize,
+            seen: &mut Vec<(Name, usize, usize, u32)>,
+        ) {
             for s in stmts {
                 match &s.kind {
                     StmtKind::Assign(a) => {
                         let line = it.line(file, s.span);
-                        match seen.iter_mut().find(|(n, _)| *n == a.name.name) {
+                        match seen.iter_mut().find(|(n, ..)| *n == a.name.name) {
                             Some(slot) => {
-                                let msg = format!(
-                                    "{} was assigned on line {} but was overwritten",
-                                    a.name.name, slot.1
-                                );
-                                let loc = it.location(file, s.span);
-                                it.log.push(format!("WARNING: {msg} {loc}"));
-                                slot.1 = line;
+                                let (prev_file, prev_line) = (slot.1, slot.2);
+                                let msg = if prev_file == file && slot.3 == s.span.start {
+                                    // The same statement again (a file included twice).
+                                    None
+                                } else if prev_file == 0 && file == 0 {
+                                    Some(format!(
+                                        "{} was assigned on line {prev_line} but was overwritten",
+                                        a.name.name
+                                    ))
+                                } else if prev_file == file || prev_file == 0 {
+                                    Some(format!(
+                                        "{} was assigned on line {prev_line} of \"{}\" but was overwritten",
+                                        a.name.name, it.prog.files[prev_file].display
+                                    ))
+                                } else {
+                                    None
+                                };
+                                if let Some(msg) = msg {
+                                    let loc = it.location(file, s.span);
+                                    it.log.push(format!("WARNING: {msg} {loc}"));
+                                }
+                                *slot = (a.name.name.clone(), file, line, s.span.start);
                             }
-                            None => seen.push((a.name.name.clone(), line)),
+                            None => seen.push((a.name.name.clone(), file, line, s.span.start)),
                         }
                     }
-                    StmtKind::Block(b) => walk(it, b, file, seen),
+                    StmtKind::Block(b) => walk(it, w, b, file, seen),
+                    StmtKind::Include(p) => {
+                        let Some(&target) = it.prog.resolved.get(&(file, p.path.clone())) else {
+                            continue;
+                        };
+                        w.expanded += 1;
+                        if w.stack.contains(&target)
+                            || w.expanded > super::load::MAX_INCLUDE_EXPANSIONS
+                        {
+                            continue;
+                        }
+                        w.stack.push(target);
+                        let inc = &it.prog.files[target].ast.stmts;
+                        walk(it, w, inc, target, seen);
+                        w.stack.pop();
+                    }
                     StmtKind::ModuleDef(m) => {
-                        walk(it, std::slice::from_ref(&m.body), file, &mut Vec::new())
+                        walk(it, w, std::slice::from_ref(&m.body), file, &mut Vec::new())
                     }
                     StmtKind::Instance(i) => match &i.kind {
                         InstanceKind::Call { child, .. } => {
-                            walk(it, std::slice::from_ref(child), file, &mut Vec::new())
+                            walk(it, w, std::slice::from_ref(child), file, &mut Vec::new())
                         }
                         InstanceKind::If {
                             then, otherwise, ..
                         } => {
-                            walk(it, std::slice::from_ref(then), file, &mut Vec::new());
+                            walk(it, w, std::slice::from_ref(then), file, &mut Vec::new());
                             if let Some(o) = otherwise {
-                                walk(it, std::slice::from_ref(o), file, &mut Vec::new());
+                                walk(it, w, std::slice::from_ref(o), file, &mut Vec::new());
                             }
                         }
                     },
@@ -532,7 +581,11 @@ impl<'p> Interp<'p> {
             }
         }
         let stmts = &self.prog.files[file].ast.stmts;
-        walk(self, stmts, file, &mut Vec::new());
+        let mut w = Walk {
+            stack: Vec::new(),
+            expanded: 0,
+        };
+        walk(self, &mut w, stmts, file, &mut Vec::new());
     }
 
     fn line(&self, file: usize, span: Span) -> usize {

@@ -96,6 +96,11 @@ pub(crate) fn display_name(main_dir: &Path, path: &Path) -> String {
     rel.to_string_lossy().into_owned()
 }
 
+/// Most include statements expanded (textually, as OpenSCAD does) when looking for include
+/// warnings; beyond it the walk stops (a file including another twice at each of 20 levels
+/// would expand a million times).
+pub const MAX_INCLUDE_EXPANSIONS: usize = 100_000;
+
 impl Program {
     /// Loads `path` and, recursively, every file it includes or uses.
     pub fn load(path: &Path) -> Result<Program, LoadError> {
@@ -117,6 +122,7 @@ impl Program {
             .unwrap_or_else(|| display.to_string());
         prog.add(path.to_path_buf(), display, text)?;
         let mut next = 0;
+        let mut uses_missing = Vec::new();
         while next < prog.files.len() {
             let dir = prog.files[next]
                 .path
@@ -142,17 +148,49 @@ impl Program {
                         };
                         prog.resolved.insert((next, written), idx);
                     }
-                    None if is_use => prog
-                        .log
-                        .push(format!("WARNING: Can't open library '{written}'.")),
-                    None => prog
-                        .log
-                        .push(format!("WARNING: Can't open include file '{written}'.")),
+                    None if is_use => uses_missing.push(written),
+                    None => {}
                 }
             }
             next += 1;
         }
+        // Include warnings come from 2021.01's lexer, which expands includes in source order as
+        // it reads them; missing libraries are reported after the parse.
+        let mut stack = Vec::new();
+        let mut expanded = 0;
+        prog.include_warnings(0, &mut stack, &mut expanded);
+        for written in uses_missing {
+            prog.log
+                .push(format!("WARNING: Can't open library '{written}'."));
+        }
         Ok(prog)
+    }
+
+    /// Walks file `file`'s includes in source order as 2021.01's lexer expands them, warning
+    /// about each that cannot be opened: missing, or already being included (the main file does
+    /// not count, so a file may include itself once).
+    fn include_warnings(&mut self, file: usize, stack: &mut Vec<usize>, expanded: &mut usize) {
+        let mut refs = Vec::new();
+        collect_paths(&self.files[file].ast.stmts, &mut refs);
+        for (written, is_use) in refs {
+            if is_use {
+                continue;
+            }
+            match self.resolved.get(&(file, written.clone())).copied() {
+                Some(target) if !stack.contains(&target) => {
+                    *expanded += 1;
+                    if *expanded > MAX_INCLUDE_EXPANSIONS {
+                        continue;
+                    }
+                    stack.push(target);
+                    self.include_warnings(target, stack, expanded);
+                    stack.pop();
+                }
+                _ => self
+                    .log
+                    .push(format!("WARNING: Can't open include file '{written}'.")),
+            }
+        }
     }
 
     fn add(&mut self, path: PathBuf, display: String, text: String) -> Result<usize, LoadError> {

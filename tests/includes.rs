@@ -1,0 +1,128 @@
+//! `include` as OpenSCAD 2021.01 expands it: recursion cut one level below the main file, and
+//! the overwritten-assignment warnings across included files. Expected lines are what
+//! `openscad x.scad -o x.echo` (2021.01) prints for the same files.
+
+use std::path::PathBuf;
+
+use scadbeam::eval::{Program, evaluate};
+
+/// Writes `files` (name, text) into a fresh folder and evaluates the first one.
+fn run(tag: &str, files: &[(&str, &str)]) -> Vec<String> {
+    let dir: PathBuf =
+        std::env::temp_dir().join(format!("scadbeam-includes-{tag}-{}", std::process::id()));
+    for (name, text) in files {
+        let p = dir.join(name);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(&p, text).unwrap();
+    }
+    let prog = Program::load(&dir.join(files[0].0)).expect("loads");
+    let log = evaluate(&prog).log;
+    std::fs::remove_dir_all(&dir).ok();
+    log
+}
+
+#[test]
+fn a_file_may_include_itself_once() {
+    let log = run("self", &[("self.scad", "include <self.scad>\necho(1);\n")]);
+    assert_eq!(
+        log,
+        [
+            "WARNING: Can't open include file 'self.scad'.",
+            "ECHO: 1",
+            "ECHO: 1"
+        ]
+    );
+}
+
+#[test]
+fn mutual_includes_stop_at_the_file_already_open() {
+    let log = run(
+        "mutual",
+        &[
+            ("a.scad", "include <c.scad>\necho(0);\n"),
+            ("c.scad", "include <a.scad>\necho(1);\n"),
+        ],
+    );
+    assert_eq!(
+        log,
+        [
+            "WARNING: Can't open include file 'c.scad'.",
+            "ECHO: 0",
+            "ECHO: 1",
+            "ECHO: 0"
+        ]
+    );
+}
+
+#[test]
+fn overwrite_warnings_across_included_files() {
+    let log = run(
+        "overwrite",
+        &[
+            ("main.scad", "a = 1;\ninclude <b.scad>\na = 3;\necho(a);\n"),
+            ("b.scad", "a = 2;\nb = 1;\nb = 2;\n"),
+        ],
+    );
+    assert_eq!(
+        log,
+        [
+            "WARNING: a was assigned on line 1 of \"main.scad\" but was overwritten in file b.scad, line 1",
+            "WARNING: b was assigned on line 2 of \"b.scad\" but was overwritten in file b.scad, line 3",
+            "ECHO: 3"
+        ]
+    );
+}
+
+#[test]
+fn no_warning_when_an_included_assignment_is_overwritten_elsewhere() {
+    // From an included file to the main file, or to another included file: 2021.01 is silent.
+    let log = run(
+        "silent",
+        &[
+            (
+                "main.scad",
+                "include <e.scad>\ninclude <f.scad>\nc = 5;\necho(c);\n",
+            ),
+            ("e.scad", "c = 0;\n"),
+            ("f.scad", "c = 1;\n"),
+        ],
+    );
+    assert_eq!(log, ["ECHO: 5"]);
+}
+
+#[test]
+fn a_file_included_twice_does_not_warn_about_itself() {
+    let log = run(
+        "twice",
+        &[
+            (
+                "main.scad",
+                "include <k.scad>\ninclude <m.scad>\necho(k);\n",
+            ),
+            ("k.scad", "k = 1;\n"),
+            ("m.scad", "include <k.scad>\n"),
+        ],
+    );
+    assert_eq!(log, ["ECHO: 1"]);
+}
+
+#[test]
+fn includes_in_a_module_body_join_its_scope() {
+    let log = run(
+        "module",
+        &[
+            (
+                "t5.scad",
+                "module m() { c = 7; include <e.scad> echo(c); }\nm();\n",
+            ),
+            ("e.scad", "c = 0;\n"),
+        ],
+    );
+    assert_eq!(
+        log,
+        [
+            "WARNING: c was assigned on line 1 of \"t5.scad\" but was overwritten in file e.scad, line 1",
+            "ECHO: 0"
+        ]
+    );
+}
