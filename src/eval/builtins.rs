@@ -16,7 +16,7 @@
 //!
 //! A few of 2021.01's warnings are printed *without* a location (the second line of the
 //! infinite-`rands` warnings, `chr` of a range of 10000 values or more); they go through
-//! [`Caller::warn_plain`].
+//! `Caller::warn_plain`.
 
 use std::cell::RefCell;
 
