@@ -120,3 +120,104 @@ fn a_failed_assertion_traces_through_if_and_modules() {
         "TRACE: called by 'm' in file limits.scad, line 1"
     );
 }
+
+fn run_limited(src: &str, limits: scadbeam::eval::Limits) -> scadbeam::eval::Evaluated {
+    let prog = Program::from_text(
+        std::path::Path::new("/nonexistent/limits.scad"),
+        "limits.scad",
+        src.into(),
+    )
+    .expect("parses");
+    scadbeam::eval::evaluate_with(&prog, limits)
+}
+
+#[test]
+fn the_step_limit_stops_endless_work() {
+    let limits = scadbeam::eval::Limits {
+        max_steps: 10_000,
+        ..Default::default()
+    };
+    // A loop that makes nothing still counts its iterations.
+    let ev = run_limited(
+        "x = [for (i = [0:99999]) for (j = [0:99999]) if (false) 1];\necho(len(x));",
+        limits,
+    );
+    assert!(ev.aborted);
+    assert_eq!(
+        ev.log[0],
+        "ERROR: Evaluation stopped after 10000 steps (function calls, loop iterations, copied elements) in file limits.scad, line 1"
+    );
+    // Function calls count too.
+    let ev = run_limited(
+        "function f(n) = n == 0 ? 0 : f(n - 1);\necho(f(50000));",
+        limits,
+    );
+    assert!(ev.aborted);
+    assert!(ev.log[0].starts_with("ERROR: Evaluation stopped after 10000 steps"));
+    // Within the limit nothing changes.
+    let ev = run_limited(
+        "function f(n) = n == 0 ? 0 : f(n - 1);\necho(f(5000));",
+        limits,
+    );
+    assert_eq!(ev.log, ["ECHO: 0"]);
+}
+
+#[test]
+fn quadratic_concat_stops_under_the_default_limit() {
+    // 1,000,000 tail iterations copying a growing list would copy 5e11 elements; the copies
+    // count as steps, so this stops after about 20,000 iterations.
+    let ev = run(
+        "function g(n, acc = []) = n == 0 ? len(acc) : g(n - 1, concat(acc, [n]));\necho(g(1000000));",
+    );
+    assert!(ev.aborted);
+    assert!(
+        ev.log[0].starts_with("ERROR: Evaluation stopped after 200000000 steps"),
+        "{:?}",
+        ev.log
+    );
+}
+
+#[test]
+fn vectors_longer_than_the_limit_are_an_error() {
+    let limits = scadbeam::eval::Limits {
+        max_vector_len: 1000,
+        ..Default::default()
+    };
+    let ev = run_limited(
+        "v = [for (i = [0:99]) for (j = [0:99]) 0];\necho(len(v));",
+        limits,
+    );
+    assert!(ev.aborted);
+    assert_eq!(
+        ev.log[0],
+        "ERROR: Vector too long: more than 1000 elements in file limits.scad, line 1"
+    );
+    let ev = run_limited(
+        "v = [for (i = [0:9]) for (j = [0:99]) 0];\necho(len(v));",
+        limits,
+    );
+    assert_eq!(ev.log, ["ECHO: 1000"]);
+    let ev = run_limited(
+        "a = [for (i = [0:999]) 0];\necho(len(concat(a, a)));",
+        limits,
+    );
+    assert!(ev.aborted);
+    assert!(ev.log[0].starts_with("ERROR: Vector too long: more than 1000 elements"));
+}
+
+#[test]
+fn the_node_limit_bounds_the_primitive_count() {
+    let limits = scadbeam::eval::Limits {
+        max_nodes: 50,
+        ..Default::default()
+    };
+    let ev = run_limited("for (i = [0:99]) translate([i, 0, 0]) cube(1);", limits);
+    assert!(ev.aborted);
+    assert_eq!(
+        ev.log[0],
+        "ERROR: More than 50 nodes: the model is too large (primitive count limit) in file limits.scad, line 1"
+    );
+    let ev = run_limited("for (i = [0:9]) translate([i, 0, 0]) cube(1);", limits);
+    assert!(!ev.aborted);
+    assert_eq!(ev.top.len(), 1);
+}

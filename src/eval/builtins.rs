@@ -52,6 +52,11 @@ pub(crate) trait Caller {
     fn warn_plain(&mut self, msg: String) {
         self.warn(msg);
     }
+    /// Counts work of `elements` copied into a vector of `len` elements against the evaluation's
+    /// limits; `false` when a limit is crossed (the caller has reported it: return at once).
+    fn work(&mut self, _elements: usize, _len: usize) -> bool {
+        true
+    }
 }
 
 /// [`Caller`] of arguments already evaluated.
@@ -396,7 +401,12 @@ impl Call<'_> {
         let mut out = Vec::new();
         for i in 0..self.count() {
             match self.arg(i) {
-                Value::Vector(v) => out.extend(v.iter().cloned()),
+                Value::Vector(v) => {
+                    if !self.c.work(v.len(), out.len() + v.len()) {
+                        return Value::Undef;
+                    }
+                    out.extend(v.iter().cloned())
+                }
                 v => out.push(v),
             }
         }

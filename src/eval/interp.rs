@@ -33,8 +33,38 @@ pub const MAX_FOR_MODULE_RANGE: u64 = 10_000;
 pub const MAX_FOR_C_ITERATIONS: usize = 1_000_000;
 /// Most `TRACE:` lines after an error.
 pub const MAX_TRACE_LINES: usize = 12;
-/// Most elements of one vector.
-pub const MAX_VECTOR_LEN: usize = 100_000_000;
+/// Most elements of one vector that a comprehension or `concat` builds (the default of
+/// [`Limits::max_vector_len`]).
+pub const MAX_VECTOR_LEN: usize = 10_000_000;
+/// Most evaluation steps (the default of [`Limits::max_steps`]).
+pub const MAX_STEPS: u64 = 200_000_000;
+/// Most nodes (primitives, transforms, groups) one evaluation makes (the default of
+/// [`Limits::max_nodes`]).
+pub const MAX_NODES: usize = 10_000_000;
+
+/// Bounds on one evaluation against hostile or runaway models: past each, evaluation stops with
+/// an `ERROR:` line at the place that crossed it (OpenSCAD has none of these; it runs until it
+/// is out of memory or time). See `docs/limits.md`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Steps: function calls, loop iterations (of comprehensions and of `for` modules) and
+    /// elements copied by `concat`. 200,000,000 is about 20 s of evaluation.
+    pub max_steps: u64,
+    /// Elements of one vector built by a comprehension or `concat`.
+    pub max_vector_len: usize,
+    /// Nodes in the tree.
+    pub max_nodes: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_steps: MAX_STEPS,
+            max_vector_len: MAX_VECTOR_LEN,
+            max_nodes: MAX_NODES,
+        }
+    }
+}
 
 /// A function or module definition with the frame it was defined in.
 pub(crate) struct Def<'p, T> {
@@ -332,10 +362,20 @@ pub(crate) struct Interp<'p> {
     pub(crate) saw_root: bool,
     /// What the program defines anywhere: searches for other names are skipped.
     names: super::names::NameSets,
+    limits: Limits,
+    /// Steps taken so far (see [`Limits::max_steps`]).
+    steps: u64,
+    /// Nodes made so far.
+    pub(crate) nodes: usize,
 }
 
-/// Evaluates a loaded program.
+/// Evaluates a loaded program with the default [`Limits`].
 pub fn evaluate(prog: &Program) -> Evaluated {
+    evaluate_with(prog, Limits::default())
+}
+
+/// Evaluates a loaded program within `limits`.
+pub fn evaluate_with(prog: &Program, limits: Limits) -> Evaluated {
     let mut it = Interp {
         prog,
         log: prog.log.clone(),
@@ -354,6 +394,9 @@ pub fn evaluate(prog: &Program) -> Evaluated {
         untraced: false,
         saw_root: false,
         names: super::names::NameSets::of(prog.files.iter().map(|f| &f.ast.stmts[..])),
+        limits,
+        steps: 0,
+        nodes: 0,
     };
     // Unseeded rands() start from the same state in every evaluation (watch mode, tests).
     builtins::reset_rands();
@@ -641,6 +684,51 @@ impl<'p> Interp<'p> {
         ));
         self.log.push(format!("ERROR: {} {loc}", msg.as_ref()));
         Abort
+    }
+
+    /// Counts `n` steps; past the limit, evaluation stops with an error at `span`.
+    #[inline]
+    pub(crate) fn step(&mut self, n: u64, span: Span) -> Res<()> {
+        self.steps += n;
+        if self.steps > self.limits.max_steps {
+            return Err(self.limit_error(span));
+        }
+        Ok(())
+    }
+
+    #[cold]
+    fn limit_error(&mut self, span: Span) -> Abort {
+        let max = self.limits.max_steps;
+        self.error(
+            format!(
+                "Evaluation stopped after {max} steps (function calls, loop iterations, copied elements)"
+            ),
+            span,
+        )
+    }
+
+    /// Checks a vector being built against the length limit.
+    #[inline]
+    pub(crate) fn check_len(&mut self, len: usize, span: Span) -> Res<()> {
+        if len > self.limits.max_vector_len {
+            let max = self.limits.max_vector_len;
+            return Err(self.error(format!("Vector too long: more than {max} elements"), span));
+        }
+        Ok(())
+    }
+
+    /// Counts one more node; past the limit, evaluation stops with an error at `span`.
+    #[inline]
+    pub(crate) fn count_node(&mut self, span: Span) -> Res<()> {
+        self.nodes += 1;
+        if self.nodes > self.limits.max_nodes {
+            let max = self.limits.max_nodes;
+            return Err(self.error(
+                format!("More than {max} nodes: the model is too large (primitive count limit)"),
+                span,
+            ));
+        }
+        Ok(())
     }
 
     // --------------------------------------------------------------------------------- scopes
@@ -1261,6 +1349,7 @@ impl<'p> Interp<'p> {
             match t {
                 Tail::Value(v) => return Ok(v),
                 Tail::Call(def, args, span) => {
+                    self.step(1, span)?;
                     iterations += 1;
                     if iterations > MAX_TAIL_ITERATIONS {
                         return Err(self.error(
@@ -1292,6 +1381,7 @@ impl<'p> Interp<'p> {
                     t = self.tail(&def.def.body, &frame)?;
                 }
                 Tail::Closure(c, args, span, name) => {
+                    self.step(1, span)?;
                     iterations += 1;
                     if iterations > MAX_TAIL_ITERATIONS {
                         return Err(self.recursion_error(&name, span));
@@ -1663,6 +1753,8 @@ impl<'p> Interp<'p> {
                     if n > MAX_FOR_C_ITERATIONS {
                         return Err(self.error("For loop counter exceeded limit", c.span));
                     }
+                    self.step(1, c.span)?;
+                    self.check_len(out.len(), c.span)?;
                     self.stack.push(frame.clone());
                     let r = self.element(body, &frame, out);
                     self.stack.pop();
@@ -1680,6 +1772,7 @@ impl<'p> Interp<'p> {
             CompKind::Each(body) => {
                 let mut inner = Vec::new();
                 self.element(body, env, &mut inner)?;
+                self.check_len(out.len() + inner.len(), c.span)?;
                 let splice = matches!(body, Element::Comp(_));
                 for v in inner {
                     match v {
@@ -1739,7 +1832,15 @@ impl<'p> Interp<'p> {
         self.stack.push(frame.clone());
         let top = self.stack.len() - 1;
         let mut r = Ok(());
+        let span = first.value.span;
         for k in 0..items.len() {
+            if let Err(e) = self
+                .step(1, span)
+                .and_then(|()| self.check_len(out.len(), span))
+            {
+                r = Err(e);
+                break;
+            }
             let v = items.get(k);
             if k > 0 {
                 if Rc::strong_count(&frame) == 2 && Rc::weak_count(&frame) == 0 {
@@ -1883,6 +1984,20 @@ impl builtins::Caller for LazyArgs<'_, '_> {
 
     fn warn_plain(&mut self, msg: String) {
         self.it.warn_plain(msg);
+    }
+
+    fn work(&mut self, elements: usize, len: usize) -> bool {
+        if self.aborted {
+            return false;
+        }
+        let r = self
+            .it
+            .step(elements as u64, self.span)
+            .and_then(|()| self.it.check_len(len, self.span));
+        if r.is_err() {
+            self.aborted = true;
+        }
+        r.is_ok()
     }
 }
 

@@ -11,5 +11,5 @@ pub mod node;
 pub mod ops;
 pub mod value;
 
-pub use interp::{Evaluated, evaluate};
+pub use interp::{Evaluated, Limits, evaluate, evaluate_with};
 pub use load::{LoadError, Program};

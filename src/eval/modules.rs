@@ -324,6 +324,9 @@ impl<'p> Interp<'p> {
                 node
             }
         };
+        if node.is_some() {
+            self.count_node(span)?;
+        }
         Ok(node.map(|mut n| {
             n.tags.root |= tags.root;
             n.tags.highlight |= tags.highlight;
@@ -475,6 +478,7 @@ impl<'p> Interp<'p> {
         let layout = first as *const Argument as usize;
         let mut reused = frame.child_with(layout);
         for k in 0..items.len() {
+            self.step(1, first.value.span)?;
             let v = items.get(k);
             if rest.is_empty() {
                 reused = self.reuse_frame(reused, frame, layout);
@@ -511,6 +515,7 @@ impl<'p> Interp<'p> {
         caller: &Rc<Frame<'p>>,
         file: usize,
     ) -> Res<Node> {
+        self.step(1, span)?;
         if self.stack.len() > MAX_CALL_DEPTH {
             return Err(self.error(
                 format!("Recursion detected calling module '{}'", def.def.name.name),
