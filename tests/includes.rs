@@ -126,3 +126,23 @@ fn includes_in_a_module_body_join_its_scope() {
         ]
     );
 }
+
+#[test]
+fn a_used_library_reports_its_own_overwritten_assignments() {
+    // 2021.01 parses a used file after the main file, with its warnings.
+    let log = run(
+        "use",
+        &[
+            ("main.scad", "use <lib.scad>\na = 1;\na = 2;\necho(f());\n"),
+            ("lib.scad", "v = 1;\nv = 2;\nfunction f() = v;\n"),
+        ],
+    );
+    assert_eq!(
+        log,
+        [
+            "WARNING: a was assigned on line 2 but was overwritten in file main.scad, line 3",
+            "WARNING: v was assigned on line 1 of \"lib.scad\" but was overwritten in file lib.scad, line 2",
+            "ECHO: 2"
+        ]
+    );
+}

@@ -351,6 +351,7 @@ pub(crate) struct Interp<'p> {
     closures: Vec<(&'p [Param], &'p Expr, Rc<Frame<'p>>)>,
     collected: HashMap<(usize, *const Stmt, usize), Rc<Collected<'p>>>,
     libraries: HashMap<usize, Rc<Frame<'p>>>,
+    /// The files being included (the main file is not on it: it may include itself once).
     include_stack: Vec<usize>,
     /// Set by `children(i)` with one number: OpenSCAD then drops the call's modifiers.
     pub(crate) last_children_single: bool,
@@ -401,6 +402,10 @@ pub fn evaluate_with(prog: &Program, limits: Limits) -> Evaluated {
     // Unseeded rands() start from the same state in every evaluation (watch mode, tests).
     builtins::reset_rands();
     it.overwrite_warnings(0);
+    // A used library is parsed after the main file, with its own warnings.
+    for lib in prog.used_files() {
+        it.overwrite_warnings(lib);
+    }
     let root = it.builtin_frame();
     it.stack.push(root.clone());
     let file = root.child_of(prog.files[0].ast.stmts.as_ptr());
@@ -544,7 +549,7 @@ impl<'p> Interp<'p> {
     /// - none for the same statement again (a file included twice).
     fn overwrite_warnings(&mut self, file: usize) {
         struct Walk {
-            /// Files being included (the main file is not counted, as in 2021.01).
+            /// Files being included (the main file is not on it, as in 2021.01).
             stack: Vec<usize>,
             expanded: usize,
         }

@@ -166,6 +166,33 @@ impl Program {
         Ok(prog)
     }
 
+    /// The files that some file `use`s, in the order they were loaded (each once).
+    pub fn used_files(&self) -> Vec<usize> {
+        let mut out = Vec::new();
+        for (file, f) in self.files.iter().enumerate() {
+            let mut refs = Vec::new();
+            collect_paths(&f.ast.stmts, &mut refs);
+            for (written, is_use) in refs {
+                if is_use
+                    && let Some(&t) = self.resolved.get(&(file, written))
+                    && !out.contains(&t)
+                {
+                    out.push(t);
+                }
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+
+    /// How open include files are told apart: by the file included (its canonical path). The
+    /// main file is never on the list of open files, as in 2021.01. (2021.01 sometimes opens a
+    /// file that is already open once more when it is written with `..` in its path, depending
+    /// on the working directory; that is not reproduced.)
+    fn included(&self, file: usize, written: &str) -> Option<usize> {
+        self.resolved.get(&(file, written.to_string())).copied()
+    }
+
     /// Walks file `file`'s includes in source order as 2021.01's lexer expands them, warning
     /// about each that cannot be opened: missing, or already being included (the main file does
     /// not count, so a file may include itself once).
@@ -176,7 +203,7 @@ impl Program {
             if is_use {
                 continue;
             }
-            match self.resolved.get(&(file, written.clone())).copied() {
+            match self.included(file, &written) {
                 Some(target) if !stack.contains(&target) => {
                     *expanded += 1;
                     if *expanded > MAX_INCLUDE_EXPANSIONS {
