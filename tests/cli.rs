@@ -179,6 +179,30 @@ fn csg_and_echo_outputs_with_warnings_as_diagnostics() {
 }
 
 #[test]
+fn overwritten_assignments_and_deprecations_are_diagnostics_with_spans() {
+    let d = tmpdir("overwrite");
+    let model = d.join("o.scad");
+    std::fs::write(&model, "a = 1;\nb = [3:1];\na = 2;\necho(a, b);\n").unwrap();
+    let echo = d.join("o.echo");
+    let o = bin().arg(&model).arg("-o").arg(&echo).output().unwrap();
+    assert!(o.status.success());
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        err.contains("a was assigned on line 1 but was overwritten"),
+        "{err}"
+    );
+    assert!(err.contains("o.scad:3:1"), "{err}");
+    assert!(err.contains("is deprecated"), "{err}");
+    assert!(err.contains("o.scad:2:5"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(&echo).unwrap(),
+        "WARNING: a was assigned on line 1 but was overwritten in file o.scad, line 3\n\
+         DEPRECATED: Using ranges of the form [begin:end] with begin value greater than the end value is deprecated in file o.scad, line 2\n\
+         ECHO: 2, [1 : 1 : 3]\n"
+    );
+}
+
+#[test]
 fn failed_assertion_exits_1_and_still_writes_the_echo() {
     let d = tmpdir("assert");
     let model = d.join("a.scad");

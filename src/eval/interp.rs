@@ -421,9 +421,7 @@ pub fn evaluate_with(prog: &Program, limits: Limits) -> Evaluated {
         let mut roots = count_roots(&top);
         roots.dedup();
         if roots.len() > 1 {
-            let loc = it.location(it.file_of(roots[1]), roots[1]);
-            it.log
-                .push(format!("WARNING: More than one Root Modifier (!) {loc}"));
+            it.warn("More than one Root Modifier (!)", roots[1]);
         }
         select_root(top)
     } else {
@@ -584,8 +582,7 @@ impl<'p> Interp<'p> {
                                     None
                                 };
                                 if let Some(msg) = msg {
-                                    let loc = it.location(file, s.span);
-                                    it.log.push(format!("WARNING: {msg} {loc}"));
+                                    it.warn(msg, s.span);
                                 }
                                 *slot = (a.name.name.clone(), file, line, s.span.start);
                             }
@@ -674,6 +671,14 @@ impl<'p> Interp<'p> {
             crate::diag::Diagnostic::warning(span, msg.as_ref()),
         ));
         self.log.push(format!("WARNING: {} {loc}", msg.as_ref()));
+    }
+
+    /// A `DEPRECATED:` line (a warning on the terminal).
+    pub(crate) fn deprecated(&mut self, msg: &str, span: Span) {
+        let loc = self.location(self.file_of(span), span);
+        self.diagnostics
+            .push((self.log.len(), crate::diag::Diagnostic::warning(span, msg)));
+        self.log.push(format!("DEPRECATED: {msg} {loc}"));
     }
 
     pub(crate) fn warn_plain(&mut self, msg: impl AsRef<str>) {
@@ -1205,10 +1210,10 @@ impl<'p> Interp<'p> {
             match (b, s, en) {
                 (Value::Number(b), None, Value::Number(en)) => {
                     let (b, en) = if b > en {
-                        let loc = self.location(self.file_of(e.span), e.span);
-                        self.log.push(format!(
-                        "DEPRECATED: Using ranges of the form [begin:end] with begin value greater than the end value is deprecated {loc}"
-                    ));
+                        self.deprecated(
+                            "Using ranges of the form [begin:end] with begin value greater than the end value is deprecated",
+                            e.span,
+                        );
                         (en, b)
                     } else {
                         (b, en)
