@@ -17,7 +17,7 @@ use scadbeam::eval::{Program, evaluate, node::dump_csg};
 
 #[cfg(feature = "mimalloc")]
 #[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static ALLOCATOR: scadbeam::alloc::Allocator = scadbeam::alloc::Allocator;
 
 fn models() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/models")

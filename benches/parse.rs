@@ -19,7 +19,7 @@ use std::time::Duration;
 /// The same allocator as the `scadbeam` binary (see the `mimalloc` feature).
 #[cfg(feature = "mimalloc")]
 #[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static ALLOCATOR: scadbeam::alloc::Allocator = scadbeam::alloc::Allocator;
 
 #[path = "../tests/common/mod.rs"]
 mod common;

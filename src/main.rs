@@ -9,7 +9,7 @@ use scadbeam::diag::{self, RenderOptions, SourceMap};
 
 #[cfg(feature = "mimalloc")]
 #[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static ALLOCATOR: scadbeam::alloc::Allocator = scadbeam::alloc::Allocator;
 
 /// Exit code for an error in the model (syntax, evaluation).
 const EXIT_MODEL_ERROR: u8 = 1;
