@@ -1052,10 +1052,15 @@ impl<'p> Interp<'p> {
         name: &str,
         env: &Rc<Frame<'p>>,
     ) -> Option<Def<'p, ModuleDef>> {
-        if !self.names.modules.contains(name) {
+        if !self.defines_module(name) {
             return None;
         }
         self.find_def(name, env, |f| &f.mods)
+    }
+
+    /// Whether any file of the program defines a module named `name`.
+    pub(crate) fn defines_module(&self, name: &str) -> bool {
+        self.names.modules.contains(name)
     }
 }
 

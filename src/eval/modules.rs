@@ -305,8 +305,8 @@ impl<'p> Interp<'p> {
                     None => None,
                 }
             }
-            InstanceKind::Call { name, args, child } => {
-                let node = match self.call_module(name, args, child, span, frame, file) {
+            InstanceKind::Call { name, args, .. } => {
+                let node = match self.call_module(inst, span, frame, file) {
                     Ok(n) => n,
                     Err(abort) => {
                         self.trace(&name.name, span);
@@ -337,14 +337,24 @@ impl<'p> Interp<'p> {
 
     fn call_module(
         &mut self,
-        name: &'p Ident,
-        args: &'p [Argument],
-        child: &'p Stmt,
+        inst: &'p Instance,
         span: Span,
         frame: &Rc<Frame<'p>>,
         file: usize,
     ) -> Res<Option<Node>> {
-        if let Some(def) = self.find_module(&name.name, frame) {
+        let InstanceKind::Call { name, args, child } = &inst.kind else {
+            return Ok(None);
+        };
+        // Whether the program defines a module of this name anywhere, found once per call site.
+        let user = match inst.cache.0.get() {
+            0 => {
+                let u = self.defines_module(&name.name);
+                inst.cache.0.set(if u { 2 } else { 1 });
+                u
+            }
+            c => c == 2,
+        };
+        if user && let Some(def) = self.find_module(&name.name, frame) {
             let a = self.args(args, frame)?;
             return self.user_module(def, a, child, span, frame, file).map(Some);
         }

@@ -169,6 +169,31 @@ pub struct Instance {
     pub modifiers: List<Modifier>,
     /// The call or the conditional.
     pub kind: InstanceKind,
+    /// The evaluator's memo of what the program defines of the called name.
+    pub cache: EvalCache,
+}
+
+/// A byte the evaluator keeps in a syntax node (what it found out about the node once). Not
+/// part of the syntax: it compares equal to any other, clones empty and prints as nothing.
+#[derive(Default)]
+pub struct EvalCache(pub std::cell::Cell<u8>);
+
+impl Clone for EvalCache {
+    fn clone(&self) -> Self {
+        EvalCache::default()
+    }
+}
+
+impl PartialEq for EvalCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for EvalCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("_")
+    }
 }
 
 /// Module call or conditional.

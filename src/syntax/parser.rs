@@ -610,6 +610,7 @@ impl<'s> Parser<'s> {
                         then: Box::new(then),
                         otherwise,
                     },
+                    cache: EvalCache::default(),
                 },
             ));
         }
@@ -669,6 +670,7 @@ impl<'s> Parser<'s> {
                     args,
                     child: Box::new(child),
                 },
+                cache: EvalCache::default(),
             },
         ))
     }
