@@ -75,3 +75,40 @@ fn children_see_their_callers_scope_under_different_modules() {
                v = 1;\nmodule show() echo(v);\na() show(); b() show(); a() show();";
     assert_eq!(echo(src), ["ECHO: 1", "ECHO: 1", "ECHO: 1"]);
 }
+
+#[test]
+fn dynamic_fragment_settings_follow_every_binding() {
+    // Primitives reuse the last dynamic $fn/$fa/$fs until a `$` binding changes or a frame with
+    // one enters or leaves the stack: every such case below. The expected $fn/$fa per sphere is
+    // what `openscad -o x.csg` (2021.01) writes for the same model.
+    let src = "sphere(1);\nmodule m() { $fn = 5; sphere(1); children(); }\nm() sphere(2);\n\
+               sphere(3);\nfor ($fn = [3, 4]) sphere(4);\nsphere(5);\n\
+               let ($fn = 7) { sphere(6); m() sphere(7); }\n\
+               translate([1, 0, 0], $fn = 9) { sphere(8); cylinder(r = 1, h = 1); }\nsphere(9);\n\
+               module n($fn = 11) { sphere(10); m(); }\nn(); n($fn = 12); sphere(11);\n\
+               for (i = [0:2]) let ($fa = 5 + i) sphere(12);";
+    let prog = Program::from_text(
+        std::path::Path::new("/nonexistent/fn.scad"),
+        "fn.scad",
+        src.into(),
+    )
+    .unwrap();
+    let ev = evaluate(&prog);
+    let csg = scadbeam::eval::node::dump_csg(&ev.top);
+    let settings: Vec<String> = csg
+        .lines()
+        .filter(|l| l.contains("sphere(") || l.contains("cylinder("))
+        .map(|l| {
+            let fn_ = l.split("$fn = ").nth(1).unwrap().split(',').next().unwrap();
+            let fa = l.split("$fa = ").nth(1).unwrap().split(',').next().unwrap();
+            format!("{fn_}/{fa}")
+        })
+        .collect();
+    assert_eq!(
+        settings,
+        [
+            "0/12", "5/12", "5/12", "0/12", "3/12", "4/12", "0/12", "7/12", "5/12", "5/12", "9/12",
+            "9/12", "0/12", "11/12", "5/12", "12/12", "5/12", "0/12", "0/5", "0/6", "0/7"
+        ]
+    );
+}

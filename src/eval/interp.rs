@@ -188,6 +188,7 @@ impl<'p> Frame<'p> {
     pub(crate) fn set(&self, name: &Name, v: Value) {
         if name.starts_with('$') {
             self.specials.set(true);
+            bump_dollar_epoch();
         }
         let key = name_key(name);
         let mut vars = self.vars.borrow_mut();
@@ -206,6 +207,9 @@ impl<'p> Frame<'p> {
     /// loop variable (if any) bound to `v`. Only the loop binds names in such a frame (a
     /// comprehension has no statements), so its one variable is the loop's.
     fn rebind_loop(&self, name: Option<&Name>, v: Value) {
+        if self.specials.get() {
+            bump_dollar_epoch();
+        }
         let mut vars = self.vars.borrow_mut();
         if let (Some(_), [(_, _, slot)]) = (name, vars.as_mut_slice()) {
             *slot = v;
@@ -300,6 +304,68 @@ fn remembered<'p>(name: &Name, cache: &VarCache, env: &Frame<'p>) -> Option<Valu
     Some(v.clone())
 }
 
+thread_local! {
+    /// Counts the changes that can change what a dynamic (`$`) lookup finds: a `$` variable
+    /// bound anywhere, a frame holding `$` variables entering or leaving the stack.
+    static DOLLAR_EPOCH: Cell<u64> = const { Cell::new(0) };
+}
+
+fn bump_dollar_epoch() {
+    DOLLAR_EPOCH.with(|e| e.set(e.get() + 1));
+}
+
+/// The current [`DOLLAR_EPOCH`]: equal values mean every dynamic lookup finds what it found.
+pub(crate) fn dollar_epoch() -> u64 {
+    DOLLAR_EPOCH.with(|e| e.get())
+}
+
+/// The stack of frames evaluation has entered (for `$` lookups); entering or leaving with a
+/// frame that holds `$` variables counts in [`DOLLAR_EPOCH`].
+#[derive(Default)]
+pub(crate) struct FrameStack<'p>(Vec<Rc<Frame<'p>>>);
+
+impl<'p> FrameStack<'p> {
+    pub(crate) fn push(&mut self, f: Rc<Frame<'p>>) {
+        if f.specials.get() {
+            bump_dollar_epoch();
+        }
+        self.0.push(f);
+    }
+
+    pub(crate) fn pop(&mut self) -> Option<Rc<Frame<'p>>> {
+        let f = self.0.pop();
+        if f.as_ref().is_some_and(|f| f.specials.get()) {
+            bump_dollar_epoch();
+        }
+        f
+    }
+
+    pub(crate) fn truncate(&mut self, len: usize) {
+        if self
+            .0
+            .get(len..)
+            .is_some_and(|gone| gone.iter().any(|f| f.specials.get()))
+        {
+            bump_dollar_epoch();
+        }
+        self.0.truncate(len);
+    }
+
+    pub(crate) fn replace(&mut self, i: usize, f: Rc<Frame<'p>>) {
+        if f.specials.get() || self.0[i].specials.get() {
+            bump_dollar_epoch();
+        }
+        self.0[i] = f;
+    }
+}
+
+impl<'p> std::ops::Deref for FrameStack<'p> {
+    type Target = [Rc<Frame<'p>>];
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
 /// Folds one more frame's layout into a path signature.
 #[inline]
 fn mix(sig: u64, layout: usize) -> u64 {
@@ -342,7 +408,7 @@ pub(crate) struct Interp<'p> {
     prog: &'p Program,
     pub(crate) log: Vec<String>,
     diagnostics: Vec<(usize, crate::diag::Diagnostic)>,
-    pub(crate) stack: Vec<Rc<Frame<'p>>>,
+    pub(crate) stack: FrameStack<'p>,
     pub(crate) modules: Vec<Name>,
     depth: usize,
     /// Printed text of each function literal, by its node.
@@ -359,6 +425,8 @@ pub(crate) struct Interp<'p> {
     traces: usize,
     /// Set when a call fails its depth check: that call gets no TRACE line of its own.
     untraced: bool,
+    /// The dynamic `$fn`, `$fa`, `$fs` and the [`dollar_epoch`] they were read at.
+    pub(crate) fragments_cache: Option<(u64, [Value; 3])>,
     /// Whether any instantiation carried a `!` modifier.
     pub(crate) saw_root: bool,
     /// What the program defines anywhere: searches for other names are skipped.
@@ -381,7 +449,7 @@ pub fn evaluate_with(prog: &Program, limits: Limits) -> Evaluated {
         prog,
         log: prog.log.clone(),
         diagnostics: Vec::new(),
-        stack: Vec::new(),
+        stack: FrameStack::default(),
         modules: Vec::new(),
         depth: 0,
         closure_text: HashMap::default(),
@@ -393,6 +461,7 @@ pub fn evaluate_with(prog: &Program, limits: Limits) -> Evaluated {
         last_children_single: false,
         traces: 0,
         untraced: false,
+        fragments_cache: None,
         saw_root: false,
         names: super::names::NameSets::of(prog.files.iter().map(|f| &f.ast.stmts[..])),
         limits,
@@ -1862,7 +1931,7 @@ impl<'p> Interp<'p> {
                     frame.rebind_loop(first.name.as_ref().map(|n| &n.name), v);
                 } else {
                     frame = env.child_with(layout);
-                    self.stack[top] = frame.clone();
+                    self.stack.replace(top, frame.clone());
                     if let Some(n) = &first.name {
                         frame.set(&n.name, v);
                     }
@@ -1923,6 +1992,9 @@ impl<'p> Interp<'p> {
         layout: usize,
     ) -> Rc<Frame<'p>> {
         if Rc::strong_count(&frame) == 1 && Rc::weak_count(&frame) == 0 {
+            if frame.specials.get() {
+                bump_dollar_epoch();
+            }
             frame.vars.borrow_mut().clear();
             frame.specials.set(false);
             frame.sealed.set(false);

@@ -733,26 +733,48 @@ impl<'p> Interp<'p> {
         self.lookup_special(name, &root)
     }
 
+    /// `$fn`, `$fa`, `$fs` as a module call sees them: its own `$` arguments, else the dynamic
+    /// bindings. Without `$` arguments the dynamic values are reused from the last call unless
+    /// a `$` binding changed or a frame with one entered or left the stack since
+    /// ([`super::interp::dollar_epoch`]).
+    fn fragment_values(&mut self, args: &[Arg]) -> [Value; 3] {
+        let own = args
+            .iter()
+            .any(|a| a.name.as_ref().is_some_and(|n| n.starts_with('$')));
+        let epoch = super::interp::dollar_epoch();
+        if !own
+            && let Some((e, v)) = &self.fragments_cache
+            && *e == epoch
+        {
+            return v.clone();
+        }
+        let v = [
+            self.special("$fn", args),
+            self.special("$fa", args),
+            self.special("$fs", args),
+        ];
+        if !own {
+            self.fragments_cache = Some((epoch, v.clone()));
+        }
+        v
+    }
+
     fn fragments(&mut self, args: &[Arg]) -> Fragments {
-        let get = |it: &mut Self, n: &str, d: f64| it.special(n, args).as_number().unwrap_or(d);
+        let [fn_, fa, fs] = self.fragment_values(args);
         Fragments {
-            fn_: get(self, "$fn", 0.0),
-            fa: get(self, "$fa", 12.0),
-            fs: get(self, "$fs", 2.0),
+            fn_: fn_.as_number().unwrap_or(0.0),
+            fa: fa.as_number().unwrap_or(12.0),
+            fs: fs.as_number().unwrap_or(2.0),
         }
     }
 
-    /// `$fn`, `$fa`, `$fs` as 2021.01's primitives (cube, sphere, cylinder, polyhedron, square,
-    /// circle, polygon) read them, before anything else: a value that is not a number is 0, and
-    /// `$fs`/`$fa` below 0.01 are raised to 0.01 with a warning (also for the primitives that do
-    /// not use them).
     fn primitive_fragments(&mut self, args: &[Arg], span: Span) -> Fragments {
         const F_MINIMUM: f64 = 0.01;
-        let get = |it: &mut Self, n: &str| it.special(n, args).as_number().unwrap_or(0.0);
+        let [fn_, fa, fs] = self.fragment_values(args);
         let mut f = Fragments {
-            fn_: get(self, "$fn"),
-            fs: get(self, "$fs"),
-            fa: get(self, "$fa"),
+            fn_: fn_.as_number().unwrap_or(0.0),
+            fs: fs.as_number().unwrap_or(0.0),
+            fa: fa.as_number().unwrap_or(0.0),
         };
         if f.fs < F_MINIMUM {
             self.warn("$fs too small - clamping to 0.010000", span);
