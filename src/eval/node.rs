@@ -13,7 +13,12 @@ use super::value::{Value, write_number};
 /// even, exponent of at least two digits: `1e+06`, `1e-05`). OpenSCAD prints the plain number
 /// fields of primitive nodes this way; values (points, matrices) print as [`write_number`].
 pub fn write_number_g(out: &mut String, v: f64) {
-    if v.is_nan() || v.is_infinite() || v == 0.0 {
+    if v.is_nan() {
+        // glibc prints the sign of a NaN: `0/0` and `inf/inf` give `-nan` on x86.
+        out.push_str(if v.is_sign_negative() { "-nan" } else { "nan" });
+        return;
+    }
+    if v.is_infinite() || v == 0.0 {
         return write_number(out, v);
     }
     let sci = format!("{v:.5e}");
@@ -306,4 +311,24 @@ pub fn dump_csg(top: &[Node]) -> String {
     }
     out.push('\n');
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nan_fields_print_their_sign() {
+        // OpenSCAD 2021.01 prints `cube([1, 0/0, 1])` as `size = [1, -nan, 1]` on x86 (the
+        // division's NaN has the sign bit set), `cube([1, -(0/0), 1])` as `size = [1, nan, 1]`.
+        let g = |v: f64| {
+            let mut s = String::new();
+            write_number_g(&mut s, v);
+            s
+        };
+        assert_eq!(g(-f64::NAN), "-nan");
+        assert_eq!(g(f64::NAN), "nan");
+        assert_eq!(g(f64::INFINITY), "inf");
+        assert_eq!(g(2.5), "2.5");
+    }
 }
