@@ -5,8 +5,9 @@ use crate::diag::Diagnostic;
 /// Drops each WARNING, ERROR or TRACE line that equals all of the last five such lines printed,
 /// as 2021.01's `PRINT_NOCACHE` does ("suppress output after 5 equal ERROR or WARNING outputs"):
 /// a warning in a loop is printed five times, however often the loop runs. Other lines (ECHO,
-/// DEPRECATED, ...) pass and do not count. `diagnostics` (indices into `log`) follow the lines
-/// that stay; those of dropped lines go too.
+/// DEPRECATED, ...) pass and do not count, except that a DEPRECATED line is printed only once, as
+/// 2021.01's `LOG` keeps a set of the deprecations printed (message and location).
+/// `diagnostics` (indices into `log`) follow the lines that stay; those of dropped lines go too.
 pub fn suppress_repeats(
     log: Vec<String>,
     diagnostics: Vec<(usize, Diagnostic)>,
@@ -20,7 +21,12 @@ pub fn suppress_repeats(
     let mut kept = Vec::with_capacity(log.len());
     // For each line of `log`, its index in `kept` (None if dropped).
     let mut new_index = Vec::with_capacity(log.len());
+    let mut deprecations = std::collections::HashSet::new();
     for line in log {
+        if line.starts_with("DEPRECATED: ") && !deprecations.insert(line.clone()) {
+            new_index.push(None);
+            continue;
+        }
         if counted(&line) {
             if last.len() == KEEP && last.iter().all(|&i| kept[i] == line) {
                 new_index.push(None);
@@ -58,5 +64,14 @@ mod tests {
         assert_eq!(kept.iter().filter(|l| *l == "WARNING: w").count(), 6);
         assert_eq!(kept.iter().filter(|l| *l == "ECHO: undef").count(), 8);
         assert_eq!(kept.last().unwrap(), "WARNING: w");
+    }
+
+    #[test]
+    fn a_deprecation_is_printed_once() {
+        let log: Vec<String> = ["DEPRECATED: d", "ECHO: 1", "DEPRECATED: d", "DEPRECATED: e"]
+            .map(String::from)
+            .into();
+        let (kept, _) = suppress_repeats(log, Vec::new());
+        assert_eq!(kept, ["DEPRECATED: d", "ECHO: 1", "DEPRECATED: e"]);
     }
 }
