@@ -10,7 +10,7 @@ use super::builtins::Arg;
 use super::builtins::{cos_degrees as cos_deg, sin_degrees as sin_deg};
 use super::color::parse_color;
 use super::interp::{Children, Frame, Interp, MAX_CALL_DEPTH, Res};
-use super::node::{Fragments, IDENTITY, Matrix, Node, NodeKind, Tags, int, write_number_g};
+use super::node::{Fragments, IDENTITY, Matrix, Node, NodeKind, Tags, write_number_g};
 use super::value::Value;
 use crate::diag::Span;
 use crate::syntax::ast::*;
@@ -65,70 +65,146 @@ impl<'a> Bound<'a> {
     }
 }
 
-/// Every parameter name a built-in module accepts in OpenSCAD 2021.01 (named arguments not in
-/// the list get "variable x not specified as parameter").
-fn builtin_params(name: &str) -> Option<&'static [&'static str]> {
+/// The parameters of a built-in module as 2021.01 declares them: those a positional argument
+/// binds to, in order, and those that only a named argument sets. `None` for the modules that do
+/// not read their arguments at all (the CSG operations and `group`), which warn about nothing.
+fn builtin_params(name: &str) -> Option<(&'static [&'static str], &'static [&'static str])> {
     Some(match name {
-        "group" | "union" | "difference" | "intersection" | "hull" => &[],
-        "cube" => &["size", "center"],
-        "sphere" => &["r", "d"],
-        "cylinder" => &["h", "r1", "r2", "center", "r", "d", "d1", "d2"],
-        "polyhedron" => &["points", "faces", "convexity", "triangles"],
-        "translate" | "scale" | "mirror" => &["v"],
-        "rotate" => &["a", "v"],
-        "multmatrix" => &["m"],
-        "color" => &["c", "alpha"],
-        "render" | "minkowski" => &["convexity"],
-        "resize" => &["newsize", "auto", "convexity"],
-        "square" => &["size", "center"],
-        "circle" => &["r", "d"],
-        "polygon" => &["points", "paths", "convexity"],
-        "linear_extrude" => &[
-            "file",
-            "layer",
-            "height",
-            "origin",
-            "scale",
-            "center",
-            "twist",
-            "slices",
-            "convexity",
-        ],
-        "rotate_extrude" => &["file", "layer", "origin", "scale", "convexity", "angle"],
-        "projection" => &["cut", "convexity"],
-        "offset" => &["r", "delta", "chamfer"],
-        "text" => &[
-            "text",
-            "size",
-            "font",
-            "direction",
-            "language",
-            "script",
-            "halign",
-            "valign",
-            "spacing",
-        ],
-        "import" => &[
-            "file",
-            "layer",
-            "convexity",
-            "origin",
-            "scale",
-            "width",
-            "height",
-            "filename",
-            "layername",
-            "center",
-            "dpi",
-        ],
-        "surface" => &["file", "center", "convexity", "invert"],
+        "hull" => (&[], &[]),
+        "cube" | "square" => (&["size", "center"], &[]),
+        "sphere" | "circle" => (&["r"], &["d"]),
+        "cylinder" => (&["h", "r1", "r2", "center"], &["r", "d", "d1", "d2"]),
+        "polyhedron" => (&["points", "faces", "convexity"], &["triangles"]),
+        "translate" | "scale" | "mirror" => (&["v"], &[]),
+        "rotate" => (&["a", "v"], &[]),
+        "multmatrix" => (&["m"], &[]),
+        "color" => (&["c", "alpha"], &[]),
+        "render" | "minkowski" => (&["convexity"], &[]),
+        "resize" => (&["newsize", "auto", "convexity"], &[]),
+        "polygon" => (&["points", "paths", "convexity"], &[]),
+        "linear_extrude" | "dxf_linear_extrude" => (
+            &[
+                "file", "layer", "height", "origin", "scale", "center", "twist", "slices",
+            ],
+            &["convexity"],
+        ),
+        "rotate_extrude" | "dxf_rotate_extrude" => (
+            &["file", "layer", "origin", "scale"],
+            &["convexity", "angle"],
+        ),
+        "projection" => (&["cut"], &["convexity"]),
+        "offset" => (&["r"], &["delta", "chamfer"]),
+        "text" => (
+            &["text", "size", "font"],
+            &[
+                "direction",
+                "language",
+                "script",
+                "halign",
+                "valign",
+                "spacing",
+            ],
+        ),
+        "import" | "import_stl" | "import_dxf" | "import_off" => (
+            &["file", "layer", "convexity", "origin", "scale"],
+            &["width", "height", "filename", "layername", "center", "dpi"],
+        ),
+        "surface" => (&["file", "center", "convexity"], &["invert"]),
         _ => return None,
     })
 }
 
-fn vec_of_numbers(v: &Value) -> Option<Vec<f64>> {
-    let items = v.as_vector()?;
-    items.iter().map(Value::as_number).collect()
+/// The deprecated names of built-in modules in 2021.01, with what to use instead.
+fn deprecated_module(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "dxf_linear_extrude" => "linear_extrude()",
+        "dxf_rotate_extrude" => "rotate_extrude()",
+        "import_stl" | "import_dxf" | "import_off" => "import()",
+        _ => return None,
+    })
+}
+
+/// The positional parameters of built-in module `name` (none if it reads no arguments).
+fn positional(name: &str) -> &'static [&'static str] {
+    builtin_params(name).map_or(&[], |(p, _)| p)
+}
+
+/// 2021.01's `Value::getVec2`: both elements of a two-element vector, if they are numbers
+/// (finite ones with `finite`); nothing is read otherwise.
+fn get_vec2(v: &Value, finite: bool) -> Option<[f64; 2]> {
+    let items = v.as_vector().filter(|i| i.len() == 2)?;
+    let x = items[0].as_number()?;
+    let y = items[1].as_number()?;
+    (!finite || (x.is_finite() && y.is_finite())).then_some([x, y])
+}
+
+/// 2021.01's `Value::getVec3(x, y, z)`: a three-element vector read in order into `out` up to
+/// the first element that is not a number (the elements before it stay written).
+fn get_vec3(v: &Value, out: &mut [f64; 3]) -> bool {
+    let Some(items) = v.as_vector().filter(|i| i.len() == 3) else {
+        return false;
+    };
+    for (slot, item) in out.iter_mut().zip(items.iter()) {
+        match item.as_number() {
+            Some(x) => *slot = x,
+            None => return false,
+        }
+    }
+    true
+}
+
+/// 2021.01's `Value::getVec3(x, y, z, default)`: as [`get_vec3`], and a two-element vector sets
+/// z to `default` and x, y as [`get_vec2`] does, and counts as converted even if they are not
+/// numbers.
+fn get_vec3_or(v: &Value, out: &mut [f64; 3], default: f64) -> bool {
+    if let Some(items) = v.as_vector()
+        && items.len() == 2
+    {
+        if let Some([x, y]) = get_vec2(v, false) {
+            out[0] = x;
+            out[1] = y;
+        }
+        out[2] = default;
+        return true;
+    }
+    get_vec3(v, out)
+}
+
+/// `static_cast<int>` of a double: truncated, and `INT_MIN` (what x86 gives) for a value that
+/// does not fit or is not finite, which every caller treats as "not positive".
+fn int_of(x: f64) -> i64 {
+    if x.is_finite() && x.abs() < 2_147_483_648.0 {
+        x as i64
+    } else {
+        i64::from(i32::MIN)
+    }
+}
+
+/// [`int_of`] stored in an `unsigned int` (the convexity of `minkowski` and `resize`).
+fn unsigned(x: f64) -> u32 {
+    int_of(x) as i32 as u32
+}
+
+/// A finite number (`Value::getFiniteDouble`).
+fn finite(v: &Value) -> Option<f64> {
+    v.as_number().filter(|x| x.is_finite())
+}
+
+/// A string as 2021.01's `QuotedString` prints it: in double quotes, with `\t \n \r \" \\`
+/// escaped.
+fn quoted(out: &mut String, s: &str) {
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '\t' => out.push_str("\\t"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
 }
 
 fn group(children: Vec<Node>, span: Span) -> Node {
@@ -219,34 +295,11 @@ fn rotation_axis(a: f64, v: [f64; 3]) -> Matrix {
 }
 
 /// The axis `rotate(a, v)` uses, read as 2021.01's `getVec3(x, y, z, 0)` reads it into
-/// (0, 0, 1): two numbers are x and y with z = 0 (two other values leave x and y, z is 0), three
-/// are read in order up to the first that is not a number; anything else leaves the default.
-/// The flag says whether the conversion succeeded.
+/// (0, 0, 1); the flag says whether the conversion succeeded.
 fn rotation_axis_of(v: &Value) -> ([f64; 3], bool) {
     let mut axis = [0.0, 0.0, 1.0];
-    let Some(items) = v.as_vector() else {
-        return (axis, false);
-    };
-    match items.len() {
-        2 => {
-            if let (Some(x), Some(y)) = (items[0].as_number(), items[1].as_number()) {
-                axis[0] = x;
-                axis[1] = y;
-            }
-            axis[2] = 0.0;
-            (axis, true)
-        }
-        3 => {
-            for (i, item) in items.iter().enumerate() {
-                match item.as_number() {
-                    Some(x) => axis[i] = x,
-                    None => return (axis, false),
-                }
-            }
-            (axis, true)
-        }
-        _ => (axis, false),
-    }
+    let ok = get_vec3_or(v, &mut axis, 0.0);
+    (axis, ok)
 }
 
 impl<'p> Interp<'p> {
@@ -384,7 +437,28 @@ impl<'p> Interp<'p> {
             }
             _ => {}
         }
+        if let Some(instead) = deprecated_module(n) {
+            // 2021.01 says so before it reads the arguments, with the place of the call.
+            self.warn(
+                format!(
+                    "The {n}() module will be removed in future releases. Use {instead} instead."
+                ),
+                span,
+            );
+            if let Some(line) = self.log.last_mut() {
+                line.replace_range(.."WARNING".len(), "DEPRECATED");
+            }
+        }
         let a = self.args(args, frame)?;
+        // 2021.01's primitives warn about children before they read their arguments, and never
+        // instantiate them; import(), surface(), text() and an extrusion of a file ignore them.
+        let primitive = matches!(
+            n,
+            "cube" | "sphere" | "cylinder" | "polyhedron" | "square" | "circle" | "polygon"
+        );
+        if primitive && !matches!(child.kind, StmtKind::Empty) {
+            self.warn(format!("module {n}() does not support child modules"), span);
+        }
         let kind = match self.builtin_module(n, &a, span) {
             Some(k) => k,
             None => {
@@ -392,23 +466,17 @@ impl<'p> Interp<'p> {
                 return Ok(None);
             }
         };
-        let leaf = matches!(
-            kind,
-            NodeKind::Cube { .. }
-                | NodeKind::Sphere { .. }
-                | NodeKind::Cylinder { .. }
-                | NodeKind::Polyhedron { .. }
-        ) || matches!(
-            kind,
-            NodeKind::Other {
-                name: "square" | "circle" | "polygon" | "text" | "import" | "surface",
-                ..
-            }
-        );
+        let leaf = primitive
+            || matches!(
+                n,
+                "text" | "import" | "import_stl" | "import_dxf" | "import_off" | "surface"
+            )
+            || matches!(
+                &kind,
+                NodeKind::Other { name: "linear_extrude" | "rotate_extrude", args }
+                    if args.starts_with("file = ")
+            );
         if leaf {
-            if !matches!(child.kind, StmtKind::Empty) {
-                self.warn(format!("module {n}() does not support child modules"), span);
-            }
             return Ok(Some(Node::new(kind, Vec::new(), span)));
         }
         let children = self.builtin_children(child, &a, frame, file)?;
@@ -772,19 +840,78 @@ impl<'p> Interp<'p> {
         }
     }
 
+    /// The `origin` of an extrusion as 2021.01 reads it: a vector of two numbers, else [0, 0]
+    /// (or what was read of it), with a warning if it is given but not two finite numbers.
+    fn extrude_origin(&mut self, module: &str, b: &Bound, span: Span) -> [f64; 2] {
+        let ov = b.get("origin");
+        let origin = get_vec2(&ov, false);
+        let ok = origin.is_some_and(|[x, y]| x.is_finite() && y.is_finite());
+        if !ov.is_undef() && !ok {
+            self.warn(
+                format!("{module}(..., origin={}) could not be converted", ov.repr()),
+                span,
+            );
+        }
+        origin.unwrap_or([0.0, 0.0])
+    }
+
+    /// `file = "F", layer = "L", origin = [x, y]` of an extrusion of a file.
+    fn file_fields(&self, out: &mut String, file: &str, b: &Bound, origin: [f64; 2], span: Span) {
+        out.push_str("file = ");
+        quoted(out, &self.relative_to_main(file, span));
+        out.push_str(", layer = ");
+        let layer = b.get("layer");
+        quoted(
+            out,
+            &if layer.is_undef() {
+                String::new()
+            } else {
+                layer.to_str()
+            },
+        );
+        out.push_str(", origin = [");
+        write_number_g(out, origin[0]);
+        out.push_str(", ");
+        write_number_g(out, origin[1]);
+        out.push(']');
+    }
+
     fn builtin_module(&mut self, name: &str, a: &[Arg], span: Span) -> Option<NodeKind> {
-        if let Some(known) = builtin_params(name) {
-            let mut seen: Vec<&str> = Vec::new();
+        // As 2021.01's `EvalContext::resolveArguments`: one pass over the arguments.
+        if let Some((pos, opt)) = builtin_params(name) {
+            let mut resolved: SmallVec<[&str; 8]> = SmallVec::new();
+            let mut posarg = 0;
+            let mut too_many = false;
             for arg in a {
-                let Some(n) = &arg.name else { continue };
-                if !n.starts_with('$') && !known.contains(&n.as_str()) {
-                    self.warn(format!("variable {n} not specified as parameter"), span);
-                } else if seen.contains(&n.as_str()) {
-                    self.warn(format!("argument {n} supplied more than once"), span);
+                match &arg.name {
+                    Some(n) => {
+                        let n = n.as_str();
+                        if !n.starts_with('$') && !pos.contains(&n) && !opt.contains(&n) {
+                            self.warn(format!("variable {n} not specified as parameter"), span);
+                        }
+                        if resolved.contains(&n) {
+                            self.warn(format!("argument {n} supplied more than once"), span);
+                        }
+                        resolved.push(n);
+                    }
+                    None if posarg < pos.len() => {
+                        resolved.push(pos[posarg]);
+                        posarg += 1;
+                    }
+                    None => {
+                        if !too_many {
+                            self.warn("Too many unnamed arguments supplied", span);
+                            too_many = true;
+                        }
+                    }
                 }
-                seen.push(n);
             }
         }
+        let name = match name {
+            "dxf_linear_extrude" => "linear_extrude",
+            "dxf_rotate_extrude" => "rotate_extrude",
+            n => n,
+        };
         Some(match name {
             "group" => NodeKind::Group,
             "union" => NodeKind::Union,
@@ -792,24 +919,29 @@ impl<'p> Interp<'p> {
             "intersection" => NodeKind::Intersection,
             "cube" => {
                 self.primitive_fragments(a, span);
-                let b = Bound::new(a, &["size", "center"]);
-                let size = match b.get("size") {
-                    Value::Number(s) => [s; 3],
-                    Value::Undef => [1.0; 3],
-                    v => match vec_of_numbers(&v) {
-                        Some(s) if s.len() == 3 => [s[0], s[1], s[2]],
-                        _ => {
-                            self.warn(
-                                format!(
-                                    "Unable to convert cube(size={}, ...) parameter to a number or a vec3 of numbers",
-                                    v.repr()
-                                ),
-                                span,
-                            );
-                            [1.0; 3]
+                let b = Bound::new(a, positional(name));
+                // As 2021.01: a number is every edge; a vector of three is read in order up to
+                // the first element that is not a number (what was read stays).
+                let mut size = [1.0; 3];
+                let sv = b.get("size");
+                if !sv.is_undef() {
+                    let converted = match sv.as_number() {
+                        Some(s) => {
+                            size = [s; 3];
+                            true
                         }
-                    },
-                };
+                        None => get_vec3(&sv, &mut size),
+                    };
+                    if !converted {
+                        self.warn(
+                            format!(
+                                "Unable to convert cube(size={}, ...) parameter to a number or a vec3 of numbers",
+                                sv.repr()
+                            ),
+                            span,
+                        );
+                    }
+                }
                 NodeKind::Cube {
                     size,
                     center: b.bool_or("center", false),
@@ -817,13 +949,13 @@ impl<'p> Interp<'p> {
             }
             "sphere" => {
                 let frag = self.primitive_fragments(a, span);
-                let b = Bound::new(a, &["r"]);
+                let b = Bound::new(a, positional(name));
                 let r = self.radius(&b, "d", "r", span).unwrap_or(1.0);
                 NodeKind::Sphere { r, frag }
             }
             "cylinder" => {
                 let frag = self.primitive_fragments(a, span);
-                let b = Bound::new(a, &["h", "r1", "r2", "center"]);
+                let b = Bound::new(a, positional(name));
                 let r = self.radius(&b, "d", "r", span);
                 let r1 = self.radius(&b, "d1", "r1", span);
                 let r2 = self.radius(&b, "d2", "r2", span);
@@ -852,26 +984,27 @@ impl<'p> Interp<'p> {
             }
             "polyhedron" => {
                 self.primitive_fragments(a, span);
-                let b = Bound::new(a, &["points", "faces", "convexity", "triangles"]);
+                let b = Bound::new(a, positional(name));
                 let mut faces = b.get("faces");
                 if faces.is_undef() {
                     let t = b.get("triangles");
                     if !t.is_undef() {
-                        self.warn_plain("DEPRECATED: polyhedron(triangles=[]) will be removed in future releases. Use polyhedron(faces=[]) instead.");
+                        self.log.push("DEPRECATED: polyhedron(triangles=[]) will be removed in future releases. Use polyhedron(faces=[]) instead.".into());
                         faces = t;
                     }
                 }
                 NodeKind::Polyhedron {
                     points: b.get("points"),
                     faces,
-                    convexity: b.num("convexity").unwrap_or(1.0),
+                    convexity: int_of(b.num("convexity").unwrap_or(0.0)).max(1) as f64,
                 }
             }
             "translate" => {
-                let b = Bound::new(a, &["v"]);
+                let b = Bound::new(a, positional(name));
                 let vv = b.get("v");
-                let v = vec_of_numbers(&vv).unwrap_or_default();
-                if !(2..=3).contains(&v.len()) {
+                let mut t = [0.0; 3];
+                let ok = get_vec3_or(&vv, &mut t, 0.0) && t.iter().all(|x| x.is_finite());
+                if !ok {
                     self.warn(
                         format!(
                             "Unable to convert translate({}) parameter to a vec3 or vec2 of numbers",
@@ -880,21 +1013,12 @@ impl<'p> Interp<'p> {
                         span,
                     );
                 }
-                let t = [
-                    v.first().copied().unwrap_or(0.0),
-                    v.get(1).copied().unwrap_or(0.0),
-                    v.get(2).copied().unwrap_or(0.0),
-                ];
-                NodeKind::Transform(Box::new(if v.len() >= 2 {
-                    translation(t)
-                } else {
-                    IDENTITY
-                }))
+                NodeKind::Transform(Box::new(if ok { translation(t) } else { IDENTITY }))
             }
             "rotate" => {
                 // As 2021.01's TransformModule: a vector `a` is [x, y, z] angles (and `v` is
                 // ignored); anything else is an angle about `v`, 0 if it is not a finite number.
-                let b = Bound::new(a, &["a", "v"]);
+                let b = Bound::new(a, positional(name));
                 let av = b.get("a");
                 let vv = b.get("v");
                 let m = if let Value::Vector(items) = &av {
@@ -953,63 +1077,49 @@ impl<'p> Interp<'p> {
                 NodeKind::Transform(Box::new(m))
             }
             "scale" => {
-                let b = Bound::new(a, &["v"]);
-                let s = match b.get("v") {
-                    Value::Number(s) => [s; 3],
-                    v => {
-                        let vv = v.clone();
-                        let v = vec_of_numbers(&v).unwrap_or_default();
-                        if !(2..=3).contains(&v.len()) {
-                            self.warn(
-                                format!(
-                                    "Unable to convert scale({}) parameter to a number, a vec3 or vec2 of numbers or a number",
-                                    vv.repr()
-                                ),
-                                span,
-                            );
-                        }
-                        [
-                            v.first().copied().unwrap_or(1.0),
-                            v.get(1).copied().unwrap_or(1.0),
-                            v.get(2).copied().unwrap_or(1.0),
-                        ]
+                let b = Bound::new(a, positional(name));
+                let v = b.get("v");
+                let mut s = [1.0; 3];
+                if !get_vec3_or(&v, &mut s, 1.0) {
+                    match v.as_number() {
+                        Some(x) => s = [x; 3],
+                        None => self.warn(
+                            format!(
+                                "Unable to convert scale({}) parameter to a number, a vec3 or vec2 of numbers or a number",
+                                v.repr()
+                            ),
+                            span,
+                        ),
                     }
-                };
+                }
+                // Eigen's `scale`: the identity times diag(s), so 0 · inf gives NaN.
                 let mut m = IDENTITY;
-                m[0][0] = s[0];
-                m[1][1] = s[1];
-                m[2][2] = s[2];
+                for row in m.iter_mut().take(3) {
+                    for (j, e) in row.iter_mut().take(3).enumerate() {
+                        *e *= s[j];
+                    }
+                }
                 NodeKind::Transform(Box::new(m))
             }
             "mirror" => {
-                let b = Bound::new(a, &["v"]);
+                let b = Bound::new(a, positional(name));
                 let vv = b.get("v");
-                let v = match vec_of_numbers(&vv) {
-                    Some(v) if (2..=3).contains(&v.len()) => v,
-                    _ => {
-                        {
-                            self.warn(
-                                format!(
-                                    "Unable to convert mirror({}) parameter to a vec3 or vec2 of numbers",
-                                    vv.repr()
-                                ),
-                                span,
-                            );
-                        }
-                        vec![1.0, 0.0, 0.0]
-                    }
-                };
-                let (x, y, z) = (
-                    v.first().copied().unwrap_or(0.0),
-                    v.get(1).copied().unwrap_or(0.0),
-                    v.get(2).copied().unwrap_or(0.0),
-                );
-                let l2 = x * x + y * y + z * z;
-                if l2 == 0.0 || !l2.is_finite() {
+                let mut v = [1.0, 0.0, 0.0];
+                if !get_vec3_or(&vv, &mut v, 0.0) {
+                    self.warn(
+                        format!(
+                            "Unable to convert mirror({}) parameter to a vec3 or vec2 of numbers",
+                            vv.repr()
+                        ),
+                        span,
+                    );
+                }
+                if v == [0.0; 3] {
                     NodeKind::Transform(Box::new(IDENTITY))
                 } else {
-                    // I - 2 v vᵀ / |v|² (no square root: exact zeros stay exact).
-                    let v = [x, y, z];
+                    // I - 2 v vᵀ / |v|² (no square root: exact zeros stay exact; an infinite
+                    // or NaN element makes NaNs).
+                    let l2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
                     let mut m3 = [[0.0; 3]; 3];
                     for (i, row) in m3.iter_mut().enumerate() {
                         for (j, e) in row.iter_mut().enumerate() {
@@ -1021,7 +1131,7 @@ impl<'p> Interp<'p> {
                 }
             }
             "multmatrix" => {
-                let b = Bound::new(a, &["m"]);
+                let b = Bound::new(a, positional(name));
                 let mut m = IDENTITY;
                 if let Some(rows) = b.get("m").as_vector() {
                     for (i, row) in rows.iter().take(4).enumerate() {
@@ -1034,7 +1144,8 @@ impl<'p> Interp<'p> {
                         }
                     }
                 }
-                if m[3][3] != 1.0 && m[3][3] != 0.0 && m[3][3].is_finite() {
+                // Divided by m[3][3] whenever it is not 1, even 0 or NaN (as 2021.01).
+                if m[3][3] != 1.0 {
                     let w = m[3][3];
                     for row in &mut m {
                         for x in row.iter_mut() {
@@ -1045,7 +1156,7 @@ impl<'p> Interp<'p> {
                 NodeKind::Transform(Box::new(m))
             }
             "color" => {
-                let b = Bound::new(a, &["c", "alpha"]);
+                let b = Bound::new(a, positional(name));
                 let mut c = [-1.0, -1.0, -1.0, 1.0];
                 match b.get("c") {
                     Value::Vector(items) => {
@@ -1072,11 +1183,8 @@ impl<'p> Interp<'p> {
                 NodeKind::Color(c)
             }
             "render" => {
-                let b = Bound::new(a, &["convexity"]);
-                let args = format!(
-                    "convexity = {}",
-                    super::node::int(b.num("convexity").unwrap_or(1.0))
-                );
+                let b = Bound::new(a, positional(name));
+                let args = format!("convexity = {}", b.num("convexity").map_or(1, int_of));
                 NodeKind::Other {
                     name: "render",
                     args,
@@ -1087,8 +1195,11 @@ impl<'p> Interp<'p> {
                 args: String::new(),
             },
             "minkowski" => {
-                let b = Bound::new(a, &["convexity"]);
-                let args = format!("convexity = {}", int(b.num("convexity").unwrap_or(0.0)));
+                let b = Bound::new(a, positional(name));
+                let args = format!(
+                    "convexity = {}",
+                    unsigned(b.num("convexity").unwrap_or(0.0))
+                );
                 NodeKind::Other {
                     name: "minkowski",
                     args,
@@ -1106,18 +1217,34 @@ impl<'p> Interp<'p> {
             super::node::fragments(out, &f);
         };
         let num = |out: &mut String, v: f64| write_number_g(out, v);
-        let int = |out: &mut String, v: f64| out.push_str(&super::node::int(v).to_string());
         let name: &'static str = match name {
             "square" => {
                 self.primitive_fragments(a, span);
-                let b = Bound::new(a, &["size", "center"]);
-                let size = match b.get("size") {
-                    Value::Number(s) => [s, s],
-                    v => match vec_of_numbers(&v) {
-                        Some(s) if s.len() == 2 => [s[0], s[1]],
-                        _ => [1.0, 1.0],
-                    },
-                };
+                let b = Bound::new(a, positional(name));
+                let mut size = [1.0; 2];
+                let sv = b.get("size");
+                if !sv.is_undef() {
+                    let converted = match (sv.as_number(), get_vec2(&sv, false)) {
+                        (Some(s), _) => {
+                            size = [s; 2];
+                            true
+                        }
+                        (None, Some(v)) => {
+                            size = v;
+                            true
+                        }
+                        (None, None) => false,
+                    };
+                    if !converted {
+                        self.warn(
+                            format!(
+                                "Unable to convert square(size={}, ...) parameter to a number or a vec2 of numbers",
+                                sv.repr()
+                            ),
+                            span,
+                        );
+                    }
+                }
                 out.push_str("size = [");
                 num(&mut out, size[0]);
                 out.push_str(", ");
@@ -1127,7 +1254,7 @@ impl<'p> Interp<'p> {
             }
             "circle" => {
                 let f = self.primitive_fragments(a, span);
-                let b = Bound::new(a, &["r"]);
+                let b = Bound::new(a, positional(name));
                 let r = self.radius(&b, "d", "r", span).unwrap_or(1.0);
                 super::node::fragments(&mut out, &f);
                 out.push_str(", r = ");
@@ -1136,75 +1263,145 @@ impl<'p> Interp<'p> {
             }
             "polygon" => {
                 self.primitive_fragments(a, span);
-                let b = Bound::new(a, &["points", "paths", "convexity"]);
+                let b = Bound::new(a, positional(name));
                 out.push_str("points = ");
                 b.get("points").write_repr(&mut out);
                 out.push_str(", paths = ");
                 b.get("paths").write_repr(&mut out);
                 out.push_str(", convexity = ");
-                int(&mut out, b.num("convexity").unwrap_or(1.0));
+                out.push_str(&int_of(b.num("convexity").unwrap_or(0.0)).max(1).to_string());
                 "polygon"
             }
             "linear_extrude" => {
-                let b = Bound::new(
-                    a,
-                    &["height", "center", "convexity", "twist", "slices", "scale"],
-                );
-                let height = b.num("height").unwrap_or(100.0);
+                let b = Bound::new(a, positional(name));
+                // A string `file` (deprecated) is a DXF to extrude; the children are ignored then.
+                let file = match b.get("file") {
+                    Value::String(f) => {
+                        self.log.push(
+                            "DEPRECATED: Support for reading files in linear_extrude will be removed in future releases. Use a child import() instead.".into(),
+                        );
+                        f.to_string()
+                    }
+                    _ => String::new(),
+                };
+                // A finite height; without one, a first positional number (it is bound to
+                // `file` too).
+                let mut height = 100.0;
+                let hv = b.get("height");
+                if !hv.is_undef() {
+                    height = finite(&hv).unwrap_or(height);
+                } else if let Some(first) = a.first()
+                    && first.name.is_none()
+                    && let Some(h) = finite(&first.value)
+                {
+                    height = h;
+                }
+                let mut convexity = int_of(finite(&b.get("convexity")).unwrap_or(0.0));
+                let origin = self.extrude_origin("linear_extrude", &b, span);
+                let sv = b.get("scale");
+                let mut scale = [1.0, 1.0];
+                let mut scale_ok = match finite(&sv) {
+                    Some(x) => {
+                        scale = [x, x];
+                        true
+                    }
+                    None => false,
+                };
+                if let Some(v) = get_vec2(&sv, true) {
+                    scale = v;
+                    scale_ok = true;
+                }
+                // 2021.01 checks the scale only when an origin is given.
+                if !b.get("origin").is_undef() && !scale_ok {
+                    self.warn(
+                        format!(
+                            "linear_extrude(..., scale={}) could not be converted",
+                            sv.repr()
+                        ),
+                        span,
+                    );
+                }
+                let center = b.bool_or("center", false);
+                if height <= 0.0 {
+                    height = 0.0;
+                }
+                if convexity <= 0 {
+                    convexity = 1;
+                }
+                let scale = scale.map(|x| if x < 0.0 { 0.0 } else { x });
+                let slices = int_of(finite(&b.get("slices")).unwrap_or(0.0));
+                let twist = finite(&b.get("twist")).unwrap_or(0.0);
+                if !file.is_empty() {
+                    self.file_fields(&mut out, &file, &b, origin, span);
+                    out.push_str(&format!(", timestamp = {}, ", self.timestamp(&file, span)));
+                }
                 out.push_str("height = ");
                 num(&mut out, height);
-                out.push_str(&format!(
-                    ", center = {}, convexity = ",
-                    b.bool_or("center", false)
-                ));
-                int(&mut out, b.num("convexity").unwrap_or(1.0).max(1.0));
-                let twist = b.num("twist").unwrap_or(0.0);
+                out.push_str(&format!(", center = {center}, convexity = {convexity}"));
                 if twist != 0.0 {
                     out.push_str(", twist = ");
                     num(&mut out, twist);
                 }
-                let slices = b.num("slices").filter(|&s| super::node::int(s) > 0);
-                if let Some(sl) = slices {
-                    out.push_str(", slices = ");
-                    int(&mut out, sl);
+                if slices > 0 {
+                    out.push_str(&format!(", slices = {slices}"));
                 }
-                let scale = match b.get("scale") {
-                    Value::Number(s) => [s, s],
-                    v => match vec_of_numbers(&v) {
-                        Some(s) if s.len() >= 2 => [s[0], s[1]],
-                        _ => [1.0, 1.0],
-                    },
-                };
                 out.push_str(", scale = [");
                 num(&mut out, scale[0]);
                 out.push_str(", ");
                 num(&mut out, scale[1]);
                 out.push(']');
-                if slices.is_none() {
+                if slices <= 0 {
                     out.push_str(", ");
                     frag(self, &mut out);
                 }
                 "linear_extrude"
             }
             "rotate_extrude" => {
-                let b = Bound::new(a, &["angle", "convexity"]);
+                let b = Bound::new(a, positional(name));
+                // Any defined `file` (deprecated) is a DXF to extrude, as its string; an empty
+                // one extrudes the children after all.
+                let fv = b.get("file");
+                let mut file = String::new();
+                if !fv.is_undef() {
+                    self.log.push(
+                        "DEPRECATED: Support for reading files in rotate_extrude will be removed in future releases. Use a child import() instead.".into(),
+                    );
+                    file = fv.to_str();
+                }
+                let mut convexity = int_of(b.num("convexity").unwrap_or(0.0));
+                let origin = self.extrude_origin("rotate_extrude", &b, span);
+                let mut scale = b.num("scale").unwrap_or(0.0);
+                let mut angle = finite(&b.get("angle")).unwrap_or(360.0);
+                if convexity <= 0 {
+                    convexity = 2;
+                }
+                if scale <= 0.0 {
+                    scale = 1.0;
+                }
+                if angle <= -360.0 || angle > 360.0 {
+                    angle = 360.0;
+                }
+                if !file.is_empty() {
+                    self.file_fields(&mut out, &file, &b, origin, span);
+                    out.push_str(", scale = ");
+                    num(&mut out, scale);
+                    out.push_str(&format!(", timestamp = {}, ", self.timestamp(&file, span)));
+                }
                 out.push_str("angle = ");
-                num(&mut out, b.num("angle").unwrap_or(360.0));
-                out.push_str(", convexity = ");
-                int(&mut out, b.num("convexity").unwrap_or(2.0));
-                out.push_str(", ");
+                num(&mut out, angle);
+                out.push_str(&format!(", convexity = {convexity}, "));
                 frag(self, &mut out);
                 "rotate_extrude"
             }
             "projection" => {
-                let b = Bound::new(a, &["cut"]);
+                let b = Bound::new(a, positional(name));
                 out.push_str(&format!("cut = {}, convexity = ", b.bool_or("cut", false)));
-                int(&mut out, b.num("convexity").unwrap_or(0.0));
+                out.push_str(&int_of(b.num("convexity").unwrap_or(0.0)).to_string());
                 "projection"
             }
             "offset" => {
                 // As 2021.01: a numeric r wins over a numeric delta; chamfer only if it is true.
-                let b = Bound::new(a, &["r"]);
+                let b = Bound::new(a, positional(name));
                 if let Some(r) = b.num("r") {
                     out.push_str("r = ");
                     num(&mut out, r);
@@ -1221,27 +1418,21 @@ impl<'p> Interp<'p> {
                 "offset"
             }
             "resize" => {
-                let b = Bound::new(a, &["newsize", "auto", "convexity"]);
+                // As 2021.01: up to three elements of a vector (`toDouble`: 0 if not a number);
+                // `auto` a vector of up to three truth values or one boolean for all.
+                let b = Bound::new(a, positional(name));
                 let mut size = [0.0; 3];
-                match b.get("newsize") {
-                    Value::Number(s) => size = [s.max(0.0); 3],
-                    Value::Vector(ref items) if items.len() == 1 => {
-                        size = [items[0].as_number().unwrap_or(0.0).max(0.0); 3]
-                    }
-                    v => {
-                        if let Some(items) = v.as_vector() {
-                            for (i, x) in items.iter().take(3).enumerate() {
-                                size[i] = x.as_number().unwrap_or(0.0);
-                            }
-                        }
+                if let Some(items) = b.get("newsize").as_vector() {
+                    for (slot, x) in size.iter_mut().zip(items.iter()) {
+                        *slot = x.as_number().unwrap_or(0.0);
                     }
                 }
                 let mut auto = [false; 3];
                 match b.get("auto") {
                     Value::Bool(t) => auto = [t; 3],
                     Value::Vector(items) => {
-                        for (i, x) in items.iter().take(3).enumerate() {
-                            auto[i] = x.truthy();
+                        for (slot, x) in auto.iter_mut().zip(items.iter()) {
+                            *slot = x.truthy();
                         }
                     }
                     _ => {}
@@ -1261,11 +1452,11 @@ impl<'p> Interp<'p> {
                     out.push(if *x { '1' } else { '0' });
                 }
                 out.push_str("], convexity = ");
-                int(&mut out, b.num("convexity").unwrap_or(0.0));
+                out.push_str(&unsigned(b.num("convexity").unwrap_or(0.0)).to_string());
                 "resize"
             }
             "text" => {
-                let b = Bound::new(a, &["text", "size", "font"]);
+                let b = Bound::new(a, positional(name));
                 let s = |v: Value, d: &str| match v {
                     Value::String(s) => s.to_string(),
                     _ => d.to_string(),
@@ -1299,52 +1490,86 @@ impl<'p> Interp<'p> {
                 frag(self, &mut out);
                 "text"
             }
-            "import" => {
-                let b = Bound::new(a, &["file", "layer", "convexity", "origin", "scale"]);
-                let file = match b.get("file") {
-                    Value::String(f) => f.to_string(),
-                    _ => String::new(),
+            "import" | "import_stl" | "import_dxf" | "import_off" => {
+                let b = Bound::new(a, positional(name));
+                // `file` as a string (any defined value); else the deprecated `filename`.
+                let mut fv = b.get("file");
+                if fv.is_undef() {
+                    fv = b.get("filename");
+                    if !fv.is_undef() {
+                        self.log
+                            .push("DEPRECATED: filename= is deprecated. Please use file=".into());
+                    }
+                }
+                let file = if fv.is_undef() {
+                    String::new()
+                } else {
+                    fv.to_str()
                 };
-                let layer = match b.get("layer") {
-                    Value::String(l) => l.to_string(),
-                    _ => String::new(),
+                let mut lv = b.get("layer");
+                if lv.is_undef() {
+                    lv = b.get("layername");
+                    if !lv.is_undef() {
+                        self.log
+                            .push("DEPRECATED: layername= is deprecated. Please use layer=".into());
+                    }
+                }
+                let layer = if lv.is_undef() {
+                    String::new()
+                } else {
+                    lv.to_str()
                 };
-                let origin = vec_of_numbers(&b.get("origin"))
-                    .filter(|o| o.len() == 2)
-                    .unwrap_or(vec![0.0, 0.0]);
-                out.push_str(&format!(
-                    "file = \"{}\", layer = \"{layer}\", origin = [",
-                    self.relative_to_main(&file, span)
-                ));
+                let mut convexity = int_of(b.num("convexity").unwrap_or(0.0));
+                if convexity <= 0 {
+                    convexity = 1;
+                }
+                // (2021.01's warning names linear_extrude here.)
+                let origin = self.extrude_origin("linear_extrude", &b, span);
+                let mut scale = b.num("scale").unwrap_or(0.0);
+                if scale <= 0.0 {
+                    scale = 1.0;
+                }
+                out.push_str("file = ");
+                quoted(&mut out, &self.relative_to_main(&file, span));
+                out.push_str(", layer = ");
+                quoted(&mut out, &layer);
+                out.push_str(", origin = [");
                 num(&mut out, origin[0]);
                 out.push_str(", ");
                 num(&mut out, origin[1]);
                 out.push(']');
-                if file.to_ascii_lowercase().ends_with(".svg") {
+                // The type comes from the extension, except for import_stl() and the like.
+                let svg = name == "import"
+                    && Path::new(&file)
+                        .extension()
+                        .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+                if svg {
                     out.push_str(&format!(
                         ", center = {}, dpi = ",
                         b.bool_or("center", false)
                     ));
-                    num(&mut out, b.num("dpi").unwrap_or(72.0));
+                    let dpi = b.num("dpi").filter(|&d| d >= 0.001).unwrap_or(72.0);
+                    num(&mut out, dpi);
                 }
                 out.push_str(", scale = ");
-                num(&mut out, b.num("scale").unwrap_or(1.0));
-                out.push_str(", convexity = ");
-                int(&mut out, b.num("convexity").unwrap_or(1.0));
-                out.push_str(", ");
+                num(&mut out, scale);
+                out.push_str(&format!(", convexity = {convexity}, "));
                 frag(self, &mut out);
                 out.push_str(&format!(", timestamp = {}", self.timestamp(&file, span)));
                 "import"
             }
             "surface" => {
-                let b = Bound::new(a, &["file", "center", "convexity"]);
-                let file = match b.get("file") {
-                    Value::String(f) => f.to_string(),
-                    _ => String::new(),
+                let b = Bound::new(a, positional(name));
+                let fv = b.get("file");
+                let file = if fv.is_undef() {
+                    String::new()
+                } else {
+                    fv.to_str()
                 };
+                out.push_str("file = ");
+                quoted(&mut out, &self.relative_to_main(&file, span));
                 out.push_str(&format!(
-                    "file = \"{}\", center = {}, invert = {}, timestamp = {}",
-                    self.relative_to_main(&file, span),
+                    ", center = {}, invert = {}, timestamp = {}",
                     b.bool_or("center", false),
                     b.bool_or("invert", false),
                     self.timestamp(&file, span)
