@@ -13,7 +13,8 @@
 //! and layer names; `import(filename=, layername=)`; leaf modules that ignore their children;
 //! `Value::getVec2`/`getVec3` as `cube`, `square`, `translate`, `scale`, `mirror` read vectors
 //! (partial reads kept); `resize`; `multmatrix` divided by any `m[3][3]` other than 1; and the
-//! `static_cast<int>` / `unsigned` convexities.
+//! `static_cast<int>` / `unsigned` convexities; `color` of vectors (floats, out-of-range warnings)
+//! and of unknown names (lower case).
 
 use std::process::Command;
 
@@ -317,6 +318,49 @@ polyhedron(points = [[0, 0, 0]], faces = [[0]], convexity = 1);
 
 "##,
         r##"DEPRECATED: polyhedron(triangles=[]) will be removed in future releases. Use polyhedron(faces=[]) instead.
+"##,
+    ),
+    (
+        r##"color([-1,0,1,2]) cube(); color([1.05, "a", 0.1234567]) cube(); color([0.5, 1e300, -1/0, 0/0], alpha=0.3333333333) cube();"##,
+        r##"color([-1, 0, 1, 2]) {
+	cube(size = [1, 1, 1], center = false);
+}
+color([1.05, 0, 0.123457, 1]) {
+	cube(size = [1, 1, 1], center = false);
+}
+color([0.5, inf, -inf, 0.333333]) {
+	cube(size = [1, 1, 1], center = false);
+}
+
+"##,
+        r##"WARNING: color() expects numbers between 0.0 and 1.0. Value of -1.0 is out of range in file m.scad, line 1
+WARNING: color() expects numbers between 0.0 and 1.0. Value of 2.0 is out of range in file m.scad, line 1
+WARNING: color() expects numbers between 0.0 and 1.0. Value of 1.0 is out of range in file m.scad, line 1
+WARNING: color() expects numbers between 0.0 and 1.0. Value of inf is out of range in file m.scad, line 1
+WARNING: color() expects numbers between 0.0 and 1.0. Value of -inf is out of range in file m.scad, line 1
+"##,
+    ),
+    (
+        r##"color("NotAName") cube(); color([1,2,3,4,5]) cube(); color([]) cube(); color("RED", 1.0000005) cube();"##,
+        r##"color([-1, -1, -1, 1]) {
+	cube(size = [1, 1, 1], center = false);
+}
+color([1, 2, 3, 4]) {
+	cube(size = [1, 1, 1], center = false);
+}
+color([1, 1, 1, 1]) {
+	cube(size = [1, 1, 1], center = false);
+}
+color([1, 0, 0, 1]) {
+	cube(size = [1, 1, 1], center = false);
+}
+
+"##,
+        r##"WARNING: Unable to parse color "notaname" in file m.scad, line 1
+Please see https://en.wikipedia.org/wiki/Web_colors
+WARNING: color() expects numbers between 0.0 and 1.0. Value of 2.0 is out of range in file m.scad, line 1
+WARNING: color() expects numbers between 0.0 and 1.0. Value of 3.0 is out of range in file m.scad, line 1
+WARNING: color() expects numbers between 0.0 and 1.0. Value of 4.0 is out of range in file m.scad, line 1
 "##,
     ),
 ];

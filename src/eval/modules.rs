@@ -1156,21 +1156,36 @@ impl<'p> Interp<'p> {
                 NodeKind::Transform(Box::new(m))
             }
             "color" => {
+                // As 2021.01's ColorModule: a vector gives four floats (`toDouble`: 0 for what
+                // is not a number, 1 past its end), each outside [0, 1] warned about; a name
+                // is looked up in lower case.
                 let b = Bound::new(a, positional(name));
                 let mut c = [-1.0, -1.0, -1.0, 1.0];
+                let float = |x: f64| f64::from(x as f32);
                 match b.get("c") {
                     Value::Vector(items) => {
-                        c = [1.0; 4];
-                        for (i, v) in items.iter().take(4).enumerate() {
-                            if let Some(x) = v.as_number() {
-                                c[i] = x;
+                        for (i, slot) in c.iter_mut().enumerate() {
+                            *slot = items
+                                .get(i)
+                                .map_or(1.0, |v| float(v.as_number().unwrap_or(0.0)));
+                            if *slot > 1.0 || *slot < 0.0 {
+                                self.warn(
+                                    format!(
+                                        "color() expects numbers between 0.0 and 1.0. Value of {:.1} is out of range",
+                                        *slot
+                                    ),
+                                    span,
+                                );
                             }
                         }
                     }
                     Value::String(s) => match parse_color(&s) {
                         Some(rgba) => c = rgba,
                         None => {
-                            self.warn(format!("Unable to parse color \"{s}\""), span);
+                            self.warn(
+                                format!("Unable to parse color \"{}\"", s.to_ascii_lowercase()),
+                                span,
+                            );
                             self.log
                                 .push("Please see https://en.wikipedia.org/wiki/Web_colors".into());
                         }
@@ -1178,7 +1193,7 @@ impl<'p> Interp<'p> {
                     _ => {}
                 }
                 if let Some(alpha) = b.num("alpha") {
-                    c[3] = alpha;
+                    c[3] = float(alpha);
                 }
                 NodeKind::Color(c)
             }
