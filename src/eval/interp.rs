@@ -572,19 +572,23 @@ impl<'p> Interp<'p> {
 
     // ------------------------------------------------------------------------------- messages
 
-    /// OpenSCAD's warnings when the file sets the camera through `$vpt $vpr $vpd $vpf`.
+    /// OpenSCAD's warnings when the file sets the camera through `$vpr $vpt $vpd $vpf` (in
+    /// that order, as 2021.01's `Camera::updateView` reads them): one for each that cannot be
+    /// converted, then, if any could, that viewall and autocenter are off.
     fn camera_warnings(&mut self, file: &Rc<Frame<'p>>) {
         let mut any = false;
         for (name, vector) in [
-            ("$vpt", true),
             ("$vpr", true),
+            ("$vpt", true),
             ("$vpd", false),
             ("$vpf", false),
         ] {
             let Some(v) = file.get_local(name) else {
                 continue;
             };
-            any = true;
+            if v.is_undef() {
+                continue;
+            }
             let ok = if vector {
                 v.as_vector().is_some_and(|items| {
                     (2..=3).contains(&items.len()) && items.iter().all(|x| x.as_number().is_some())
@@ -592,7 +596,9 @@ impl<'p> Interp<'p> {
             } else {
                 v.as_number().is_some()
             };
-            if !ok {
+            if ok {
+                any = true;
+            } else {
                 let what = if vector {
                     "a vec3 or vec2 of numbers"
                 } else {
@@ -1571,6 +1577,10 @@ impl<'p> Interp<'p> {
                 let a = self.args(args, env)?;
                 return Ok(Tail::Value(self.parent_module(&a, span)));
             }
+            if let f @ ("dxf_dim" | "dxf_cross") = name.as_str() {
+                let a = self.args(args, env)?;
+                return Ok(Tail::Value(self.dxf_function(f, &a, span)));
+            }
             // Built-ins read (and evaluate) their arguments lazily, in OpenSCAD's order.
             let mut caller = LazyArgs {
                 it: self,
@@ -1605,6 +1615,53 @@ impl<'p> Interp<'p> {
                 Ok(Tail::Value(Value::Undef))
             }
         }
+    }
+
+    /// `dxf_dim(file, layer, origin, scale, name)` and `dxf_cross(file, layer, origin, scale)`
+    /// with 2021.01's argument checks (arguments by name only; a positional one is "not
+    /// supported"). A file that does not exist gives OpenSCAD's warning and `undef`; reading
+    /// DXF files is not implemented yet, so an existing file gives a warning of ours and `undef`.
+    fn dxf_function(&mut self, f: &str, args: &[Arg], span: Span) -> Value {
+        let mut raw = String::new();
+        let mut given = false;
+        for a in args {
+            let n = a.name.as_deref().unwrap_or("");
+            match n {
+                "file" => {
+                    raw = a.value.to_str();
+                    given = true;
+                }
+                "layer" | "scale" => {}
+                "name" if f == "dxf_dim" => {}
+                "origin" => {
+                    let ok = a.value.as_vector().is_some_and(|v| {
+                        v.len() == 2 && v.iter().all(|x| x.as_number().is_some_and(f64::is_finite))
+                    });
+                    if !ok {
+                        self.warn(
+                            format!("{f}(..., origin={}) could not be converted", a.value.repr()),
+                            span,
+                        );
+                    }
+                }
+                other => self.warn(format!("{f}(..., {other}=...) is not supported"), span),
+            }
+        }
+        // OpenSCAD looks the file up relative to the main file's folder (its issue #217).
+        let path = if raw.is_empty() {
+            None
+        } else {
+            Some(self.main_dir().join(&raw))
+        };
+        if !given || !path.as_ref().is_some_and(|p| p.exists()) {
+            self.warn(format!("Can't open DXF file '{raw}'!"), span);
+            return Value::Undef;
+        }
+        self.warn(
+            format!("{f}(): reading DXF files is not supported by scadbeam yet ('{raw}')"),
+            span,
+        );
+        Value::Undef
     }
 
     fn parent_module(&mut self, args: &[Arg], span: Span) -> Value {
