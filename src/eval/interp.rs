@@ -366,6 +366,20 @@ impl<'p> std::ops::Deref for FrameStack<'p> {
     }
 }
 
+/// The number a literal or a remembered variable holds, without evaluating anything else (no
+/// warning can be due: a variable not remembered, or not a number, gives `None`).
+#[inline(always)]
+fn leaf_number(e: &Expr, env: &Frame<'_>) -> Option<f64> {
+    match &e.kind {
+        ExprKind::Number(n) => Some(*n),
+        ExprKind::Var(n, cache) => match remembered(n, cache, env)? {
+            Value::Number(x) => Some(x),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
 /// Folds one more frame's layout into a path signature.
 #[inline]
 fn mix(sig: u64, layout: usize) -> u64 {
@@ -1157,6 +1171,14 @@ impl<'p> Interp<'p> {
             ExprKind::Number(n) => return Ok(Value::Number(*n)),
             ExprKind::Var(n, cache) => {
                 if let Some(v) = remembered(n, cache, env) {
+                    return Ok(v);
+                }
+            }
+            ExprKind::Binary(op, a, b) => {
+                // Arithmetic and comparisons of two numeric leaves (`x < pivot`, `n - 1`).
+                if let (Some(x), Some(y)) = (leaf_number(b, env), leaf_number(a, env))
+                    && let Some(v) = ops::binary_numbers(*op, y, x)
+                {
                     return Ok(v);
                 }
             }
