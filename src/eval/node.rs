@@ -149,15 +149,31 @@ pub struct Node {
     pub span: Span,
 }
 
+thread_local! {
+    /// How deep `Node::drop` has recursed on this thread.
+    static DROP_DEPTH: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
+}
+
 impl Drop for Node {
     /// Recursion on `stacker`, so that a tree as deep as the recursion limit allows drops on any
-    /// stack (an iterative drop would move every node once more).
+    /// stack (an iterative drop would move every node once more). The stack is checked every 16
+    /// levels (a level takes far less than the 64 KiB kept free).
     fn drop(&mut self) {
         if self.children.is_empty() {
             return;
         }
         let children = std::mem::take(&mut self.children);
-        stacker::maybe_grow(64 * 1024, 1024 * 1024, move || drop(children));
+        let depth = DROP_DEPTH.with(|d| {
+            let v = d.get();
+            d.set(v + 1);
+            v
+        });
+        if depth % 16 == 15 {
+            stacker::maybe_grow(64 * 1024, 1024 * 1024, move || drop(children));
+        } else {
+            drop(children);
+        }
+        DROP_DEPTH.with(|d| d.set(depth));
     }
 }
 
