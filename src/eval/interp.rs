@@ -1989,6 +1989,10 @@ impl<'p> Interp<'p> {
         };
         let list = self.expr(&first.value, env)?;
         let items = self.iteration(&list, first.value.span, MAX_RANGE_ELEMENTS);
+        if rest.is_empty() && matches!(body, Element::Expr(_)) {
+            // One element per iteration.
+            out.reserve(items.len().min(self.limits.max_vector_len));
+        }
         let layout = first as *const Argument as usize;
         let mut frame = env.child_with(layout);
         // The loop's frame stays on the stack for all iterations (one reference there, one here).
