@@ -282,8 +282,7 @@ fn remembered<'p>(name: &Name, cache: &VarCache, env: &Frame<'p>) -> Option<Valu
     if sig == 0 {
         return None;
     }
-    let pos = cache.pos.get();
-    let (hops, slot) = (pos >> 16, (pos & 0xffff) as usize);
+    let (hops, slot) = cache.position();
     let mut f: &Frame<'p> = env;
     let mut s = mix(0, f.layout);
     for _ in 0..hops {
@@ -995,9 +994,9 @@ impl<'p> Interp<'p> {
         let mut clean = true;
         loop {
             if let Some((slot, v)) = f.find_local(key, name) {
-                if clean && hops < 0x8000 && slot < 0x1_0000 {
+                if clean && hops < 0x100 && slot < 0x1_0000 {
                     cache.sig.set(s | 1);
-                    cache.pos.set((hops << 16) | slot as u32);
+                    cache.set_position(hops, slot);
                 }
                 return v;
             }
@@ -1562,10 +1561,10 @@ impl<'p> Interp<'p> {
                 self.warn("Can't call function on dynamically scoped variable", span);
                 return Ok(Tail::Value(Value::Undef));
             }
-            let defined = match cache.defined.get() {
+            let defined = match cache.defined() {
                 0 => {
                     let d = self.names.defined(name);
-                    cache.defined.set(d);
+                    cache.set_defined(d);
                     d
                 }
                 d => d,

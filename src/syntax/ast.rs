@@ -322,17 +322,45 @@ impl UnOp {
 }
 
 /// Where the evaluator last found a variable: a signature of the chain of scopes it searched and
-/// the position of the binding (see `eval::interp`). Not part of the syntax: it compares equal
-/// to any other, clones empty and prints as nothing.
+/// the position of the binding (see `eval::interp`); for the callee of a call also what the
+/// program defines of the name. Not part of the syntax: it compares equal to any other, clones
+/// empty and prints as nothing. Twelve bytes, so that a variable is no larger than the largest
+/// other expression.
 #[derive(Default)]
 pub struct VarCache {
     /// Signature of the scope chain (0: nothing remembered).
     pub sig: std::cell::Cell<u64>,
-    /// Scopes up (high 16 bits) and slot in that scope (low 16 bits).
+    /// Slot in the scope (bits 0–15), scopes up (bits 16–23), and for a callee what the program
+    /// defines of the name (bits 24–31, 0: not looked at yet).
     pub pos: std::cell::Cell<u32>,
-    /// For the callee of a call: what the program defines of this name (0: not looked at yet;
-    /// see `eval::names`).
-    pub defined: std::cell::Cell<u8>,
+}
+
+impl VarCache {
+    /// The remembered `(scopes up, slot)`.
+    #[inline]
+    pub fn position(&self) -> (u32, usize) {
+        let p = self.pos.get();
+        ((p >> 16) & 0xff, (p & 0xffff) as usize)
+    }
+
+    /// Remembers `(scopes up, slot)` (`hops` < 256, `slot` < 65,536), keeping the callee bits.
+    #[inline]
+    pub fn set_position(&self, hops: u32, slot: usize) {
+        let p = self.pos.get() & 0xff00_0000;
+        self.pos.set(p | (hops << 16) | slot as u32);
+    }
+
+    /// The callee bits (0: not looked at yet).
+    #[inline]
+    pub fn defined(&self) -> u8 {
+        (self.pos.get() >> 24) as u8
+    }
+
+    /// Sets the callee bits.
+    #[inline]
+    pub fn set_defined(&self, d: u8) {
+        self.pos.set((self.pos.get() & 0x00ff_ffff) | (u32::from(d) << 24));
+    }
 }
 
 impl Clone for VarCache {
