@@ -221,3 +221,29 @@ fn the_node_limit_bounds_the_primitive_count() {
     assert!(!ev.aborted);
     assert_eq!(ev.top.len(), 1);
 }
+
+#[test]
+fn echo_output_is_bounded() {
+    let limits = scadbeam::eval::Limits {
+        max_echo_bytes: 10_000,
+        ..Default::default()
+    };
+    // Each call echoes a vector nested deeper (as OpenSCAD's issue 4172 does).
+    let ev = run_limited(
+        "module rec(a = 1) { echo(a); rec([[[[[[[[[[a]]]]]]]]]]); }\nrec();",
+        limits,
+    );
+    assert!(ev.aborted);
+    let last = ev.log.iter().find(|l| l.starts_with("ERROR")).unwrap();
+    assert_eq!(
+        last,
+        "ERROR: Echo output exceeded 10000 bytes in file limits.scad, line 1"
+    );
+    let printed: usize = ev
+        .log
+        .iter()
+        .filter(|l| l.starts_with("ECHO"))
+        .map(String::len)
+        .sum();
+    assert!(printed <= 10_000);
+}

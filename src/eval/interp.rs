@@ -41,6 +41,9 @@ pub const MAX_STEPS: u64 = 200_000_000;
 /// Most nodes (primitives, transforms, groups) one evaluation makes (the default of
 /// [`Limits::max_nodes`]).
 pub const MAX_NODES: usize = 10_000_000;
+/// Most bytes of `ECHO:` lines one evaluation prints (the default of
+/// [`Limits::max_echo_bytes`]).
+pub const MAX_ECHO_BYTES: usize = 256 << 20;
 
 /// Bounds on one evaluation against hostile or runaway models: past each, evaluation stops with
 /// an `ERROR:` line at the place that crossed it (OpenSCAD has none of these; it runs until it
@@ -54,6 +57,8 @@ pub struct Limits {
     pub max_vector_len: usize,
     /// Nodes in the tree.
     pub max_nodes: usize,
+    /// Bytes of `ECHO:` output.
+    pub max_echo_bytes: usize,
 }
 
 impl Default for Limits {
@@ -62,6 +67,7 @@ impl Default for Limits {
             max_steps: MAX_STEPS,
             max_vector_len: MAX_VECTOR_LEN,
             max_nodes: MAX_NODES,
+            max_echo_bytes: MAX_ECHO_BYTES,
         }
     }
 }
@@ -449,6 +455,8 @@ pub(crate) struct Interp<'p> {
     steps: u64,
     /// Nodes made so far.
     pub(crate) nodes: usize,
+    /// Bytes of `ECHO:` lines so far.
+    echo_bytes: usize,
 }
 
 /// Evaluates a loaded program with the default [`Limits`].
@@ -480,6 +488,7 @@ pub fn evaluate_with(prog: &Program, limits: Limits) -> Evaluated {
         limits,
         steps: 0,
         nodes: 0,
+        echo_bytes: 0,
     };
     // Unseeded rands() start from the same state in every evaluation (watch mode, tests).
     builtins::reset_rands();
@@ -812,6 +821,17 @@ impl<'p> Interp<'p> {
             let max = self.limits.max_vector_len;
             return Err(self.error(format!("Vector too long: more than {max} elements"), span));
         }
+        Ok(())
+    }
+
+    /// Adds an `ECHO:` line to the log, counting its bytes against the limit.
+    pub(crate) fn push_echo(&mut self, line: String, span: Span) -> Res<()> {
+        self.echo_bytes += line.len();
+        if self.echo_bytes > self.limits.max_echo_bytes {
+            let max = self.limits.max_echo_bytes;
+            return Err(self.error(format!("Echo output exceeded {max} bytes"), span));
+        }
+        self.log.push(line);
         Ok(())
     }
 
@@ -1401,7 +1421,7 @@ impl<'p> Interp<'p> {
             }
             ExprKind::Echo(args, body) => {
                 let line = self.echo_line(args, env)?;
-                self.log.push(line);
+                self.push_echo(line, e.span)?;
                 match body {
                     Some(b) => self.tail(b, env),
                     None => Ok(Tail::Value(Value::Undef)),

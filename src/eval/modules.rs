@@ -419,7 +419,7 @@ impl<'p> Interp<'p> {
             }
             "echo" => {
                 let line = self.echo_line(args, frame)?;
-                self.log.push(line);
+                self.push_echo(line, span)?;
                 return self.optional_group(child, frame, file, span);
             }
             "assert" => {

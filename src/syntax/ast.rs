@@ -359,7 +359,8 @@ impl VarCache {
     /// Sets the callee bits.
     #[inline]
     pub fn set_defined(&self, d: u8) {
-        self.pos.set((self.pos.get() & 0x00ff_ffff) | (u32::from(d) << 24));
+        self.pos
+            .set((self.pos.get() & 0x00ff_ffff) | (u32::from(d) << 24));
     }
 }
 
