@@ -1160,9 +1160,7 @@ impl<'p> Interp<'p> {
         name: &str,
         env: &Rc<Frame<'p>>,
     ) -> Option<Def<'p, ModuleDef>> {
-        if !self.defines_module(name) {
-            return None;
-        }
+        // The call site has checked that the program defines a module of this name.
         self.find_def(name, env, |f| &f.mods)
     }
 

@@ -855,6 +855,25 @@ impl<'p> Interp<'p> {
         f
     }
 
+    /// Argument `name` as a string (any defined value, `""` if none), else the deprecated
+    /// `old` one, with 2021.01's deprecation line.
+    fn string_or_deprecated(&mut self, b: &Bound, name: &str, old: &str) -> String {
+        let mut v = b.get(name);
+        if v.is_undef() {
+            v = b.get(old);
+            if !v.is_undef() {
+                self.log.push(format!(
+                    "DEPRECATED: {old}= is deprecated. Please use {name}="
+                ));
+            }
+        }
+        if v.is_undef() {
+            String::new()
+        } else {
+            v.to_str()
+        }
+    }
+
     /// A radius from `d`/`r` (diameter wins, with OpenSCAD's warning if both are given).
     fn radius(&mut self, b: &Bound, d: &str, r: &str, span: Span) -> Option<f64> {
         let dv = b.num(d);
@@ -1539,33 +1558,9 @@ impl<'p> Interp<'p> {
             }
             "import" | "import_stl" | "import_dxf" | "import_off" => {
                 let b = Bound::new(a, positional(name));
-                // `file` as a string (any defined value); else the deprecated `filename`.
-                let mut fv = b.get("file");
-                if fv.is_undef() {
-                    fv = b.get("filename");
-                    if !fv.is_undef() {
-                        self.log
-                            .push("DEPRECATED: filename= is deprecated. Please use file=".into());
-                    }
-                }
-                let file = if fv.is_undef() {
-                    String::new()
-                } else {
-                    fv.to_str()
-                };
-                let mut lv = b.get("layer");
-                if lv.is_undef() {
-                    lv = b.get("layername");
-                    if !lv.is_undef() {
-                        self.log
-                            .push("DEPRECATED: layername= is deprecated. Please use layer=".into());
-                    }
-                }
-                let layer = if lv.is_undef() {
-                    String::new()
-                } else {
-                    lv.to_str()
-                };
+                // `file` and `layer` as strings (any defined value); else the deprecated names.
+                let file = self.string_or_deprecated(&b, "file", "filename");
+                let layer = self.string_or_deprecated(&b, "layer", "layername");
                 let mut convexity = int_of(b.num("convexity").unwrap_or(0.0));
                 if convexity <= 0 {
                     convexity = 1;
