@@ -16,6 +16,8 @@
 //! `static_cast<int>` / `unsigned` convexities; `color` of vectors (floats, out-of-range warnings)
 //! and of unknown names (lower case).
 
+mod common;
+
 use std::process::Command;
 
 use scadbeam::eval::{Program, evaluate, node::dump_csg};
@@ -392,20 +394,9 @@ fn builtin_modules_read_arguments_as_openscad() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-fn have_openscad() -> bool {
-    let ok = Command::new("openscad")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok && std::env::var("SCADBEAM_REQUIRE_ORACLE").as_deref() == Ok("1") {
-        panic!("SCADBEAM_REQUIRE_ORACLE=1 but `openscad` cannot be run");
-    }
-    ok
-}
-
 #[test]
 fn oracle_agrees_with_the_table() {
-    if !have_openscad() {
+    if !common::have_openscad() {
         eprintln!("SKIPPED: openscad not found");
         return;
     }

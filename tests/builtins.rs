@@ -10,6 +10,8 @@
 //! knows only literals, vectors, ranges, operators, `?:`, indexing, members, function literals
 //! and calls of built-ins: it calls `eval::ops` and `eval::builtins::call` directly.
 
+mod common;
+
 use std::process::Command;
 use std::rc::Rc;
 
@@ -871,19 +873,6 @@ fn table_covers_every_built_in() {
     }
 }
 
-/// Whether `openscad` runs; without it the oracle test is skipped, unless
-/// `SCADBEAM_REQUIRE_ORACLE=1` makes that a failure.
-fn have_openscad() -> bool {
-    let ok = Command::new("openscad")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok && std::env::var("SCADBEAM_REQUIRE_ORACLE").as_deref() == Ok("1") {
-        panic!("SCADBEAM_REQUIRE_ORACLE=1 but `openscad` cannot be run");
-    }
-    ok
-}
-
 /// Removes OpenSCAD's " in file F, line N" from the end of a line.
 fn strip_location(line: &str) -> &str {
     if let Some(i) = line.rfind(" in file ")
@@ -898,7 +887,7 @@ fn strip_location(line: &str) -> &str {
 
 #[test]
 fn oracle_agrees_with_the_table() {
-    if !have_openscad() {
+    if !common::have_openscad() {
         eprintln!("SKIPPED: openscad not found");
         return;
     }

@@ -178,17 +178,6 @@ fn strip_comments(ast: &str) -> String {
     out
 }
 
-fn have_openscad() -> bool {
-    let ok = Command::new("openscad")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok && std::env::var("SCADBEAM_REQUIRE_ORACLE").as_deref() == Ok("1") {
-        panic!("SCADBEAM_REQUIRE_ORACLE=1 but `openscad` cannot be run");
-    }
-    ok
-}
-
 /// `openscad -o out.ast file`, cached by file content.
 fn oracle_ast(file: &Path, text: &[u8], cache: &Path) -> Option<String> {
     use std::hash::{Hash, Hasher};
@@ -252,7 +241,7 @@ fn expressions_match_openscad_2021_ast_dump() {
     let Some(dir) = common::corpus_dir() else {
         return;
     };
-    if !have_openscad() {
+    if !common::have_openscad() {
         eprintln!("SKIPPED: openscad not found");
         return;
     }

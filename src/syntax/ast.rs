@@ -173,28 +173,36 @@ pub struct Instance {
     pub cache: EvalCache,
 }
 
+/// The evaluator's memo in a syntax node is not syntax: it clones empty, compares equal to any
+/// other and prints as `_`.
+macro_rules! not_syntax {
+    ($t:ident) => {
+        impl Clone for $t {
+            fn clone(&self) -> Self {
+                $t::default()
+            }
+        }
+
+        impl PartialEq for $t {
+            fn eq(&self, _: &Self) -> bool {
+                true
+            }
+        }
+
+        impl std::fmt::Debug for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("_")
+            }
+        }
+    };
+}
+
 /// A byte the evaluator keeps in a syntax node (what it found out about the node once). Not
 /// part of the syntax: it compares equal to any other, clones empty and prints as nothing.
 #[derive(Default)]
 pub struct EvalCache(pub std::cell::Cell<u8>);
 
-impl Clone for EvalCache {
-    fn clone(&self) -> Self {
-        EvalCache::default()
-    }
-}
-
-impl PartialEq for EvalCache {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-impl std::fmt::Debug for EvalCache {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("_")
-    }
-}
+not_syntax!(EvalCache);
 
 /// Module call or conditional.
 #[derive(Clone, Debug, PartialEq)]
@@ -364,23 +372,7 @@ impl VarCache {
     }
 }
 
-impl Clone for VarCache {
-    fn clone(&self) -> Self {
-        VarCache::default()
-    }
-}
-
-impl PartialEq for VarCache {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-impl std::fmt::Debug for VarCache {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("_")
-    }
-}
+not_syntax!(VarCache);
 
 /// The kinds of expression.
 #[derive(Clone, Debug, PartialEq)]

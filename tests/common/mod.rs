@@ -7,6 +7,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 /// The corpus folder, or `None` (after saying so) when it is absent and not required.
 pub fn corpus_dir() -> Option<PathBuf> {
@@ -48,4 +49,17 @@ pub fn relative(dir: &Path, path: &Path) -> String {
         .unwrap_or(path)
         .to_string_lossy()
         .replace('\\', "/")
+}
+
+/// Whether `openscad` (the oracle) runs; without it oracle tests are skipped, unless
+/// `SCADBEAM_REQUIRE_ORACLE=1` (CI) makes that a failure.
+pub fn have_openscad() -> bool {
+    let ok = Command::new("openscad")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok && std::env::var("SCADBEAM_REQUIRE_ORACLE").as_deref() == Ok("1") {
+        panic!("SCADBEAM_REQUIRE_ORACLE=1 but `openscad` cannot be run");
+    }
+    ok
 }
