@@ -112,3 +112,11 @@ fn dynamic_fragment_settings_follow_every_binding() {
         ]
     );
 }
+
+#[test]
+fn a_dollar_argument_does_not_stand_in_for_a_remembered_variable() {
+    // `x` is remembered at slot 1 of m's frame (an argument that is not a parameter); in the
+    // next call slot 1 holds `$fn` instead. Found by tests/eval_fuzz.rs.
+    let src = "module m(y = 2) echo(x);\nm(x = 5);\nm($fn = 7);\nm(x = 6);";
+    assert_eq!(echo(src), ["ECHO: 5", "ECHO: undef", "ECHO: 6"]);
+}

@@ -280,8 +280,8 @@ pub(crate) fn tagged<T>(p: *const T, tag: usize) -> usize {
 
 /// The value of `name` where `cache` remembers it, if the chain from `env` is the remembered one
 /// and every frame passed is still clean (see [`Interp::lookup_var`]). The binding's slot is
-/// checked to hold the name unless its frame is clean too (clean frames of one layout hold
-/// their names in one order).
+/// checked to hold the name unless its frame is clean and holds no `$` variable (such frames
+/// of one layout hold their names in one order).
 #[inline(always)]
 fn remembered<'p>(name: &Name, cache: &VarCache, env: &Frame<'p>) -> Option<Value> {
     let sig = cache.sig.get();
@@ -303,7 +303,9 @@ fn remembered<'p>(name: &Name, cache: &VarCache, env: &Frame<'p>) -> Option<Valu
     }
     let vars = f.vars.borrow();
     let (_, n, v) = vars.get(slot)?;
-    if !f.clean() && n != name {
+    // Without `$` variables a clean frame holds its layout's names in one order; `$` arguments
+    // and assignments take slots that vary from frame to frame (`m($fn = 1)` and `m(x = 1)`).
+    if (!f.clean() || f.specials.get()) && n != name {
         return None;
     }
     Some(v.clone())
