@@ -22,6 +22,10 @@ fn stmt(d: u32) -> BoxedStrategy<String> {
         expr().prop_map(|e| format!("m($fn = {e});")),
         Just("children();".to_string()),
         expr().prop_map(|e| format!("echo(f({e}), g({e}), h({e}));")),
+        expr().prop_map(|e| format!("echo(f(n = {e}, x = 2), h(n = {e}, $fn = 3));")),
+        expr().prop_map(|e| format!("for ($fn = [3 : {e}]) sphere(1);")),
+        expr().prop_map(|e| format!("n(); n($fn = {e}); n(z = {e});")),
+        expr().prop_map(|e| format!("echo([for ($x = [0 : 2]) $x + {e}]);")),
     ];
     if d == 0 {
         return leaf.boxed();
@@ -68,7 +72,8 @@ fn expr() -> BoxedStrategy<String> {
 const PRELUDE: &str = "a = 1;\nfunction f(n) = n == undef ? 0 : is_num(n) && n > 0 && n < 20 ? f(n - 1) + 1 : n;\n\
     function g(n, acc = 0) = !is_num(n) || n <= 0 || n > 50 ? acc : g(n - 1, acc + x);\n\
     h = function (n) is_num(n) && n > 0 && n < 20 ? h(n - 1) : $fn;\n\
-    module m(y = 2) { b = y + 1; echo(b, x, $fn, $children); children(); sphere(b); }\n";
+    module m(y = 2) { b = y + 1; echo(b, x, $fn, $children); children(); sphere(b); }\n\
+    module n($fn = 5) { echo(z, $fn); sphere(1); m(); }\n";
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 500, ..ProptestConfig::default() })]
