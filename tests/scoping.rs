@@ -120,3 +120,41 @@ fn a_dollar_argument_does_not_stand_in_for_a_remembered_variable() {
     let src = "module m(y = 2) echo(x);\nm(x = 5);\nm($fn = 7);\nm(x = 6);";
     assert_eq!(echo(src), ["ECHO: 5", "ECHO: undef", "ECHO: 6"]);
 }
+
+#[test]
+fn call_arguments_are_checked_then_evaluated_as_2021_01() {
+    // Names first, in the order written; then values in libstdc++'s unordered_map order; a
+    // value given twice is never evaluated. Expected lines: `openscad -o x.echo`.
+    let src = "module m(y) echo(y);\nm(x = b, y = c);\nfunction f(y) = y;\necho(f(x = d, y = e));\n\
+               m(y = g, y = h, q = i);\necho(f(5, 6, 7, z = k));\n\
+               hh = function (n) $fn;\necho(hh(n = 0 + $fn, $fn = 3));";
+    let prog = Program::from_text(
+        std::path::Path::new("/nonexistent/ord.scad"),
+        "ord.scad",
+        src.into(),
+    )
+    .unwrap();
+    assert_eq!(
+        evaluate(&prog).log,
+        [
+            "WARNING: variable x not specified as parameter in file ord.scad, line 2",
+            "WARNING: Ignoring unknown variable 'c' in file ord.scad, line 2",
+            "WARNING: Ignoring unknown variable 'b' in file ord.scad, line 2",
+            "ECHO: undef",
+            "WARNING: variable x not specified as parameter in file ord.scad, line 4",
+            "WARNING: Ignoring unknown variable 'e' in file ord.scad, line 4",
+            "WARNING: Ignoring unknown variable 'd' in file ord.scad, line 4",
+            "ECHO: undef",
+            "WARNING: argument y supplied more than once in file ord.scad, line 5",
+            "WARNING: variable q not specified as parameter in file ord.scad, line 5",
+            "WARNING: Ignoring unknown variable 'i' in file ord.scad, line 5",
+            "WARNING: Ignoring unknown variable 'h' in file ord.scad, line 5",
+            "ECHO: undef",
+            "WARNING: Too many unnamed arguments supplied in file ord.scad, line 6",
+            "WARNING: variable z not specified as parameter in file ord.scad, line 6",
+            "WARNING: Ignoring unknown variable 'k' in file ord.scad, line 6",
+            "ECHO: 5",
+            "ECHO: 3",
+        ]
+    );
+}

@@ -1172,12 +1172,19 @@ impl<'p> Interp<'p> {
     }
 }
 
+/// A user call's arguments as written and the frame they are evaluated in: 2021.01 evaluates
+/// them only once the callee's frame exists (see [`Interp::bind_call`]).
+pub(crate) struct CallArgs<'p> {
+    pub(crate) args: &'p [Argument],
+    pub(crate) env: Rc<Frame<'p>>,
+}
+
 /// Result of evaluating a function body in tail position.
 enum Tail<'p> {
     Value(Value),
-    Call(Def<'p, FunctionDef>, Vec<Arg>, Span),
+    Call(Def<'p, FunctionDef>, CallArgs<'p>, Span),
     /// A function value, with the name it was called by (`function` for an expression).
-    Closure(Rc<Closure>, Vec<Arg>, Span, Name),
+    Closure(Rc<Closure>, CallArgs<'p>, Span, Name),
 }
 
 impl<'p> Interp<'p> {
@@ -1496,8 +1503,10 @@ impl<'p> Interp<'p> {
                     };
                     let layout = def.def as *const FunctionDef as usize;
                     let frame = Frame::new(Some(denv.clone()), def.file, layout);
-                    self.bind_params(&def.def.params, &args, &denv, span, &frame)?;
-                    if self.stack.len() > MAX_CALL_DEPTH {
+                    self.carry_specials(base);
+                    self.stack.push(frame.clone());
+                    self.bind_call(&def.def.params, &args, &denv, span, &frame)?;
+                    if self.stack.len() > MAX_CALL_DEPTH + 1 {
                         self.untraced = true;
                         return Err(self.error(
                             format!(
@@ -1507,8 +1516,6 @@ impl<'p> Interp<'p> {
                             span,
                         ));
                     }
-                    self.carry_specials(base);
-                    self.stack.push(frame.clone());
                     t = self.tail(&def.def.body, &frame)?;
                 }
                 Tail::Closure(c, args, span, name) => {
@@ -1523,13 +1530,13 @@ impl<'p> Interp<'p> {
                     let file = cenv.file;
                     let layout = body as *const Expr as usize;
                     let frame = Frame::new(Some(cenv.clone()), file, layout);
-                    self.bind_params(params, &args, &cenv, span, &frame)?;
-                    if self.stack.len() > MAX_CALL_DEPTH {
+                    self.carry_specials(base);
+                    self.stack.push(frame.clone());
+                    self.bind_call(params, &args, &cenv, span, &frame)?;
+                    if self.stack.len() > MAX_CALL_DEPTH + 1 {
                         self.untraced = true;
                         return Err(self.recursion_error(&name, span));
                     }
-                    self.carry_specials(base);
-                    self.stack.push(frame.clone());
                     t = self.tail(body, &frame)?;
                 }
             }
@@ -1593,13 +1600,19 @@ impl<'p> Interp<'p> {
             if defined & super::names::BOUND != 0
                 && let Some(Value::Function(c)) = self.try_var(name, env)
             {
-                let a = self.args(args, env)?;
+                let a = CallArgs {
+                    args,
+                    env: env.clone(),
+                };
                 return Ok(Tail::Closure(c, a, span, name.clone()));
             }
             if defined & super::names::FUNCTION != 0
                 && let Some(def) = self.find_function(name, env)
             {
-                let a = self.args(args, env)?;
+                let a = CallArgs {
+                    args,
+                    env: env.clone(),
+                };
                 return Ok(Tail::Call(def, a, span));
             }
             if name.as_str() == "is_undef"
@@ -1645,9 +1658,14 @@ impl<'p> Interp<'p> {
             };
         }
         let f = self.expr(callee, env)?;
-        let a = self.args(args, env)?;
         match f {
-            Value::Function(c) => Ok(Tail::Closure(c, a, span, Name::new("function"))),
+            Value::Function(c) => {
+                let a = CallArgs {
+                    args,
+                    env: env.clone(),
+                };
+                Ok(Tail::Closure(c, a, span, Name::new("function")))
+            }
             other => {
                 self.warn(
                     format!("Can't call function on {}", other.type_name()),
@@ -1737,13 +1755,20 @@ impl<'p> Interp<'p> {
         Ok(out)
     }
 
-    /// Binds `params` in `frame` (a new frame below `denv`): defaults (evaluated in the defining
-    /// frame), then named arguments by name and positional ones in order; a named argument that
-    /// is not a parameter is bound too (and makes the frame dynamic). Seals the frame.
-    pub(crate) fn bind_params(
+    /// Binds a user call's arguments in `frame` (its new frame below `denv`, already on the
+    /// stack) as 2021.01's `Context::setVariables` does: first every parameter's default
+    /// (evaluated in the defining frame), then the warnings about the argument names in the
+    /// order written (`EvalContext::resolveArguments`: a name that is not a parameter, a name
+    /// given twice, one "Too many unnamed arguments"), then the values, evaluated in the
+    /// caller's frame in the iteration order of 2021.01's `std::unordered_map` of them
+    /// ([`super::stdmap`]). A value given twice and positional arguments beyond the parameters
+    /// are never evaluated; a `$` argument set before another is evaluated is visible to it.
+    /// A named argument that is not a parameter is bound too (the frame becomes dynamic).
+    /// Seals the frame.
+    pub(crate) fn bind_call(
         &mut self,
         params: &'p [Param],
-        args: &[Arg],
+        call: &CallArgs<'p>,
         denv: &Rc<Frame<'p>>,
         span: Span,
         frame: &Rc<Frame<'p>>,
@@ -1755,43 +1780,48 @@ impl<'p> Interp<'p> {
             };
             frame.set(&p.name.name, v);
         }
+        let mut keys: smallvec::SmallVec<[(&'p Name, &'p Expr); 8]> = smallvec::SmallVec::new();
         let mut pos = 0;
-        // OpenSCAD first warns about names that are not parameters, then about duplicates.
-        for a in args {
-            if let Some(n) = &a.name
-                && !n.starts_with('$')
-                && !params.iter().any(|p| p.name.name == *n)
-            {
-                self.warn(format!("variable {n} not specified as parameter"), span);
-            }
-        }
-        let mut given: Vec<&Name> = Vec::new();
-        for a in args {
-            match &a.name {
+        let mut too_many = false;
+        for a in call.args {
+            let key = match &a.name {
                 Some(n) => {
-                    if given.contains(&n) {
+                    let n = &n.name;
+                    if !n.starts_with('$') && !params.iter().any(|p| p.name.name == *n) {
+                        self.warn(format!("variable {n} not specified as parameter"), span);
+                    }
+                    if keys.iter().any(|(k, _)| *k == n) {
                         self.warn(format!("argument {n} supplied more than once"), span);
                     }
-                    given.push(n);
-                    if params.iter().any(|p| p.name.name == *n) {
-                        frame.set(n, a.value.clone());
-                    } else {
-                        frame.set_extra(n, a.value.clone());
-                    }
+                    n
                 }
-                None => {
-                    match params.get(pos) {
-                        Some(p) => {
-                            frame.set(&p.name.name, a.value.clone());
-                            given.push(&p.name.name);
-                        }
-                        None if pos == params.len() => {
+                None => match params.get(pos) {
+                    Some(p) => {
+                        pos += 1;
+                        &p.name.name
+                    }
+                    None => {
+                        if !too_many {
                             self.warn("Too many unnamed arguments supplied", span);
+                            too_many = true;
                         }
-                        None => {}
+                        continue;
                     }
-                    pos += 1;
-                }
+                },
+            };
+            match keys.iter_mut().find(|(k, _)| *k == key) {
+                Some(slot) => slot.1 = &a.value,
+                None => keys.push((key, &a.value)),
+            }
+        }
+        let names: smallvec::SmallVec<[&str; 8]> = keys.iter().map(|(k, _)| k.as_str()).collect();
+        for i in super::stdmap::iteration_order(&names) {
+            let (name, e) = keys[i];
+            let v = self.expr(e, &call.env)?;
+            if params.iter().any(|p| p.name.name == *name) {
+                frame.set(name, v);
+            } else {
+                frame.set_extra(name, v);
             }
         }
         frame.seal();

@@ -9,6 +9,7 @@ mod modules;
 mod names;
 pub mod node;
 pub mod ops;
+mod stdmap;
 pub mod value;
 
 pub use interp::{Evaluated, Limits, evaluate, evaluate_with};

@@ -408,7 +408,10 @@ impl<'p> Interp<'p> {
             c => c == 2,
         };
         if user && let Some(def) = self.find_module(&name.name, frame) {
-            let a = self.args(args, frame)?;
+            let a = super::interp::CallArgs {
+                args,
+                env: frame.clone(),
+            };
             return self.user_module(def, a, child, span, frame, file).map(Some);
         }
         let n = name.name.as_str();
@@ -587,7 +590,7 @@ impl<'p> Interp<'p> {
     fn user_module(
         &mut self,
         def: super::interp::Def<'p, ModuleDef>,
-        args: Vec<Arg>,
+        args: super::interp::CallArgs<'p>,
         child: &'p Stmt,
         span: Span,
         caller: &Rc<Frame<'p>>,
@@ -614,8 +617,11 @@ impl<'p> Interp<'p> {
             .len();
         let layout = def.def as *const ModuleDef as usize;
         let mframe = Frame::with_children(Some(denv.clone()), def.file, layout, Some(children));
-        self.bind_params(&def.def.params, &args, &denv, span, &mframe)?;
         self.stack.push(mframe.clone());
+        if let Err(e) = self.bind_call(&def.def.params, &args, &denv, span, &mframe) {
+            self.stack.pop();
+            return Err(e);
+        }
         self.modules.push(def.def.name.name.clone());
         mframe.set_module_info(n_children, self.modules.len());
         self.warn_parameter_literals(def.def, def.file);
