@@ -1,5 +1,7 @@
-//! Random programs: evaluation never panics, stays within its limits, and evaluating the same
-//! loaded program twice gives the same result (the evaluator keeps caches in the syntax tree).
+//! Random programs: evaluation never panics, stays within its limits, evaluating the same loaded
+//! program twice gives the same result (the evaluator keeps caches in the syntax tree), and the
+//! `.echo` and `.csg` text equal OpenSCAD 2021.01's (`openscad`, when installed; required with
+//! `SCADBEAM_REQUIRE_ORACLE=1`).
 //!
 //! Programs are built from fragments that exercise what the caches depend on: variables found at
 //! different depths, `$` variables set by assignments, arguments, loops and `let`, arguments that
@@ -98,5 +100,49 @@ proptest! {
         prop_assert_eq!(&first.log, &second.log, "{}", src);
         prop_assert_eq!(dump_csg(&first.top), dump_csg(&second.top), "{}", src);
         prop_assert_eq!(first.aborted, second.aborted);
+    }
+}
+
+mod common;
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 120, ..ProptestConfig::default() })]
+
+    /// The same random programs against OpenSCAD 2021.01 itself: `.echo` and `.csg` text equal.
+    #[test]
+    fn random_programs_match_openscad(body in prop::collection::vec(stmt(2), 1..5)) {
+        if !common::have_openscad() {
+            return Ok(());
+        }
+        let src = format!("{PRELUDE}{}\n", body.join("\n"));
+        let dir = std::env::temp_dir().join(format!("scadbeam-fuzz-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let model = dir.join("fuzz.scad");
+        std::fs::write(&model, &src).unwrap();
+        let theirs = |ext: &str| {
+            let out = dir.join(format!("fuzz.{ext}"));
+            let _ = std::fs::remove_file(&out);
+            std::process::Command::new("openscad")
+                .arg("-o")
+                .arg(&out)
+                .arg("fuzz.scad")
+                .current_dir(&dir)
+                .output()
+                .expect("openscad runs");
+            std::fs::read_to_string(&out).unwrap_or_default()
+        };
+        let (echo, csg) = (theirs("echo"), theirs("csg"));
+        let prog = Program::load(&model).expect("parses");
+        let ev = scadbeam::eval::evaluate(&prog);
+        let mut ours_echo = String::new();
+        for l in &ev.log {
+            ours_echo.push_str(l);
+            ours_echo.push('\n');
+        }
+prop_assert_eq!(&ours_echo, &echo, "echo of:\n{}", src);
+        let ours_csg = if ev.aborted { String::new() } else { dump_csg(&ev.top) };
+        if !ev.aborted {
+            prop_assert_eq!(&ours_csg, &csg, "csg of:\n{}", src);
+        }
     }
 }

@@ -158,3 +158,35 @@ fn call_arguments_are_checked_then_evaluated_as_2021_01() {
         ]
     );
 }
+
+#[test]
+fn a_calls_child_block_is_evaluated_once_before_the_arguments() {
+    // 2021.01's UserModule::instantiate applies the child block's assignments first: the
+    // arguments see them, children() does not evaluate them again, and their `$` variables are
+    // seen by the module's body. A built-in evaluates them after its arguments, before it
+    // warns about them. Expected lines: `openscad -o x.echo`.
+    let src = "module m() { children(); children(); }\nm() { a = echo(\"A\") 1; cube(a); }\n\
+               module k(p) { echo(p = p); }\nk(q) { q = 3; }\n\
+               module z() children(0);\nz() { b = echo(\"B\") 2; sphere(b); cube(b); }\n\
+               module d() { echo($fn); children(); }\nd() { d() { $fn = 1; } }\n\
+               translate([u, 0, 0]) { w = q; }";
+    let prog = Program::from_text(
+        std::path::Path::new("/nonexistent/ch.scad"),
+        "ch.scad",
+        src.into(),
+    )
+    .unwrap();
+    assert_eq!(
+        evaluate(&prog).log,
+        [
+            "ECHO: \"A\"",
+            "ECHO: p = 3",
+            "ECHO: \"B\"",
+            "ECHO: 0",
+            "ECHO: 1",
+            "WARNING: Ignoring unknown variable 'u' in file ch.scad, line 9",
+            "WARNING: Ignoring unknown variable 'q' in file ch.scad, line 9",
+            "WARNING: Unable to convert translate([undef, 0, 0]) parameter to a vec3 or vec2 of numbers in file ch.scad, line 9",
+        ]
+    );
+}

@@ -127,7 +127,7 @@ pub(crate) struct Frame<'p> {
     /// The file whose code runs in this frame (for `use` lookups and messages).
     file: usize,
     /// Whether any `$` variable is bound here: dynamic lookups skip the other frames.
-    specials: Cell<bool>,
+    pub(crate) specials: Cell<bool>,
     /// The construct that made the frame (an address in the program), 0 for none.
     layout: usize,
     /// Whether the construct has bound all its names.

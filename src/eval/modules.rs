@@ -302,6 +302,14 @@ fn rotation_axis_of(v: &Value) -> ([f64; 3], bool) {
     (axis, ok)
 }
 
+/// A built-in's child block whose assignments are evaluated: see
+/// `Interp::prepare_builtin_children`.
+struct PreparedChildren<'p> {
+    enter: Vec<Rc<Frame<'p>>>,
+    env: Rc<Frame<'p>>,
+    instances: Vec<(&'p Instance, Span, usize)>,
+}
+
 impl<'p> Interp<'p> {
     /// One module instantiation (with its modifiers) in `frame`.
     pub(crate) fn instance(
@@ -408,11 +416,9 @@ impl<'p> Interp<'p> {
             c => c == 2,
         };
         if user && let Some(def) = self.find_module(&name.name, frame) {
-            let a = super::interp::CallArgs {
-                args,
-                env: frame.clone(),
-            };
-            return self.user_module(def, a, child, span, frame, file).map(Some);
+            return self
+                .user_module(def, args, child, span, frame, file)
+                .map(Some);
         }
         let n = name.name.as_str();
         match n {
@@ -472,6 +478,19 @@ impl<'p> Interp<'p> {
         if primitive && !matches!(child.kind, StmtKind::Empty) {
             self.warn(format!("module {n}() does not support child modules"), span);
         }
+        let leaf_by_name = primitive
+            || matches!(
+                n,
+                "text" | "import" | "import_stl" | "import_dxf" | "import_off" | "surface"
+            );
+        // 2021.01's other built-ins evaluate their child block's assignments right after their
+        // arguments, before they read them (`inst->scope.apply(evalctx)`); the instances come
+        // last.
+        let prepared = if leaf_by_name || builtin_params(n).is_none() {
+            None
+        } else {
+            Some(self.prepare_builtin_children(child, &a, frame, file)?)
+        };
         let kind = match self.builtin_module(n, &a, span) {
             Some(k) => k,
             None => {
@@ -492,12 +511,101 @@ impl<'p> Interp<'p> {
         if leaf {
             return Ok(Some(Node::new(kind, Vec::new(), span)));
         }
-        let children = self.builtin_children(child, &a, frame, file)?;
+        let children = match prepared {
+            Some(p) => self.instantiate_prepared(p)?,
+            None => self.builtin_children(child, &a, frame, file)?,
+        };
         Ok(Some(Node::new(kind, children, span)))
     }
 
     /// The children of a built-in module: a scope below the caller's frame that also sees the
     /// call's `$` arguments.
+    /// A built-in's child block with its assignments evaluated (see `call_module`): the frames to
+    /// enter (the call's `$` arguments, the block's own scope) and its instances.
+    fn prepare_builtin_children(
+        &mut self,
+        child: &'p Stmt,
+        args: &[Arg],
+        frame: &Rc<Frame<'p>>,
+        file: usize,
+    ) -> Res<PreparedChildren<'p>> {
+        let mut enter: Vec<Rc<Frame<'p>>> = Vec::new();
+        let mut env = frame.clone();
+        if matches!(child.kind, StmtKind::Empty) {
+            return Ok(PreparedChildren {
+                enter,
+                env,
+                instances: Vec::new(),
+            });
+        }
+        if args
+            .iter()
+            .any(|a| a.name.as_ref().is_some_and(|n| n.starts_with('$')))
+        {
+            // Only `$` names are bound here, so the frame is clean for ordinary lookups.
+            let f = frame.child_with(super::interp::tagged(child, 1));
+            for a in args {
+                if let Some(n) = &a.name
+                    && n.starts_with('$')
+                {
+                    f.set(n, a.value.clone());
+                }
+            }
+            f.seal();
+            enter.push(f.clone());
+            env = f;
+        }
+        let c = self.collect(std::slice::from_ref(child), file);
+        if !c.assignments.is_empty() {
+            let scope = env.child_of(child);
+            let depth = self.stack.len();
+            for f in &enter {
+                self.stack.push(f.clone());
+            }
+            self.stack.push(scope.clone());
+            for (name, e) in &c.assignments {
+                match self.expr(e, &scope) {
+                    Ok(v) => scope.set(name, v),
+                    Err(abort) => {
+                        self.stack.truncate(depth);
+                        return Err(abort);
+                    }
+                }
+            }
+            scope.seal();
+            self.stack.truncate(depth);
+            enter.push(scope.clone());
+            env = scope;
+        }
+        Ok(PreparedChildren {
+            enter,
+            env,
+            instances: c.instances.clone(),
+        })
+    }
+
+    /// The instances of a prepared child block, in its frames.
+    fn instantiate_prepared(&mut self, p: PreparedChildren<'p>) -> Res<Vec<Node>> {
+        let depth = self.stack.len();
+        for f in &p.enter {
+            self.stack.push(f.clone());
+        }
+        let mut nodes = Vec::with_capacity(p.instances.len());
+        let mut r = Ok(());
+        for (inst, span, f) in &p.instances {
+            match self.instance(inst, *span, &p.env, *f) {
+                Ok(Some(n)) => nodes.push(n),
+                Ok(None) => {}
+                Err(e) => {
+                    r = Err(e);
+                    break;
+                }
+            }
+        }
+        self.stack.truncate(depth);
+        r.map(|()| nodes)
+    }
+
     fn builtin_children(
         &mut self,
         child: &'p Stmt,
@@ -590,7 +698,7 @@ impl<'p> Interp<'p> {
     fn user_module(
         &mut self,
         def: super::interp::Def<'p, ModuleDef>,
-        args: super::interp::CallArgs<'p>,
+        args: &'p [Argument],
         child: &'p Stmt,
         span: Span,
         caller: &Rc<Frame<'p>>,
@@ -606,20 +714,44 @@ impl<'p> Interp<'p> {
         let Some(denv) = def.env.upgrade() else {
             return Ok(group(Vec::new(), span));
         };
+        // 2021.01 evaluates the call's child block's assignments once, before anything else
+        // (`inst->scope.apply(evalctx)` in `UserModule::instantiate`): the arguments see them,
+        // and `children()` instantiates in that scope without evaluating them again.
+        let collected = self.collect(std::slice::from_ref(child), file);
+        let n_children = collected.instances.len();
+        let scope = caller.child_with(super::interp::tagged(child, 2));
+        self.stack.push(scope.clone());
+        for (name, e) in &collected.assignments {
+            match self.expr(e, &scope) {
+                Ok(v) => scope.set(name, v),
+                Err(abort) => {
+                    self.stack.pop();
+                    return Err(abort);
+                }
+            }
+        }
+        scope.seal();
+        self.stack.pop();
+        // Its `$` variables are seen by the module's body too (2021.01 keeps the evaluation
+        // context on its stack for the whole call).
+        let dollar_scope = scope.specials.get();
+        if dollar_scope {
+            self.stack.push(scope.clone());
+        }
         let children = Children {
             stmt: child,
-            env: caller.clone(),
+            env: scope.clone(),
             file,
         };
-        let n_children = self
-            .collect(std::slice::from_ref(child), file)
-            .instances
-            .len();
+        let args = super::interp::CallArgs { args, env: scope };
         let layout = def.def as *const ModuleDef as usize;
         let mframe = Frame::with_children(Some(denv.clone()), def.file, layout, Some(children));
         self.stack.push(mframe.clone());
         if let Err(e) = self.bind_call(&def.def.params, &args, &denv, span, &mframe) {
             self.stack.pop();
+            if dollar_scope {
+                self.stack.pop();
+            }
             return Err(e);
         }
         self.modules.push(def.def.name.name.clone());
@@ -631,6 +763,9 @@ impl<'p> Interp<'p> {
         self.stack.pop();
         self.modules.pop();
         self.stack.pop();
+        if dollar_scope {
+            self.stack.pop();
+        }
         Ok(group(r?, span))
     }
 
@@ -699,15 +834,10 @@ impl<'p> Interp<'p> {
         self.last_children_single = false;
         let collected = self.collect(std::slice::from_ref(ch.stmt), ch.file);
         let count = collected.instances.len();
-        // The children's scope: its assignments, evaluated below the caller's frame.
-        let scope = ch.env.child_with(super::interp::tagged(ch.stmt, 2));
+        // The children's scope, its assignments evaluated when the module was called.
+        let scope = ch.env.clone();
         self.stack.push(scope.clone());
         let r = (|| -> Res<Option<Node>> {
-            for (name, e) in &collected.assignments {
-                let v = self.expr(e, &scope)?;
-                scope.set(name, v);
-            }
-            scope.seal();
             let pick = |it: &mut Self, i: usize| -> Res<Option<Node>> {
                 let (inst, sp, fl) = collected.instances[i];
                 it.instance(inst, sp, &scope, fl)
