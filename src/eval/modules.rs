@@ -606,6 +606,8 @@ impl<'p> Interp<'p> {
         r.map(|()| nodes)
     }
 
+    /// The children of a built-in module: its child block below the caller's frame, which also
+    /// sees the call's `$` arguments.
     fn builtin_children(
         &mut self,
         child: &'p Stmt,
@@ -613,29 +615,8 @@ impl<'p> Interp<'p> {
         frame: &Rc<Frame<'p>>,
         file: usize,
     ) -> Res<Vec<Node>> {
-        if matches!(child.kind, StmtKind::Empty) {
-            return Ok(Vec::new());
-        }
-        if !args
-            .iter()
-            .any(|a| a.name.as_ref().is_some_and(|n| n.starts_with('$')))
-        {
-            return self.child_scope(child, frame, file);
-        }
-        // Only `$` names are bound here, so the frame is clean for ordinary lookups.
-        let f = frame.child_with(super::interp::tagged(child, 1));
-        for a in args {
-            if let Some(n) = &a.name
-                && n.starts_with('$')
-            {
-                f.set(n, a.value.clone());
-            }
-        }
-        f.seal();
-        self.stack.push(f.clone());
-        let r = self.child_scope(child, &f, file);
-        self.stack.pop();
-        r
+        let p = self.prepare_builtin_children(child, args, frame, file)?;
+        self.instantiate_prepared(p)
     }
 
     fn optional_group(
