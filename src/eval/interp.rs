@@ -98,6 +98,9 @@ pub(crate) struct Children<'p> {
     pub(crate) stmt: &'p Stmt,
     pub(crate) env: Rc<Frame<'p>>,
     pub(crate) file: usize,
+    /// Whether `env` is the block's own frame (it has assignments), entered for `children()`;
+    /// otherwise it is the caller's frame, already where it belongs on the stack.
+    pub(crate) own_frame: bool,
 }
 
 /// A name's length and first 7 bytes in one word: most comparisons of names then need no

@@ -700,22 +700,28 @@ impl<'p> Interp<'p> {
         // and `children()` instantiates in that scope without evaluating them again.
         let collected = self.collect(std::slice::from_ref(child), file);
         let n_children = collected.instances.len();
-        let scope = caller.child_with(super::interp::tagged(child, 2));
-        self.stack.push(scope.clone());
-        for (name, e) in &collected.assignments {
-            match self.expr(e, &scope) {
-                Ok(v) => scope.set(name, v),
-                Err(abort) => {
-                    self.stack.pop();
-                    return Err(abort);
+        // A block without assignments needs no frame of its own (most calls have none).
+        let scope = if collected.assignments.is_empty() {
+            caller.clone()
+        } else {
+            let scope = caller.child_with(super::interp::tagged(child, 2));
+            self.stack.push(scope.clone());
+            for (name, e) in &collected.assignments {
+                match self.expr(e, &scope) {
+                    Ok(v) => scope.set(name, v),
+                    Err(abort) => {
+                        self.stack.pop();
+                        return Err(abort);
+                    }
                 }
             }
-        }
-        scope.seal();
-        self.stack.pop();
+            scope.seal();
+            self.stack.pop();
+            scope
+        };
         // Its `$` variables are seen by the module's body too (2021.01 keeps the evaluation
         // context on its stack for the whole call).
-        let dollar_scope = scope.specials.get();
+        let dollar_scope = !collected.assignments.is_empty() && scope.specials.get();
         if dollar_scope {
             self.stack.push(scope.clone());
         }
@@ -723,6 +729,7 @@ impl<'p> Interp<'p> {
             stmt: child,
             env: scope.clone(),
             file,
+            own_frame: !collected.assignments.is_empty(),
         };
         let args = super::interp::CallArgs { args, env: scope };
         let layout = def.def as *const ModuleDef as usize;
@@ -817,7 +824,9 @@ impl<'p> Interp<'p> {
         let count = collected.instances.len();
         // The children's scope, its assignments evaluated when the module was called.
         let scope = ch.env.clone();
-        self.stack.push(scope.clone());
+        if ch.own_frame {
+            self.stack.push(scope.clone());
+        }
         let r = (|| -> Res<Option<Node>> {
             let pick = |it: &mut Self, i: usize| -> Res<Option<Node>> {
                 let (inst, sp, fl) = collected.instances[i];
@@ -905,7 +914,9 @@ impl<'p> Interp<'p> {
                 }
             }
         })();
-        self.stack.pop();
+        if ch.own_frame {
+            self.stack.pop();
+        }
         r
     }
 

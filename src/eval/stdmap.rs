@@ -9,6 +9,8 @@
 //! iteration follows the list. Only the order of first insertion matters (a key given again
 //! keeps its place).
 
+use smallvec::SmallVec;
+
 /// libstdc++'s `_Hash_bytes(data, len, 0xc70f6907)` for a 64-bit `size_t`.
 fn hash_bytes(data: &[u8]) -> u64 {
     const MUL: u64 = (0xc6a4_a793u64 << 32) + 0x5bd1_e995;
@@ -54,13 +56,17 @@ fn next_bucket_count(n: u64) -> u64 {
 }
 
 /// The order in which an unordered map iterates `keys` inserted in this order (distinct keys).
-pub(crate) fn iteration_order(keys: &[&str]) -> Vec<usize> {
-    let hashes: Vec<u64> = keys.iter().map(|k| hash_bytes(k.as_bytes())).collect();
+/// Calls have few arguments: up to eight keys need no allocation, and one key none at all.
+pub(crate) fn iteration_order(keys: &[&str]) -> SmallVec<[usize; 8]> {
+    if keys.len() <= 1 {
+        return (0..keys.len()).collect();
+    }
+    let hashes: SmallVec<[u64; 8]> = keys.iter().map(|k| hash_bytes(k.as_bytes())).collect();
     let mut buckets: u64 = 1;
     let mut next_resize: u64 = 0;
     // The table's list of keys (indices into `keys`).
-    let mut list: Vec<usize> = Vec::with_capacity(keys.len());
-    let place = |list: &mut Vec<usize>, i: usize, buckets: u64| {
+    let mut list: SmallVec<[usize; 8]> = SmallVec::with_capacity(keys.len());
+    let place = |list: &mut SmallVec<[usize; 8]>, i: usize, buckets: u64| {
         let b = hashes[i] % buckets;
         match list.iter().position(|&j| hashes[j] % buckets == b) {
             Some(first) => list.insert(first, i),
@@ -106,19 +112,23 @@ mod tests {
 
     #[test]
     fn iteration_is_libstdcxx() {
-        assert_eq!(iteration_order(&["x", "y"]), [1, 0]);
-        assert_eq!(iteration_order(&["y", "q"]), [1, 0]);
-        assert_eq!(iteration_order(&["n", "$fn"]), [1, 0]);
-        assert_eq!(iteration_order(&["a", "b", "c", "d", "e"]), [4, 2, 1, 3, 0]);
+        assert_eq!(iteration_order(&["x", "y"]).as_slice(), [1, 0]);
+        assert_eq!(iteration_order(&["y", "q"]).as_slice(), [1, 0]);
+        assert_eq!(iteration_order(&["n", "$fn"]).as_slice(), [1, 0]);
+        assert_eq!(
+            iteration_order(&["a", "b", "c", "d", "e"]).as_slice(),
+            [4, 2, 1, 3, 0]
+        );
         let many = [
             "r", "d", "$fn", "$fa", "$fs", "h", "r1", "r2", "center", "d1", "d2", "x", "y", "z",
             "w",
         ];
         // Fifteen keys: the table has grown from 13 to 29 buckets.
         assert_eq!(
-            iteration_order(&many),
+            iteration_order(&many).as_slice(),
             [14, 13, 0, 12, 1, 2, 3, 4, 11, 9, 5, 6, 7, 8, 10]
         );
-        assert_eq!(iteration_order(&[]), Vec::<usize>::new());
+        assert!(iteration_order(&[]).is_empty());
+        assert_eq!(iteration_order(&["only"]).as_slice(), [0]);
     }
 }
