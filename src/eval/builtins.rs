@@ -141,6 +141,50 @@ pub(crate) fn call_lazy(name: &str, caller: &mut dyn Caller) -> Option<Value> {
     })
 }
 
+/// Whether `name` is a built-in function of [`call_lazy`] without state: its value depends on
+/// its arguments alone, and its only effects are warnings (all but `rands`).
+pub(crate) fn is_pure(name: &str) -> bool {
+    matches!(
+        name,
+        "abs"
+            | "sign"
+            | "sin"
+            | "cos"
+            | "tan"
+            | "asin"
+            | "acos"
+            | "atan"
+            | "round"
+            | "ceil"
+            | "floor"
+            | "sqrt"
+            | "exp"
+            | "ln"
+            | "atan2"
+            | "pow"
+            | "log"
+            | "min"
+            | "max"
+            | "len"
+            | "str"
+            | "chr"
+            | "ord"
+            | "concat"
+            | "lookup"
+            | "search"
+            | "version"
+            | "version_num"
+            | "norm"
+            | "cross"
+            | "is_undef"
+            | "is_list"
+            | "is_num"
+            | "is_bool"
+            | "is_string"
+            | "is_function"
+    )
+}
+
 /// One call in progress: the function's name and its caller.
 struct Call<'a> {
     name: &'a str,

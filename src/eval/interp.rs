@@ -251,6 +251,24 @@ impl<'p> Frame<'p> {
         self.find_local(name_key(name), name).map(|(_, v)| v)
     }
 
+    /// The values bound here, in order, if they are exactly `n` ordinary names bound as a
+    /// construct of this frame's layout binds them (no `$` name, no extra name).
+    pub(crate) fn plain_values(&self, n: usize) -> Option<smallvec::SmallVec<[Value; 8]>> {
+        if self.specials.get() || self.dynamic.get() || self.module.get().is_some() {
+            return None;
+        }
+        let vars = self.vars.borrow();
+        if vars.len() != n {
+            return None;
+        }
+        Some(vars.iter().map(|(_, _, v)| v.clone()).collect())
+    }
+
+    /// The functions defined in this frame.
+    pub(crate) fn functions(&self) -> &DefTable<'p, FunctionDef> {
+        &self.funcs
+    }
+
     /// Sets a module call's `$children` and `$parent_modules`.
     pub(crate) fn set_module_info(&self, children: usize, parent_modules: usize) {
         self.module.set(Some((children, parent_modules)));
@@ -426,6 +444,10 @@ pub struct Evaluated {
     pub diagnostics: Vec<(usize, crate::diag::Diagnostic)>,
     /// Whether evaluation stopped at an error (failed assertion, recursion).
     pub aborted: bool,
+    /// Calls whose body ran compiled to the end, and compiled runs that bailed (for tests
+    /// that check that the fast path is taken).
+    #[doc(hidden)]
+    pub compiled_runs: (usize, usize),
 }
 
 pub(crate) struct Interp<'p> {
@@ -438,7 +460,7 @@ pub(crate) struct Interp<'p> {
     /// Printed text of each function literal, by its node.
     closure_text: HashMap<*const Expr, Rc<str>>,
     /// Each function value made: its literal's parameters and body, and its frame.
-    closures: Vec<(&'p [Param], &'p Expr, Rc<Frame<'p>>)>,
+    pub(crate) closures: Vec<(&'p [Param], &'p Expr, Rc<Frame<'p>>)>,
     collected: HashMap<(usize, *const Stmt, usize), Rc<Collected<'p>>>,
     libraries: HashMap<usize, Rc<Frame<'p>>>,
     /// The files being included (the main file is not on it: it may include itself once).
@@ -454,14 +476,27 @@ pub(crate) struct Interp<'p> {
     /// Whether any instantiation carried a `!` modifier.
     pub(crate) saw_root: bool,
     /// What the program defines anywhere: searches for other names are skipped.
-    names: super::names::NameSets,
-    limits: Limits,
+    pub(crate) names: super::names::NameSets,
+    pub(crate) limits: Limits,
     /// Steps taken so far (see [`Limits::max_steps`]).
-    steps: u64,
+    pub(crate) steps: u64,
     /// Nodes made so far.
     pub(crate) nodes: usize,
     /// Bytes of `ECHO:` lines so far.
     echo_bytes: usize,
+    /// Whether user functions run compiled where they can (see [`super::compiled`]).
+    pub(crate) compile: bool,
+    /// Compiled functions by their definition's address (`None`: not compilable).
+    pub(crate) compiled: HashMap<usize, Option<Rc<super::compiled::CFunc<'p>>>>,
+    /// The slots of the compiled calls running.
+    pub(crate) cstack: Vec<Value>,
+    /// How deep the interpreter's stack of frames would be in the compiled code running.
+    pub(crate) cdepth: usize,
+    /// A bail of the compiled run in progress has marked its function.
+    pub(crate) bail_marked: bool,
+    /// Compiled runs that finished, and that bailed.
+    pub(crate) compiled_ok: usize,
+    pub(crate) compiled_bailed: usize,
 }
 
 /// Evaluates a loaded program with the default [`Limits`].
@@ -471,6 +506,17 @@ pub fn evaluate(prog: &Program) -> Evaluated {
 
 /// Evaluates a loaded program within `limits`.
 pub fn evaluate_with(prog: &Program, limits: Limits) -> Evaluated {
+    evaluate_impl(prog, limits, true)
+}
+
+/// [`evaluate_with`] with every function interpreted, none compiled: for tests that compare
+/// the two.
+#[doc(hidden)]
+pub fn evaluate_interpreted(prog: &Program, limits: Limits) -> Evaluated {
+    evaluate_impl(prog, limits, false)
+}
+
+fn evaluate_impl(prog: &Program, limits: Limits, compile: bool) -> Evaluated {
     let mut it = Interp {
         prog,
         log: prog.log.clone(),
@@ -494,6 +540,13 @@ pub fn evaluate_with(prog: &Program, limits: Limits) -> Evaluated {
         steps: 0,
         nodes: 0,
         echo_bytes: 0,
+        compile,
+        compiled: HashMap::default(),
+        cstack: Vec::new(),
+        cdepth: 0,
+        bail_marked: false,
+        compiled_ok: 0,
+        compiled_bailed: 0,
     };
     // Unseeded rands() start from the same state in every evaluation (watch mode, tests).
     builtins::reset_rands();
@@ -523,12 +576,16 @@ pub fn evaluate_with(prog: &Program, limits: Limits) -> Evaluated {
     } else {
         top
     };
-    let (log, diagnostics) = super::messages::suppress_repeats(it.log, it.diagnostics);
+    let (log, diagnostics) = super::messages::suppress_repeats(
+        std::mem::take(&mut it.log),
+        std::mem::take(&mut it.diagnostics),
+    );
     Evaluated {
         top,
         log,
         diagnostics,
         aborted,
+        compiled_runs: (it.compiled_ok, it.compiled_bailed),
     }
 }
 
@@ -1009,8 +1066,21 @@ impl<'p> Interp<'p> {
         if name.starts_with('$') {
             return self.lookup_dollar(name, env, span);
         }
-        if let Some(v) = remembered(name, cache, env) {
+        if let Some(v) = find_var(name, cache, env) {
             return v;
+        }
+        self.warn(format!("Ignoring unknown variable '{name}'"), span);
+        Value::Undef
+    }
+}
+
+/// The value of the ordinary (not `$`) variable `name` seen from `env`, remembering where it
+/// was found in `cache` (see [`Interp::lookup_var`]); `None` if it is unknown.
+#[inline]
+pub(crate) fn find_var<'p>(name: &Name, cache: &VarCache, env: &Frame<'p>) -> Option<Value> {
+    {
+        if let Some(v) = remembered(name, cache, env) {
+            return Some(v);
         }
         let key = name_key(name);
         let mut f: &Frame<'p> = env;
@@ -1023,7 +1093,7 @@ impl<'p> Interp<'p> {
                     cache.sig.set(s | 1);
                     cache.set_position(hops, slot);
                 }
-                return v;
+                return Some(v);
             }
             clean &= f.clean();
             match f.parent.as_deref() {
@@ -1033,10 +1103,11 @@ impl<'p> Interp<'p> {
             s = mix(s, f.layout);
             hops += 1;
         }
-        self.warn(format!("Ignoring unknown variable '{name}'"), span);
-        Value::Undef
+        None
     }
+}
 
+impl<'p> Interp<'p> {
     /// A `$` variable's value: `$children` lexically first, then through the stack of frames.
     fn lookup_dollar(&mut self, name: &str, env: &Rc<Frame<'p>>, span: Span) -> Value {
         // `$children` belongs to the module whose code this is (children of a call see their
@@ -1058,7 +1129,7 @@ impl<'p> Interp<'p> {
     }
 
     /// The innermost binding of a `$` name on the stack of frames.
-    fn dynamic_binding(&self, name: &str) -> Option<Value> {
+    pub(crate) fn dynamic_binding(&self, name: &str) -> Option<Value> {
         let module_name = name == "$children" || name == "$parent_modules";
         self.stack
             .iter()
@@ -1076,7 +1147,7 @@ impl<'p> Interp<'p> {
     }
 
     /// A variable's value without a warning if it is unknown.
-    fn try_var(&self, name: &str, env: &Rc<Frame<'p>>) -> Option<Value> {
+    pub(crate) fn try_var(&self, name: &str, env: &Rc<Frame<'p>>) -> Option<Value> {
         let mut f = Some(env);
         while let Some(fr) = f {
             if let Some(v) = fr.get_local(name) {
@@ -1098,6 +1169,13 @@ impl<'p> Interp<'p> {
             }
         }
         out
+    }
+
+    /// Whether every library that code of `file` uses has been loaded.
+    pub(crate) fn libraries_loaded(&self, file: usize) -> bool {
+        self.used_libraries(file)
+            .iter()
+            .all(|l| self.libraries.contains_key(l))
     }
 
     /// The frame of a used library, its top-level assignments evaluated once.
@@ -1133,6 +1211,18 @@ impl<'p> Interp<'p> {
         env: &Rc<Frame<'p>>,
         table: for<'f> fn(&'f Frame<'p>) -> &'f DefTable<'p, T>,
     ) -> Option<Def<'p, T>> {
+        self.find_def_in(name, env, env.file, table)
+    }
+
+    /// [`Interp::find_def`] for code of `file` running in a frame below `env` that defines
+    /// nothing itself (a function's body).
+    pub(crate) fn find_def_in<T>(
+        &mut self,
+        name: &str,
+        env: &Rc<Frame<'p>>,
+        file: usize,
+        table: for<'f> fn(&'f Frame<'p>) -> &'f DefTable<'p, T>,
+    ) -> Option<Def<'p, T>> {
         let find = |fr: &Frame<'p>| {
             table(fr)
                 .borrow()
@@ -1147,7 +1237,7 @@ impl<'p> Interp<'p> {
             }
             f = fr.parent.as_ref();
         }
-        for lib in self.used_libraries(env.file) {
+        for lib in self.used_libraries(file) {
             if let Some(d) = find(&self.library(lib)) {
                 return Some(d);
             }
@@ -1518,6 +1608,12 @@ impl<'p> Interp<'p> {
                             ),
                             span,
                         ));
+                    }
+                    if let Some(f) = self.compiled_fn(def.def)
+                        && let Some(v) = self.run_compiled(&f, &frame, &denv, def.file, iterations)
+                    {
+                        t = Tail::Value(v);
+                        continue;
                     }
                     t = self.tail(&def.def.body, &frame)?;
                 }
@@ -2166,7 +2262,7 @@ impl<'p> Interp<'p> {
         }
     }
 
-    fn range_values(&self, r: Range) -> impl Iterator<Item = f64> {
+    pub(crate) fn range_values(&self, r: Range) -> impl Iterator<Item = f64> {
         let n = range_len(&r).min(MAX_RANGE_ELEMENTS);
         (0..n).map(move |i| r.begin + i as f64 * r.step)
     }

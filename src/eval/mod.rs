@@ -2,6 +2,7 @@
 
 pub mod builtins;
 pub mod color;
+mod compiled;
 pub mod interp;
 pub mod load;
 pub mod messages;
@@ -12,5 +13,5 @@ pub mod ops;
 mod stdmap;
 pub mod value;
 
-pub use interp::{Evaluated, Limits, evaluate, evaluate_with};
+pub use interp::{Evaluated, Limits, evaluate, evaluate_interpreted, evaluate_with};
 pub use load::{LoadError, Program};

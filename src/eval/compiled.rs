@@ -1,0 +1,1151 @@
+//! Compiled functions: a user function's body translated, at its first call, into a tree whose
+//! local names (parameters, `let` bindings, comprehension variables) are slots of one array per
+//! call, so that it runs without frames, name searches or a stack of scopes.
+//!
+//! Only code without side effects is compiled: expressions, `let`, list comprehensions (not the
+//! C-style `for`), calls of user functions by name and of the pure built-in functions. `echo`,
+//! `assert`, function literals, `$` names bound by the function, and the built-ins with state
+//! (`rands`, `parent_module`, `dxf_*`) keep a function interpreted.
+//!
+//! A compiled run is all or nothing. Whenever it meets something the interpreter would report
+//! or treat specially (any warning, an unknown name, a function value called, a limit within
+//! reach, a used library not loaded yet), it gives up (*bails*) before anything is visible:
+//! it has printed nothing and changed nothing but the step count, which is restored. The
+//! interpreter then evaluates the same call from its start, so results, messages and their
+//! order are the interpreter's exactly. A function whose compiled run bailed is not run
+//! compiled again, which bounds the work wasted on bailing to one run per function.
+//!
+//! The interpreter enters compiled code when it calls a user function whose frame it has bound
+//! (see `Interp::run_tail`): argument evaluation, with its warnings and order, stays the
+//! interpreter's; only the body runs compiled.
+
+use std::cell::{Cell, RefCell};
+use std::rc::{Rc, Weak};
+
+use smallvec::SmallVec;
+
+use super::builtins;
+use super::interp::{
+    Frame, Interp, MAX_CALL_DEPTH, MAX_RANGE_ELEMENTS, MAX_TAIL_ITERATIONS, find_var, range_len,
+};
+use super::names::{BOUND, FUNCTION, NameSets};
+use super::ops;
+use super::value::{Range, Value};
+use crate::syntax::ast::*;
+
+/// A compiled run gave up: the interpreter evaluates the call instead.
+pub(crate) struct Bail;
+
+type CRes<T> = Result<T, Bail>;
+
+/// Deepest nesting of expressions in a compiled body (deeper ones stay interpreted, whose
+/// evaluation checks the native stack as it goes).
+const MAX_COMPILED_NESTING: u32 = 64;
+
+/// Bindings into slots (`None`: an argument without a name, evaluated and dropped), each with
+/// its value: a `let`'s or a `for`'s.
+type Binds<'p> = Box<[(Option<u32>, CExpr<'p>)]>;
+
+/// A compiled expression.
+pub(crate) enum CExpr<'p> {
+    /// A literal.
+    Const(Value),
+    /// A slot of the current call.
+    Local(u32),
+    /// A variable of the function's defining scopes, with where it was last found.
+    Free(&'p Name, VarCache),
+    /// A `$` variable (dynamic).
+    Dollar(&'p Name),
+    Unary(UnOp, Box<CExpr<'p>>),
+    Binary(BinOp, Box<CExpr<'p>>, Box<CExpr<'p>>),
+    And(Box<CExpr<'p>>, Box<CExpr<'p>>),
+    Or(Box<CExpr<'p>>, Box<CExpr<'p>>),
+    Ternary(Box<CExpr<'p>>, Box<CExpr<'p>>, Box<CExpr<'p>>),
+    Index(Box<CExpr<'p>>, Box<CExpr<'p>>),
+    Member(Box<CExpr<'p>>, &'p Name),
+    Range(Box<CExpr<'p>>, Option<Box<CExpr<'p>>>, Box<CExpr<'p>>),
+    Vector(Box<[CElem<'p>]>),
+    /// `let`: sequential bindings into slots (`None`: an argument without a name, evaluated
+    /// and dropped), then the body.
+    Let(Binds<'p>, Box<CExpr<'p>>),
+    /// A call of a user function by name.
+    Call(Box<CallSite<'p>>),
+    /// `is_undef(variable)`: asks without a warning.
+    IsUndef(Box<CExpr<'p>>),
+    /// A pure built-in function.
+    Builtin(Box<BuiltinCall<'p>>),
+}
+
+/// A compiled list-comprehension element.
+pub(crate) enum CElem<'p> {
+    Expr(CExpr<'p>),
+    /// `for`: each variable's slot (if named) and list, outermost first.
+    For(Binds<'p>, Box<CElem<'p>>),
+    If(CExpr<'p>, Box<CElem<'p>>, Option<Box<CElem<'p>>>),
+    Let(Binds<'p>, Box<CElem<'p>>),
+    /// `each`, and whether its body is itself a generator (whose values are spliced).
+    Each(Box<CElem<'p>>, bool),
+}
+
+/// Before a call by name: a variable of that name holding a function would be called instead.
+pub(crate) enum VarCheck<'p> {
+    /// No scope of the program binds the name.
+    None,
+    /// A slot of the current call has the name.
+    Local(u32),
+    /// A defining scope may bind it.
+    Free(&'p Name, VarCache),
+}
+
+/// A user function called by name.
+pub(crate) struct CallSite<'p> {
+    name: &'p Name,
+    args: Box<[(Option<&'p Name>, CExpr<'p>)]>,
+    check: VarCheck<'p>,
+    /// The callee found from the last caller frame.
+    resolved: RefCell<Option<Resolved<'p>>>,
+}
+
+/// A pure built-in function's call.
+pub(crate) struct BuiltinCall<'p> {
+    name: &'p Name,
+    args: Box<[CExpr<'p>]>,
+    check: VarCheck<'p>,
+}
+
+/// A call site's callee, valid while the caller's defining frame is the one it was found from
+/// (the weak reference keeps that frame's address from being reused).
+struct Resolved<'p> {
+    from: Weak<Frame<'p>>,
+    func: Rc<CFunc<'p>>,
+    env: Weak<Frame<'p>>,
+    file: usize,
+    /// Each argument's parameter slot.
+    plan: Rc<[u32]>,
+}
+
+/// A compiled user function.
+pub(crate) struct CFunc<'p> {
+    def: &'p FunctionDef,
+    /// Distinct parameter names, in order: the first slots.
+    params: Box<[&'p Name]>,
+    /// Each parameter's slot and default, in the order written.
+    defaults: Box<[(u32, Option<CExpr<'p>>)]>,
+    nslots: usize,
+    body: CExpr<'p>,
+    /// A compiled run of it bailed: it runs interpreted from now on.
+    failed: Cell<bool>,
+}
+
+/// One running call of a compiled function.
+#[derive(Clone, Copy)]
+struct Act<'a, 'p> {
+    /// Its first slot in [`Interp::cstack`].
+    base: usize,
+    /// The function's defining frame.
+    env: &'a Rc<Frame<'p>>,
+    /// The file of the function's code.
+    file: usize,
+    func: &'a CFunc<'p>,
+}
+
+/// The compiler's view of one function.
+struct Compiler<'n, 'p> {
+    names: &'n NameSets,
+    scope: Vec<(&'p Name, u32)>,
+    nslots: u32,
+    nesting: u32,
+}
+
+/// Compiles `def`, or `None` if it uses anything outside the compiled subset.
+pub(crate) fn compile<'p>(def: &'p FunctionDef, names: &NameSets) -> Option<CFunc<'p>> {
+    let mut params: Vec<&'p Name> = Vec::new();
+    for p in def.params.iter() {
+        if p.name.name.starts_with('$') {
+            return None;
+        }
+        if !params.contains(&&p.name.name) {
+            params.push(&p.name.name);
+        }
+    }
+    let mut c = Compiler {
+        names,
+        scope: Vec::new(),
+        nslots: params.len() as u32,
+        nesting: 0,
+    };
+    // Defaults are evaluated in the defining scope: no parameter is visible to them.
+    let mut defaults = Vec::with_capacity(def.params.len());
+    for p in def.params.iter() {
+        let slot = params.iter().position(|n| **n == p.name.name)? as u32;
+        let d = match &p.default {
+            Some(e) => Some(c.expr(e)?),
+            None => None,
+        };
+        defaults.push((slot, d));
+    }
+    for (i, n) in params.iter().enumerate() {
+        c.scope.push((n, i as u32));
+    }
+    let body = c.expr(&def.body)?;
+    Some(CFunc {
+        def,
+        params: params.into_boxed_slice(),
+        defaults: defaults.into_boxed_slice(),
+        nslots: c.nslots as usize,
+        body,
+        failed: Cell::new(false),
+    })
+}
+
+impl<'p> Compiler<'_, 'p> {
+    fn new_slot(&mut self) -> u32 {
+        self.nslots += 1;
+        self.nslots - 1
+    }
+
+    fn local(&self, n: &str) -> Option<u32> {
+        self.scope
+            .iter()
+            .rev()
+            .find(|(k, _)| k.as_str() == n)
+            .map(|&(_, s)| s)
+    }
+
+    fn boxed(&mut self, e: &'p Expr) -> Option<Box<CExpr<'p>>> {
+        self.expr(e).map(Box::new)
+    }
+
+    fn expr(&mut self, e: &'p Expr) -> Option<CExpr<'p>> {
+        if self.nesting >= MAX_COMPILED_NESTING {
+            return None;
+        }
+        self.nesting += 1;
+        let r = self.expr_inner(e);
+        self.nesting -= 1;
+        r
+    }
+
+    fn expr_inner(&mut self, e: &'p Expr) -> Option<CExpr<'p>> {
+        Some(match &e.kind {
+            ExprKind::Undef => CExpr::Const(Value::Undef),
+            ExprKind::Bool(b) => CExpr::Const(Value::Bool(*b)),
+            ExprKind::Number(n) => CExpr::Const(Value::Number(*n)),
+            ExprKind::String(s) => CExpr::Const(Value::string(s)),
+            ExprKind::Var(n, _) => self.var(n),
+            ExprKind::Range { start, step, end } => CExpr::Range(
+                self.boxed(start)?,
+                match step {
+                    Some(s) => Some(self.boxed(s)?),
+                    None => None,
+                },
+                self.boxed(end)?,
+            ),
+            ExprKind::Vector(els) => CExpr::Vector(
+                els.iter()
+                    .map(|el| self.element(el))
+                    .collect::<Option<_>>()?,
+            ),
+            ExprKind::Unary(op, a) => CExpr::Unary(*op, self.boxed(a)?),
+            ExprKind::Binary(BinOp::And, a, b) => CExpr::And(self.boxed(a)?, self.boxed(b)?),
+            ExprKind::Binary(BinOp::Or, a, b) => CExpr::Or(self.boxed(a)?, self.boxed(b)?),
+            ExprKind::Binary(op, a, b) => CExpr::Binary(*op, self.boxed(a)?, self.boxed(b)?),
+            ExprKind::Ternary(c, a, b) => {
+                CExpr::Ternary(self.boxed(c)?, self.boxed(a)?, self.boxed(b)?)
+            }
+            ExprKind::Index(v, i) => CExpr::Index(self.boxed(v)?, self.boxed(i)?),
+            ExprKind::Member(v, m) => CExpr::Member(self.boxed(v)?, m),
+            ExprKind::Let(args, body) => {
+                let mark = self.scope.len();
+                let binds = self.bindings(args, mark);
+                let body = binds.as_ref().and_then(|_| self.boxed(body));
+                self.scope.truncate(mark);
+                CExpr::Let(binds?, body?)
+            }
+            ExprKind::Call(callee, args) => self.call(callee, args)?,
+            ExprKind::Assert(..) | ExprKind::Echo(..) | ExprKind::Function(..) => return None,
+        })
+    }
+
+    fn var(&self, n: &'p Name) -> CExpr<'p> {
+        if n.starts_with('$') {
+            CExpr::Dollar(n)
+        } else if let Some(s) = self.local(n) {
+            CExpr::Local(s)
+        } else {
+            CExpr::Free(n, VarCache::default())
+        }
+    }
+
+    /// `let`-style sequential bindings: a later one sees the earlier ones, and a name bound
+    /// twice in one `let` is one slot. Names enter the scope above `mark`.
+    fn bindings(&mut self, args: &'p [Argument], mark: usize) -> Option<Binds<'p>> {
+        let mut out = Vec::with_capacity(args.len());
+        for a in args.iter() {
+            let v = self.expr(&a.value)?;
+            let slot = match &a.name {
+                None => None,
+                Some(n) if n.name.starts_with('$') => return None,
+                Some(n) => Some(
+                    match self.scope[mark..].iter().find(|(k, _)| **k == n.name) {
+                        Some(&(_, s)) => s,
+                        None => {
+                            let s = self.new_slot();
+                            self.scope.push((&n.name, s));
+                            s
+                        }
+                    },
+                ),
+            };
+            out.push((slot, v));
+        }
+        Some(out.into_boxed_slice())
+    }
+
+    fn check(&self, name: &'p Name) -> VarCheck<'p> {
+        if let Some(s) = self.local(name) {
+            VarCheck::Local(s)
+        } else if self.names.defined(name) & BOUND != 0 {
+            VarCheck::Free(name, VarCache::default())
+        } else {
+            VarCheck::None
+        }
+    }
+
+    fn call(&mut self, callee: &'p Expr, args: &'p [Argument]) -> Option<CExpr<'p>> {
+        let ExprKind::Var(name, _) = &callee.kind else {
+            return None;
+        };
+        if name.starts_with('$') {
+            return None;
+        }
+        let check = self.check(name);
+        if self.names.defined(name) & FUNCTION != 0 {
+            let args = args
+                .iter()
+                .map(|a| Some((a.name.as_ref().map(|n| &n.name), self.expr(&a.value)?)))
+                .collect::<Option<_>>()?;
+            return Some(CExpr::Call(Box::new(CallSite {
+                name,
+                args,
+                check,
+                resolved: RefCell::new(None),
+            })));
+        }
+        if !matches!(check, VarCheck::None) {
+            // A variable of a built-in's name: rare; the interpreter decides at each call.
+            return None;
+        }
+        if name.as_str() == "is_undef"
+            && let [arg] = args
+            && let ExprKind::Var(v, _) = &arg.value.kind
+        {
+            return Some(CExpr::IsUndef(Box::new(self.var(v))));
+        }
+        if !builtins::is_pure(name) {
+            return None;
+        }
+        let args = args
+            .iter()
+            .map(|a| self.expr(&a.value))
+            .collect::<Option<_>>()?;
+        Some(CExpr::Builtin(Box::new(BuiltinCall { name, args, check })))
+    }
+
+    fn element(&mut self, el: &'p Element) -> Option<CElem<'p>> {
+        let c = match el {
+            Element::Expr(e) => return Some(CElem::Expr(self.expr(e)?)),
+            Element::Comp(c) => c,
+        };
+        if self.nesting >= MAX_COMPILED_NESTING {
+            return None;
+        }
+        self.nesting += 1;
+        let r = self.comprehension(&c.kind);
+        self.nesting -= 1;
+        r
+    }
+
+    fn comprehension(&mut self, kind: &'p CompKind) -> Option<CElem<'p>> {
+        Some(match kind {
+            CompKind::For(args, body) => {
+                let mark = self.scope.len();
+                let r = self.for_vars(args).and_then(|vars| {
+                    let body = self.element(body)?;
+                    Some(CElem::For(vars, Box::new(body)))
+                });
+                self.scope.truncate(mark);
+                r?
+            }
+            CompKind::ForC { .. } => return None,
+            CompKind::Each(body) => {
+                let splice = matches!(body, Element::Comp(_));
+                CElem::Each(Box::new(self.element(body)?), splice)
+            }
+            CompKind::If {
+                cond,
+                then,
+                otherwise,
+            } => CElem::If(
+                self.expr(cond)?,
+                Box::new(self.element(then)?),
+                match otherwise {
+                    Some(o) => Some(Box::new(self.element(o)?)),
+                    None => None,
+                },
+            ),
+            CompKind::Let(args, body) => {
+                let mark = self.scope.len();
+                let binds = self.bindings(args, mark);
+                let body = binds.as_ref().and_then(|_| self.element(body));
+                self.scope.truncate(mark);
+                CElem::Let(binds?, Box::new(body?))
+            }
+        })
+    }
+
+    /// A `for`'s variables: each list sees the variables before it.
+    fn for_vars(&mut self, args: &'p [Argument]) -> Option<Binds<'p>> {
+        let mut vars = Vec::with_capacity(args.len());
+        for a in args.iter() {
+            let list = self.expr(&a.value)?;
+            let slot = match &a.name {
+                None => None,
+                Some(n) if n.name.starts_with('$') => return None,
+                Some(n) => {
+                    let s = self.new_slot();
+                    self.scope.push((&n.name, s));
+                    Some(s)
+                }
+            };
+            vars.push((slot, list));
+        }
+        Some(vars.into_boxed_slice())
+    }
+}
+
+/// Each argument's parameter slot, as 2021.01 matches arguments to parameters
+/// (`Interp::bind_call`); `None` where the interpreter would warn (an unknown or repeated name,
+/// too many positional arguments) or bind a `$` name.
+fn plan(f: &CFunc<'_>, args: &[(Option<&Name>, CExpr<'_>)]) -> Option<Rc<[u32]>> {
+    let params = &f.def.params;
+    let mut keys: SmallVec<[&Name; 8]> = SmallVec::new();
+    let mut out = Vec::with_capacity(args.len());
+    let mut pos = 0;
+    for (name, _) in args {
+        let key = match name {
+            Some(n) => {
+                if n.starts_with('$') || !params.iter().any(|p| p.name.name == **n) {
+                    return None;
+                }
+                if keys.contains(n) {
+                    return None;
+                }
+                *n
+            }
+            None => {
+                let p = params.get(pos)?;
+                pos += 1;
+                &p.name.name
+            }
+        };
+        if !keys.contains(&key) {
+            keys.push(key);
+        }
+        out.push(f.params.iter().position(|n| *n == key)? as u32);
+    }
+    Some(out.into())
+}
+
+/// The arguments of a built-in called from compiled code: evaluated when read; any warning
+/// bails.
+struct CArgs<'i, 'a, 'p> {
+    it: &'i mut Interp<'p>,
+    args: &'a [CExpr<'p>],
+    act: Act<'a, 'p>,
+    bailed: bool,
+}
+
+impl builtins::Caller for CArgs<'_, '_, '_> {
+    fn arg_count(&self) -> usize {
+        self.args.len()
+    }
+
+    fn arg(&mut self, i: usize) -> Value {
+        if self.bailed {
+            return Value::Undef;
+        }
+        match self.it.ce(&self.args[i], self.act) {
+            Ok(v) => v,
+            Err(Bail) => {
+                self.bailed = true;
+                Value::Undef
+            }
+        }
+    }
+
+    fn warn(&mut self, _msg: String) {
+        self.bailed = true;
+    }
+
+    fn warn_plain(&mut self, _msg: String) {
+        self.bailed = true;
+    }
+
+    fn work(&mut self, elements: usize, len: usize) -> bool {
+        if self.bailed {
+            return false;
+        }
+        self.it.steps += elements as u64;
+        if self.it.steps > self.it.limits.max_steps || len > self.it.limits.max_vector_len {
+            self.bailed = true;
+            return false;
+        }
+        true
+    }
+}
+
+impl<'p> Interp<'p> {
+    /// The compiled form of `def` (compiled at its first call), unless it cannot be compiled
+    /// or a compiled run of it bailed.
+    pub(crate) fn compiled_fn(&mut self, def: &'p FunctionDef) -> Option<Rc<CFunc<'p>>> {
+        if !self.compile {
+            return None;
+        }
+        let key = def as *const FunctionDef as usize;
+        let f = match self.compiled.get(&key) {
+            Some(f) => f.clone(),
+            None => {
+                let f = compile(def, &self.names).map(Rc::new);
+                self.compiled.insert(key, f.clone());
+                f
+            }
+        };
+        f.filter(|f| !f.failed.get())
+    }
+
+    /// Runs `f`'s body for a call whose frame the interpreter has bound below `denv` and
+    /// pushed: its value, or `None` if the run bailed (nothing happened: the interpreter
+    /// evaluates the body). `iterations` is how often the interpreter has iterated the tail
+    /// call so far.
+    pub(crate) fn run_compiled(
+        &mut self,
+        f: &Rc<CFunc<'p>>,
+        frame: &Frame<'p>,
+        denv: &Rc<Frame<'p>>,
+        file: usize,
+        iterations: usize,
+    ) -> Option<Value> {
+        let params = frame.plain_values(f.params.len())?;
+        let steps = self.steps;
+        let base = self.cstack.len();
+        self.cstack.extend(params);
+        self.cstack.resize(base + f.nslots, Value::Undef);
+        let depth = self.cdepth;
+        self.cdepth = self.stack.len();
+        self.bail_marked = false;
+        let act = Act {
+            base,
+            env: denv,
+            file,
+            func: f,
+        };
+        let r = self.cbody(act, iterations);
+        self.cstack.truncate(base);
+        self.cdepth = depth;
+        match r {
+            Ok(v) => {
+                self.compiled_ok += 1;
+                Some(v)
+            }
+            Err(Bail) => {
+                self.compiled_bailed += 1;
+                self.steps = steps;
+                None
+            }
+        }
+    }
+
+    /// A function's body, its calls of itself in tail position iterated.
+    fn cbody(&mut self, act: Act<'_, 'p>, mut iterations: usize) -> CRes<Value> {
+        let r = loop {
+            match self.ctail(&act.func.body, act) {
+                Ok(Some(v)) => break Ok(v),
+                Ok(None) => {
+                    iterations += 1;
+                    if iterations > MAX_TAIL_ITERATIONS / 2 {
+                        break Err(Bail);
+                    }
+                    if let Err(b) = self.cstep(1) {
+                        break Err(b);
+                    }
+                }
+                Err(b) => break Err(b),
+            }
+        };
+        if r.is_err() && !self.bail_marked {
+            // The innermost function bailed; its callers only pass the bail on.
+            self.bail_marked = true;
+            act.func.failed.set(true);
+        }
+        r
+    }
+
+    /// `e` in tail position: `None` when it was a call of the running function itself, whose
+    /// slots now hold the new arguments.
+    fn ctail(&mut self, e: &CExpr<'p>, act: Act<'_, 'p>) -> CRes<Option<Value>> {
+        match e {
+            CExpr::Ternary(c, a, b) => {
+                if self.ctruthy(c, act)? {
+                    self.ctail(a, act)
+                } else {
+                    self.ctail(b, act)
+                }
+            }
+            CExpr::Let(binds, body) => {
+                self.cbind(binds, act)?;
+                self.ctail(body, act)
+            }
+            CExpr::Call(site) => {
+                let (func, env, file, plan) = self.resolve(site, act)?;
+                if std::ptr::eq(&*func, act.func) && Rc::ptr_eq(&env, act.env) {
+                    // The new arguments above the slots, then the defaults and the arguments
+                    // into the parameter slots.
+                    let top = self.cstack.len();
+                    for (_, a) in site.args.iter() {
+                        let v = self.ce(a, act)?;
+                        self.cstack.push(v);
+                    }
+                    self.cdefaults(act)?;
+                    for (i, &slot) in plan.iter().enumerate() {
+                        let v = std::mem::take(&mut self.cstack[top + i]);
+                        self.cstack[act.base + slot as usize] = v;
+                    }
+                    self.cstack.truncate(top);
+                    return Ok(None);
+                }
+                self.ccall_to(site, act, &func, &env, file, &plan).map(Some)
+            }
+            _ => self.ce(e, act).map(Some),
+        }
+    }
+
+    /// One more loop iteration, building a vector of `len` elements so far.
+    #[inline(always)]
+    fn cstep_len(&mut self, len: usize) -> CRes<()> {
+        self.steps += 1;
+        if self.steps > self.limits.max_steps || len > self.limits.max_vector_len {
+            return Err(Bail);
+        }
+        Ok(())
+    }
+
+    fn cstep(&mut self, n: u64) -> CRes<()> {
+        self.steps += n;
+        if self.steps > self.limits.max_steps {
+            return Err(Bail);
+        }
+        Ok(())
+    }
+
+    fn cbind(&mut self, binds: &[(Option<u32>, CExpr<'p>)], act: Act<'_, 'p>) -> CRes<()> {
+        for (slot, e) in binds.iter() {
+            let v = self.ce(e, act)?;
+            if let Some(s) = slot {
+                self.cstack[act.base + *s as usize] = v;
+            }
+        }
+        Ok(())
+    }
+
+    /// Bails if a variable named like the callee holds a function (which would be called).
+    fn ccheck(&self, check: &VarCheck<'p>, act: Act<'_, 'p>) -> CRes<()> {
+        if self.closures.is_empty() {
+            // No function literal was evaluated: no variable holds a function.
+            return Ok(());
+        }
+        let v = match check {
+            VarCheck::None => return Ok(()),
+            VarCheck::Local(s) => Some(self.cstack[act.base + *s as usize].clone()),
+            VarCheck::Free(n, cache) => find_var(n, cache, act.env),
+        };
+        match v {
+            Some(Value::Function(_)) => Err(Bail),
+            _ => Ok(()),
+        }
+    }
+
+    /// A call site's callee, its defining frame and file, and the argument plan.
+    #[allow(clippy::type_complexity)]
+    fn resolve(
+        &mut self,
+        site: &CallSite<'p>,
+        act: Act<'_, 'p>,
+    ) -> CRes<(Rc<CFunc<'p>>, Rc<Frame<'p>>, usize, Rc<[u32]>)> {
+        self.ccheck(&site.check, act)?;
+        if let Some(r) = &*site.resolved.borrow()
+            && std::ptr::eq(r.from.as_ptr(), Rc::as_ptr(act.env))
+            && !r.func.failed.get()
+            && let Some(env) = r.env.upgrade()
+        {
+            return Ok((r.func.clone(), env, r.file, r.plan.clone()));
+        }
+        let def = self.find_loaded_function(site.name, act.env, act.file)?;
+        let func = self.compiled_fn(def.def).ok_or(Bail)?;
+        let env = def.env.upgrade().ok_or(Bail)?;
+        let plan = plan(&func, &site.args).ok_or(Bail)?;
+        *site.resolved.borrow_mut() = Some(Resolved {
+            from: Rc::downgrade(act.env),
+            func: func.clone(),
+            env: def.env.clone(),
+            file: def.file,
+            plan: plan.clone(),
+        });
+        Ok((func, env, def.file, plan))
+    }
+
+    /// The user function `name` as seen by code of `file` in a frame below `env`, without
+    /// loading a used library (that would evaluate its assignments).
+    fn find_loaded_function(
+        &mut self,
+        name: &str,
+        env: &Rc<Frame<'p>>,
+        file: usize,
+    ) -> CRes<super::interp::Def<'p, FunctionDef>> {
+        let mut f = Some(env);
+        while let Some(fr) = f {
+            if let Some((_, d)) = fr.functions().borrow().iter().find(|(k, _)| k == name) {
+                return Ok(d.clone());
+            }
+            f = fr.parent.as_ref();
+        }
+        if !self.libraries_loaded(file) {
+            return Err(Bail);
+        }
+        self.find_def_in(name, env, file, Frame::functions)
+            .ok_or(Bail)
+    }
+
+    /// Every parameter's default into its slot (evaluated in the defining frame, `act` being
+    /// the callee's).
+    fn cdefaults(&mut self, act: Act<'_, 'p>) -> CRes<()> {
+        for (slot, d) in act.func.defaults.iter() {
+            let v = match d {
+                Some(e) => self.ce(e, act)?,
+                None => Value::Undef,
+            };
+            self.cstack[act.base + *slot as usize] = v;
+        }
+        Ok(())
+    }
+
+    fn ccall(&mut self, site: &CallSite<'p>, act: Act<'_, 'p>) -> CRes<Value> {
+        let (func, env, file, plan) = self.resolve(site, act)?;
+        self.ccall_to(site, act, &func, &env, file, &plan)
+    }
+
+    /// A call of `func` (defined in `env`) from `act`: a new set of slots.
+    fn ccall_to(
+        &mut self,
+        site: &CallSite<'p>,
+        act: Act<'_, 'p>,
+        func: &CFunc<'p>,
+        env: &Rc<Frame<'p>>,
+        file: usize,
+        plan: &[u32],
+    ) -> CRes<Value> {
+        self.cstep(1)?;
+        if self.cdepth + 1 > MAX_CALL_DEPTH / 2 {
+            return Err(Bail);
+        }
+        let base = self.cstack.len();
+        self.cstack.resize(base + func.nslots, Value::Undef);
+        let callee = Act {
+            base,
+            env,
+            file,
+            func,
+        };
+        // The defaults, then the arguments (evaluated in the caller's slots) into the callee's.
+        let r = self.cdefaults(callee).and_then(|()| {
+            for ((_, a), &slot) in site.args.iter().zip(plan) {
+                let v = self.ce(a, act)?;
+                self.cstack[base + slot as usize] = v;
+            }
+            self.cdepth += 1;
+            let r = stacker::maybe_grow(256 * 1024, 8 * 1024 * 1024, || self.cbody(callee, 0));
+            self.cdepth -= 1;
+            r
+        });
+        self.cstack.truncate(base);
+        r
+    }
+
+    /// A `$` variable as `Interp::lookup_dollar` finds it (compiled code binds none).
+    fn cdollar(&self, name: &str, env: &Rc<Frame<'p>>) -> CRes<Value> {
+        if name == "$children"
+            && let Some(v) = self.try_var(name, env)
+        {
+            return Ok(v);
+        }
+        if let Some(v) = self.dynamic_binding(name) {
+            return Ok(v);
+        }
+        self.try_var(name, env).ok_or(Bail)
+    }
+
+    /// Evaluates a compiled expression: slots, literals and arithmetic or comparisons of
+    /// numbers in them here, the rest in [`Interp::ce_full`].
+    #[inline(always)]
+    fn ce(&mut self, e: &CExpr<'p>, act: Act<'_, 'p>) -> CRes<Value> {
+        match e {
+            CExpr::Local(s) => return Ok(self.cstack[act.base + *s as usize].clone()),
+            CExpr::Const(v) => return Ok(v.clone()),
+            CExpr::Binary(op, a, b) => {
+                if let (Some(x), Some(y)) = (self.cnum(a, act), self.cnum(b, act))
+                    && let Some(v) = ops::binary_numbers(*op, x, y)
+                {
+                    return Ok(v);
+                }
+            }
+            _ => {}
+        }
+        self.ce_full(e, act)
+    }
+
+    /// Whether `e` is true: comparisons of numbers without making a value.
+    #[inline(always)]
+    fn ctruthy(&mut self, e: &CExpr<'p>, act: Act<'_, 'p>) -> CRes<bool> {
+        if let CExpr::Binary(op, a, b) = e
+            && let (Some(x), Some(y)) = (self.cnum(a, act), self.cnum(b, act))
+        {
+            match op {
+                BinOp::Lt => return Ok(x < y),
+                BinOp::Le => return Ok(x <= y),
+                BinOp::Gt => return Ok(x > y),
+                BinOp::Ge => return Ok(x >= y),
+                BinOp::Eq => return Ok(x == y),
+                BinOp::Ne => return Ok(x != y),
+                _ => {}
+            }
+        }
+        Ok(self.ce(e, act)?.truthy())
+    }
+
+    /// The number in a slot or literal.
+    #[inline(always)]
+    fn cnum(&self, e: &CExpr<'p>, act: Act<'_, 'p>) -> Option<f64> {
+        match e {
+            CExpr::Local(s) => match self.cstack[act.base + *s as usize] {
+                Value::Number(x) => Some(x),
+                _ => None,
+            },
+            CExpr::Const(Value::Number(x)) => Some(*x),
+            _ => None,
+        }
+    }
+
+    #[inline(never)]
+    fn ce_full(&mut self, e: &CExpr<'p>, act: Act<'_, 'p>) -> CRes<Value> {
+        Ok(match e {
+            CExpr::Const(v) => v.clone(),
+            CExpr::Local(s) => self.cstack[act.base + *s as usize].clone(),
+            CExpr::Free(n, cache) => find_var(n, cache, act.env).ok_or(Bail)?,
+            CExpr::Dollar(n) => self.cdollar(n, act.env)?,
+            CExpr::Unary(op, a) => {
+                let v = self.ce(a, act)?;
+                ops::unary(*op, &v).map_err(|_| Bail)?
+            }
+            CExpr::Binary(op, a, b) => {
+                let y = self.ce(b, act)?;
+                let x = self.ce(a, act)?;
+                if let (Value::Number(x), Value::Number(y)) = (&x, &y)
+                    && let Some(v) = ops::binary_numbers(*op, *x, *y)
+                {
+                    return Ok(v);
+                }
+                ops::binary(*op, &x, &y).map_err(|_| Bail)?
+            }
+            CExpr::And(a, b) => {
+                let a = self.ce(a, act)?;
+                Value::Bool(a.truthy() && self.ce(b, act)?.truthy())
+            }
+            CExpr::Or(a, b) => {
+                let a = self.ce(a, act)?;
+                Value::Bool(a.truthy() || self.ce(b, act)?.truthy())
+            }
+            CExpr::Ternary(c, a, b) => {
+                if self.ctruthy(c, act)? {
+                    self.ce(a, act)?
+                } else {
+                    self.ce(b, act)?
+                }
+            }
+            CExpr::Index(v, i) => {
+                let v = self.ce(v, act)?;
+                let i = self.ce(i, act)?;
+                ops::index(&v, &i).map_err(|_| Bail)?
+            }
+            CExpr::Member(v, m) => {
+                let v = self.ce(v, act)?;
+                ops::member(&v, m).map_err(|_| Bail)?
+            }
+            CExpr::Range(b, s, e) => self.crange(b, s.as_deref(), e, act)?,
+            CExpr::Vector(els) => {
+                let mut out = Vec::new();
+                for el in els.iter() {
+                    self.celem(el, act, &mut out)?;
+                }
+                Value::vector(out)
+            }
+            CExpr::Let(binds, body) => {
+                self.cdepth += 1;
+                let r = self.cbind(binds, act).and_then(|()| self.ce(body, act));
+                self.cdepth -= 1;
+                r?
+            }
+            CExpr::Call(site) => self.ccall(site, act)?,
+            CExpr::IsUndef(v) => Value::Bool(match &**v {
+                CExpr::Free(n, cache) => find_var(n, cache, act.env).is_none_or(|v| v.is_undef()),
+                CExpr::Dollar(n) => self.lookup_special(n, act.env).is_undef(),
+                other => self.ce(other, act)?.is_undef(),
+            }),
+            CExpr::Builtin(call) => {
+                self.ccheck(&call.check, act)?;
+                let mut c = CArgs {
+                    it: self,
+                    args: &call.args,
+                    act,
+                    bailed: false,
+                };
+                let r = builtins::call_lazy(call.name, &mut c);
+                if c.bailed {
+                    return Err(Bail);
+                }
+                r.ok_or(Bail)?
+            }
+        })
+    }
+
+    /// `[b : e]` or `[b : s : e]` as `Interp::range` makes it; bails where it warns.
+    fn crange(
+        &mut self,
+        b: &CExpr<'p>,
+        s: Option<&CExpr<'p>>,
+        e: &CExpr<'p>,
+        act: Act<'_, 'p>,
+    ) -> CRes<Value> {
+        let b = self.ce(b, act)?;
+        let s = match s {
+            Some(s) => Some(self.ce(s, act)?),
+            None => None,
+        };
+        let e = self.ce(e, act)?;
+        Ok(match (b, s, e) {
+            (Value::Number(b), None, Value::Number(e)) => {
+                if b > e {
+                    return Err(Bail);
+                }
+                Value::Range(Range {
+                    begin: b,
+                    step: 1.0,
+                    end: e,
+                })
+            }
+            (Value::Number(b), Some(Value::Number(s)), Value::Number(e)) => {
+                if b.is_finite()
+                    && s.is_finite()
+                    && e.is_finite()
+                    && ((s < 0.0 && b < e) || (s > 0.0 && b > e))
+                {
+                    return Err(Bail);
+                }
+                Value::Range(Range {
+                    begin: b,
+                    step: s,
+                    end: e,
+                })
+            }
+            _ => Value::Undef,
+        })
+    }
+
+    fn celem(&mut self, el: &CElem<'p>, act: Act<'_, 'p>, out: &mut Vec<Value>) -> CRes<()> {
+        match el {
+            CElem::Expr(e) => {
+                let v = self.ce(e, act)?;
+                out.push(v);
+            }
+            CElem::For(vars, body) => self.cfor(vars, body, act, out)?,
+            CElem::If(c, then, otherwise) => {
+                if self.ctruthy(c, act)? {
+                    self.celem(then, act, out)?;
+                } else if let Some(o) = otherwise {
+                    self.celem(o, act, out)?;
+                }
+            }
+            CElem::Let(binds, body) => {
+                self.cdepth += 1;
+                let r = self
+                    .cbind(binds, act)
+                    .and_then(|()| self.celem(body, act, out));
+                self.cdepth -= 1;
+                r?;
+            }
+            CElem::Each(body, splice) => {
+                let mut inner = Vec::new();
+                self.celem(body, act, &mut inner)?;
+                if out.len() + inner.len() > self.limits.max_vector_len {
+                    return Err(Bail);
+                }
+                for v in inner {
+                    match v {
+                        Value::Vector(items) if !splice => out.extend(items.iter().cloned()),
+                        Value::Range(r) => out.extend(self.range_values(r).map(Value::Number)),
+                        Value::String(s) if !splice => out.extend(super::value::string_chars(&s)),
+                        Value::Undef if !splice => {}
+                        other if *splice => match other {
+                            Value::Vector(items) => out.extend(items.iter().cloned()),
+                            o => out.push(o),
+                        },
+                        other => out.push(other),
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn cfor(
+        &mut self,
+        vars: &[(Option<u32>, CExpr<'p>)],
+        body: &CElem<'p>,
+        act: Act<'_, 'p>,
+        out: &mut Vec<Value>,
+    ) -> CRes<()> {
+        let Some(((slot, list), rest)) = vars.split_first() else {
+            return self.celem(body, act, out);
+        };
+        let list = self.ce(list, act)?;
+        self.cdepth += 1;
+        let r = self.cfor_values(&list, *slot, rest, body, act, out);
+        self.cdepth -= 1;
+        r
+    }
+
+    fn cfor_values(
+        &mut self,
+        list: &Value,
+        slot: Option<u32>,
+        rest: &[(Option<u32>, CExpr<'p>)],
+        body: &CElem<'p>,
+        act: Act<'_, 'p>,
+        out: &mut Vec<Value>,
+    ) -> CRes<()> {
+        match list {
+            Value::Vector(items) if rest.is_empty() && slot.is_some() => {
+                // The commonest loops with the body's form decided once.
+                let s = act.base + slot.unwrap_or(0) as usize;
+                match body {
+                    CElem::Expr(e) => {
+                        out.reserve(items.len().min(self.limits.max_vector_len));
+                        for v in items.iter() {
+                            self.cstep_len(out.len())?;
+                            self.cstack[s] = v.clone();
+                            let v = self.ce(e, act)?;
+                            out.push(v);
+                        }
+                    }
+                    CElem::If(c, then, None) if matches!(**then, CElem::Expr(_)) => {
+                        let CElem::Expr(t) = &**then else {
+                            return Err(Bail);
+                        };
+                        for v in items.iter() {
+                            self.cstep_len(out.len())?;
+                            self.cstack[s] = v.clone();
+                            if self.ctruthy(c, act)? {
+                                let v = self.ce(t, act)?;
+                                out.push(v);
+                            }
+                        }
+                    }
+                    _ => {
+                        for v in items.iter() {
+                            self.cstep_len(out.len())?;
+                            self.cstack[s] = v.clone();
+                            self.celem(body, act, out)?;
+                        }
+                    }
+                }
+            }
+            Value::Vector(items) => {
+                for v in items.iter() {
+                    self.citer(slot, v.clone(), rest, body, act, out)?;
+                }
+            }
+            Value::Range(r) => {
+                let n = range_len(r);
+                if n >= MAX_RANGE_ELEMENTS {
+                    return Err(Bail);
+                }
+                for k in 0..n {
+                    // As `Iteration::get`: the first value is `begin` itself.
+                    let x = if k == 0 {
+                        r.begin
+                    } else {
+                        r.begin + k as f64 * r.step
+                    };
+                    self.citer(slot, Value::Number(x), rest, body, act, out)?;
+                }
+            }
+            Value::String(s) => {
+                for v in super::value::string_chars(s) {
+                    self.citer(slot, v, rest, body, act, out)?;
+                }
+            }
+            Value::Undef => {}
+            other => self.citer(slot, other.clone(), rest, body, act, out)?,
+        }
+        Ok(())
+    }
+
+    /// One iteration of a `for`: the variable bound, then the inner variables or the body.
+    #[inline]
+    fn citer(
+        &mut self,
+        slot: Option<u32>,
+        v: Value,
+        rest: &[(Option<u32>, CExpr<'p>)],
+        body: &CElem<'p>,
+        act: Act<'_, 'p>,
+        out: &mut Vec<Value>,
+    ) -> CRes<()> {
+        self.cstep(1)?;
+        if out.len() > self.limits.max_vector_len {
+            return Err(Bail);
+        }
+        if let Some(s) = slot {
+            self.cstack[act.base + s as usize] = v;
+        }
+        if !rest.is_empty() {
+            return self.cfor(rest, body, act, out);
+        }
+        match body {
+            CElem::Expr(e) => {
+                let v = self.ce(e, act)?;
+                out.push(v);
+                Ok(())
+            }
+            CElem::If(c, then, None) if matches!(**then, CElem::Expr(_)) => {
+                if self.ctruthy(c, act)?
+                    && let CElem::Expr(e) = &**then
+                {
+                    let v = self.ce(e, act)?;
+                    out.push(v);
+                }
+                Ok(())
+            }
+            _ => self.celem(body, act, out),
+        }
+    }
+}
