@@ -263,6 +263,11 @@ fn expr() -> BoxedStrategy<String> {
             inner
                 .clone()
                 .prop_map(|a| format!("[for (q = {a}) if (q != 1) q * 2]")),
+            (inner.clone(), inner.clone())
+                .prop_map(|(a, b)| format!("(let (w = {b}) [for (q = {a}) if (q < w) q])")),
+            inner.clone().prop_map(|a| format!(
+                "[for (q = {a}) if (1 >= q) q, for (q = {a}) if (q == q) a0]"
+            )),
             inner.prop_map(|a| format!("(let (t = {a}, u = t) [t, u])")),
         ]
     })

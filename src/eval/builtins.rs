@@ -449,7 +449,15 @@ impl Call<'_> {
                     if !self.c.work(v.len(), out.len() + v.len()) {
                         return Value::Undef;
                     }
-                    out.extend(v.iter().cloned())
+                    if out.is_empty() {
+                        // A first vector that nothing else holds becomes the result's start.
+                        match std::rc::Rc::try_unwrap(v) {
+                            Ok(mut list) => out = std::mem::take(&mut list.0),
+                            Err(v) => out.extend(v.iter().cloned()),
+                        }
+                    } else {
+                        out.extend(v.iter().cloned())
+                    }
                 }
                 v => out.push(v),
             }

@@ -48,8 +48,10 @@ type Binds<'p> = Box<[(Option<u32>, CExpr<'p>)]>;
 
 /// A compiled expression.
 pub(crate) enum CExpr<'p> {
-    /// A literal.
-    Const(Value),
+    /// A number literal.
+    Num(f64),
+    /// Another literal (boxed: an expression then has no niche in a value's tag to decode).
+    Const(Box<Value>),
     /// A slot of the current call.
     Local(u32),
     /// A variable of the function's defining scopes, with where it was last found.
@@ -228,10 +230,10 @@ impl<'p> Compiler<'_, 'p> {
 
     fn expr_inner(&mut self, e: &'p Expr) -> Option<CExpr<'p>> {
         Some(match &e.kind {
-            ExprKind::Undef => CExpr::Const(Value::Undef),
-            ExprKind::Bool(b) => CExpr::Const(Value::Bool(*b)),
-            ExprKind::Number(n) => CExpr::Const(Value::Number(*n)),
-            ExprKind::String(s) => CExpr::Const(Value::string(s)),
+            ExprKind::Undef => CExpr::Const(Box::new(Value::Undef)),
+            ExprKind::Bool(b) => CExpr::Const(Box::new(Value::Bool(*b))),
+            ExprKind::Number(n) => CExpr::Num(*n),
+            ExprKind::String(s) => CExpr::Const(Box::new(Value::string(s))),
             ExprKind::Var(n, _) => self.var(n),
             ExprKind::Range { start, step, end } => CExpr::Range(
                 self.boxed(start)?,
@@ -800,7 +802,8 @@ impl<'p> Interp<'p> {
     fn ce(&mut self, e: &CExpr<'p>, act: Act<'_, 'p>) -> CRes<Value> {
         match e {
             CExpr::Local(s) => return Ok(self.cstack[act.base + *s as usize].clone()),
-            CExpr::Const(v) => return Ok(v.clone()),
+            CExpr::Num(x) => return Ok(Value::Number(*x)),
+            CExpr::Const(v) => return Ok((**v).clone()),
             CExpr::Binary(op, a, b) => {
                 if let (Some(x), Some(y)) = (self.cnum(a, act), self.cnum(b, act))
                     && let Some(v) = ops::binary_numbers(*op, x, y)
@@ -840,7 +843,7 @@ impl<'p> Interp<'p> {
                 Value::Number(x) => Some(x),
                 _ => None,
             },
-            CExpr::Const(Value::Number(x)) => Some(*x),
+            CExpr::Num(x) => Some(*x),
             _ => None,
         }
     }
@@ -848,7 +851,8 @@ impl<'p> Interp<'p> {
     #[inline(never)]
     fn ce_full(&mut self, e: &CExpr<'p>, act: Act<'_, 'p>) -> CRes<Value> {
         Ok(match e {
-            CExpr::Const(v) => v.clone(),
+            CExpr::Num(x) => Value::Number(*x),
+            CExpr::Const(v) => (**v).clone(),
             CExpr::Local(s) => self.cstack[act.base + *s as usize].clone(),
             CExpr::Free(n, cache) => find_var(n, cache, act.env).ok_or(Bail)?,
             CExpr::Dollar(n) => self.cdollar(n, act.env)?,
@@ -1056,6 +1060,35 @@ impl<'p> Interp<'p> {
                             out.push(v);
                         }
                     }
+                    CElem::If(CExpr::Binary(op, a, b), then, None)
+                        if matches!(**then, CElem::Expr(CExpr::Local(_)))
+                            && matches!(**a, CExpr::Local(_) | CExpr::Num(_))
+                            && matches!(**b, CExpr::Local(_) | CExpr::Num(_))
+                            && matches!(
+                                op,
+                                BinOp::Lt
+                                    | BinOp::Le
+                                    | BinOp::Gt
+                                    | BinOp::Ge
+                                    | BinOp::Eq
+                                    | BinOp::Ne
+                            ) =>
+                    {
+                        // `[for (x = v) if (x < y) x]`: the comparison chosen once.
+                        let CElem::Expr(CExpr::Local(t)) = &**then else {
+                            return Err(Bail);
+                        };
+                        let t = act.base + *t as usize;
+                        let (o, x) = (*op, (&**items, s, &**a, &**b, t));
+                        match o {
+                            BinOp::Lt => self.cfilter(x, o, |x, y| x < y, act, out)?,
+                            BinOp::Le => self.cfilter(x, o, |x, y| x <= y, act, out)?,
+                            BinOp::Gt => self.cfilter(x, o, |x, y| x > y, act, out)?,
+                            BinOp::Ge => self.cfilter(x, o, |x, y| x >= y, act, out)?,
+                            BinOp::Eq => self.cfilter(x, o, |x, y| x == y, act, out)?,
+                            _ => self.cfilter(x, o, |x, y| x != y, act, out)?,
+                        }
+                    }
                     CElem::If(c, then, None) if matches!(**then, CElem::Expr(_)) => {
                         let CElem::Expr(t) = &**then else {
                             return Err(Bail);
@@ -1105,6 +1138,63 @@ impl<'p> Interp<'p> {
             }
             Value::Undef => {}
             other => self.citer(slot, other.clone(), rest, body, act, out)?,
+        }
+        Ok(())
+    }
+
+    /// `[for (x = items) if (a OP b) t]` with `a` and `b` slots or numbers and `t` a slot, the
+    /// loop variable in slot `s` (absolute), `f` the comparison `op` of numbers; other values
+    /// are compared as [`Interp::ce`] compares them.
+    #[allow(clippy::type_complexity)]
+    fn cfilter(
+        &mut self,
+        (items, s, a, b, t): (&super::value::List, usize, &CExpr<'p>, &CExpr<'p>, usize),
+        op: BinOp,
+        f: impl Fn(f64, f64) -> bool,
+        act: Act<'_, 'p>,
+        out: &mut Vec<Value>,
+    ) -> CRes<()> {
+        // Where an operand is: the loop's value (`None`), another slot, or a number. The loop
+        // variable's slot is not written: nothing else reads it.
+        #[derive(Clone, Copy)]
+        enum Opd {
+            Item,
+            Slot(usize),
+            Num(f64),
+        }
+        let operand = |e: &CExpr<'p>| match e {
+            CExpr::Local(k) if act.base + *k as usize == s => Opd::Item,
+            CExpr::Local(k) => Opd::Slot(act.base + *k as usize),
+            CExpr::Num(x) => Opd::Num(*x),
+            _ => Opd::Num(f64::NAN),
+        };
+        let (a, b, t) = (
+            operand(a),
+            operand(b),
+            operand(&CExpr::Local((t - act.base) as u32)),
+        );
+        let val = |st: &[Value], o: Opd, v: &Value| match o {
+            Opd::Item => v.clone(),
+            Opd::Slot(k) => st[k].clone(),
+            Opd::Num(x) => Value::Number(x),
+        };
+        let num = |st: &[Value], o: Opd, v: &Value| match o {
+            Opd::Item => v.as_number(),
+            Opd::Slot(k) => st[k].as_number(),
+            Opd::Num(x) => Some(x),
+        };
+        for v in items.iter() {
+            self.cstep_len(out.len())?;
+            let keep = match (num(&self.cstack, a, v), num(&self.cstack, b, v)) {
+                (Some(x), Some(y)) => f(x, y),
+                _ => {
+                    let (x, y) = (val(&self.cstack, a, v), val(&self.cstack, b, v));
+                    ops::binary(op, &x, &y).map_err(|_| Bail)?.truthy()
+                }
+            };
+            if keep {
+                out.push(val(&self.cstack, t, v));
+            }
         }
         Ok(())
     }

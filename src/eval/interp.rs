@@ -494,6 +494,9 @@ pub(crate) struct Interp<'p> {
     pub(crate) cdepth: usize,
     /// A bail of the compiled run in progress has marked its function.
     pub(crate) bail_marked: bool,
+    /// The order in which a call site evaluates its arguments for a callee, by the addresses
+    /// of its arguments and of the callee's parameters (see [`Interp::bind_call`]).
+    arg_orders: HashMap<(usize, usize), smallvec::SmallVec<[usize; 8]>>,
     /// Compiled runs that finished, and that bailed.
     pub(crate) compiled_ok: usize,
     pub(crate) compiled_bailed: usize,
@@ -547,6 +550,7 @@ fn evaluate_impl(prog: &Program, limits: Limits, compile: bool) -> Evaluated {
         bail_marked: false,
         compiled_ok: 0,
         compiled_bailed: 0,
+        arg_orders: HashMap::default(),
     };
     // Unseeded rands() start from the same state in every evaluation (watch mode, tests).
     builtins::reset_rands();
@@ -1028,6 +1032,16 @@ impl<'p> Interp<'p> {
         env: &Rc<Frame<'p>>,
         file: usize,
     ) -> Res<Vec<Node>> {
+        if let StmtKind::Instance(i) = &stmt.kind {
+            // One instance (the commonest child): nothing to collect, no frame.
+            if i.modifiers.contains(&Modifier::Disable) {
+                return Ok(Vec::new());
+            }
+            return Ok(self
+                .instance(i, stmt.span, env, file)?
+                .into_iter()
+                .collect());
+        }
         let stmts = std::slice::from_ref(stmt);
         let c = self.collect(stmts, file);
         if c.assignments.is_empty() && c.functions.is_empty() && c.modules.is_empty() {
@@ -1264,6 +1278,9 @@ impl<'p> Interp<'p> {
         self.names.modules.contains(name)
     }
 }
+
+/// Evaluated arguments of a built-in module call (most have at most four).
+pub(crate) type ArgList = Vec<Arg>;
 
 /// A user call's arguments as written and the frame they are evaluated in: 2021.01 evaluates
 /// them only once the callee's frame exists (see [`Interp::bind_call`]).
@@ -1842,8 +1859,8 @@ impl<'p> Interp<'p> {
     }
 
     /// Evaluates call arguments in the caller's frame.
-    pub(crate) fn args(&mut self, args: &'p [Argument], env: &Rc<Frame<'p>>) -> Res<Vec<Arg>> {
-        let mut out = Vec::with_capacity(args.len());
+    pub(crate) fn args(&mut self, args: &'p [Argument], env: &Rc<Frame<'p>>) -> Res<ArgList> {
+        let mut out = ArgList::with_capacity(args.len());
         for a in args.iter() {
             let value = self.expr(&a.value, env)?;
             out.push(Arg {
@@ -1913,8 +1930,19 @@ impl<'p> Interp<'p> {
                 None => keys.push((key, &a.value)),
             }
         }
-        let names: smallvec::SmallVec<[&str; 8]> = keys.iter().map(|(k, _)| k.as_str()).collect();
-        for i in super::stdmap::iteration_order(&names) {
+        // The order depends on the call site and the callee only: found once for each pair.
+        let site = (call.args.as_ptr() as usize, params.as_ptr() as usize);
+        let order = match self.arg_orders.get(&site) {
+            Some(o) if o.len() == keys.len() => o.clone(),
+            _ => {
+                let names: smallvec::SmallVec<[&str; 8]> =
+                    keys.iter().map(|(k, _)| k.as_str()).collect();
+                let o = super::stdmap::iteration_order(&names);
+                self.arg_orders.insert(site, o.clone());
+                o
+            }
+        };
+        for i in order {
             let (name, e) = keys[i];
             let v = self.expr(e, &call.env)?;
             if params.iter().any(|p| p.name.name == *name) {

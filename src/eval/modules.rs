@@ -305,9 +305,34 @@ fn rotation_axis_of(v: &Value) -> ([f64; 3], bool) {
 /// A built-in's child block whose assignments are evaluated: see
 /// `Interp::prepare_builtin_children`.
 struct PreparedChildren<'p> {
-    enter: Vec<Rc<Frame<'p>>>,
+    enter: smallvec::SmallVec<[Rc<Frame<'p>>; 2]>,
     env: Rc<Frame<'p>>,
-    instances: Vec<(&'p Instance, Span, usize)>,
+    instances: Instances<'p>,
+}
+
+/// A child block's instances: none, the one statement itself, or a collected scope's.
+enum Instances<'p> {
+    None,
+    One(&'p Instance, Span, usize),
+    Collected(Rc<super::interp::Collected<'p>>),
+}
+
+impl<'p> Instances<'p> {
+    fn get(&self, i: usize) -> Option<(&'p Instance, Span, usize)> {
+        match self {
+            Instances::None => None,
+            Instances::One(inst, span, f) => (i == 0).then_some((*inst, *span, *f)),
+            Instances::Collected(c) => c.instances.get(i).copied(),
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Instances::None => 0,
+            Instances::One(..) => 1,
+            Instances::Collected(c) => c.instances.len(),
+        }
+    }
 }
 
 impl<'p> Interp<'p> {
@@ -529,13 +554,13 @@ impl<'p> Interp<'p> {
         frame: &Rc<Frame<'p>>,
         file: usize,
     ) -> Res<PreparedChildren<'p>> {
-        let mut enter: Vec<Rc<Frame<'p>>> = Vec::new();
+        let mut enter = smallvec::SmallVec::new();
         let mut env = frame.clone();
         if matches!(child.kind, StmtKind::Empty) {
             return Ok(PreparedChildren {
                 enter,
                 env,
-                instances: Vec::new(),
+                instances: Instances::None,
             });
         }
         if args
@@ -554,6 +579,19 @@ impl<'p> Interp<'p> {
             f.seal();
             enter.push(f.clone());
             env = f;
+        }
+        if let StmtKind::Instance(i) = &child.kind {
+            // One instance (the commonest child): nothing to collect.
+            let instances = if i.modifiers.contains(&Modifier::Disable) {
+                Instances::None
+            } else {
+                Instances::One(i, child.span, file)
+            };
+            return Ok(PreparedChildren {
+                enter,
+                env,
+                instances,
+            });
         }
         let c = self.collect(std::slice::from_ref(child), file);
         if !c.assignments.is_empty() {
@@ -580,7 +618,7 @@ impl<'p> Interp<'p> {
         Ok(PreparedChildren {
             enter,
             env,
-            instances: c.instances.clone(),
+            instances: Instances::Collected(c),
         })
     }
 
@@ -592,8 +630,11 @@ impl<'p> Interp<'p> {
         }
         let mut nodes = Vec::with_capacity(p.instances.len());
         let mut r = Ok(());
-        for (inst, span, f) in &p.instances {
-            match self.instance(inst, *span, &p.env, *f) {
+        for k in 0..p.instances.len() {
+            let Some((inst, span, f)) = p.instances.get(k) else {
+                break;
+            };
+            match self.instance(inst, span, &p.env, f) {
                 Ok(Some(n)) => nodes.push(n),
                 Ok(None) => {}
                 Err(e) => {

@@ -63,7 +63,7 @@ pub fn binary(op: BinOp, a: &Value, b: &Value) -> Result<Value, String> {
         BinOp::Mul => mul(a, b),
         BinOp::Div => div(a, b),
         BinOp::Mod => match (a, b) {
-            (Value::Number(x), Value::Number(y)) => Ok(Value::Number(x % y)),
+            (Value::Number(x), Value::Number(y)) => Ok(Value::Number(fmod(*x, *y))),
             _ => Err(undefined_operation(a, "%", b)),
         },
         BinOp::Pow => match (a, b) {
@@ -89,10 +89,23 @@ pub fn binary_numbers(op: BinOp, x: f64, y: f64) -> Option<Value> {
         BinOp::Sub => Value::Number(x - y),
         BinOp::Mul => Value::Number(x * y),
         BinOp::Div => Value::Number(x / y),
-        BinOp::Mod => Value::Number(x % y),
+        BinOp::Mod => Value::Number(fmod(x, y)),
         BinOp::Pow => Value::Number(x.powf(y)),
         _ => return None,
     })
+}
+
+/// C's `fmod` (Rust's `%` on `f64`), with integers of up to 2^53 in magnitude done exactly in
+/// integer arithmetic (the commonest case, `i % 2`, without the library call): the remainder
+/// of integers is exact in both, and a zero remainder keeps the dividend's sign.
+#[inline]
+pub fn fmod(x: f64, y: f64) -> f64 {
+    const EXACT: f64 = 9_007_199_254_740_992.0;
+    if x.abs() < EXACT && y.abs() < EXACT && y != 0.0 && x.fract() == 0.0 && y.fract() == 0.0 {
+        let r = ((x as i64) % (y as i64)) as f64;
+        return if r == 0.0 { 0.0f64.copysign(x) } else { r };
+    }
+    x % y
 }
 
 /// `"undefined operation (number + string)"`.
@@ -906,6 +919,42 @@ mod fast_path_tests {
     use super::*;
 
     /// The evaluator's number fast path gives exactly what the general operator gives.
+    #[test]
+    fn fmod_is_rusts_remainder_bit_for_bit() {
+        let xs = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            2.0,
+            -2.0,
+            3.0,
+            7.0,
+            -7.0,
+            10.0,
+            0.5,
+            -2.5,
+            1e15,
+            -1e15,
+            9e15,
+            -9e15,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            9_007_199_254_740_991.0,
+        ];
+        for &x in &xs {
+            for &y in &xs {
+                let (a, b) = (fmod(x, y), x % y);
+                assert!(
+                    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                    "fmod({x}, {y}) = {a}, % gives {b}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn binary_numbers_agrees_with_binary() {
         let xs = [

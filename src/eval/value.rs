@@ -52,6 +52,10 @@ impl std::ops::DerefMut for List {
 
 impl Drop for List {
     fn drop(&mut self) {
+        if !self.0.iter().any(|v| matches!(v, Value::Vector(_))) {
+            // No nesting (numbers, points' coordinates): the plain drop.
+            return;
+        }
         let mut stack = std::mem::take(&mut self.0);
         while let Some(v) = stack.pop() {
             if let Value::Vector(rc) = v
