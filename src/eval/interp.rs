@@ -456,7 +456,7 @@ pub(crate) struct Interp<'p> {
     diagnostics: Vec<(usize, crate::diag::Diagnostic)>,
     pub(crate) stack: FrameStack<'p>,
     pub(crate) modules: Vec<Name>,
-    depth: usize,
+    pub(crate) depth: usize,
     /// Printed text of each function literal, by its node.
     closure_text: HashMap<*const Expr, Rc<str>>,
     /// Each function value made: its literal's parameters and body, and its frame.
@@ -1027,6 +1027,38 @@ impl<'p> Interp<'p> {
 
     /// The children of a child statement in a new scope below `env`.
     pub(crate) fn child_scope(
+        &mut self,
+        stmt: &'p Stmt,
+        env: &Rc<Frame<'p>>,
+        file: usize,
+    ) -> Res<Vec<Node>> {
+        let mut nodes = Vec::new();
+        self.child_scope_into(stmt, env, file, &mut nodes)?;
+        Ok(nodes)
+    }
+
+    /// [`Interp::child_scope`] appending to `out`.
+    pub(crate) fn child_scope_into(
+        &mut self,
+        stmt: &'p Stmt,
+        env: &Rc<Frame<'p>>,
+        file: usize,
+        out: &mut Vec<Node>,
+    ) -> Res<()> {
+        if let StmtKind::Instance(i) = &stmt.kind {
+            // One instance (the commonest child): nothing to collect, no frame.
+            if !i.modifiers.contains(&Modifier::Disable)
+                && let Some(n) = self.instance(i, stmt.span, env, file)?
+            {
+                out.push(n);
+            }
+            return Ok(());
+        }
+        out.extend(self.child_scope_collected(stmt, env, file)?);
+        Ok(())
+    }
+
+    fn child_scope_collected(
         &mut self,
         stmt: &'p Stmt,
         env: &Rc<Frame<'p>>,

@@ -17,13 +17,26 @@ use crate::syntax::ast::*;
 
 /// Arguments of a built-in module bound to its positional parameter names.
 struct Bound<'a> {
-    /// (name, value) of each argument, a later one of a name replacing an earlier one.
-    named: SmallVec<[(&'a str, &'a Value); 6]>,
+    /// (key, name, value) of each argument, a later one of a name replacing an earlier one;
+    /// the key is the name's length and first bytes (see [`short_key`]).
+    named: SmallVec<[(u64, &'a str, &'a Value); 6]>,
+}
+
+/// A name's length and first 7 bytes in one word: names of up to 7 bytes are equal exactly
+/// when their keys are.
+#[inline]
+fn short_key(name: &str) -> u64 {
+    let b = name.as_bytes();
+    let mut k = b.len().min(255) as u64;
+    for (i, &c) in b.iter().take(7).enumerate() {
+        k |= u64::from(c) << (8 * (i + 1));
+    }
+    k
 }
 
 impl<'a> Bound<'a> {
     fn new(args: &'a [Arg], positional: &[&'static str]) -> Bound<'a> {
-        let mut named: SmallVec<[(&'a str, &'a Value); 6]> = SmallVec::new();
+        let mut named: SmallVec<[(u64, &'a str, &'a Value); 6]> = SmallVec::new();
         let mut pos = 0;
         for a in args {
             let key: &'a str = match &a.name {
@@ -37,19 +50,21 @@ impl<'a> Bound<'a> {
                     p
                 }
             };
-            match named.iter_mut().find(|(n, _)| *n == key) {
-                Some(slot) => slot.1 = &a.value,
-                None => named.push((key, &a.value)),
+            let k = short_key(key);
+            match named.iter_mut().find(|(kk, n, _)| *kk == k && *n == key) {
+                Some(slot) => slot.2 = &a.value,
+                None => named.push((k, key, &a.value)),
             }
         }
         Bound { named }
     }
 
     fn get(&self, name: &str) -> Value {
+        let k = short_key(name);
         self.named
             .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, v)| (*v).clone())
+            .find(|(kk, n, _)| *kk == k && (name.len() <= 7 || *n == name))
+            .map(|(_, _, v)| (*v).clone())
             .unwrap_or(Value::Undef)
     }
 
@@ -68,7 +83,10 @@ impl<'a> Bound<'a> {
 /// The parameters of a built-in module as 2021.01 declares them: those a positional argument
 /// binds to, in order, and those that only a named argument sets. `None` for the modules that do
 /// not read their arguments at all (the CSG operations and `group`), which warn about nothing.
-fn builtin_params(name: &str) -> Option<(&'static [&'static str], &'static [&'static str])> {
+/// A built-in module's positional and named-only parameters (see [`builtin_params`]).
+type Params = (&'static [&'static str], &'static [&'static str]);
+
+fn builtin_params(name: &str) -> Option<Params> {
     Some(match name {
         "hull" => (&[], &[]),
         "cube" | "square" => (&["size", "center"], &[]),
@@ -114,6 +132,87 @@ fn builtin_params(name: &str) -> Option<(&'static [&'static str], &'static [&'st
     })
 }
 
+/// What `call_module` needs to know of a built-in module's name, found once per call site.
+struct BuiltinInfo {
+    name: &'static str,
+    deprecated: Option<&'static str>,
+    /// A primitive: warns about children, never instantiates them.
+    primitive: bool,
+    /// A leaf whatever its arguments (primitives, `text`, `import`, `surface`).
+    leaf_by_name: bool,
+    params: Option<Params>,
+}
+
+/// Every built-in module name with its own handling (the names `call_module` and
+/// `builtin_module` match), in a table that call sites index.
+const BUILTIN_NAMES: [&str; 39] = [
+    "children",
+    "echo",
+    "assert",
+    "let",
+    "for",
+    "intersection_for",
+    "group",
+    "union",
+    "difference",
+    "intersection",
+    "cube",
+    "sphere",
+    "cylinder",
+    "polyhedron",
+    "translate",
+    "rotate",
+    "scale",
+    "mirror",
+    "multmatrix",
+    "color",
+    "render",
+    "hull",
+    "minkowski",
+    "square",
+    "circle",
+    "polygon",
+    "linear_extrude",
+    "rotate_extrude",
+    "dxf_linear_extrude",
+    "dxf_rotate_extrude",
+    "projection",
+    "offset",
+    "resize",
+    "text",
+    "import",
+    "import_stl",
+    "import_dxf",
+    "import_off",
+    "surface",
+];
+
+impl BuiltinInfo {
+    fn of(name: &'static str) -> BuiltinInfo {
+        let primitive = matches!(
+            name,
+            "cube" | "sphere" | "cylinder" | "polyhedron" | "square" | "circle" | "polygon"
+        );
+        BuiltinInfo {
+            name,
+            deprecated: deprecated_module(name),
+            primitive,
+            leaf_by_name: primitive
+                || matches!(
+                    name,
+                    "text" | "import" | "import_stl" | "import_dxf" | "import_off" | "surface"
+                ),
+            params: builtin_params(name),
+        }
+    }
+
+    /// The table of [`BUILTIN_NAMES`].
+    fn table() -> &'static [BuiltinInfo] {
+        static TABLE: std::sync::OnceLock<Vec<BuiltinInfo>> = std::sync::OnceLock::new();
+        TABLE.get_or_init(|| BUILTIN_NAMES.iter().map(|n| BuiltinInfo::of(n)).collect())
+    }
+}
+
 /// The deprecated names of built-in modules in 2021.01, with what to use instead.
 fn deprecated_module(name: &str) -> Option<&'static str> {
     Some(match name {
@@ -122,11 +221,6 @@ fn deprecated_module(name: &str) -> Option<&'static str> {
         "import_stl" | "import_dxf" | "import_off" => "import()",
         _ => return None,
     })
-}
-
-/// The positional parameters of built-in module `name` (none if it reads no arguments).
-fn positional(name: &str) -> &'static [&'static str] {
-    builtin_params(name).map_or(&[], |(p, _)| p)
 }
 
 /// 2021.01's `Value::getVec2`: both elements of a two-element vector, if they are numbers
@@ -344,10 +438,18 @@ impl<'p> Interp<'p> {
         frame: &Rc<Frame<'p>>,
         file: usize,
     ) -> Res<Option<Node>> {
-        // Module recursion nests deeply: continue on a new stack segment when this one runs low.
-        stacker::maybe_grow(256 * 1024, 8 * 1024 * 1024, || {
+        // Module recursion nests deeply: continue on a new stack segment when this one runs low
+        // (checked every fourth nested instance, which take far less than the red zone).
+        self.depth += 1;
+        let r = if self.depth.is_multiple_of(4) {
+            stacker::maybe_grow(256 * 1024, 8 * 1024 * 1024, || {
+                self.instance_inner(inst, span, frame, file)
+            })
+        } else {
             self.instance_inner(inst, span, frame, file)
-        })
+        };
+        self.depth -= 1;
+        r
     }
 
     fn instance_inner(
@@ -431,22 +533,42 @@ impl<'p> Interp<'p> {
         let InstanceKind::Call { name, args, child } = &inst.kind else {
             return Ok(None);
         };
-        // Whether the program defines a module of this name anywhere, found once per call site.
-        let user = match inst.cache.0.get() {
+        // Whether the program defines a module of this name anywhere, and which built-in the
+        // name is, found once per call site: 1 user module, 2 neither user nor in the table,
+        // 3 + k the built-in `BUILTIN_NAMES[k]`.
+        let cached = match inst.cache.0.get() {
             0 => {
-                let u = self.defines_module(&name.name);
-                inst.cache.0.set(if u { 2 } else { 1 });
-                u
+                let c = if self.defines_module(&name.name) {
+                    1
+                } else {
+                    BUILTIN_NAMES
+                        .iter()
+                        .position(|b| *b == name.name)
+                        .map_or(2, |k| 3 + k as u8)
+                };
+                inst.cache.0.set(c);
+                c
             }
-            c => c == 2,
+            c => c,
         };
-        if user && let Some(def) = self.find_module(&name.name, frame) {
+        if cached == 1
+            && let Some(def) = self.find_module(&name.name, frame)
+        {
             return self
                 .user_module(def, args, child, span, frame, file)
                 .map(Some);
         }
         let n = name.name.as_str();
-        match n {
+        let found;
+        let info = match cached {
+            3.. => &BuiltinInfo::table()[usize::from(cached - 3)],
+            _ => {
+                let known = BUILTIN_NAMES.iter().find(|b| **b == n);
+                found = BuiltinInfo::of(known.copied().unwrap_or(""));
+                &found
+            }
+        };
+        match info.name {
             "children" => {
                 let a = self.args(args, frame)?;
                 return self.children(&a, span, frame);
@@ -481,7 +603,7 @@ impl<'p> Interp<'p> {
             }
             _ => {}
         }
-        if let Some(instead) = deprecated_module(n) {
+        if let Some(instead) = info.deprecated {
             // 2021.01 says so before it reads the arguments, with the place of the call.
             self.warn(
                 format!(
@@ -496,38 +618,27 @@ impl<'p> Interp<'p> {
         let a = self.args(args, frame)?;
         // 2021.01's primitives warn about children before they read their arguments, and never
         // instantiate them; import(), surface(), text() and an extrusion of a file ignore them.
-        let primitive = matches!(
-            n,
-            "cube" | "sphere" | "cylinder" | "polyhedron" | "square" | "circle" | "polygon"
-        );
+        let primitive = info.primitive;
         if primitive && !matches!(child.kind, StmtKind::Empty) {
             self.warn(format!("module {n}() does not support child modules"), span);
         }
-        let leaf_by_name = primitive
-            || matches!(
-                n,
-                "text" | "import" | "import_stl" | "import_dxf" | "import_off" | "surface"
-            );
+        let leaf_by_name = info.leaf_by_name;
         // 2021.01's other built-ins evaluate their child block's assignments right after their
         // arguments, before they read them (`inst->scope.apply(evalctx)`); the instances come
         // last.
-        let prepared = if leaf_by_name || builtin_params(n).is_none() {
+        let prepared = if leaf_by_name || info.params.is_none() {
             None
         } else {
             Some(self.prepare_builtin_children(child, &a, frame, file)?)
         };
-        let kind = match self.builtin_module(n, &a, span) {
+        let kind = match self.builtin_module(n, info.params, &a, span) {
             Some(k) => k,
             None => {
                 self.warn(format!("Ignoring unknown module '{n}'"), span);
                 return Ok(None);
             }
         };
-        let leaf = primitive
-            || matches!(
-                n,
-                "text" | "import" | "import_stl" | "import_dxf" | "import_off" | "surface"
-            )
+        let leaf = leaf_by_name
             || matches!(
                 &kind,
                 NodeKind::Other { name: "linear_extrude" | "rotate_extrude", args }
@@ -688,6 +799,10 @@ impl<'p> Interp<'p> {
         let items = self.iteration(&list, first.value.span, super::interp::MAX_FOR_MODULE_RANGE);
         let layout = first as *const Argument as usize;
         let mut reused = frame.child_with(layout);
+        if rest.is_empty() {
+            // Most bodies make one node an iteration.
+            out.reserve(items.len());
+        }
         for k in 0..items.len() {
             self.step(1, first.value.span)?;
             let v = items.get(k);
@@ -699,9 +814,9 @@ impl<'p> Interp<'p> {
                 }
                 f.seal();
                 self.stack.push(f.clone());
-                let r = self.child_scope(child, &f, file);
+                let r = self.child_scope_into(child, &f, file, out);
                 self.stack.pop();
-                out.extend(r?);
+                r?;
                 continue;
             }
             let f = frame.child_with(layout);
@@ -1096,9 +1211,16 @@ impl<'p> Interp<'p> {
         out.push(']');
     }
 
-    fn builtin_module(&mut self, name: &str, a: &[Arg], span: Span) -> Option<NodeKind> {
+    fn builtin_module(
+        &mut self,
+        name: &str,
+        params: Option<Params>,
+        a: &[Arg],
+        span: Span,
+    ) -> Option<NodeKind> {
+        let positional: &'static [&'static str] = params.map_or(&[], |(p, _)| p);
         // As 2021.01's `EvalContext::resolveArguments`: one pass over the arguments.
-        if let Some((pos, opt)) = builtin_params(name) {
+        if let Some((pos, opt)) = params {
             let mut resolved: SmallVec<[&str; 8]> = SmallVec::new();
             let mut posarg = 0;
             let mut too_many = false;
@@ -1139,7 +1261,7 @@ impl<'p> Interp<'p> {
             "intersection" => NodeKind::Intersection,
             "cube" => {
                 self.primitive_fragments(a, span);
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 // As 2021.01: a number is every edge; a vector of three is read in order up to
                 // the first element that is not a number (what was read stays).
                 let mut size = [1.0; 3];
@@ -1169,13 +1291,13 @@ impl<'p> Interp<'p> {
             }
             "sphere" => {
                 let frag = self.primitive_fragments(a, span);
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let r = self.radius(&b, "d", "r", span).unwrap_or(1.0);
                 NodeKind::Sphere { r, frag }
             }
             "cylinder" => {
                 let frag = self.primitive_fragments(a, span);
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let r = self.radius(&b, "d", "r", span);
                 let r1 = self.radius(&b, "d1", "r1", span);
                 let r2 = self.radius(&b, "d2", "r2", span);
@@ -1204,7 +1326,7 @@ impl<'p> Interp<'p> {
             }
             "polyhedron" => {
                 self.primitive_fragments(a, span);
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let mut faces = b.get("faces");
                 if faces.is_undef() {
                     let t = b.get("triangles");
@@ -1220,7 +1342,7 @@ impl<'p> Interp<'p> {
                 }
             }
             "translate" => {
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let vv = b.get("v");
                 let mut t = [0.0; 3];
                 let ok = get_vec3_or(&vv, &mut t, 0.0) && t.iter().all(|x| x.is_finite());
@@ -1238,7 +1360,7 @@ impl<'p> Interp<'p> {
             "rotate" => {
                 // As 2021.01's TransformModule: a vector `a` is [x, y, z] angles (and `v` is
                 // ignored); anything else is an angle about `v`, 0 if it is not a finite number.
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let av = b.get("a");
                 let vv = b.get("v");
                 let m = if let Value::Vector(items) = &av {
@@ -1297,7 +1419,7 @@ impl<'p> Interp<'p> {
                 NodeKind::Transform(Box::new(m))
             }
             "scale" => {
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let v = b.get("v");
                 let mut s = [1.0; 3];
                 if !get_vec3_or(&v, &mut s, 1.0) {
@@ -1322,7 +1444,7 @@ impl<'p> Interp<'p> {
                 NodeKind::Transform(Box::new(m))
             }
             "mirror" => {
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let vv = b.get("v");
                 let mut v = [1.0, 0.0, 0.0];
                 if !get_vec3_or(&vv, &mut v, 0.0) {
@@ -1351,7 +1473,7 @@ impl<'p> Interp<'p> {
                 }
             }
             "multmatrix" => {
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let mut m = IDENTITY;
                 if let Some(rows) = b.get("m").as_vector() {
                     for (i, row) in rows.iter().take(4).enumerate() {
@@ -1379,7 +1501,7 @@ impl<'p> Interp<'p> {
                 // As 2021.01's ColorModule: a vector gives four floats (`toDouble`: 0 for what
                 // is not a number, 1 past its end), each outside [0, 1] warned about; a name
                 // is looked up in lower case.
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let mut c = [-1.0, -1.0, -1.0, 1.0];
                 let float = |x: f64| f64::from(x as f32);
                 match b.get("c") {
@@ -1418,7 +1540,7 @@ impl<'p> Interp<'p> {
                 NodeKind::Color(c)
             }
             "render" => {
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let args = format!("convexity = {}", b.num("convexity").map_or(1, int_of));
                 NodeKind::Other {
                     name: "render",
@@ -1430,7 +1552,7 @@ impl<'p> Interp<'p> {
                 args: String::new(),
             },
             "minkowski" => {
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let args = format!(
                     "convexity = {}",
                     unsigned(b.num("convexity").unwrap_or(0.0))
@@ -1440,12 +1562,18 @@ impl<'p> Interp<'p> {
                     args,
                 }
             }
-            _ => return self.other_module(name, a, span),
+            _ => return self.other_module(name, positional, a, span),
         })
     }
 
     /// Modules this renderer keeps by name with OpenSCAD's printed arguments.
-    fn other_module(&mut self, name: &str, a: &[Arg], span: Span) -> Option<NodeKind> {
+    fn other_module(
+        &mut self,
+        name: &str,
+        positional: &'static [&'static str],
+        a: &[Arg],
+        span: Span,
+    ) -> Option<NodeKind> {
         let mut out = String::new();
         let frag = |it: &mut Self, out: &mut String| {
             let f = it.fragments(a);
@@ -1455,7 +1583,7 @@ impl<'p> Interp<'p> {
         let name: &'static str = match name {
             "square" => {
                 self.primitive_fragments(a, span);
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let mut size = [1.0; 2];
                 let sv = b.get("size");
                 if !sv.is_undef() {
@@ -1489,7 +1617,7 @@ impl<'p> Interp<'p> {
             }
             "circle" => {
                 let f = self.primitive_fragments(a, span);
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let r = self.radius(&b, "d", "r", span).unwrap_or(1.0);
                 super::node::fragments(&mut out, &f);
                 out.push_str(", r = ");
@@ -1498,7 +1626,7 @@ impl<'p> Interp<'p> {
             }
             "polygon" => {
                 self.primitive_fragments(a, span);
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 out.push_str("points = ");
                 b.get("points").write_repr(&mut out);
                 out.push_str(", paths = ");
@@ -1508,7 +1636,7 @@ impl<'p> Interp<'p> {
                 "polygon"
             }
             "linear_extrude" => {
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 // A string `file` (deprecated) is a DXF to extrude; the children are ignored then.
                 let file = match b.get("file") {
                     Value::String(f) => {
@@ -1592,7 +1720,7 @@ impl<'p> Interp<'p> {
                 "linear_extrude"
             }
             "rotate_extrude" => {
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 // Any defined `file` (deprecated) is a DXF to extrude, as its string; an empty
                 // one extrudes the children after all.
                 let fv = b.get("file");
@@ -1629,14 +1757,14 @@ impl<'p> Interp<'p> {
                 "rotate_extrude"
             }
             "projection" => {
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 out.push_str(&format!("cut = {}, convexity = ", b.bool_or("cut", false)));
                 out.push_str(&int_of(b.num("convexity").unwrap_or(0.0)).to_string());
                 "projection"
             }
             "offset" => {
                 // As 2021.01: a numeric r wins over a numeric delta; chamfer only if it is true.
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 if let Some(r) = b.num("r") {
                     out.push_str("r = ");
                     num(&mut out, r);
@@ -1655,7 +1783,7 @@ impl<'p> Interp<'p> {
             "resize" => {
                 // As 2021.01: up to three elements of a vector (`toDouble`: 0 if not a number);
                 // `auto` a vector of up to three truth values or one boolean for all.
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let mut size = [0.0; 3];
                 if let Some(items) = b.get("newsize").as_vector() {
                     for (slot, x) in size.iter_mut().zip(items.iter()) {
@@ -1691,7 +1819,7 @@ impl<'p> Interp<'p> {
                 "resize"
             }
             "text" => {
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let s = |v: Value, d: &str| match v {
                     Value::String(s) => s.to_string(),
                     _ => d.to_string(),
@@ -1726,7 +1854,7 @@ impl<'p> Interp<'p> {
                 "text"
             }
             "import" | "import_stl" | "import_dxf" | "import_off" => {
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 // `file` and `layer` as strings (any defined value); else the deprecated names.
                 let file = self.string_or_deprecated(&b, "file", "filename");
                 let layer = self.string_or_deprecated(&b, "layer", "layername");
@@ -1770,7 +1898,7 @@ impl<'p> Interp<'p> {
                 "import"
             }
             "surface" => {
-                let b = Bound::new(a, positional(name));
+                let b = Bound::new(a, positional);
                 let fv = b.get("file");
                 let file = if fv.is_undef() {
                     String::new()
