@@ -43,6 +43,9 @@ fn run_openscad(dir: &Path, file: &str) {
 }
 
 fn bench_eval(c: &mut Criterion) {
+    // As the binary: freed memory stays mapped (see `Allocator::keep_memory`).
+    #[cfg(feature = "mimalloc")]
+    scadbeam::alloc::Allocator::keep_memory();
     let dir = models();
     let oracle = have_openscad();
     if !oracle {

@@ -15,8 +15,24 @@ use libmimalloc_sys as mi;
 /// The largest alignment every block of `mi_malloc` has (of 16 bytes or more).
 const PLAIN_ALIGN: usize = 16;
 
+/// mimalloc 3's `mi_option_purge_delay` (its place in `mi_option_e`, `mimalloc.h`; the
+/// bindings name only mimalloc 2's options).
+const MI_OPTION_PURGE_DELAY: mi::mi_option_t = 15;
+
 /// mimalloc as the global allocator: `#[global_allocator] static A: Allocator = Allocator;`.
 pub struct Allocator;
+
+impl Allocator {
+    /// Keeps freed memory mapped instead of returning it to the operating system after a
+    /// second (mimalloc's purge). A model's tree is freed and built again by each evaluation
+    /// (watch mode, benchmarks); on the VMs measured here faulting the pages in again cost up
+    /// to 15% of evaluating a model of 100,000 primitives, and varied by as much from run to
+    /// run. The price is that a process keeps its largest footprint. Call it first in `main`.
+    pub fn keep_memory() {
+        // SAFETY: setting an option is thread-safe and takes effect for later purges.
+        unsafe { mi::mi_option_set(MI_OPTION_PURGE_DELAY, -1) }
+    }
+}
 
 #[inline]
 fn plain(layout: &Layout) -> bool {
@@ -74,6 +90,26 @@ unsafe impl GlobalAlloc for Allocator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The option set by `keep_memory` is mimalloc 3's purge delay: its neighbours in the enum
+    /// have their documented defaults (eager-commit delay 1, NUMA nodes 0) and it is the
+    /// default 1000 ms or the -1 set.
+    #[test]
+    fn the_purge_delay_option_is_where_mimalloc_3_has_it() {
+        // SAFETY: reading options is thread-safe.
+        let (before, at, after) = unsafe {
+            (
+                mi::mi_option_get(MI_OPTION_PURGE_DELAY - 1),
+                mi::mi_option_get(MI_OPTION_PURGE_DELAY),
+                mi::mi_option_get(MI_OPTION_PURGE_DELAY + 1),
+            )
+        };
+        assert_eq!((before, after), (1, 0));
+        assert!(at == 1000 || at == -1, "purge delay {at}");
+        Allocator::keep_memory();
+        // SAFETY: as above.
+        assert_eq!(unsafe { mi::mi_option_get(MI_OPTION_PURGE_DELAY) }, -1);
+    }
 
     /// Every block has the alignment asked for, keeps its bytes through `realloc` and is freed.
     #[test]

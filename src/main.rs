@@ -37,6 +37,8 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
+    #[cfg(feature = "mimalloc")]
+    scadbeam::alloc::Allocator::keep_memory();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
