@@ -95,9 +95,23 @@ fn a_warning_inside_a_compiled_function_is_the_interpreters() {
         [w, w, "ECHO: [undef, undef]", w, w, "ECHO: [undef, undef]"]
     );
     // `f` bailed once (inside `g`) and is interpreted from then on; `g` then bails once for
-    // calling it.
+    // calling it, and the comprehension in `f`'s interpreted body once on its own.
     assert_eq!(ev.compiled_runs.0, 0);
-    assert!(ev.compiled_runs.1 <= 2, "{:?}", ev.compiled_runs);
+    assert!(ev.compiled_runs.1 <= 3, "{:?}", ev.compiled_runs);
+}
+
+#[test]
+fn comprehensions_outside_functions_run_compiled() {
+    let ev = run("n = 4;
+pts = [for (i = [0 : n - 1]) let (a = i * 90) [cos(a), sin(a)]];
+                  echo(pts);
+module m(k) { q = [for (p = pts) if (p[0] >= 0) p * k]; echo(q); }
+                  m(2);
+m(3);
+echo([for (s = \"ab\") s, each [1, 2], zz]);");
+    assert_eq!(ev.log[0], "ECHO: [[1, 0], [0, 1], [-1, 0], [0, -1]]");
+    // Three comprehensions ran compiled; the last one bailed on `zz` and was interpreted.
+    assert_eq!(ev.compiled_runs, (3, 1));
 }
 
 #[test]
@@ -121,6 +135,11 @@ fn what_compiled_code_does_not_do_stays_interpreted() {
     for body in [
         "echo(n) n",
         "assert(n < 3, \"big\") n",
+        "assert(message = str(n), condition = n != 1) [n]",
+        "assert(n) assert(n + 1 > 0) n",
+        "assert() n",
+        "let (a = assert(n == 3)) a",
+        "assert(zz) n",
         "(function (y) y + n)(1)",
         "let($fn = 7) $fn + n",
         "[for ($i = [0 : n]) $i]",

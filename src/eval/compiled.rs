@@ -2,10 +2,10 @@
 //! local names (parameters, `let` bindings, comprehension variables) are slots of one array per
 //! call, so that it runs without frames, name searches or a stack of scopes.
 //!
-//! Only code without side effects is compiled: expressions, `let`, list comprehensions (not the
-//! C-style `for`), calls of user functions by name and of the pure built-in functions. `echo`,
-//! `assert`, function literals, `$` names bound by the function, and the built-ins with state
-//! (`rands`, `parent_module`, `dxf_*`) keep a function interpreted.
+//! Only code without side effects is compiled: expressions, `let`, `assert` (a failing one
+//! bails), list comprehensions (not the C-style `for`), calls of user functions by name and of
+//! the pure built-in functions. `echo`, function literals, `$` names bound by the function, and
+//! the built-ins with state (`rands`, `parent_module`, `dxf_*`) keep a function interpreted.
 //!
 //! A compiled run is all or nothing. Whenever it meets something the interpreter would report
 //! or treat specially (any warning, an unknown name, a function value called, a limit within
@@ -70,6 +70,8 @@ pub(crate) enum CExpr<'p> {
     /// `let`: sequential bindings into slots (`None`: an argument without a name, evaluated
     /// and dropped), then the body.
     Let(Binds<'p>, Box<CExpr<'p>>),
+    /// `assert(condition) body`: bails unless the condition holds.
+    Assert(Box<CExpr<'p>>, Option<Box<CExpr<'p>>>),
     /// A call of a user function by name.
     Call(Box<CallSite<'p>>),
     /// `is_undef(variable)`: asks without a warning.
@@ -126,9 +128,11 @@ struct Resolved<'p> {
     plan: Rc<[u32]>,
 }
 
-/// A compiled user function.
+/// A compiled user function, or a compiled list comprehension outside functions (no
+/// parameters).
 pub(crate) struct CFunc<'p> {
-    def: &'p FunctionDef,
+    /// The parameters as written (none for a comprehension).
+    written: &'p [Param],
     /// Distinct parameter names, in order: the first slots.
     params: Box<[&'p Name]>,
     /// Each parameter's slot and default, in the order written.
@@ -191,9 +195,30 @@ pub(crate) fn compile<'p>(def: &'p FunctionDef, names: &NameSets) -> Option<CFun
     }
     let body = c.expr(&def.body)?;
     Some(CFunc {
-        def,
+        written: &def.params,
         params: params.into_boxed_slice(),
         defaults: defaults.into_boxed_slice(),
+        nslots: c.nslots as usize,
+        body,
+        failed: Cell::new(false),
+    })
+}
+
+/// Compiles an expression evaluated outside compiled functions (a list comprehension in a
+/// module or at the top level): every name not bound in it is looked up from the frame it runs
+/// in.
+pub(crate) fn compile_expr<'p>(e: &'p Expr, names: &NameSets) -> Option<CFunc<'p>> {
+    let mut c = Compiler {
+        names,
+        scope: Vec::new(),
+        nslots: 0,
+        nesting: 0,
+    };
+    let body = c.expr(e)?;
+    Some(CFunc {
+        written: &[],
+        params: Box::new([]),
+        defaults: Box::new([]),
         nslots: c.nslots as usize,
         body,
         failed: Cell::new(false),
@@ -265,7 +290,32 @@ impl<'p> Compiler<'_, 'p> {
                 CExpr::Let(binds?, body?)
             }
             ExprKind::Call(callee, args) => self.call(callee, args)?,
-            ExprKind::Assert(..) | ExprKind::Echo(..) | ExprKind::Function(..) => return None,
+            ExprKind::Assert(args, body) => {
+                // As `Interp::assert`: the condition by name or first position; the message is
+                // read only when the assertion fails (and the run bails then).
+                let mut cond = None;
+                let mut pos = 0;
+                for a in args.iter() {
+                    match a.name.as_ref().map(|n| n.name.as_str()) {
+                        Some("condition") => cond = Some(&a.value),
+                        Some(_) => {}
+                        None => {
+                            if pos == 0 {
+                                cond = Some(&a.value);
+                            }
+                            pos += 1;
+                        }
+                    }
+                }
+                CExpr::Assert(
+                    self.boxed(cond?)?,
+                    match body {
+                        Some(b) => Some(self.boxed(b)?),
+                        None => None,
+                    },
+                )
+            }
+            ExprKind::Echo(..) | ExprKind::Function(..) => return None,
         })
     }
 
@@ -334,14 +384,14 @@ impl<'p> Compiler<'_, 'p> {
                 resolved: RefCell::new(None),
             })));
         }
-        if !matches!(check, VarCheck::None) {
-            // A variable of a built-in's name: rare; the interpreter decides at each call.
-            return None;
-        }
         if name.as_str() == "is_undef"
             && let [arg] = args
             && let ExprKind::Var(v, _) = &arg.value.kind
         {
+            if !matches!(check, VarCheck::None) {
+                // A variable named `is_undef`: left to the interpreter.
+                return None;
+            }
             return Some(CExpr::IsUndef(Box::new(self.var(v))));
         }
         if !builtins::is_pure(name) {
@@ -430,7 +480,7 @@ impl<'p> Compiler<'_, 'p> {
 /// (`Interp::bind_call`); `None` where the interpreter would warn (an unknown or repeated name,
 /// too many positional arguments) or bind a `$` name.
 fn plan(f: &CFunc<'_>, args: &[(Option<&Name>, CExpr<'_>)]) -> Option<Rc<[u32]>> {
-    let params = &f.def.params;
+    let params = f.written;
     let mut keys: SmallVec<[&Name; 8]> = SmallVec::new();
     let mut out = Vec::with_capacity(args.len());
     let mut pos = 0;
@@ -568,6 +618,47 @@ impl<'p> Interp<'p> {
         }
     }
 
+    /// The value of `e`, a list comprehension that the interpreter meets in `env`, computed
+    /// compiled; `None` if it cannot be or the run bailed (nothing happened).
+    pub(crate) fn run_compiled_expr(&mut self, e: &'p Expr, env: &Rc<Frame<'p>>) -> Option<Value> {
+        let key = e as *const Expr as usize;
+        let f = match self.compiled_exprs.get(&key) {
+            Some(f) => f.clone(),
+            None => {
+                let f = compile_expr(e, &self.names).map(Rc::new);
+                self.compiled_exprs.insert(key, f.clone());
+                f
+            }
+        }
+        .filter(|f| !f.failed.get())?;
+        let steps = self.steps;
+        let base = self.cstack.len();
+        self.cstack.resize(base + f.nslots, Value::Undef);
+        let depth = self.cdepth;
+        self.cdepth = self.stack.len();
+        self.bail_marked = false;
+        let act = Act {
+            base,
+            env,
+            file: env.file(),
+            func: &f,
+        };
+        let r = self.cbody(act, 0);
+        self.cstack.truncate(base);
+        self.cdepth = depth;
+        match r {
+            Ok(v) => {
+                self.compiled_ok += 1;
+                Some(v)
+            }
+            Err(Bail) => {
+                self.compiled_bailed += 1;
+                self.steps = steps;
+                None
+            }
+        }
+    }
+
     /// A function's body, its calls of itself in tail position iterated.
     fn cbody(&mut self, act: Act<'_, 'p>, mut iterations: usize) -> CRes<Value> {
         let r = loop {
@@ -607,6 +698,15 @@ impl<'p> Interp<'p> {
             CExpr::Let(binds, body) => {
                 self.cbind(binds, act)?;
                 self.ctail(body, act)
+            }
+            CExpr::Assert(cond, body) => {
+                if !self.ctruthy(cond, act)? {
+                    return Err(Bail);
+                }
+                match body {
+                    Some(b) => self.ctail(b, act),
+                    None => Ok(Some(Value::Undef)),
+                }
             }
             CExpr::Call(site) => {
                 let (func, env, file, plan) = self.resolve(site, act)?;
@@ -909,6 +1009,15 @@ impl<'p> Interp<'p> {
                 r?
             }
             CExpr::Call(site) => self.ccall(site, act)?,
+            CExpr::Assert(cond, body) => {
+                if !self.ctruthy(cond, act)? {
+                    return Err(Bail);
+                }
+                match body {
+                    Some(b) => self.ce(b, act)?,
+                    None => Value::Undef,
+                }
+            }
             CExpr::IsUndef(v) => Value::Bool(match &**v {
                 CExpr::Free(n, cache) => find_var(n, cache, act.env).is_none_or(|v| v.is_undef()),
                 CExpr::Dollar(n) => self.lookup_special(n, act.env).is_undef(),

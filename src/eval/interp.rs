@@ -264,6 +264,11 @@ impl<'p> Frame<'p> {
         Some(vars.iter().map(|(_, _, v)| v.clone()).collect())
     }
 
+    /// The file whose code runs in this frame.
+    pub(crate) fn file(&self) -> usize {
+        self.file
+    }
+
     /// The functions defined in this frame.
     pub(crate) fn functions(&self) -> &DefTable<'p, FunctionDef> {
         &self.funcs
@@ -488,6 +493,8 @@ pub(crate) struct Interp<'p> {
     pub(crate) compile: bool,
     /// Compiled functions by their definition's address (`None`: not compilable).
     pub(crate) compiled: HashMap<usize, Option<Rc<super::compiled::CFunc<'p>>>>,
+    /// Compiled list comprehensions met outside compiled functions, by the expression's address.
+    pub(crate) compiled_exprs: HashMap<usize, Option<Rc<super::compiled::CFunc<'p>>>>,
     /// The slots of the compiled calls running.
     pub(crate) cstack: Vec<Value>,
     /// How deep the interpreter's stack of frames would be in the compiled code running.
@@ -545,6 +552,7 @@ fn evaluate_impl(prog: &Program, limits: Limits, compile: bool) -> Evaluated {
         echo_bytes: 0,
         compile,
         compiled: HashMap::default(),
+        compiled_exprs: HashMap::default(),
         cstack: Vec::new(),
         cdepth: 0,
         bail_marked: false,
@@ -1380,7 +1388,13 @@ impl<'p> Interp<'p> {
                 self.range(e, start, step.as_deref(), end, env)?
             }
             ExprKind::Vector(elems) => {
-                let mut out = Vec::new();
+                if self.compile
+                    && elems.iter().any(|el| matches!(el, Element::Comp(_)))
+                    && let Some(v) = self.run_compiled_expr(e, env)
+                {
+                    return Ok(v);
+                }
+                let mut out = Vec::with_capacity(elems.len());
                 for el in elems.iter() {
                     self.element(el, env, &mut out)?;
                 }
