@@ -287,6 +287,9 @@ fn expr() -> BoxedStrategy<String> {
             inner.clone().prop_map(|a| format!(
                 "[for (q = {a}) if (1 >= q) q, for (q = {a}) if (q == q) a0]"
             )),
+            inner.clone().prop_map(|a| format!(
+                "[for (q = {a}) if (q < a0) q, for (q = {a}) if ($fn != q) q, for (q = {a}) if (q > zz) q]"
+            )),
             inner.prop_map(|a| format!("(let (t = {a}, u = t) [t, u])")),
         ]
     })

@@ -54,10 +54,11 @@ pub(crate) enum CExpr<'p> {
     Const(Box<Value>),
     /// A slot of the current call.
     Local(u32),
-    /// A variable of the function's defining scopes, with where it was last found.
-    Free(&'p Name, VarCache),
-    /// A `$` variable (dynamic).
-    Dollar(&'p Name),
+    /// A variable of the function's defining scopes, with where it was last found and its
+    /// value in the current run.
+    Free(&'p Name, VarCache, Memo),
+    /// A `$` variable (dynamic), with its value in the current run.
+    Dollar(&'p Name, Memo),
     Unary(UnOp, Box<CExpr<'p>>),
     Binary(BinOp, Box<CExpr<'p>>, Box<CExpr<'p>>),
     And(Box<CExpr<'p>>, Box<CExpr<'p>>),
@@ -78,6 +79,49 @@ pub(crate) enum CExpr<'p> {
     IsUndef(Box<CExpr<'p>>),
     /// A pure built-in function.
     Builtin(Box<BuiltinCall<'p>>),
+}
+
+/// A variable's value found in one compiled run from one frame. Nothing changes a frame or the
+/// stack of frames while compiled code runs (it has no side effects and never calls the
+/// interpreter), so within a run a variable looked up from the same frame has the same value:
+/// the memo holds it for the run (`Interp::cepoch`) and the frame's address.
+#[derive(Default)]
+pub(crate) struct Memo {
+    run: Cell<u64>,
+    env: Cell<usize>,
+    value: Cell<Option<Value>>,
+}
+
+impl Memo {
+    /// The remembered value for `run` in the frame at `env`, if any.
+    #[inline]
+    fn get(&self, run: u64, env: usize) -> Option<Value> {
+        if self.run.get() != run || self.env.get() != env {
+            return None;
+        }
+        let v = self.value.take();
+        let out = v.clone();
+        self.value.set(v);
+        out
+    }
+
+    #[inline]
+    fn set(&self, run: u64, env: usize, v: &Value) {
+        self.run.set(run);
+        self.env.set(env);
+        self.value.set(Some(v.clone()));
+    }
+}
+
+/// A copy of a leaf operand (slot, number, variable) for a condition made on the fly.
+fn clone_leaf<'p>(e: &CExpr<'p>) -> CExpr<'p> {
+    match e {
+        CExpr::Local(k) => CExpr::Local(*k),
+        CExpr::Num(x) => CExpr::Num(*x),
+        CExpr::Free(n, _, _) => CExpr::Free(n, VarCache::default(), Memo::default()),
+        CExpr::Dollar(n, _) => CExpr::Dollar(n, Memo::default()),
+        _ => CExpr::Const(Box::new(Value::Undef)),
+    }
 }
 
 /// A compiled list-comprehension element.
@@ -321,11 +365,11 @@ impl<'p> Compiler<'_, 'p> {
 
     fn var(&self, n: &'p Name) -> CExpr<'p> {
         if n.starts_with('$') {
-            CExpr::Dollar(n)
+            CExpr::Dollar(n, Memo::default())
         } else if let Some(s) = self.local(n) {
             CExpr::Local(s)
         } else {
-            CExpr::Free(n, VarCache::default())
+            CExpr::Free(n, VarCache::default(), Memo::default())
         }
     }
 
@@ -596,6 +640,7 @@ impl<'p> Interp<'p> {
         let depth = self.cdepth;
         self.cdepth = self.stack.len();
         self.bail_marked = false;
+        self.cepoch += 1;
         let act = Act {
             base,
             env: denv,
@@ -637,6 +682,7 @@ impl<'p> Interp<'p> {
         let depth = self.cdepth;
         self.cdepth = self.stack.len();
         self.bail_marked = false;
+        self.cepoch += 1;
         let act = Act {
             base,
             env,
@@ -883,6 +929,26 @@ impl<'p> Interp<'p> {
         r
     }
 
+    /// A free or `$` variable's value, remembered for the run.
+    #[inline]
+    fn cvar(&self, e: &CExpr<'p>, act: Act<'_, 'p>) -> CRes<Value> {
+        let env = Rc::as_ptr(act.env) as usize;
+        let memo = match e {
+            CExpr::Free(_, _, m) | CExpr::Dollar(_, m) => m,
+            _ => return Err(Bail),
+        };
+        if let Some(v) = memo.get(self.cepoch, env) {
+            return Ok(v);
+        }
+        let v = match e {
+            CExpr::Free(n, cache, _) => find_var(n, cache, act.env).ok_or(Bail)?,
+            CExpr::Dollar(n, _) => self.cdollar(n, act.env)?,
+            _ => return Err(Bail),
+        };
+        memo.set(self.cepoch, env, &v);
+        Ok(v)
+    }
+
     /// A `$` variable as `Interp::lookup_dollar` finds it (compiled code binds none).
     fn cdollar(&self, name: &str, env: &Rc<Frame<'p>>) -> CRes<Value> {
         if name == "$children"
@@ -944,6 +1010,12 @@ impl<'p> Interp<'p> {
                 _ => None,
             },
             CExpr::Num(x) => Some(*x),
+            CExpr::Free(_, _, m) | CExpr::Dollar(_, m) => {
+                match m.get(self.cepoch, Rc::as_ptr(act.env) as usize)? {
+                    Value::Number(x) => Some(x),
+                    _ => None,
+                }
+            }
             _ => None,
         }
     }
@@ -954,8 +1026,7 @@ impl<'p> Interp<'p> {
             CExpr::Num(x) => Value::Number(*x),
             CExpr::Const(v) => (**v).clone(),
             CExpr::Local(s) => self.cstack[act.base + *s as usize].clone(),
-            CExpr::Free(n, cache) => find_var(n, cache, act.env).ok_or(Bail)?,
-            CExpr::Dollar(n) => self.cdollar(n, act.env)?,
+            CExpr::Free(..) | CExpr::Dollar(..) => self.cvar(e, act)?,
             CExpr::Unary(op, a) => {
                 let v = self.ce(a, act)?;
                 ops::unary(*op, &v).map_err(|_| Bail)?
@@ -1019,8 +1090,10 @@ impl<'p> Interp<'p> {
                 }
             }
             CExpr::IsUndef(v) => Value::Bool(match &**v {
-                CExpr::Free(n, cache) => find_var(n, cache, act.env).is_none_or(|v| v.is_undef()),
-                CExpr::Dollar(n) => self.lookup_special(n, act.env).is_undef(),
+                CExpr::Free(n, cache, _) => {
+                    find_var(n, cache, act.env).is_none_or(|v| v.is_undef())
+                }
+                CExpr::Dollar(n, _) => self.lookup_special(n, act.env).is_undef(),
                 other => self.ce(other, act)?.is_undef(),
             }),
             CExpr::Builtin(call) => {
@@ -1171,8 +1244,20 @@ impl<'p> Interp<'p> {
                     }
                     CElem::If(CExpr::Binary(op, a, b), then, None)
                         if matches!(**then, CElem::Expr(CExpr::Local(_)))
-                            && matches!(**a, CExpr::Local(_) | CExpr::Num(_))
-                            && matches!(**b, CExpr::Local(_) | CExpr::Num(_))
+                            && matches!(
+                                **a,
+                                CExpr::Local(_)
+                                    | CExpr::Num(_)
+                                    | CExpr::Free(..)
+                                    | CExpr::Dollar(..)
+                            )
+                            && matches!(
+                                **b,
+                                CExpr::Local(_)
+                                    | CExpr::Num(_)
+                                    | CExpr::Free(..)
+                                    | CExpr::Dollar(..)
+                            )
                             && matches!(
                                 op,
                                 BinOp::Lt
@@ -1271,17 +1356,37 @@ impl<'p> Interp<'p> {
             Slot(usize),
             Num(f64),
         }
-        let operand = |e: &CExpr<'p>| match e {
-            CExpr::Local(k) if act.base + *k as usize == s => Opd::Item,
-            CExpr::Local(k) => Opd::Slot(act.base + *k as usize),
-            CExpr::Num(x) => Opd::Num(*x),
-            _ => Opd::Num(f64::NAN),
+        if items.is_empty() {
+            return Ok(());
+        }
+        // A free variable is the same in every iteration (see `Memo`): read once, and used as
+        // a number if it is one; otherwise the general loop.
+        let operand = |e: &CExpr<'p>| -> CRes<Option<Opd>> {
+            Ok(Some(match e {
+                CExpr::Local(k) if act.base + *k as usize == s => Opd::Item,
+                CExpr::Local(k) => Opd::Slot(act.base + *k as usize),
+                CExpr::Num(x) => Opd::Num(*x),
+                CExpr::Free(..) | CExpr::Dollar(..) => match self.cvar(e, act)? {
+                    Value::Number(x) => Opd::Num(x),
+                    _ => return Ok(None),
+                },
+                _ => return Ok(None),
+            }))
         };
-        let (a, b, t) = (
-            operand(a),
-            operand(b),
-            operand(&CExpr::Local((t - act.base) as u32)),
-        );
+        // The interpreter evaluates the right operand first.
+        let (b_, a_) = (operand(b)?, operand(a)?);
+        let (Some(a), Some(b)) = (a_, b_) else {
+            let cond = CExpr::Binary(op, Box::new(clone_leaf(a)), Box::new(clone_leaf(b)));
+            for v in items.iter() {
+                self.cstep_len(out.len())?;
+                self.cstack[s] = v.clone();
+                if self.ctruthy(&cond, act)? {
+                    out.push(self.cstack[t].clone());
+                }
+            }
+            return Ok(());
+        };
+        let t = if t == s { Opd::Item } else { Opd::Slot(t) };
         let val = |st: &[Value], o: Opd, v: &Value| match o {
             Opd::Item => v.clone(),
             Opd::Slot(k) => st[k].clone(),

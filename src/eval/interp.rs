@@ -495,6 +495,8 @@ pub(crate) struct Interp<'p> {
     pub(crate) compiled: HashMap<usize, Option<Rc<super::compiled::CFunc<'p>>>>,
     /// Compiled list comprehensions met outside compiled functions, by the expression's address.
     pub(crate) compiled_exprs: HashMap<usize, Option<Rc<super::compiled::CFunc<'p>>>>,
+    /// Counts compiled runs (each gets a new number for the variables it remembers).
+    pub(crate) cepoch: u64,
     /// The slots of the compiled calls running.
     pub(crate) cstack: Vec<Value>,
     /// How deep the interpreter's stack of frames would be in the compiled code running.
@@ -553,6 +555,7 @@ fn evaluate_impl(prog: &Program, limits: Limits, compile: bool) -> Evaluated {
         compile,
         compiled: HashMap::default(),
         compiled_exprs: HashMap::default(),
+        cepoch: 0,
         cstack: Vec::new(),
         cdepth: 0,
         bail_marked: false,
