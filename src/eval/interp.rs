@@ -432,6 +432,13 @@ pub(crate) struct Collected<'p> {
     module_files: Vec<usize>,
 }
 
+impl Collected<'_> {
+    /// Whether the scope binds no name (no assignment, function or module).
+    pub(crate) fn binds_nothing(&self) -> bool {
+        self.assignments.is_empty() && self.functions.is_empty() && self.modules.is_empty()
+    }
+}
+
 /// Unwinds evaluation: an assertion failed or a limit was reached.
 pub(crate) struct Abort;
 
@@ -986,13 +993,22 @@ impl<'p> Interp<'p> {
         file: usize,
     ) -> Res<Vec<Node>> {
         let c = self.collect(stmts, file);
-        self.define(&c, frame);
+        self.scope_collected(&c, frame)
+    }
+
+    /// [`Interp::scope`] of statements already collected.
+    pub(crate) fn scope_collected(
+        &mut self,
+        c: &Collected<'p>,
+        frame: &Rc<Frame<'p>>,
+    ) -> Res<Vec<Node>> {
+        self.define(c, frame);
         for (name, e) in &c.assignments {
             let v = self.expr(e, frame)?;
             frame.set(name, v);
         }
         frame.seal();
-        let mut nodes = Vec::new();
+        let mut nodes = Vec::with_capacity(c.instances.len());
         for (inst, span, f) in &c.instances {
             if let Some(n) = self.instance(inst, *span, frame, *f)? {
                 nodes.push(n);

@@ -854,15 +854,28 @@ impl<'p> Interp<'p> {
         // 2021.01 evaluates the call's child block's assignments once, before anything else
         // (`inst->scope.apply(evalctx)` in `UserModule::instantiate`): the arguments see them,
         // and `children()` instantiates in that scope without evaluating them again.
-        let collected = self.collect(std::slice::from_ref(child), file);
-        let n_children = collected.instances.len();
+        // The child block: none, one instance, or a scope to collect.
+        let collected = match &child.kind {
+            StmtKind::Empty => None,
+            StmtKind::Instance(_) => None,
+            _ => Some(self.collect(std::slice::from_ref(child), file)),
+        };
+        let n_children = match (&collected, &child.kind) {
+            (Some(c), _) => c.instances.len(),
+            (None, StmtKind::Instance(i)) => usize::from(!i.modifiers.contains(&Modifier::Disable)),
+            (None, _) => 0,
+        };
+        let no_assignments: &[(&Name, &Expr)] = &[];
+        let assignments = collected
+            .as_ref()
+            .map_or(no_assignments, |c| &c.assignments[..]);
         // A block without assignments needs no frame of its own (most calls have none).
-        let scope = if collected.assignments.is_empty() {
+        let scope = if assignments.is_empty() {
             caller.clone()
         } else {
             let scope = caller.child_with(super::interp::tagged(child, 2));
             self.stack.push(scope.clone());
-            for (name, e) in &collected.assignments {
+            for (name, e) in assignments {
                 match self.expr(e, &scope) {
                     Ok(v) => scope.set(name, v),
                     Err(abort) => {
@@ -877,7 +890,7 @@ impl<'p> Interp<'p> {
         };
         // Its `$` variables are seen by the module's body too (2021.01 keeps the evaluation
         // context on its stack for the whole call).
-        let dollar_scope = !collected.assignments.is_empty() && scope.specials.get();
+        let dollar_scope = !assignments.is_empty() && scope.specials.get();
         if dollar_scope {
             self.stack.push(scope.clone());
         }
@@ -885,7 +898,7 @@ impl<'p> Interp<'p> {
             stmt: child,
             env: scope.clone(),
             file,
-            own_frame: !collected.assignments.is_empty(),
+            own_frame: !assignments.is_empty(),
         };
         let args = super::interp::CallArgs { args, env: scope };
         let layout = def.def as *const ModuleDef as usize;
@@ -900,11 +913,18 @@ impl<'p> Interp<'p> {
         }
         self.modules.push(def.def.name.name.clone());
         mframe.set_module_info(n_children, self.modules.len());
-        self.warn_parameter_literals(def.def, def.file);
-        let body = mframe.child_of(&*def.def.body);
-        self.stack.push(body.clone());
-        let r = self.scope(std::slice::from_ref(&*def.def.body), &body, def.file);
-        self.stack.pop();
+        let body_scope = self.collect(std::slice::from_ref(&*def.def.body), def.file);
+        self.warn_parameter_literals(def.def, &body_scope);
+        let r = if body_scope.binds_nothing() {
+            // A body that binds nothing looks up exactly as the module's frame: no frame.
+            self.scope_collected(&body_scope, &mframe)
+        } else {
+            let body = mframe.child_of(&*def.def.body);
+            self.stack.push(body.clone());
+            let r = self.scope_collected(&body_scope, &body);
+            self.stack.pop();
+            r
+        };
         self.modules.pop();
         self.stack.pop();
         if dollar_scope {
@@ -942,8 +962,7 @@ impl<'p> Interp<'p> {
     }
 
     /// OpenSCAD warns, at each call, when a module body assigns a literal to a parameter.
-    fn warn_parameter_literals(&mut self, def: &'p ModuleDef, file: usize) {
-        let c = self.collect(std::slice::from_ref(&*def.body), file);
+    fn warn_parameter_literals(&mut self, def: &'p ModuleDef, c: &super::interp::Collected<'p>) {
         for (name, e) in &c.assignments {
             let literal = matches!(
                 e.kind,
