@@ -115,6 +115,49 @@ echo([for (s = \"ab\") s, each [1, 2], zz]);");
 }
 
 #[test]
+fn module_loops_run_compiled_and_give_the_interpreters_tree() {
+    let ev = run("for (i = [0 : 3], j = [0 : 2]) translate([j, i, 0])\n\
+                  if ((i + j) % 2 == 0) sphere(0.4); else cube(0.6, center = true);");
+    assert_eq!(ev.compiled_runs, (1, 0));
+    for body in [
+        "#translate([i, 0, 0]) %cube(i + 1); *sphere(2);",
+        "intersection_for (k = [0 : i]) rotate([0, 0, k * 10]) square([k + 1, 1]);",
+        "color(\"red\") { cylinder(h = i, r1 = 1, r2 = 2); circle(i + 1); }",
+        "color(\"nosuchcolour\") sphere(i);",
+        "cube(\"x\"); sphere(r = i, d = 2);",
+        "cube(size = [i, 2], center = i > 1);",
+        "for (k = \"ab\", m = undef) cube(1); for (q = 5) sphere(q);",
+        "for (k = [0 : 20000]) cube(k);",
+        "for () cube(1);",
+        "polyhedron(points = [[0, 0, 0], [1, 0, 0], [0, 1, 0]], faces = [[0, 1, 7]]);",
+        "if (i > 1) { translate([i, 0]) circle(1); } else if (i == 0) square(2);",
+        "multmatrix([[1, 0, 0, i], [0, 1, 0, 0], [0, 0, 1, 0]]) mirror([1, 0, 0]) scale(i) cube();",
+        "m(i);",
+        "echo(i); cube(i);",
+        "sphere(zz + i);",
+        "translate([i, 0, 0], $fn = 3) sphere(1);",
+        "let (k = i) cube(k);",
+        "!cube(i);",
+        "render() union() { cube(i); difference() { sphere(2); hull() cube(1); } }",
+        "offset(r = i) square(2); projection(cut = true) cube(3);",
+        "linear_extrude(height = i) square(1);",
+    ] {
+        let ev = run(&format!(
+            "module m(k) cube(k);\n$fn = 6;\nfor (i = [0 : 3]) {{ {body} }}\n\
+             for (i = [0 : 3]) {{ {body} }}"
+        ));
+        assert!(ev.compiled_runs.0 + ev.compiled_runs.1 <= 4, "{body}");
+    }
+    // Past the node limit the interpreter reports it.
+    let prog = program("for (i = [0 : 99], j = [0 : 99]) cube(1);");
+    let limits = Limits {
+        max_nodes: 5_000,
+        ..Limits::default()
+    };
+    assert!(both(&prog, limits, "nodes").aborted);
+}
+
+#[test]
 fn arguments_the_interpreter_warns_about_bail() {
     for call in [
         "f(1, 2, 3)",

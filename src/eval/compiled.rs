@@ -28,7 +28,9 @@ use super::builtins;
 use super::interp::{
     Frame, Interp, MAX_CALL_DEPTH, MAX_RANGE_ELEMENTS, MAX_TAIL_ITERATIONS, find_var, range_len,
 };
+use super::modules::{BUILTIN_NAMES, BuiltinInfo, Params};
 use super::names::{BOUND, FUNCTION, NameSets};
+use super::node::{Node, NodeKind, Tags};
 use super::ops;
 use super::value::{Range, Value};
 use crate::syntax::ast::*;
@@ -1016,6 +1018,27 @@ impl<'p> Interp<'p> {
                     _ => None,
                 }
             }
+            CExpr::Binary(..) => self.arith(e, act),
+            _ => None,
+        }
+    }
+
+    /// Arithmetic of numbers (`(i + j) % 2`) without making values: `None` unless every
+    /// operand is a number and the operator gives one (as `ops::binary_numbers`).
+    #[inline(never)]
+    fn arith(&self, e: &CExpr<'p>, act: Act<'_, 'p>) -> Option<f64> {
+        let CExpr::Binary(op, a, b) = e else {
+            return None;
+        };
+        if !matches!(
+            op,
+            BinOp::Add | BinOp::Sub | BinOp::Mul | BinOp::Div | BinOp::Mod
+        ) {
+            return None;
+        }
+        let (x, y) = (self.cnum(a, act)?, self.cnum(b, act)?);
+        match ops::binary_numbers(*op, x, y)? {
+            Value::Number(r) => Some(r),
             _ => None,
         }
     }
@@ -1451,5 +1474,437 @@ impl<'p> Interp<'p> {
             }
             _ => self.celem(body, act, out),
         }
+    }
+}
+
+// ------------------------------------------------------------------------- module loops
+
+/// Built-in modules a compiled `for` loop may instantiate: those whose only effects are
+/// warnings (which bail) and a node. File readers, extrusions, `resize`, `text` and the
+/// deprecated names stay interpreted.
+const LOOP_BUILTINS: [&str; 22] = [
+    "group",
+    "union",
+    "difference",
+    "intersection",
+    "translate",
+    "rotate",
+    "scale",
+    "mirror",
+    "multmatrix",
+    "color",
+    "render",
+    "hull",
+    "minkowski",
+    "cube",
+    "sphere",
+    "cylinder",
+    "polyhedron",
+    "square",
+    "circle",
+    "polygon",
+    "offset",
+    "projection",
+];
+
+/// A compiled `for` (or `intersection_for`) module: its variables and the instances of its
+/// body, with the slots and the failure flag in `func` (whose body is unused).
+pub(crate) struct CLoop<'p> {
+    func: CFunc<'p>,
+    vars: Binds<'p>,
+    body: Box<[CStmt<'p>]>,
+}
+
+/// A compiled module instantiation inside a compiled loop.
+pub(crate) enum CStmt<'p> {
+    Builtin(Box<CBuiltin<'p>>),
+    /// A nested `for` / `intersection_for`.
+    For {
+        span: crate::diag::Span,
+        tags: Tags,
+        intersection: bool,
+        vars: Binds<'p>,
+        body: Box<[CStmt<'p>]>,
+    },
+    If {
+        span: crate::diag::Span,
+        tags: Tags,
+        cond: CExpr<'p>,
+        then: Box<[CStmt<'p>]>,
+        otherwise: Option<Box<[CStmt<'p>]>>,
+    },
+}
+
+/// A built-in module call in a compiled loop.
+pub(crate) struct CBuiltin<'p> {
+    span: crate::diag::Span,
+    tags: Tags,
+    name: &'p str,
+    params: Option<Params>,
+    args: Box<[(Option<&'p Name>, CExpr<'p>)]>,
+    children: Box<[CStmt<'p>]>,
+    /// A primitive: its children are never instantiated.
+    leaf: bool,
+}
+
+/// Compiles the `for` module instance `inst`, or `None` if its body uses anything but
+/// built-in modules of [`LOOP_BUILTINS`], `if` and nested `for` loops (with `#` and `%`),
+/// without assignments, `$` arguments or `$` loop variables.
+pub(crate) fn compile_loop<'p>(inst: &'p Instance, names: &NameSets) -> Option<CLoop<'p>> {
+    let InstanceKind::Call { name, args, child } = &inst.kind else {
+        return None;
+    };
+    if !matches!(name.name.as_str(), "for" | "intersection_for")
+        || names.modules.contains(&name.name)
+    {
+        return None;
+    }
+    let mut c = Compiler {
+        names,
+        scope: Vec::new(),
+        nslots: 0,
+        nesting: 0,
+    };
+    let vars = c.for_vars(args)?;
+    let mut body = Vec::new();
+    c.stmt_list(child, &mut body)?;
+    Some(CLoop {
+        func: CFunc {
+            written: &[],
+            params: Box::new([]),
+            defaults: Box::new([]),
+            nslots: c.nslots as usize,
+            body: CExpr::Num(0.0),
+            failed: Cell::new(false),
+        },
+        vars,
+        body: body.into_boxed_slice(),
+    })
+}
+
+impl<'p> Compiler<'_, 'p> {
+    /// The instances of a child statement (none, one, or a block of instances).
+    fn stmt_list(&mut self, st: &'p Stmt, out: &mut Vec<CStmt<'p>>) -> Option<()> {
+        if self.nesting >= MAX_COMPILED_NESTING {
+            return None;
+        }
+        self.nesting += 1;
+        let r = match &st.kind {
+            StmtKind::Empty => Some(()),
+            StmtKind::Instance(i) => self.instance(i, st.span).map(|c| out.extend(c)),
+            StmtKind::Block(b) => b.iter().try_for_each(|s| self.stmt_list(s, out)),
+            _ => None,
+        };
+        self.nesting -= 1;
+        r
+    }
+
+    /// An instance: `Some(None)` for a disabled one (`*`).
+    fn instance(&mut self, i: &'p Instance, span: crate::diag::Span) -> Option<Option<CStmt<'p>>> {
+        let mut tags = Tags::default();
+        for m in i.modifiers.iter() {
+            match m {
+                Modifier::Root => return None,
+                Modifier::Highlight => tags.highlight = true,
+                Modifier::Background => tags.background = true,
+                Modifier::Disable => return Some(None),
+            }
+        }
+        Some(Some(match &i.kind {
+            InstanceKind::If {
+                cond,
+                then,
+                otherwise,
+            } => {
+                let cond = self.expr(cond)?;
+                let mut t = Vec::new();
+                self.stmt_list(then, &mut t)?;
+                let otherwise = match otherwise {
+                    Some(o) => {
+                        let mut v = Vec::new();
+                        self.stmt_list(o, &mut v)?;
+                        Some(v.into_boxed_slice())
+                    }
+                    None => None,
+                };
+                CStmt::If {
+                    span,
+                    tags,
+                    cond,
+                    then: t.into_boxed_slice(),
+                    otherwise,
+                }
+            }
+            InstanceKind::Call { name, args, child } => {
+                let n = name.name.as_str();
+                if self.names.modules.contains(n) {
+                    return None;
+                }
+                if matches!(n, "for" | "intersection_for") {
+                    let mark = self.scope.len();
+                    let r = self.for_vars(args).and_then(|vars| {
+                        let mut body = Vec::new();
+                        self.stmt_list(child, &mut body)?;
+                        Some((vars, body))
+                    });
+                    self.scope.truncate(mark);
+                    let (vars, body) = r?;
+                    return Some(Some(CStmt::For {
+                        span,
+                        tags,
+                        intersection: n == "intersection_for",
+                        vars,
+                        body: body.into_boxed_slice(),
+                    }));
+                }
+                if !LOOP_BUILTINS.contains(&n) {
+                    return None;
+                }
+                let k = BUILTIN_NAMES.iter().position(|b| *b == n)?;
+                let info: &BuiltinInfo = &BuiltinInfo::table()[k];
+                if info.deprecated.is_some()
+                    || args
+                        .iter()
+                        .any(|a| a.name.as_ref().is_some_and(|n| n.name.starts_with('$')))
+                {
+                    return None;
+                }
+                let leaf = info.primitive;
+                if leaf && !matches!(child.kind, StmtKind::Empty) {
+                    return None;
+                }
+                let cargs = args
+                    .iter()
+                    .map(|a| Some((a.name.as_ref().map(|n| &n.name), self.expr(&a.value)?)))
+                    .collect::<Option<_>>()?;
+                let mut children = Vec::new();
+                if !leaf {
+                    self.stmt_list(child, &mut children)?;
+                }
+                CStmt::Builtin(Box::new(CBuiltin {
+                    span,
+                    tags,
+                    name: info.name,
+                    params: info.params,
+                    args: cargs,
+                    children: children.into_boxed_slice(),
+                    leaf,
+                }))
+            }
+        }))
+    }
+}
+
+impl<'p> Interp<'p> {
+    /// The nodes of the `for` module instance `inst` met in `frame`, instantiated compiled;
+    /// `None` if it cannot be or the run bailed (nothing happened: the interpreter runs it).
+    pub(crate) fn run_compiled_for(
+        &mut self,
+        inst: &'p Instance,
+        _span: crate::diag::Span,
+        frame: &Rc<Frame<'p>>,
+        file: usize,
+    ) -> Option<Vec<Node>> {
+        let key = inst as *const Instance as usize;
+        let l = match self.compiled_fors.get(&key) {
+            Some(l) => l.clone(),
+            None => {
+                let l = compile_loop(inst, &self.names).map(Rc::new);
+                self.compiled_fors.insert(key, l.clone());
+                l
+            }
+        }
+        .filter(|l| !l.func.failed.get())?;
+        let (steps, nodes) = (self.steps, self.nodes);
+        let base = self.cstack.len();
+        self.cstack.resize(base + l.func.nslots, Value::Undef);
+        let depth = self.cdepth;
+        self.cdepth = self.stack.len();
+        self.bail_marked = false;
+        self.cepoch += 1;
+        let act = Act {
+            base,
+            env: frame,
+            file,
+            func: &l.func,
+        };
+        let mut out = Vec::new();
+        let r = self.cfor_module(&l.vars, &l.body, act, &mut out);
+        self.cstack.truncate(base);
+        self.cdepth = depth;
+        match r {
+            Ok(()) => {
+                self.compiled_ok += 1;
+                Some(out)
+            }
+            Err(Bail) => {
+                self.compiled_bailed += 1;
+                l.func.failed.set(true);
+                self.steps = steps;
+                self.nodes = nodes;
+                None
+            }
+        }
+    }
+
+    /// A module `for`'s iterations (as `Interp::for_module`): each variable's list in turn,
+    /// the body's nodes appended to `out`.
+    fn cfor_module(
+        &mut self,
+        vars: &[(Option<u32>, CExpr<'p>)],
+        body: &[CStmt<'p>],
+        act: Act<'_, 'p>,
+        out: &mut Vec<Node>,
+    ) -> CRes<()> {
+        let Some(((slot, list), rest)) = vars.split_first() else {
+            return Ok(());
+        };
+        let list = self.ce(list, act)?;
+        match &list {
+            Value::Vector(items) => {
+                for v in items.iter() {
+                    self.cmod_iter(*slot, v.clone(), rest, body, act, out)?;
+                }
+            }
+            Value::Range(r) => {
+                let n = range_len(r);
+                if n >= super::interp::MAX_FOR_MODULE_RANGE {
+                    return Err(Bail);
+                }
+                if rest.is_empty() {
+                    out.reserve(n as usize);
+                }
+                for k in 0..n {
+                    let x = if k == 0 {
+                        r.begin
+                    } else {
+                        r.begin + k as f64 * r.step
+                    };
+                    self.cmod_iter(*slot, Value::Number(x), rest, body, act, out)?;
+                }
+            }
+            Value::String(s) => {
+                for v in super::value::string_chars(s) {
+                    self.cmod_iter(*slot, v, rest, body, act, out)?;
+                }
+            }
+            Value::Undef => {}
+            other => self.cmod_iter(*slot, other.clone(), rest, body, act, out)?,
+        }
+        Ok(())
+    }
+
+    fn cmod_iter(
+        &mut self,
+        slot: Option<u32>,
+        v: Value,
+        rest: &[(Option<u32>, CExpr<'p>)],
+        body: &[CStmt<'p>],
+        act: Act<'_, 'p>,
+        out: &mut Vec<Node>,
+    ) -> CRes<()> {
+        self.cstep(1)?;
+        if let Some(s) = slot {
+            self.cstack[act.base + s as usize] = v;
+        }
+        if rest.is_empty() {
+            self.cstmts(body, act, out)
+        } else {
+            self.cfor_module(rest, body, act, out)
+        }
+    }
+
+    fn cstmts(&mut self, stmts: &[CStmt<'p>], act: Act<'_, 'p>, out: &mut Vec<Node>) -> CRes<()> {
+        for st in stmts {
+            self.cstmt(st, act, out)?;
+        }
+        Ok(())
+    }
+
+    fn cstmt(&mut self, st: &CStmt<'p>, act: Act<'_, 'p>, out: &mut Vec<Node>) -> CRes<()> {
+        match st {
+            CStmt::If {
+                span,
+                tags,
+                cond,
+                then,
+                otherwise,
+            } => {
+                let branch = if self.ctruthy(cond, act)? {
+                    Some(then)
+                } else {
+                    otherwise.as_ref()
+                };
+                if let Some(b) = branch {
+                    let mut nodes = Vec::with_capacity(b.len());
+                    self.cstmts(b, act, &mut nodes)?;
+                    self.cpush(NodeKind::Group, nodes, *span, *tags, out)?;
+                }
+            }
+            CStmt::For {
+                span,
+                tags,
+                intersection,
+                vars,
+                body,
+            } => {
+                let mut nodes = Vec::new();
+                self.cfor_module(vars, body, act, &mut nodes)?;
+                let kind = if *intersection {
+                    NodeKind::Intersection
+                } else {
+                    NodeKind::Group
+                };
+                self.cpush(kind, nodes, *span, *tags, out)?;
+            }
+            CStmt::Builtin(b) => {
+                let mut a = Vec::with_capacity(b.args.len());
+                for (name, e) in b.args.iter() {
+                    let value = self.ce(e, act)?;
+                    a.push(builtins::Arg {
+                        name: name.cloned(),
+                        value,
+                    });
+                }
+                // The interpreter's own argument handling; anything it reports bails.
+                let (log, diagnostics) = (self.log.len(), self.diagnostics.len());
+                let kind = self.builtin_module(b.name, b.params, &a, b.span);
+                if self.log.len() != log || self.diagnostics.len() != diagnostics {
+                    self.log.truncate(log);
+                    self.diagnostics.truncate(diagnostics);
+                    return Err(Bail);
+                }
+                let kind = kind.ok_or(Bail)?;
+                let mut children = Vec::with_capacity(b.children.len());
+                if !b.leaf {
+                    self.cstmts(&b.children, act, &mut children)?;
+                }
+                self.cpush(kind, children, b.span, b.tags, out)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Counts a node (bailing past the limit) and adds it with its modifiers.
+    #[inline]
+    fn cpush(
+        &mut self,
+        kind: NodeKind,
+        children: Vec<Node>,
+        span: crate::diag::Span,
+        tags: Tags,
+        out: &mut Vec<Node>,
+    ) -> CRes<()> {
+        self.nodes += 1;
+        if self.nodes > self.limits.max_nodes {
+            return Err(Bail);
+        }
+        out.push(Node {
+            kind,
+            tags,
+            children,
+            span,
+        });
+        Ok(())
     }
 }

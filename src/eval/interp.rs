@@ -465,7 +465,7 @@ pub struct Evaluated {
 pub(crate) struct Interp<'p> {
     prog: &'p Program,
     pub(crate) log: Vec<String>,
-    diagnostics: Vec<(usize, crate::diag::Diagnostic)>,
+    pub(crate) diagnostics: Vec<(usize, crate::diag::Diagnostic)>,
     pub(crate) stack: FrameStack<'p>,
     pub(crate) modules: Vec<Name>,
     pub(crate) depth: usize,
@@ -502,6 +502,8 @@ pub(crate) struct Interp<'p> {
     pub(crate) compiled: HashMap<usize, Option<Rc<super::compiled::CFunc<'p>>>>,
     /// Compiled list comprehensions met outside compiled functions, by the expression's address.
     pub(crate) compiled_exprs: HashMap<usize, Option<Rc<super::compiled::CFunc<'p>>>>,
+    /// Compiled `for` module loops by their instance's address (`None`: not compilable).
+    pub(crate) compiled_fors: HashMap<usize, Option<Rc<super::compiled::CLoop<'p>>>>,
     /// Counts compiled runs (each gets a new number for the variables it remembers).
     pub(crate) cepoch: u64,
     /// The slots of the compiled calls running.
@@ -562,6 +564,7 @@ fn evaluate_impl(prog: &Program, limits: Limits, compile: bool) -> Evaluated {
         compile,
         compiled: HashMap::default(),
         compiled_exprs: HashMap::default(),
+        compiled_fors: HashMap::default(),
         cepoch: 0,
         cstack: Vec::new(),
         cdepth: 0,

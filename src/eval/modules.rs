@@ -84,7 +84,7 @@ impl<'a> Bound<'a> {
 /// binds to, in order, and those that only a named argument sets. `None` for the modules that do
 /// not read their arguments at all (the CSG operations and `group`), which warn about nothing.
 /// A built-in module's positional and named-only parameters (see [`builtin_params`]).
-type Params = (&'static [&'static str], &'static [&'static str]);
+pub(crate) type Params = (&'static [&'static str], &'static [&'static str]);
 
 fn builtin_params(name: &str) -> Option<Params> {
     Some(match name {
@@ -133,19 +133,19 @@ fn builtin_params(name: &str) -> Option<Params> {
 }
 
 /// What `call_module` needs to know of a built-in module's name, found once per call site.
-struct BuiltinInfo {
-    name: &'static str,
-    deprecated: Option<&'static str>,
+pub(crate) struct BuiltinInfo {
+    pub(crate) name: &'static str,
+    pub(crate) deprecated: Option<&'static str>,
     /// A primitive: warns about children, never instantiates them.
-    primitive: bool,
+    pub(crate) primitive: bool,
     /// A leaf whatever its arguments (primitives, `text`, `import`, `surface`).
-    leaf_by_name: bool,
-    params: Option<Params>,
+    pub(crate) leaf_by_name: bool,
+    pub(crate) params: Option<Params>,
 }
 
 /// Every built-in module name with its own handling (the names `call_module` and
 /// `builtin_module` match), in a table that call sites index.
-const BUILTIN_NAMES: [&str; 39] = [
+pub(crate) const BUILTIN_NAMES: [&str; 39] = [
     "children",
     "echo",
     "assert",
@@ -207,7 +207,7 @@ impl BuiltinInfo {
     }
 
     /// The table of [`BUILTIN_NAMES`].
-    fn table() -> &'static [BuiltinInfo] {
+    pub(crate) fn table() -> &'static [BuiltinInfo] {
         static TABLE: std::sync::OnceLock<Vec<BuiltinInfo>> = std::sync::OnceLock::new();
         TABLE.get_or_init(|| BUILTIN_NAMES.iter().map(|n| BuiltinInfo::of(n)).collect())
     }
@@ -592,6 +592,16 @@ impl<'p> Interp<'p> {
                 return Ok(Some(group(r?, span)));
             }
             "for" | "intersection_for" => {
+                if self.compile
+                    && let Some(nodes) = self.run_compiled_for(inst, span, frame, file)
+                {
+                    let kind = if n == "for" {
+                        NodeKind::Group
+                    } else {
+                        NodeKind::Intersection
+                    };
+                    return Ok(Some(Node::new(kind, nodes, span)));
+                }
                 let mut nodes = Vec::new();
                 self.for_module(args, child, frame, file, &mut nodes)?;
                 let kind = if n == "for" {
@@ -1230,7 +1240,7 @@ impl<'p> Interp<'p> {
         out.push(']');
     }
 
-    fn builtin_module(
+    pub(crate) fn builtin_module(
         &mut self,
         name: &str,
         params: Option<Params>,
