@@ -141,6 +141,9 @@ fn module_loops_run_compiled_and_give_the_interpreters_tree() {
         "render() union() { cube(i); difference() { sphere(2); hull() cube(1); } }",
         "offset(r = i) square(2); projection(cut = true) cube(3);",
         "linear_extrude(height = i) square(1);",
+        "cube(sizee = i); translate(v = [1, 0, 0], v = [2, 0, 0]) cube(1, true, 3);",
+        "sphere(i, r = 2); cylinder(1, 2, 3, true, 5); circle(r = 1, $fn = 4);",
+        "color(\"blue\", 0.5, 3) square(1); rotate(a = 30, v = [0, 0, 1], z = 2) cube(1);",
     ] {
         let ev = run(&format!(
             "module m(k) cube(k);\n$fn = 6;\nfor (i = [0 : 3]) {{ {body} }}\n\

@@ -1673,6 +1673,13 @@ impl<'p> Compiler<'_, 'p> {
                 if leaf && !matches!(child.kind, StmtKind::Empty) {
                     return None;
                 }
+                let names: SmallVec<[Option<&str>; 8]> = args
+                    .iter()
+                    .map(|a| a.name.as_ref().map(|n| n.name.as_str()))
+                    .collect();
+                if super::modules::arguments_warn(info.params, &names) {
+                    return None;
+                }
                 let cargs = args
                     .iter()
                     .map(|a| Some((a.name.as_ref().map(|n| &n.name), self.expr(&a.value)?)))
@@ -1858,7 +1865,8 @@ impl<'p> Interp<'p> {
                 self.cpush(kind, nodes, *span, *tags, out)?;
             }
             CStmt::Builtin(b) => {
-                let mut a = Vec::with_capacity(b.args.len());
+                // Argument lists are reused from call to call.
+                let mut a = self.arg_pool.pop().unwrap_or_default();
                 for (name, e) in b.args.iter() {
                     let value = self.ce(e, act)?;
                     a.push(builtins::Arg {
@@ -1868,7 +1876,9 @@ impl<'p> Interp<'p> {
                 }
                 // The interpreter's own argument handling; anything it reports bails.
                 let (log, diagnostics) = (self.log.len(), self.diagnostics.len());
-                let kind = self.builtin_module(b.name, b.params, &a, b.span);
+                let kind = self.builtin_module_checked(b.name, b.params, &a, b.span, true);
+                a.clear();
+                self.arg_pool.push(a);
                 if self.log.len() != log || self.diagnostics.len() != diagnostics {
                     self.log.truncate(log);
                     self.diagnostics.truncate(diagnostics);

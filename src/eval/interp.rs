@@ -504,6 +504,8 @@ pub(crate) struct Interp<'p> {
     pub(crate) compiled_exprs: HashMap<usize, Option<Rc<super::compiled::CFunc<'p>>>>,
     /// Compiled `for` module loops by their instance's address (`None`: not compilable).
     pub(crate) compiled_fors: HashMap<usize, Option<Rc<super::compiled::CLoop<'p>>>>,
+    /// Emptied argument lists of compiled built-in calls, for the next calls.
+    pub(crate) arg_pool: Vec<Vec<Arg>>,
     /// Counts compiled runs (each gets a new number for the variables it remembers).
     pub(crate) cepoch: u64,
     /// The slots of the compiled calls running.
@@ -565,6 +567,7 @@ fn evaluate_impl(prog: &Program, limits: Limits, compile: bool) -> Evaluated {
         compiled: HashMap::default(),
         compiled_exprs: HashMap::default(),
         compiled_fors: HashMap::default(),
+        arg_pool: Vec::new(),
         cepoch: 0,
         cstack: Vec::new(),
         cdepth: 0,

@@ -213,6 +213,36 @@ impl BuiltinInfo {
     }
 }
 
+/// Whether a built-in module call with these argument names (`None` for a positional one)
+/// draws one of `EvalContext::resolveArguments`' warnings (see `builtin_module`): a name that
+/// is not a parameter, a name given twice, too many positional arguments. The names are the
+/// call's text, so this is known before the call.
+pub(crate) fn arguments_warn(params: Option<Params>, names: &[Option<&str>]) -> bool {
+    let Some((pos, opt)) = params else {
+        return false;
+    };
+    let mut resolved: SmallVec<[&str; 8]> = SmallVec::new();
+    let mut posarg = 0;
+    for n in names {
+        match n {
+            Some(n) => {
+                if (!n.starts_with('$') && !pos.contains(n) && !opt.contains(n))
+                    || resolved.contains(n)
+                {
+                    return true;
+                }
+                resolved.push(n);
+            }
+            None if posarg < pos.len() => {
+                resolved.push(pos[posarg]);
+                posarg += 1;
+            }
+            None => return true,
+        }
+    }
+    false
+}
+
 /// The deprecated names of built-in modules in 2021.01, with what to use instead.
 fn deprecated_module(name: &str) -> Option<&'static str> {
     Some(match name {
@@ -1247,9 +1277,24 @@ impl<'p> Interp<'p> {
         a: &[Arg],
         span: Span,
     ) -> Option<NodeKind> {
+        self.builtin_module_checked(name, params, a, span, false)
+    }
+
+    /// [`Interp::builtin_module`]; `names_checked` when the call's argument names are known
+    /// to draw no warning (see [`arguments_warn`]).
+    pub(crate) fn builtin_module_checked(
+        &mut self,
+        name: &str,
+        params: Option<Params>,
+        a: &[Arg],
+        span: Span,
+        names_checked: bool,
+    ) -> Option<NodeKind> {
         let positional: &'static [&'static str] = params.map_or(&[], |(p, _)| p);
         // As 2021.01's `EvalContext::resolveArguments`: one pass over the arguments.
-        if let Some((pos, opt)) = params {
+        if let Some((pos, opt)) = params
+            && !names_checked
+        {
             let mut resolved: SmallVec<[&str; 8]> = SmallVec::new();
             let mut posarg = 0;
             let mut too_many = false;
