@@ -1,6 +1,10 @@
 //! Evaluation benchmarks (issue 3): scadbeam's evaluator against `openscad -o x.echo` on the
 //! same models, in the same run, and the `.csg` dump's throughput.
 //!
+//! scadbeam is timed three ways: in-process as the binary works (load and evaluate; the tree
+//! is kept, as the binary keeps it until it exits), the same with the tree's drop, and the
+//! release binary as a process exactly as OpenSCAD is timed.
+//!
 //! Models are in `benches/models/`: a fractal tree of modules (9,841 branches), for-loops making
 //! 100,000 primitives, and a function-heavy computation (recursive quicksort of 30,000 numbers
 //! with list comprehensions, naive Fibonacci). scadbeam is timed in-process (load, parse and
@@ -42,6 +46,18 @@ fn run_openscad(dir: &Path, file: &str) {
     assert!(st.status.success());
 }
 
+fn run_binary(binary: &str, dir: &Path, file: &str) {
+    let out = std::env::temp_dir().join(format!("scadbeam-bench-ours-{}.echo", std::process::id()));
+    let st = Command::new(binary)
+        .arg(file)
+        .arg("-o")
+        .arg(&out)
+        .current_dir(dir)
+        .output()
+        .expect("scadbeam runs");
+    assert!(st.status.success());
+}
+
 fn bench_eval(c: &mut Criterion) {
     // As the binary: freed memory stays mapped (see `Allocator::keep_memory`).
     #[cfg(feature = "mimalloc")]
@@ -55,13 +71,27 @@ fn bench_eval(c: &mut Criterion) {
     g.sampling_mode(SamplingMode::Flat)
         .sample_size(10)
         .measurement_time(Duration::from_secs(8));
+    let binary = env!("CARGO_BIN_EXE_scadbeam");
     for name in ["tree", "loop", "functions"] {
         let path = dir.join(format!("{name}.scad"));
+        // What the binary does before writing: load and evaluate; it keeps the tree until the
+        // process ends (`scadbeam/` drops it outside the timing, `scadbeam_with_drop/` inside).
         g.bench_function(format!("{name}/scadbeam"), |b| {
+            b.iter_with_large_drop(|| {
+                let prog = Program::load(&path).expect("loads");
+                let ev = evaluate(&prog);
+                (ev, prog)
+            })
+        });
+        g.bench_function(format!("{name}/scadbeam_with_drop"), |b| {
             b.iter(|| {
                 let prog = Program::load(&path).expect("loads");
                 black_box(evaluate(&prog))
             })
+        });
+        // The binary as a process, as OpenSCAD is timed: start-up, writing and exit included.
+        g.bench_function(format!("{name}/scadbeam_process"), |b| {
+            b.iter(|| run_binary(binary, &dir, &format!("{name}.scad")))
         });
         if oracle {
             g.bench_function(format!("{name}/openscad"), |b| {

@@ -168,14 +168,17 @@ fn run_eval(cli: &Cli, format: &str) -> ExitCode {
         "csg" => dump_csg(&result.top),
         _ => log,
     };
-    if let Some(failed) = write(cli, &bytes) {
-        return failed;
-    }
-    if result.aborted {
-        ExitCode::from(EXIT_MODEL_ERROR)
-    } else {
-        ExitCode::SUCCESS
-    }
+    let code = match write(cli, &bytes) {
+        Some(failed) => failed,
+        None if result.aborted => ExitCode::from(EXIT_MODEL_ERROR),
+        None => ExitCode::SUCCESS,
+    };
+    // The process ends here (this runs once per process): its memory goes back to the system
+    // at exit, which is faster than freeing a large tree node by node (4 ms of 38 for the
+    // 300,000 nodes of benches/models/loop.scad).
+    std::mem::forget(result);
+    std::mem::forget(prog);
+    code
 }
 
 fn read_model(path: &Path, quiet: bool) -> Result<String, String> {
