@@ -724,7 +724,7 @@ impl Eval {
                 match (begin, step, end) {
                     (Some(begin), Some(step), Some(end)) => {
                         assert!(begin <= end, "no reversed ranges in the table");
-                        Value::Range(Range { begin, step, end })
+                        Value::Range(Range { begin, step, end }.into())
                     }
                     _ => Value::Undef,
                 }

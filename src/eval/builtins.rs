@@ -1273,11 +1273,14 @@ mod tests {
         assert_eq!(run("chr", &[n(55296.0)]).0, "\"\"");
         assert_eq!(run("chr", &[n(1e300)]).0, "\"\"");
         assert_eq!(run("chr", &[n(f64::NAN)]).0, "\"\"");
-        let r = Value::Range(crate::eval::value::Range {
-            begin: 0.0,
-            step: 1.0,
-            end: 20000.0,
-        });
+        let r = Value::Range(
+            crate::eval::value::Range {
+                begin: 0.0,
+                step: 1.0,
+                end: 20000.0,
+            }
+            .into(),
+        );
         assert_eq!(
             run("chr", &[r]),
             (
@@ -1285,11 +1288,14 @@ mod tests {
                 vec!["Bad range parameter in for statement: too many elements (20001).".into()]
             )
         );
-        let r = Value::Range(crate::eval::value::Range {
-            begin: 65.0,
-            step: 0.0,
-            end: 70.0,
-        });
+        let r = Value::Range(
+            crate::eval::value::Range {
+                begin: 65.0,
+                step: 0.0,
+                end: 70.0,
+            }
+            .into(),
+        );
         assert_eq!(run("chr", &[r]).1.len(), 1);
     }
 
@@ -1389,11 +1395,14 @@ mod tests {
             reads("cross", &[n(1.0)]),
             ["Invalid number of parameters for cross()"]
         );
-        let big = Value::Range(crate::eval::value::Range {
-            begin: 0.0,
-            step: 1.0,
-            end: 1e6,
-        });
+        let big = Value::Range(
+            crate::eval::value::Range {
+                begin: 0.0,
+                step: 1.0,
+                end: 1e6,
+            }
+            .into(),
+        );
         assert_eq!(
             reads("chr", &[n(65.0), big, n(66.0)]),
             [

@@ -1155,11 +1155,14 @@ impl<'p> Interp<'p> {
                 if b > e {
                     return Err(Bail);
                 }
-                Value::Range(Range {
-                    begin: b,
-                    step: 1.0,
-                    end: e,
-                })
+                Value::Range(
+                    Range {
+                        begin: b,
+                        step: 1.0,
+                        end: e,
+                    }
+                    .into(),
+                )
             }
             (Value::Number(b), Some(Value::Number(s)), Value::Number(e)) => {
                 if b.is_finite()
@@ -1169,11 +1172,14 @@ impl<'p> Interp<'p> {
                 {
                     return Err(Bail);
                 }
-                Value::Range(Range {
-                    begin: b,
-                    step: s,
-                    end: e,
-                })
+                Value::Range(
+                    Range {
+                        begin: b,
+                        step: s,
+                        end: e,
+                    }
+                    .into(),
+                )
             }
             _ => Value::Undef,
         })
@@ -1210,7 +1216,7 @@ impl<'p> Interp<'p> {
                 for v in inner {
                     match v {
                         Value::Vector(items) if !splice => out.extend(items.iter().cloned()),
-                        Value::Range(r) => out.extend(self.range_values(r).map(Value::Number)),
+                        Value::Range(r) => out.extend(self.range_values(*r).map(Value::Number)),
                         Value::String(s) if !splice => out.extend(super::value::string_chars(&s)),
                         Value::Undef if !splice => {}
                         other if *splice => match other {

@@ -1527,11 +1527,14 @@ impl<'p> Interp<'p> {
                     } else {
                         (b, en)
                     };
-                    Value::Range(Range {
-                        begin: b,
-                        step: 1.0,
-                        end: en,
-                    })
+                    Value::Range(
+                        Range {
+                            begin: b,
+                            step: 1.0,
+                            end: en,
+                        }
+                        .into(),
+                    )
                 }
                 (Value::Number(b), Some(Value::Number(s)), Value::Number(en)) => {
                     if !(b.is_finite() && s.is_finite() && en.is_finite()) {
@@ -1547,11 +1550,14 @@ impl<'p> Interp<'p> {
                             e.span,
                         );
                     }
-                    Value::Range(Range {
-                        begin: b,
-                        step: s,
-                        end: en,
-                    })
+                    Value::Range(
+                        Range {
+                            begin: b,
+                            step: s,
+                            end: en,
+                        }
+                        .into(),
+                    )
                 }
                 _ => Value::Undef,
             }
@@ -2187,7 +2193,7 @@ impl<'p> Interp<'p> {
                 for v in inner {
                     match v {
                         Value::Vector(items) if !splice => out.extend(items.iter().cloned()),
-                        Value::Range(r) => out.extend(self.range_values(r).map(Value::Number)),
+                        Value::Range(r) => out.extend(self.range_values(*r).map(Value::Number)),
                         Value::String(s) if !splice => out.extend(super::value::string_chars(&s)),
                         Value::Undef if !splice => {}
                         other if splice => match other {
@@ -2353,7 +2359,7 @@ impl<'p> Interp<'p> {
                     );
                     return Iteration::Values(Vec::new());
                 }
-                Iteration::Range(*r, n)
+                Iteration::Range(**r, n)
             }
             Value::String(s) => Iteration::Values(super::value::string_chars(s)),
             Value::Undef => Iteration::Values(Vec::new()),

@@ -776,11 +776,14 @@ mod tests {
         assert_eq!(index(&vec, &n(-0.99)).map(|r| r.repr()), Ok("1".into()));
         assert_eq!(member(&vec, "w").map(|r| r.repr()), Ok("undef".into()));
         assert_eq!(member(&n(1.0), "x").map(|r| r.repr()), Ok("undef".into()));
-        let r = Value::Range(Range {
-            begin: 1.0,
-            step: 2.0,
-            end: 9.0,
-        });
+        let r = Value::Range(
+            Range {
+                begin: 1.0,
+                step: 2.0,
+                end: 9.0,
+            }
+            .into(),
+        );
         assert_eq!(member(&r, "end").map(|r| r.repr()), Ok("9".into()));
         assert_eq!(member(&r, "x").map(|r| r.repr()), Ok("undef".into()));
     }
@@ -885,11 +888,14 @@ mod tests {
             v(&[]),
             v(&[n(f64::NAN), v(&[])]),
             Value::string(""),
-            Value::Range(Range {
-                begin: f64::NAN,
-                step: 0.0,
-                end: f64::INFINITY,
-            }),
+            Value::Range(
+                Range {
+                    begin: f64::NAN,
+                    step: 0.0,
+                    end: f64::INFINITY,
+                }
+                .into(),
+            ),
             Value::Undef,
             Value::Bool(true),
         ];

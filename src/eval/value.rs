@@ -81,8 +81,8 @@ pub enum Value {
     String(Rc<str>),
     /// A vector of values.
     Vector(Rc<List>),
-    /// A range.
-    Range(Range),
+    /// A range (behind a reference count: a value is then three words, not four).
+    Range(Rc<Range>),
     /// A function literal.
     Function(Rc<Closure>),
 }
@@ -107,7 +107,7 @@ impl Value {
             Value::Number(n) => Value::Number(*n),
             Value::String(s) => Value::String(s.clone()),
             Value::Vector(v) => Value::Vector(v.clone()),
-            Value::Range(r) => Value::Range(*r),
+            Value::Range(r) => Value::Range(r.clone()),
             Value::Function(f) => Value::Function(f.clone()),
         }
     }
