@@ -100,6 +100,15 @@ pub fn binary_numbers(op: BinOp, x: f64, y: f64) -> Option<Value> {
 /// of integers is exact in both, and a zero remainder keeps the dividend's sign.
 #[inline]
 pub fn fmod(x: f64, y: f64) -> f64 {
+    const I32: f64 = 2_147_483_648.0;
+    if x.abs() < I32 && y.abs() < I32 && y != 0.0 {
+        // 32-bit division is several times cheaper than 64-bit (`i % 2` in loops).
+        let (xi, yi) = (x as i32, y as i32);
+        if f64::from(xi) == x && f64::from(yi) == y {
+            let r = f64::from(xi % yi);
+            return if r == 0.0 { 0.0f64.copysign(x) } else { r };
+        }
+    }
     const EXACT: f64 = 9_007_199_254_740_992.0;
     if x.abs() < EXACT && y.abs() < EXACT && y != 0.0 && x.fract() == 0.0 && y.fract() == 0.0 {
         let r = ((x as i64) % (y as i64)) as f64;
