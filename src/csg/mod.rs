@@ -365,7 +365,8 @@ fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
             };
             Some(leaf(p, local, b, st, n.span))
         }
-        NodeKind::Polyhedron { points, faces, .. } => {
+        NodeKind::Polyhedron(p) => {
+            let (points, faces) = (&p.points, &p.faces);
             let mesh = polyhedron_mesh(points, faces, &mut scene.warnings)?;
             let b = mesh
                 .points

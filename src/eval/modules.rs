@@ -1409,11 +1409,11 @@ impl<'p> Interp<'p> {
                         faces = t;
                     }
                 }
-                NodeKind::Polyhedron {
+                NodeKind::Polyhedron(Box::new(super::node::PolyhedronArgs {
                     points: b.get("points"),
                     faces,
                     convexity: int_of(b.num("convexity").unwrap_or(0.0)).max(1) as f64,
-                }
+                }))
             }
             "translate" => {
                 let b = Bound::new(a, positional);

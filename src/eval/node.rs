@@ -117,15 +117,9 @@ pub enum NodeKind {
         /// `$fn $fa $fs`.
         frag: Fragments,
     },
-    /// `polyhedron(points, faces, convexity)`, with the values as given.
-    Polyhedron {
-        /// The points argument.
-        points: Value,
-        /// The faces argument.
-        faces: Value,
-        /// Convexity.
-        convexity: f64,
-    },
+    /// `polyhedron(points, faces, convexity)`, with the values as given (boxed: the other
+    /// kinds are smaller, and every node is as large as its largest kind).
+    Polyhedron(Box<PolyhedronArgs>),
     /// A module kept by name with its printed arguments (2D shapes, extrusions, `render`,
     /// `hull`, `minkowski`, `resize`, `text`, `import`, ...), not rendered yet.
     Other {
@@ -134,6 +128,17 @@ pub enum NodeKind {
         /// The argument list exactly as OpenSCAD prints it.
         args: String,
     },
+}
+
+/// The arguments of a `polyhedron` node.
+#[derive(Clone, Debug)]
+pub struct PolyhedronArgs {
+    /// The points argument.
+    pub points: Value,
+    /// The faces argument.
+    pub faces: Value,
+    /// Convexity.
+    pub convexity: f64,
 }
 
 /// One node of the evaluated tree.
@@ -270,11 +275,12 @@ pub fn head(kind: &NodeKind, out: &mut String) {
             }
             let _ = write!(out, ", center = {center})");
         }
-        NodeKind::Polyhedron {
-            points,
-            faces,
-            convexity,
-        } => {
+        NodeKind::Polyhedron(p) => {
+            let PolyhedronArgs {
+                points,
+                faces,
+                convexity,
+            } = &**p;
             out.push_str("polyhedron(points = ");
             points.write_repr(out);
             out.push_str(", faces = ");
