@@ -52,3 +52,22 @@ fn camera_variables_are_read_in_openscads_order() {
         ["WARNING: Unable to convert $vpd=\"far\" to a number"]
     );
 }
+
+/// A clamped `$fs` or `$fa` warns at every primitive, also when the primitives before it
+/// reused their fragment settings (OpenSCAD 2021.01's output, checked with `openscad -o
+/// x.echo`).
+#[test]
+fn clamped_fragment_settings_warn_at_every_primitive() {
+    let w = |line: u32| {
+        format!("WARNING: $fs too small - clamping to 0.010000 in file msg.scad, line {line}")
+    };
+    assert_eq!(
+        log("$fs = 0.001;\nsphere(1);\nsphere(2);\nfor (i = [0:2]) cylinder(1, 1, 1);\n"),
+        [w(2), w(3), w(4), w(4), w(4)]
+    );
+    // Settings that need no clamping are reused; a `$` argument is the call's own.
+    assert_eq!(
+        log("sphere(1);\nsphere(2, $fs = 0.001);\nsphere(3);\n"),
+        [w(2)]
+    );
+}

@@ -485,6 +485,9 @@ pub(crate) struct Interp<'p> {
     untraced: bool,
     /// The dynamic `$fn`, `$fa`, `$fs` and the [`dollar_epoch`] they were read at.
     pub(crate) fragments_cache: Option<(u64, [Value; 3])>,
+    /// A primitive's `$fn`, `$fa`, `$fs` as numbers and the [`dollar_epoch`] they were read at
+    /// (only when they needed no clamping).
+    pub(crate) primitive_fragments_cache: Option<(u64, super::node::Fragments)>,
     /// Whether any instantiation carried a `!` modifier.
     pub(crate) saw_root: bool,
     /// What the program defines anywhere: searches for other names are skipped.
@@ -557,6 +560,7 @@ fn evaluate_impl(prog: &Program, limits: Limits, compile: bool) -> Evaluated {
         traces: 0,
         untraced: false,
         fragments_cache: None,
+        primitive_fragments_cache: None,
         saw_root: false,
         names: super::names::NameSets::of(prog.files.iter().map(|f| &f.ast.stmts[..])),
         limits,

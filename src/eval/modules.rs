@@ -1181,19 +1181,38 @@ impl<'p> Interp<'p> {
 
     fn primitive_fragments(&mut self, args: &[Arg], span: Span) -> Fragments {
         const F_MINIMUM: f64 = 0.01;
+        // Without `$` arguments and while the dynamic bindings are unchanged, the numbers of
+        // the last primitive are this one's (when they needed no clamping, which warns).
+        let own = args
+            .iter()
+            .any(|a| a.name.as_ref().is_some_and(|n| n.starts_with('$')));
+        let epoch = super::interp::dollar_epoch();
+        if !own
+            && let Some((e, f)) = self.primitive_fragments_cache
+            && e == epoch
+        {
+            return f;
+        }
         let [fn_, fa, fs] = self.fragment_values(args);
         let mut f = Fragments {
             fn_: fn_.as_number().unwrap_or(0.0),
             fs: fs.as_number().unwrap_or(0.0),
             fa: fa.as_number().unwrap_or(0.0),
         };
+        let mut clamped = false;
         if f.fs < F_MINIMUM {
             self.warn("$fs too small - clamping to 0.010000", span);
             f.fs = F_MINIMUM;
+            clamped = true;
         }
         if f.fa < F_MINIMUM {
             self.warn("$fa too small - clamping to 0.010000", span);
             f.fa = F_MINIMUM;
+            clamped = true;
+        }
+        // A clamped value warns at every primitive: not remembered.
+        if !own && !clamped {
+            self.primitive_fragments_cache = Some((epoch, f));
         }
         f
     }
