@@ -14,7 +14,7 @@
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
 use scadbeam::eval::{Program, evaluate, node::dump_csg};
@@ -77,10 +77,19 @@ fn bench_eval(c: &mut Criterion) {
         // What the binary does before writing: load and evaluate; it keeps the tree until the
         // process ends (`scadbeam/` drops it outside the timing, `scadbeam_with_drop/` inside).
         g.bench_function(format!("{name}/scadbeam"), |b| {
-            b.iter_with_large_drop(|| {
-                let prog = Program::load(&path).expect("loads");
-                let ev = evaluate(&prog);
-                (ev, prog)
+            // Each iteration's tree is dropped after its own timing (criterion's
+            // `iter_with_large_drop` would keep a batch of trees alive, and the page faults of
+            // that memory would be timed).
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    let t = Instant::now();
+                    let prog = Program::load(&path).expect("loads");
+                    let ev = evaluate(&prog);
+                    total += t.elapsed();
+                    drop(black_box((ev, prog)));
+                }
+                total
             })
         });
         g.bench_function(format!("{name}/scadbeam_with_drop"), |b| {

@@ -1037,10 +1037,14 @@ impl<'p> Interp<'p> {
             return None;
         }
         let (x, y) = (self.cnum(a, act)?, self.cnum(b, act)?);
-        match ops::binary_numbers(*op, x, y)? {
-            Value::Number(r) => Some(r),
-            _ => None,
-        }
+        // As `ops::binary_numbers` computes them.
+        Some(match op {
+            BinOp::Add => x + y,
+            BinOp::Sub => x - y,
+            BinOp::Mul => x * y,
+            BinOp::Div => x / y,
+            _ => ops::fmod(x, y),
+        })
     }
 
     #[inline(never)]
