@@ -161,6 +161,71 @@ fn module_loops_run_compiled_and_give_the_interpreters_tree() {
 }
 
 #[test]
+fn user_modules_run_compiled_and_give_the_interpreters_tree() {
+    let tree = "module branch(depth, len) {\n  cylinder(h = len, r1 = len / 10, r2 = len / 14);\n\
+                if (depth > 0) translate([0, 0, len]) for (a = [0 : 120 : 240])\n\
+                rotate([0, 35, a]) branch(depth - 1, len * 0.7);\n}\nbranch(3, 20);";
+    let ev = run(tree);
+    // The outer call enters compiled code once; the recursion runs inside it.
+    assert_eq!(ev.compiled_runs, (1, 0));
+    for (module, call) in [
+        // Assignments: later ones see earlier ones; a forward reference finds the parameter.
+        (
+            "module m(a, b = 2) { c = a + b + d; d = c * 2; a2 = a; cube([a2, c, d]); }",
+            "m(1);",
+        ),
+        (
+            "module m(a, b = 2) { cube(a); }",
+            "m(1, 2, 3); m(z = 1); m(a = 1, a = 2); m(b = 5);",
+        ),
+        ("module m(a) { a = 3; cube(a); }", "m(1);"),
+        ("module m(a) { echo(a); cube(a); }", "m(1);"),
+        ("module m(a) { cube($children + a); }", "m(1);"),
+        ("module m(a) { children(); cube(a); }", "m(1) sphere(1);"),
+        ("module m(a) { module inner() cube(a); inner(); }", "m(1);"),
+        (
+            "module m(a) { n(a); }\nmodule n(k) sphere(k);",
+            "m(1); m(2);",
+        ),
+        (
+            "module m(a) { n(a) cube(1); }\nmodule n(k) { children(); sphere(k); }",
+            "m(1);",
+        ),
+        (
+            "module m(a) { sphere(a, $fn = 5); n($fa = 3); }\nmodule n() sphere(1);",
+            "m(1);",
+        ),
+        ("module m(a) { cube(zz + a); }", "m(1); m(2);"),
+        (
+            "module m(a) { cube(a); }",
+            "for (i = [0 : 3]) m(i); for (i = [0 : 3]) m(i) sphere(1);",
+        ),
+        (
+            "module m(a) { #cube(a); %sphere(a); *cylinder(a); }",
+            "m(1); !m(2);",
+        ),
+        ("module r(n) { if (n > 0) r(n - 1); cube(n); }", "r(3000);"),
+        ("module r(n) { if (n > 0) r(n - 1); cube(n); }", "r(6000);"),
+    ] {
+        run(&format!("{module}\n$fn = 8;\n{call}\n{call}"));
+    }
+    // Past the node limit and the step limit the interpreter reports it.
+    let prog = program(&format!("{tree}\nbranch(8, 20);"));
+    for limits in [
+        Limits {
+            max_nodes: 20_000,
+            ..Limits::default()
+        },
+        Limits {
+            max_steps: 5_000,
+            ..Limits::default()
+        },
+    ] {
+        assert!(both(&prog, limits, "limits").aborted);
+    }
+}
+
+#[test]
 fn arguments_the_interpreter_warns_about_bail() {
     for call in [
         "f(1, 2, 3)",
@@ -273,14 +338,16 @@ fn used_and_included_functions() {
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(
         dir.join("lib.scad"),
-        "k = 3;\nfunction lf(x) = [for (i = [0 : x]) i * k];\nfunction lg(x) = lf(x)[x];\n",
+        "k = 3;\nfunction lf(x) = [for (i = [0 : x]) i * k];\nfunction lg(x) = lf(x)[x];\n\
+         module lm(x) { cube(x * k); ln(x); }\nmodule ln(x) sphere(lg(x));\n",
     )
     .unwrap();
     let main = dir.join("main.scad");
     std::fs::write(
         &main,
         "use <lib.scad>\nfunction mine(x) = lg(x) + lf(1)[1];\necho(mine(2), lg(3));\n\
-         include <lib.scad>\necho(mine(4));\n",
+         module mm(x) { lm(x); translate([x, 0, 0]) lm(x + 1); }\nmm(1);\nfor (i = [0 : 2]) lm(i);\n\
+         include <lib.scad>\necho(mine(4));\nmm(2);\n",
     )
     .unwrap();
     let prog = Program::load(&main).expect("loads");

@@ -207,6 +207,9 @@ struct Compiler<'n, 'p> {
     scope: Vec<(&'p Name, u32)>,
     nslots: u32,
     nesting: u32,
+    /// `$children` or `$parent_modules` was read (a module body that does stays interpreted:
+    /// compiled module calls keep no module stack).
+    module_info: Cell<bool>,
 }
 
 /// Compiles `def`, or `None` if it uses anything outside the compiled subset.
@@ -225,6 +228,7 @@ pub(crate) fn compile<'p>(def: &'p FunctionDef, names: &NameSets) -> Option<CFun
         scope: Vec::new(),
         nslots: params.len() as u32,
         nesting: 0,
+        module_info: Cell::new(false),
     };
     // Defaults are evaluated in the defining scope: no parameter is visible to them.
     let mut defaults = Vec::with_capacity(def.params.len());
@@ -259,6 +263,7 @@ pub(crate) fn compile_expr<'p>(e: &'p Expr, names: &NameSets) -> Option<CFunc<'p
         scope: Vec::new(),
         nslots: 0,
         nesting: 0,
+        module_info: Cell::new(false),
     };
     let body = c.expr(e)?;
     Some(CFunc {
@@ -367,6 +372,9 @@ impl<'p> Compiler<'_, 'p> {
 
     fn var(&self, n: &'p Name) -> CExpr<'p> {
         if n.starts_with('$') {
+            if matches!(n.as_str(), "$children" | "$parent_modules") {
+                self.module_info.set(true);
+            }
             CExpr::Dollar(n, Memo::default())
         } else if let Some(s) = self.local(n) {
             CExpr::Local(s)
@@ -1525,9 +1533,11 @@ pub(crate) struct CLoop<'p> {
     body: Box<[CStmt<'p>]>,
 }
 
-/// A compiled module instantiation inside a compiled loop.
+/// A compiled module instantiation inside a compiled loop or module body.
 pub(crate) enum CStmt<'p> {
     Builtin(Box<CBuiltin<'p>>),
+    /// A user module call (without children).
+    User(Box<CUserCall<'p>>),
     /// A nested `for` / `intersection_for`.
     For {
         span: crate::diag::Span,
@@ -1543,6 +1553,129 @@ pub(crate) enum CStmt<'p> {
         then: Box<[CStmt<'p>]>,
         otherwise: Option<Box<[CStmt<'p>]>>,
     },
+}
+
+/// A user module call in compiled code: no child block, no `$` argument.
+pub(crate) struct CUserCall<'p> {
+    span: crate::diag::Span,
+    tags: Tags,
+    name: &'p Name,
+    args: Box<[(Option<&'p Name>, CExpr<'p>)]>,
+    /// The module found from the last caller frame.
+    resolved: RefCell<Option<ResolvedModule<'p>>>,
+}
+
+/// A user module call's callee, valid while the caller's frame is the one it was found from.
+struct ResolvedModule<'p> {
+    from: Weak<Frame<'p>>,
+    module: Rc<CModule<'p>>,
+    env: Weak<Frame<'p>>,
+    file: usize,
+    plan: Rc<[u32]>,
+}
+
+/// A compiled user module body: parameters and the body's assignments in slots (`func`), the
+/// assignments in OpenSCAD's order, the instances.
+pub(crate) struct CModule<'p> {
+    func: CFunc<'p>,
+    assigns: Binds<'p>,
+    stmts: Box<[CStmt<'p>]>,
+}
+
+/// Compiles a user module's body, or `None` if it defines functions or modules, includes
+/// files, reads `$children` or `$parent_modules`, binds `$` names, overwrites a parameter with
+/// a literal (which warns at each call), or instantiates anything compiled loops do not.
+pub(crate) fn compile_module<'p>(def: &'p ModuleDef, names: &NameSets) -> Option<CModule<'p>> {
+    let mut params: Vec<&'p Name> = Vec::new();
+    for p in def.params.iter() {
+        if p.name.name.starts_with('$') {
+            return None;
+        }
+        if !params.contains(&&p.name.name) {
+            params.push(&p.name.name);
+        }
+    }
+    let mut c = Compiler {
+        names,
+        scope: Vec::new(),
+        nslots: params.len() as u32,
+        nesting: 0,
+        module_info: Cell::new(false),
+    };
+    let mut defaults = Vec::with_capacity(def.params.len());
+    for p in def.params.iter() {
+        let slot = params.iter().position(|n| **n == p.name.name)? as u32;
+        let d = match &p.default {
+            Some(e) => Some(c.expr(e)?),
+            None => None,
+        };
+        defaults.push((slot, d));
+    }
+    for (i, n) in params.iter().enumerate() {
+        c.scope.push((n, i as u32));
+    }
+    // The body as the interpreter collects a scope: blocks spliced, each name assigned at its
+    // first position with its last value, the instances after.
+    let mut assigned: Vec<(&'p Name, &'p Expr)> = Vec::new();
+    let mut instances: Vec<(&'p Instance, crate::diag::Span)> = Vec::new();
+    fn walk<'p>(
+        st: &'p Stmt,
+        assigned: &mut Vec<(&'p Name, &'p Expr)>,
+        instances: &mut Vec<(&'p Instance, crate::diag::Span)>,
+    ) -> Option<()> {
+        match &st.kind {
+            StmtKind::Empty => {}
+            StmtKind::Block(b) => {
+                for s in b.iter() {
+                    walk(s, assigned, instances)?;
+                }
+            }
+            StmtKind::Assign(a) => match assigned.iter_mut().find(|(n, _)| **n == a.name.name) {
+                Some(slot) => slot.1 = &a.value,
+                None => assigned.push((&a.name.name, &a.value)),
+            },
+            StmtKind::Instance(i) => instances.push((i, st.span)),
+            _ => return None,
+        }
+        Some(())
+    }
+    walk(&def.body, &mut assigned, &mut instances)?;
+    let mut assigns = Vec::with_capacity(assigned.len());
+    for (name, e) in &assigned {
+        let literal = matches!(
+            e.kind,
+            ExprKind::Number(_) | ExprKind::String(_) | ExprKind::Bool(_) | ExprKind::Undef
+        );
+        if name.starts_with('$') || (literal && params.contains(name)) {
+            return None;
+        }
+        // Each assignment sees the parameters and the assignments before it.
+        let v = c.expr(e)?;
+        let s = c.new_slot();
+        c.scope.push((name, s));
+        assigns.push((Some(s), v));
+    }
+    let mut stmts = Vec::new();
+    for (i, span) in &instances {
+        if let Some(st) = c.instance(i, *span)? {
+            stmts.push(st);
+        }
+    }
+    if c.module_info.get() {
+        return None;
+    }
+    Some(CModule {
+        func: CFunc {
+            written: &def.params,
+            params: params.into_boxed_slice(),
+            defaults: defaults.into_boxed_slice(),
+            nslots: c.nslots as usize,
+            body: CExpr::Num(0.0),
+            failed: Cell::new(false),
+        },
+        assigns: assigns.into_boxed_slice(),
+        stmts: stmts.into_boxed_slice(),
+    })
 }
 
 /// A built-in module call in a compiled loop.
@@ -1574,10 +1707,14 @@ pub(crate) fn compile_loop<'p>(inst: &'p Instance, names: &NameSets) -> Option<C
         scope: Vec::new(),
         nslots: 0,
         nesting: 0,
+        module_info: Cell::new(false),
     };
     let vars = c.for_vars(args)?;
     let mut body = Vec::new();
     c.stmt_list(child, &mut body)?;
+    if c.module_info.get() {
+        return None;
+    }
     Some(CLoop {
         func: CFunc {
             written: &[],
@@ -1648,7 +1785,24 @@ impl<'p> Compiler<'_, 'p> {
             InstanceKind::Call { name, args, child } => {
                 let n = name.name.as_str();
                 if self.names.modules.contains(n) {
-                    return None;
+                    if !matches!(child.kind, StmtKind::Empty)
+                        || args
+                            .iter()
+                            .any(|a| a.name.as_ref().is_some_and(|n| n.name.starts_with('$')))
+                    {
+                        return None;
+                    }
+                    let args = args
+                        .iter()
+                        .map(|a| Some((a.name.as_ref().map(|n| &n.name), self.expr(&a.value)?)))
+                        .collect::<Option<_>>()?;
+                    return Some(Some(CStmt::User(Box::new(CUserCall {
+                        span,
+                        tags,
+                        name: &name.name,
+                        args,
+                        resolved: RefCell::new(None),
+                    }))));
                 }
                 if matches!(n, "for" | "intersection_for") {
                     let mark = self.scope.len();
@@ -1874,6 +2028,7 @@ impl<'p> Interp<'p> {
                 };
                 self.cpush(kind, nodes, *span, *tags, out)?;
             }
+            CStmt::User(u) => self.cuser(u, act, out)?,
             CStmt::Builtin(b) => {
                 // Argument lists are reused from call to call.
                 let mut a = self.arg_pool.pop().unwrap_or_default();
@@ -1903,6 +2058,161 @@ impl<'p> Interp<'p> {
             }
         }
         Ok(())
+    }
+
+    /// The compiled body of user module `def` (compiled at its first call), unless it cannot
+    /// be compiled or a compiled run of it bailed.
+    fn compiled_module(&mut self, def: &'p ModuleDef) -> Option<Rc<CModule<'p>>> {
+        let key = def as *const ModuleDef as usize;
+        let m = match self.compiled_modules.get(&key) {
+            Some(m) => m.clone(),
+            None => {
+                let m = compile_module(def, &self.names).map(Rc::new);
+                self.compiled_modules.insert(key, m.clone());
+                m
+            }
+        };
+        m.filter(|m| !m.func.failed.get())
+    }
+
+    /// The nodes of user module `def`'s body for a call whose frame the interpreter has bound
+    /// below `denv` and pushed, instantiated compiled; `None` if it cannot be or the run bailed
+    /// (nothing happened: the interpreter instantiates the body).
+    pub(crate) fn run_compiled_module(
+        &mut self,
+        def: &'p ModuleDef,
+        frame: &Frame<'p>,
+        denv: &Rc<Frame<'p>>,
+        file: usize,
+    ) -> Option<Vec<Node>> {
+        if !self.compile {
+            return None;
+        }
+        let m = self.compiled_module(def)?;
+        let params = frame.plain_values_of_call(m.func.params.len())?;
+        let (steps, nodes) = (self.steps, self.nodes);
+        let base = self.cstack.len();
+        self.cstack.extend(params);
+        self.cstack.resize(base + m.func.nslots, Value::Undef);
+        let depth = self.cdepth;
+        self.cdepth = self.stack.len();
+        self.bail_marked = false;
+        self.cepoch += 1;
+        let act = Act {
+            base,
+            env: denv,
+            file,
+            func: &m.func,
+        };
+        let r = self.cmodule_body(&m, act);
+        self.cstack.truncate(base);
+        self.cdepth = depth;
+        match r {
+            Ok(nodes) => {
+                self.compiled_ok += 1;
+                Some(nodes)
+            }
+            Err(Bail) => {
+                if !self.bail_marked {
+                    m.func.failed.set(true);
+                }
+                self.compiled_bailed += 1;
+                self.steps = steps;
+                self.nodes = nodes;
+                None
+            }
+        }
+    }
+
+    fn cmodule_body(&mut self, m: &CModule<'p>, act: Act<'_, 'p>) -> CRes<Vec<Node>> {
+        self.cbind(&m.assigns, act)?;
+        let mut nodes = Vec::with_capacity(m.stmts.len());
+        self.cstmts(&m.stmts, act, &mut nodes)?;
+        Ok(nodes)
+    }
+
+    /// A user module call: the callee's slots bound (defaults, then the arguments evaluated in
+    /// the caller's), its body, one group node.
+    fn cuser(&mut self, u: &CUserCall<'p>, act: Act<'_, 'p>, out: &mut Vec<Node>) -> CRes<()> {
+        let (m, env, file, plan) = self.resolve_module(u, act)?;
+        self.cstep(1)?;
+        // The interpreter's stack holds two frames per call (the call's and its body's).
+        if self.cdepth + 2 > MAX_CALL_DEPTH / 2 {
+            return Err(Bail);
+        }
+        let base = self.cstack.len();
+        self.cstack.resize(base + m.func.nslots, Value::Undef);
+        let callee = Act {
+            base,
+            env: &env,
+            file,
+            func: &m.func,
+        };
+        let r = self.cdefaults(callee).and_then(|()| {
+            for ((_, a), &slot) in u.args.iter().zip(plan.iter()) {
+                let v = self.ce(a, act)?;
+                self.cstack[base + slot as usize] = v;
+            }
+            self.cdepth += 2;
+            let r = stacker::maybe_grow(256 * 1024, 8 * 1024 * 1024, || {
+                self.cmodule_body(&m, callee)
+            });
+            self.cdepth -= 2;
+            r
+        });
+        self.cstack.truncate(base);
+        if r.is_err() && !self.bail_marked {
+            self.bail_marked = true;
+            m.func.failed.set(true);
+        }
+        let nodes = r?;
+        self.cpush(NodeKind::Group, nodes, u.span, u.tags, out)
+    }
+
+    /// A user module call's callee, its defining frame and file, and the argument plan.
+    #[allow(clippy::type_complexity)]
+    fn resolve_module(
+        &mut self,
+        u: &CUserCall<'p>,
+        act: Act<'_, 'p>,
+    ) -> CRes<(Rc<CModule<'p>>, Rc<Frame<'p>>, usize, Rc<[u32]>)> {
+        if let Some(r) = &*u.resolved.borrow()
+            && std::ptr::eq(r.from.as_ptr(), Rc::as_ptr(act.env))
+            && !r.module.func.failed.get()
+            && let Some(env) = r.env.upgrade()
+        {
+            return Ok((r.module.clone(), env, r.file, r.plan.clone()));
+        }
+        let mut found = None;
+        let mut f = Some(act.env);
+        while let Some(fr) = f {
+            if let Some((_, d)) = fr.modules().borrow().iter().find(|(k, _)| k == u.name) {
+                found = Some(d.clone());
+                break;
+            }
+            f = fr.parent.as_ref();
+        }
+        let def = match found {
+            Some(d) => d,
+            None => {
+                if !self.libraries_loaded(act.file) {
+                    return Err(Bail);
+                }
+                self.find_def_in(u.name, act.env, act.file, Frame::modules)
+                    .ok_or(Bail)?
+            }
+        };
+        let module = self.compiled_module(def.def).ok_or(Bail)?;
+        let env = def.env.upgrade().ok_or(Bail)?;
+        let plan = plan(&module.func, &u.args).ok_or(Bail)?;
+        *u.resolved.borrow_mut() = Some(ResolvedModule {
+            from: Rc::downgrade(act.env),
+            module: module.clone(),
+            env: def.env.clone(),
+            file: def.file,
+            plan: plan.clone(),
+        });
+        Ok((module, env, def.file, plan))
     }
 
     /// Counts a node (bailing past the limit) and adds it with its modifiers.

@@ -254,7 +254,15 @@ impl<'p> Frame<'p> {
     /// The values bound here, in order, if they are exactly `n` ordinary names bound as a
     /// construct of this frame's layout binds them (no `$` name, no extra name).
     pub(crate) fn plain_values(&self, n: usize) -> Option<smallvec::SmallVec<[Value; 8]>> {
-        if self.specials.get() || self.dynamic.get() || self.module.get().is_some() {
+        if self.module.get().is_some() {
+            return None;
+        }
+        self.plain_values_of_call(n)
+    }
+
+    /// [`Frame::plain_values`] of a module call's frame (which also holds its `$children`).
+    pub(crate) fn plain_values_of_call(&self, n: usize) -> Option<smallvec::SmallVec<[Value; 8]>> {
+        if self.specials.get() || self.dynamic.get() {
             return None;
         }
         let vars = self.vars.borrow();
@@ -272,6 +280,11 @@ impl<'p> Frame<'p> {
     /// The functions defined in this frame.
     pub(crate) fn functions(&self) -> &DefTable<'p, FunctionDef> {
         &self.funcs
+    }
+
+    /// The modules defined in this frame.
+    pub(crate) fn modules(&self) -> &DefTable<'p, ModuleDef> {
+        &self.mods
     }
 
     /// Sets a module call's `$children` and `$parent_modules`.
@@ -507,6 +520,8 @@ pub(crate) struct Interp<'p> {
     pub(crate) compiled_exprs: HashMap<usize, Option<Rc<super::compiled::CFunc<'p>>>>,
     /// Compiled `for` module loops by their instance's address (`None`: not compilable).
     pub(crate) compiled_fors: HashMap<usize, Option<Rc<super::compiled::CLoop<'p>>>>,
+    /// Compiled user module bodies by their definition's address (`None`: not compilable).
+    pub(crate) compiled_modules: HashMap<usize, Option<Rc<super::compiled::CModule<'p>>>>,
     /// Emptied argument lists of compiled built-in calls, for the next calls.
     pub(crate) arg_pool: Vec<Vec<Arg>>,
     /// Counts compiled runs (each gets a new number for the variables it remembers).
@@ -572,6 +587,7 @@ fn evaluate_impl(prog: &Program, limits: Limits, compile: bool) -> Evaluated {
         compiled_exprs: HashMap::default(),
         compiled_fors: HashMap::default(),
         arg_pool: Vec::new(),
+        compiled_modules: HashMap::default(),
         cepoch: 0,
         cstack: Vec::new(),
         cdepth: 0,

@@ -955,7 +955,9 @@ impl<'p> Interp<'p> {
         mframe.set_module_info(n_children, self.modules.len());
         let body_scope = self.collect(std::slice::from_ref(&*def.def.body), def.file);
         self.warn_parameter_literals(def.def, &body_scope);
-        let r = if body_scope.binds_nothing() {
+        let r = if let Some(nodes) = self.run_compiled_module(def.def, &mframe, &denv, def.file) {
+            Ok(nodes)
+        } else if body_scope.binds_nothing() {
             // A body that binds nothing looks up exactly as the module's frame: no frame.
             self.scope_collected(&body_scope, &mframe)
         } else {
