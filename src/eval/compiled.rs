@@ -35,6 +35,18 @@ use super::ops;
 use super::value::{Range, Value};
 use crate::syntax::ast::*;
 
+/// The compiled form of the construct at address `key` in `map`, compiled at the first ask
+/// (`None` remembered too: the construct cannot be compiled).
+fn cached<T>(
+    map: &mut rustc_hash::FxHashMap<usize, Option<Rc<T>>>,
+    key: usize,
+    compile: impl FnOnce() -> Option<T>,
+) -> Option<Rc<T>> {
+    map.entry(key)
+        .or_insert_with(|| compile().map(Rc::new))
+        .clone()
+}
+
 /// A compiled run gave up: the interpreter evaluates the call instead.
 pub(crate) struct Bail;
 
@@ -214,35 +226,7 @@ struct Compiler<'n, 'p> {
 
 /// Compiles `def`, or `None` if it uses anything outside the compiled subset.
 pub(crate) fn compile<'p>(def: &'p FunctionDef, names: &NameSets) -> Option<CFunc<'p>> {
-    let mut params: Vec<&'p Name> = Vec::new();
-    for p in def.params.iter() {
-        if p.name.name.starts_with('$') {
-            return None;
-        }
-        if !params.contains(&&p.name.name) {
-            params.push(&p.name.name);
-        }
-    }
-    let mut c = Compiler {
-        names,
-        scope: Vec::new(),
-        nslots: params.len() as u32,
-        nesting: 0,
-        module_info: Cell::new(false),
-    };
-    // Defaults are evaluated in the defining scope: no parameter is visible to them.
-    let mut defaults = Vec::with_capacity(def.params.len());
-    for p in def.params.iter() {
-        let slot = params.iter().position(|n| **n == p.name.name)? as u32;
-        let d = match &p.default {
-            Some(e) => Some(c.expr(e)?),
-            None => None,
-        };
-        defaults.push((slot, d));
-    }
-    for (i, n) in params.iter().enumerate() {
-        c.scope.push((n, i as u32));
-    }
+    let (mut c, (params, defaults)) = Compiler::with_params(&def.params, names)?;
     let body = c.expr(&def.body)?;
     Some(CFunc {
         written: &def.params,
@@ -274,6 +258,50 @@ pub(crate) fn compile_expr<'p>(e: &'p Expr, names: &NameSets) -> Option<CFunc<'p
         body,
         failed: Cell::new(false),
     })
+}
+
+/// A function's or module's distinct parameter names (its first slots) and each parameter's
+/// slot and compiled default, in the order written.
+type CompiledParams<'p> = (Vec<&'p Name>, Vec<(u32, Option<CExpr<'p>>)>);
+
+impl<'n, 'p> Compiler<'n, 'p> {
+    /// A compiler for a body with parameters `written` in scope, and the compiled parameters;
+    /// `None` if a parameter is a `$` name.
+    fn with_params(
+        written: &'p [Param],
+        names: &'n NameSets,
+    ) -> Option<(Compiler<'n, 'p>, CompiledParams<'p>)> {
+        let mut params: Vec<&'p Name> = Vec::new();
+        for p in written.iter() {
+            if p.name.name.starts_with('$') {
+                return None;
+            }
+            if !params.contains(&&p.name.name) {
+                params.push(&p.name.name);
+            }
+        }
+        let mut c = Compiler {
+            names,
+            scope: Vec::new(),
+            nslots: params.len() as u32,
+            nesting: 0,
+            module_info: Cell::new(false),
+        };
+        // Defaults are evaluated in the defining scope: no parameter is visible to them.
+        let mut defaults = Vec::with_capacity(written.len());
+        for p in written.iter() {
+            let slot = params.iter().position(|n| **n == p.name.name)? as u32;
+            let d = match &p.default {
+                Some(e) => Some(c.expr(e)?),
+                None => None,
+            };
+            defaults.push((slot, d));
+        }
+        for (i, n) in params.iter().enumerate() {
+            c.scope.push((n, i as u32));
+        }
+        Some((c, (params, defaults)))
+    }
 }
 
 impl<'p> Compiler<'_, 'p> {
@@ -619,14 +647,7 @@ impl<'p> Interp<'p> {
             return None;
         }
         let key = def as *const FunctionDef as usize;
-        let f = match self.compiled.get(&key) {
-            Some(f) => f.clone(),
-            None => {
-                let f = compile(def, &self.names).map(Rc::new);
-                self.compiled.insert(key, f.clone());
-                f
-            }
-        };
+        let f = cached(&mut self.compiled, key, || compile(def, &self.names));
         f.filter(|f| !f.failed.get())
     }
 
@@ -634,6 +655,49 @@ impl<'p> Interp<'p> {
     /// pushed: its value, or `None` if the run bailed (nothing happened: the interpreter
     /// evaluates the body). `iterations` is how often the interpreter has iterated the tail
     /// call so far.
+    /// One entry into compiled code from the interpreter: `func`'s slots (the first ones
+    /// `params`) on the slot stack, `body` run in them below `env` (code of `file`). On a
+    /// bail the step and node counts are restored and `None` is returned; whether the
+    /// construct is marked failed is `body`'s business (see `bail_marked`).
+    fn enter<T>(
+        &mut self,
+        func: &CFunc<'p>,
+        params: impl IntoIterator<Item = Value>,
+        env: &Rc<Frame<'p>>,
+        file: usize,
+        body: impl FnOnce(&mut Self, Act<'_, 'p>) -> CRes<T>,
+    ) -> Option<T> {
+        let (steps, nodes) = (self.steps, self.nodes);
+        let base = self.cstack.len();
+        self.cstack.extend(params);
+        self.cstack.resize(base + func.nslots, Value::Undef);
+        let depth = self.cdepth;
+        self.cdepth = self.stack.len();
+        self.bail_marked = false;
+        self.cepoch += 1;
+        let act = Act {
+            base,
+            env,
+            file,
+            func,
+        };
+        let r = body(self, act);
+        self.cstack.truncate(base);
+        self.cdepth = depth;
+        match r {
+            Ok(v) => {
+                self.compiled_ok += 1;
+                Some(v)
+            }
+            Err(Bail) => {
+                self.compiled_bailed += 1;
+                self.steps = steps;
+                self.nodes = nodes;
+                None
+            }
+        }
+    }
+
     pub(crate) fn run_compiled(
         &mut self,
         f: &Rc<CFunc<'p>>,
@@ -643,76 +707,18 @@ impl<'p> Interp<'p> {
         iterations: usize,
     ) -> Option<Value> {
         let params = frame.plain_values(f.params.len())?;
-        let steps = self.steps;
-        let base = self.cstack.len();
-        self.cstack.extend(params);
-        self.cstack.resize(base + f.nslots, Value::Undef);
-        let depth = self.cdepth;
-        self.cdepth = self.stack.len();
-        self.bail_marked = false;
-        self.cepoch += 1;
-        let act = Act {
-            base,
-            env: denv,
-            file,
-            func: f,
-        };
-        let r = self.cbody(act, iterations);
-        self.cstack.truncate(base);
-        self.cdepth = depth;
-        match r {
-            Ok(v) => {
-                self.compiled_ok += 1;
-                Some(v)
-            }
-            Err(Bail) => {
-                self.compiled_bailed += 1;
-                self.steps = steps;
-                None
-            }
-        }
+        self.enter(f, params, denv, file, |it, act| it.cbody(act, iterations))
     }
 
     /// The value of `e`, a list comprehension that the interpreter meets in `env`, computed
     /// compiled; `None` if it cannot be or the run bailed (nothing happened).
     pub(crate) fn run_compiled_expr(&mut self, e: &'p Expr, env: &Rc<Frame<'p>>) -> Option<Value> {
         let key = e as *const Expr as usize;
-        let f = match self.compiled_exprs.get(&key) {
-            Some(f) => f.clone(),
-            None => {
-                let f = compile_expr(e, &self.names).map(Rc::new);
-                self.compiled_exprs.insert(key, f.clone());
-                f
-            }
-        }
+        let f = cached(&mut self.compiled_exprs, key, || {
+            compile_expr(e, &self.names)
+        })
         .filter(|f| !f.failed.get())?;
-        let steps = self.steps;
-        let base = self.cstack.len();
-        self.cstack.resize(base + f.nslots, Value::Undef);
-        let depth = self.cdepth;
-        self.cdepth = self.stack.len();
-        self.bail_marked = false;
-        self.cepoch += 1;
-        let act = Act {
-            base,
-            env,
-            file: env.file(),
-            func: &f,
-        };
-        let r = self.cbody(act, 0);
-        self.cstack.truncate(base);
-        self.cdepth = depth;
-        match r {
-            Ok(v) => {
-                self.compiled_ok += 1;
-                Some(v)
-            }
-            Err(Bail) => {
-                self.compiled_bailed += 1;
-                self.steps = steps;
-                None
-            }
-        }
+        self.enter(&f, [], env, env.file(), |it, act| it.cbody(act, 0))
     }
 
     /// A function's body, its calls of itself in tail position iterated.
@@ -1586,34 +1592,7 @@ pub(crate) struct CModule<'p> {
 /// files, reads `$children` or `$parent_modules`, binds `$` names, overwrites a parameter with
 /// a literal (which warns at each call), or instantiates anything compiled loops do not.
 pub(crate) fn compile_module<'p>(def: &'p ModuleDef, names: &NameSets) -> Option<CModule<'p>> {
-    let mut params: Vec<&'p Name> = Vec::new();
-    for p in def.params.iter() {
-        if p.name.name.starts_with('$') {
-            return None;
-        }
-        if !params.contains(&&p.name.name) {
-            params.push(&p.name.name);
-        }
-    }
-    let mut c = Compiler {
-        names,
-        scope: Vec::new(),
-        nslots: params.len() as u32,
-        nesting: 0,
-        module_info: Cell::new(false),
-    };
-    let mut defaults = Vec::with_capacity(def.params.len());
-    for p in def.params.iter() {
-        let slot = params.iter().position(|n| **n == p.name.name)? as u32;
-        let d = match &p.default {
-            Some(e) => Some(c.expr(e)?),
-            None => None,
-        };
-        defaults.push((slot, d));
-    }
-    for (i, n) in params.iter().enumerate() {
-        c.scope.push((n, i as u32));
-    }
+    let (mut c, (params, defaults)) = Compiler::with_params(&def.params, names)?;
     // The body as the interpreter collects a scope: blocks spliced, each name assigned at its
     // first position with its last value, the instances after.
     let mut assigned: Vec<(&'p Name, &'p Expr)> = Vec::new();
@@ -1877,45 +1856,19 @@ impl<'p> Interp<'p> {
         file: usize,
     ) -> Option<Vec<Node>> {
         let key = inst as *const Instance as usize;
-        let l = match self.compiled_fors.get(&key) {
-            Some(l) => l.clone(),
-            None => {
-                let l = compile_loop(inst, &self.names).map(Rc::new);
-                self.compiled_fors.insert(key, l.clone());
-                l
-            }
-        }
+        let l = cached(&mut self.compiled_fors, key, || {
+            compile_loop(inst, &self.names)
+        })
         .filter(|l| !l.func.failed.get())?;
-        let (steps, nodes) = (self.steps, self.nodes);
-        let base = self.cstack.len();
-        self.cstack.resize(base + l.func.nslots, Value::Undef);
-        let depth = self.cdepth;
-        self.cdepth = self.stack.len();
-        self.bail_marked = false;
-        self.cepoch += 1;
-        let act = Act {
-            base,
-            env: frame,
-            file,
-            func: &l.func,
-        };
-        let mut out = Vec::new();
-        let r = self.cfor_module(&l.vars, &l.body, act, &mut out);
-        self.cstack.truncate(base);
-        self.cdepth = depth;
-        match r {
-            Ok(()) => {
-                self.compiled_ok += 1;
-                Some(out)
-            }
-            Err(Bail) => {
-                self.compiled_bailed += 1;
-                l.func.failed.set(true);
-                self.steps = steps;
-                self.nodes = nodes;
-                None
-            }
+        let r = self.enter(&l.func, [], frame, file, |it, act| {
+            let mut out = Vec::new();
+            it.cfor_module(&l.vars, &l.body, act, &mut out)
+                .map(|()| out)
+        });
+        if r.is_none() {
+            l.func.failed.set(true);
         }
+        r
     }
 
     /// A module `for`'s iterations (as `Interp::for_module`): each variable's list in turn,
@@ -2064,14 +2017,9 @@ impl<'p> Interp<'p> {
     /// be compiled or a compiled run of it bailed.
     fn compiled_module(&mut self, def: &'p ModuleDef) -> Option<Rc<CModule<'p>>> {
         let key = def as *const ModuleDef as usize;
-        let m = match self.compiled_modules.get(&key) {
-            Some(m) => m.clone(),
-            None => {
-                let m = compile_module(def, &self.names).map(Rc::new);
-                self.compiled_modules.insert(key, m.clone());
-                m
-            }
-        };
+        let m = cached(&mut self.compiled_modules, key, || {
+            compile_module(def, &self.names)
+        });
         m.filter(|m| !m.func.failed.get())
     }
 
@@ -2090,38 +2038,13 @@ impl<'p> Interp<'p> {
         }
         let m = self.compiled_module(def)?;
         let params = frame.plain_values_of_call(m.func.params.len())?;
-        let (steps, nodes) = (self.steps, self.nodes);
-        let base = self.cstack.len();
-        self.cstack.extend(params);
-        self.cstack.resize(base + m.func.nslots, Value::Undef);
-        let depth = self.cdepth;
-        self.cdepth = self.stack.len();
-        self.bail_marked = false;
-        self.cepoch += 1;
-        let act = Act {
-            base,
-            env: denv,
-            file,
-            func: &m.func,
-        };
-        let r = self.cmodule_body(&m, act);
-        self.cstack.truncate(base);
-        self.cdepth = depth;
-        match r {
-            Ok(nodes) => {
-                self.compiled_ok += 1;
-                Some(nodes)
-            }
-            Err(Bail) => {
-                if !self.bail_marked {
-                    m.func.failed.set(true);
-                }
-                self.compiled_bailed += 1;
-                self.steps = steps;
-                self.nodes = nodes;
-                None
-            }
+        let r = self.enter(&m.func, params, denv, file, |it, act| {
+            it.cmodule_body(&m, act)
+        });
+        if r.is_none() && !self.bail_marked {
+            m.func.failed.set(true);
         }
+        r
     }
 
     fn cmodule_body(&mut self, m: &CModule<'p>, act: Act<'_, 'p>) -> CRes<Vec<Node>> {
