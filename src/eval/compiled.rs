@@ -165,7 +165,7 @@ pub(crate) struct CallSite<'p> {
     args: Box<[(Option<&'p Name>, CExpr<'p>)]>,
     check: VarCheck<'p>,
     /// The callee found from the last caller frame.
-    resolved: RefCell<Option<Resolved<'p>>>,
+    resolved: RefCell<Option<Resolved<'p, CFunc<'p>>>>,
 }
 
 /// A pure built-in function's call.
@@ -175,15 +175,36 @@ pub(crate) struct BuiltinCall<'p> {
     check: VarCheck<'p>,
 }
 
-/// A call site's callee, valid while the caller's defining frame is the one it was found from
-/// (the weak reference keeps that frame's address from being reused).
-struct Resolved<'p> {
+/// A call site's callee (a compiled function or module), valid while the caller's frame is
+/// the one it was found from (the weak reference keeps that frame's address from being
+/// reused).
+struct Resolved<'p, T> {
     from: Weak<Frame<'p>>,
-    func: Rc<CFunc<'p>>,
+    callee: Rc<T>,
     env: Weak<Frame<'p>>,
     file: usize,
     /// Each argument's parameter slot.
     plan: Rc<[u32]>,
+}
+
+/// A resolved callee: the compiled code, its defining frame and file, the argument plan.
+type Callee<'p, T> = (Rc<T>, Rc<Frame<'p>>, usize, Rc<[u32]>);
+
+impl<'p, T> Resolved<'p, T> {
+    /// The callee for a caller running in `env`, if this is still it (and it has not failed).
+    fn get(
+        cell: &RefCell<Option<Self>>,
+        env: &Rc<Frame<'p>>,
+        failed: impl Fn(&T) -> bool,
+    ) -> Option<Callee<'p, T>> {
+        let r = cell.borrow();
+        let r = r.as_ref()?;
+        if !std::ptr::eq(r.from.as_ptr(), Rc::as_ptr(env)) || failed(&r.callee) {
+            return None;
+        }
+        let denv = r.env.upgrade()?;
+        Some((r.callee.clone(), denv, r.file, r.plan.clone()))
+    }
 }
 
 /// A compiled user function, or a compiled list comprehension outside functions (no
@@ -840,19 +861,10 @@ impl<'p> Interp<'p> {
     }
 
     /// A call site's callee, its defining frame and file, and the argument plan.
-    #[allow(clippy::type_complexity)]
-    fn resolve(
-        &mut self,
-        site: &CallSite<'p>,
-        act: Act<'_, 'p>,
-    ) -> CRes<(Rc<CFunc<'p>>, Rc<Frame<'p>>, usize, Rc<[u32]>)> {
+    fn resolve(&mut self, site: &CallSite<'p>, act: Act<'_, 'p>) -> CRes<Callee<'p, CFunc<'p>>> {
         self.ccheck(&site.check, act)?;
-        if let Some(r) = &*site.resolved.borrow()
-            && std::ptr::eq(r.from.as_ptr(), Rc::as_ptr(act.env))
-            && !r.func.failed.get()
-            && let Some(env) = r.env.upgrade()
-        {
-            return Ok((r.func.clone(), env, r.file, r.plan.clone()));
+        if let Some(c) = Resolved::get(&site.resolved, act.env, |f: &CFunc| f.failed.get()) {
+            return Ok(c);
         }
         let def = self.find_loaded_function(site.name, act.env, act.file)?;
         let func = self.compiled_fn(def.def).ok_or(Bail)?;
@@ -860,7 +872,7 @@ impl<'p> Interp<'p> {
         let plan = plan(&func, &site.args).ok_or(Bail)?;
         *site.resolved.borrow_mut() = Some(Resolved {
             from: Rc::downgrade(act.env),
-            func: func.clone(),
+            callee: func.clone(),
             env: def.env.clone(),
             file: def.file,
             plan: plan.clone(),
@@ -1568,16 +1580,7 @@ pub(crate) struct CUserCall<'p> {
     name: &'p Name,
     args: Box<[(Option<&'p Name>, CExpr<'p>)]>,
     /// The module found from the last caller frame.
-    resolved: RefCell<Option<ResolvedModule<'p>>>,
-}
-
-/// A user module call's callee, valid while the caller's frame is the one it was found from.
-struct ResolvedModule<'p> {
-    from: Weak<Frame<'p>>,
-    module: Rc<CModule<'p>>,
-    env: Weak<Frame<'p>>,
-    file: usize,
-    plan: Rc<[u32]>,
+    resolved: RefCell<Option<Resolved<'p, CModule<'p>>>>,
 }
 
 /// A compiled user module body: parameters and the body's assignments in slots (`func`), the
@@ -2093,18 +2096,13 @@ impl<'p> Interp<'p> {
     }
 
     /// A user module call's callee, its defining frame and file, and the argument plan.
-    #[allow(clippy::type_complexity)]
     fn resolve_module(
         &mut self,
         u: &CUserCall<'p>,
         act: Act<'_, 'p>,
-    ) -> CRes<(Rc<CModule<'p>>, Rc<Frame<'p>>, usize, Rc<[u32]>)> {
-        if let Some(r) = &*u.resolved.borrow()
-            && std::ptr::eq(r.from.as_ptr(), Rc::as_ptr(act.env))
-            && !r.module.func.failed.get()
-            && let Some(env) = r.env.upgrade()
-        {
-            return Ok((r.module.clone(), env, r.file, r.plan.clone()));
+    ) -> CRes<Callee<'p, CModule<'p>>> {
+        if let Some(c) = Resolved::get(&u.resolved, act.env, |m: &CModule| m.func.failed.get()) {
+            return Ok(c);
         }
         let mut found = None;
         let mut f = Some(act.env);
@@ -2128,9 +2126,9 @@ impl<'p> Interp<'p> {
         let module = self.compiled_module(def.def).ok_or(Bail)?;
         let env = def.env.upgrade().ok_or(Bail)?;
         let plan = plan(&module.func, &u.args).ok_or(Bail)?;
-        *u.resolved.borrow_mut() = Some(ResolvedModule {
+        *u.resolved.borrow_mut() = Some(Resolved {
             from: Rc::downgrade(act.env),
-            module: module.clone(),
+            callee: module.clone(),
             env: def.env.clone(),
             file: def.file,
             plan: plan.clone(),
