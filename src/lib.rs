@@ -9,4 +9,5 @@ pub mod csg;
 pub mod diag;
 pub mod eval;
 pub mod output;
+pub mod render;
 pub mod syntax;

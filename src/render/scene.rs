@@ -1,0 +1,445 @@
+//! The scene made render-ready ([`Prepared`]), and tracing a ray through its CSG tree.
+//!
+//! Leaves sit in one array with their inverse transforms and precomputed shapes (convex planes,
+//! mesh BVHs, faceted polygons); the tree is an index tree with each node's world AABB; every
+//! union of more than [`UNION_BVH_MIN`] children has a BVH over them.
+//!
+//! Tracing: a union asks its children (near first, through its BVH) for their first entry and
+//! stops at the nearest, as long as the ray starts outside every child; differences and
+//! intersections combine full span lists, narrowing the interval to what their first operand
+//! covers. Every node is skipped when the ray misses its box within the interval.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use super::bvh::{Bvh, RayInv};
+use super::intersect::{
+    Convex, Facets, LeafShape, MAX_FACET_FRAGMENTS, Shape, faceted_frustum, faceted_sphere,
+    prepare_polyhedron,
+};
+use super::ray::{Hit, Ray};
+use super::span::{self, Spans};
+use crate::csg::{Aabb, Csg, Leaf, Primitive, Scene};
+
+/// Unions with more children than this get a BVH over them.
+pub const UNION_BVH_MIN: usize = 8;
+
+/// A node of the prepared tree.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct NodeId(pub u32);
+
+#[derive(Debug)]
+enum Kind {
+    Leaf(u32),
+    Union(Option<Box<Bvh>>),
+    Difference,
+    Intersection,
+}
+
+#[derive(Debug)]
+struct Node {
+    kind: Kind,
+    bounds: Aabb,
+    first: u32,
+    count: u32,
+}
+
+/// The scene as flat, render-ready data.
+#[derive(Debug)]
+pub struct Prepared {
+    shapes: Vec<LeafShape>,
+    sources: Vec<Leaf>,
+    nodes: Vec<Node>,
+    children: Vec<u32>,
+    root: Option<NodeId>,
+    background: Vec<NodeId>,
+    warnings: Vec<String>,
+}
+
+/// What a node says about the start of an interval.
+enum Probe {
+    /// No surface in the interval, and the start is outside.
+    Miss,
+    /// The start is outside; the first surface is this entry.
+    Enter(Hit),
+    /// The start is inside (or on the boundary of) the solid: the caller needs spans.
+    Inside,
+}
+
+#[derive(Default)]
+struct Builder {
+    polys: HashMap<*const crate::csg::Mesh, Shape>,
+    facets: HashMap<(u8, u32, u64, u64), Arc<Convex>>,
+}
+
+impl Prepared {
+    /// Prepares `scene`, drawing round primitives as `facets` says.
+    pub fn new(scene: &Scene, facets: Facets) -> Prepared {
+        let mut p = Prepared {
+            shapes: Vec::new(),
+            sources: Vec::new(),
+            nodes: Vec::new(),
+            children: Vec::new(),
+            root: None,
+            background: Vec::new(),
+            warnings: Vec::new(),
+        };
+        let mut b = Builder::default();
+        if let Some(r) = &scene.root {
+            p.root = Some(NodeId(p.add(r, facets, &mut b)));
+        }
+        for bg in &scene.background {
+            let id = p.add(bg, facets, &mut b);
+            p.background.push(NodeId(id));
+        }
+        p
+    }
+
+    fn add(&mut self, c: &Csg, facets: Facets, b: &mut Builder) -> u32 {
+        stacker::maybe_grow(128 * 1024, 4 * 1024 * 1024, || self.add_inner(c, facets, b))
+    }
+
+    fn add_inner(&mut self, c: &Csg, facets: Facets, b: &mut Builder) -> u32 {
+        let (kids, kind) = match c {
+            Csg::Leaf(l) => {
+                let prim = self.shapes.len() as u32;
+                let shape = self.shape(l, facets, b);
+                self.shapes.push(LeafShape::new(&l.transform, shape, prim));
+                self.sources.push((**l).clone());
+                let id = self.nodes.len() as u32;
+                self.nodes.push(Node {
+                    kind: Kind::Leaf(prim),
+                    bounds: l.bounds,
+                    first: 0,
+                    count: 0,
+                });
+                return id;
+            }
+            Csg::Union(k, _) => (k, Kind::Union(None)),
+            Csg::Difference(k, _) => (k, Kind::Difference),
+            Csg::Intersection(k, _) => (k, Kind::Intersection),
+        };
+        let ids: Vec<u32> = kids.iter().map(|k| self.add(k, facets, b)).collect();
+        let kind = match kind {
+            Kind::Union(_) if ids.len() > UNION_BVH_MIN => {
+                let boxes: Vec<Aabb> = ids.iter().map(|&i| self.nodes[i as usize].bounds).collect();
+                Kind::Union(Some(Box::new(Bvh::build(&boxes))))
+            }
+            k => k,
+        };
+        let first = self.children.len() as u32;
+        self.children.extend_from_slice(&ids);
+        let id = self.nodes.len() as u32;
+        self.nodes.push(Node {
+            kind,
+            bounds: c.bounds(),
+            first,
+            count: ids.len() as u32,
+        });
+        id
+    }
+
+    fn shape(&mut self, l: &Leaf, facets: Facets, b: &mut Builder) -> Shape {
+        let faceted = |f: u32| facets == Facets::Exact && f <= MAX_FACET_FRAGMENTS;
+        match &l.primitive {
+            Primitive::Sphere { fragments } if faceted(*fragments) => {
+                let key = (0, *fragments, 0, 0);
+                let c = b
+                    .facets
+                    .entry(key)
+                    .or_insert_with(|| Arc::new(faceted_sphere(*fragments)));
+                Shape::Convex(c.clone())
+            }
+            Primitive::Sphere { .. } => Shape::Sphere,
+            Primitive::Frustum {
+                r_bottom,
+                r_top,
+                fragments,
+            } if faceted(*fragments) => {
+                let key = (1, *fragments, r_bottom.to_bits(), r_top.to_bits());
+                let c = b
+                    .facets
+                    .entry(key)
+                    .or_insert_with(|| Arc::new(faceted_frustum(*r_bottom, *r_top, *fragments)));
+                Shape::Convex(c.clone())
+            }
+            Primitive::Frustum {
+                r_bottom, r_top, ..
+            } => Shape::Frustum {
+                r_bottom: *r_bottom,
+                r_top: *r_top,
+            },
+            Primitive::Cube => Shape::Cube,
+            Primitive::Polyhedron(m) => {
+                let key = Arc::as_ptr(m);
+                if let Some(s) = b.polys.get(&key) {
+                    return s.clone();
+                }
+                let info = prepare_polyhedron(m);
+                if let Some(w) = info.warning
+                    && !self.warnings.contains(&w)
+                {
+                    self.warnings.push(w);
+                }
+                b.polys.insert(key, info.shape.clone());
+                info.shape
+            }
+        }
+    }
+
+    /// Warnings found while preparing (open or inside-out polyhedra), each once.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Number of leaves (valid `Hit::prim` values are below it).
+    pub fn leaf_count(&self) -> usize {
+        self.shapes.len()
+    }
+
+    /// The source leaf of a primitive index (colour, flags, span), if it exists.
+    pub fn leaf(&self, prim: u32) -> Option<&Leaf> {
+        self.sources.get(prim as usize)
+    }
+
+    /// The model's root node, if any.
+    pub fn root(&self) -> Option<NodeId> {
+        self.root
+    }
+
+    /// The background (`%`) trees.
+    pub fn background(&self) -> &[NodeId] {
+        &self.background
+    }
+
+    /// A node's world AABB (empty for an unknown id).
+    pub fn bounds(&self, node: NodeId) -> Aabb {
+        self.nodes
+            .get(node.0 as usize)
+            .map_or(Aabb::EMPTY, |n| n.bounds)
+    }
+
+    /// The spans of one leaf alone along the whole line, world normals (no culling; for
+    /// reference and tests).
+    pub fn leaf_spans(&self, prim: u32, ray: &Ray) -> Spans {
+        self.shapes
+            .get(prim as usize)
+            .map_or_else(Spans::new, |s| s.spans(ray))
+    }
+
+    /// The first surface of the model in `[t_min, t_max]`.
+    pub fn trace(&self, ray: &Ray, t_min: f64, t_max: f64) -> Option<Hit> {
+        self.trace_node(self.root?, ray, t_min, t_max)
+    }
+
+    /// The first surface of any background (`%`) tree in `[t_min, t_max]`, each tree traced
+    /// alone (they are not part of the model and do not combine).
+    pub fn trace_background(&self, ray: &Ray, t_min: f64, t_max: f64) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
+        for &b in &self.background {
+            let lim = best.map_or(t_max, |h| h.t);
+            if let Some(h) = self.trace_node(b, ray, t_min, lim)
+                && best.is_none_or(|x| h.t < x.t)
+            {
+                best = Some(h);
+            }
+        }
+        best
+    }
+
+    /// The first surface of the solid of `node` in `[t_min, t_max]`: an entry, or the exit if
+    /// the ray starts inside.
+    pub fn trace_node(&self, node: NodeId, ray: &Ray, t_min: f64, t_max: f64) -> Option<Hit> {
+        if !ray.is_valid() || !(t_min <= t_max) || (node.0 as usize) >= self.nodes.len() {
+            return None;
+        }
+        let ri = RayInv::new(ray.origin, ray.dir);
+        let h = match self.probe(node.0, ray, &ri, t_min, t_max) {
+            Probe::Miss => return None,
+            Probe::Enter(h) => h,
+            Probe::Inside => {
+                let s = self.node_spans(node.0, ray, &ri, t_min, t_max);
+                let sp = s.iter().find(|s| s.exit.t >= t_min)?;
+                let h = if sp.enter.t >= t_min {
+                    sp.enter
+                } else {
+                    sp.exit
+                };
+                if h.t > t_max {
+                    return None;
+                }
+                h
+            }
+        };
+        Some(self.finish(h))
+    }
+
+    /// The model's spans along the whole line, world normals.
+    pub fn spans(&self, ray: &Ray) -> Spans {
+        match self.root {
+            Some(r) => self.spans_in(r, ray, f64::NEG_INFINITY, f64::INFINITY),
+            None => Spans::new(),
+        }
+    }
+
+    /// The spans of `node` that overlap `[t_min, t_max]` (whole, not clipped), world normals.
+    pub fn spans_in(&self, node: NodeId, ray: &Ray, t_min: f64, t_max: f64) -> Spans {
+        if !ray.is_valid() || !(t_min <= t_max) || (node.0 as usize) >= self.nodes.len() {
+            return Spans::new();
+        }
+        let ri = RayInv::new(ray.origin, ray.dir);
+        let mut s = self.node_spans(node.0, ray, &ri, t_min, t_max);
+        for sp in s.iter_mut() {
+            sp.enter = self.finish(sp.enter);
+            sp.exit = self.finish(sp.exit);
+        }
+        s
+    }
+
+    fn finish(&self, mut h: Hit) -> Hit {
+        if let Some(s) = self.shapes.get(h.prim as usize) {
+            h.normal = s.world_normal(h.normal);
+        }
+        h
+    }
+
+    fn kids(&self, n: &Node) -> &[u32] {
+        &self.children[n.first as usize..(n.first + n.count) as usize]
+    }
+
+    fn probe(&self, ni: u32, ray: &Ray, ri: &RayInv, t_min: f64, t_max: f64) -> Probe {
+        stacker::maybe_grow(64 * 1024, 2 * 1024 * 1024, || {
+            self.probe_inner(ni, ray, ri, t_min, t_max)
+        })
+    }
+
+    fn probe_inner(&self, ni: u32, ray: &Ray, ri: &RayInv, t_min: f64, t_max: f64) -> Probe {
+        let n = &self.nodes[ni as usize];
+        if ri.slab(&n.bounds, t_min, t_max).is_none() {
+            return Probe::Miss;
+        }
+        match &n.kind {
+            Kind::Leaf(p) => first(&self.shapes[*p as usize].local_spans(ray), t_min, t_max),
+            Kind::Union(bvh) => {
+                let kids = self.kids(n);
+                let mut best: Option<Hit> = None;
+                let mut inside = false;
+                let mut visit = |k: u32, lim: f64| -> f64 {
+                    if inside {
+                        return f64::NEG_INFINITY;
+                    }
+                    match self.probe(k, ray, ri, t_min, lim) {
+                        Probe::Enter(h) if best.is_none_or(|b| h.t < b.t) => {
+                            best = Some(h);
+                            h.t
+                        }
+                        Probe::Inside => {
+                            inside = true;
+                            f64::NEG_INFINITY
+                        }
+                        _ => lim,
+                    }
+                };
+                match bvh {
+                    Some(b) => b.traverse(ri, t_min, t_max, |i, lim| visit(kids[i as usize], lim)),
+                    None => {
+                        let mut lim = t_max;
+                        for &k in kids {
+                            lim = visit(k, lim);
+                            if lim == f64::NEG_INFINITY {
+                                break;
+                            }
+                        }
+                    }
+                }
+                if inside {
+                    Probe::Inside
+                } else {
+                    best.map_or(Probe::Miss, Probe::Enter)
+                }
+            }
+            Kind::Difference | Kind::Intersection => {
+                first(&self.node_spans(ni, ray, ri, t_min, t_max), t_min, t_max)
+            }
+        }
+    }
+
+    fn node_spans(&self, ni: u32, ray: &Ray, ri: &RayInv, t_min: f64, t_max: f64) -> Spans {
+        stacker::maybe_grow(64 * 1024, 2 * 1024 * 1024, || {
+            self.node_spans_inner(ni, ray, ri, t_min, t_max)
+        })
+    }
+
+    fn node_spans_inner(&self, ni: u32, ray: &Ray, ri: &RayInv, t_min: f64, t_max: f64) -> Spans {
+        let n = &self.nodes[ni as usize];
+        if ri.slab(&n.bounds, t_min, t_max).is_none() {
+            return Spans::new();
+        }
+        let kids = self.kids(n);
+        match &n.kind {
+            Kind::Leaf(p) => {
+                let mut s = self.shapes[*p as usize].local_spans(ray);
+                s.retain(|s| s.exit.t >= t_min && s.enter.t <= t_max);
+                s
+            }
+            Kind::Union(bvh) => {
+                let mut all: Vec<span::Span> = Vec::new();
+                let mut lists = 0;
+                let mut collect = |k: u32| {
+                    let s = self.node_spans(k, ray, ri, t_min, t_max);
+                    if !s.is_empty() {
+                        lists += 1;
+                        all.extend_from_slice(&s);
+                    }
+                };
+                match bvh {
+                    Some(b) => b.traverse(ri, t_min, t_max, |i, lim| {
+                        collect(kids[i as usize]);
+                        lim
+                    }),
+                    None => kids.iter().for_each(|&k| collect(k)),
+                }
+                if lists <= 1 {
+                    all.into_iter().collect()
+                } else {
+                    span::union_unsorted(&mut all)
+                }
+            }
+            Kind::Intersection | Kind::Difference => {
+                let diff = matches!(n.kind, Kind::Difference);
+                let mut acc = self.node_spans(kids[0], ray, ri, t_min, t_max);
+                for &k in &kids[1..] {
+                    let (Some(a), Some(b)) = (acc.first(), acc.last()) else {
+                        break;
+                    };
+                    let (lo, hi) = (a.enter.t.max(t_min), b.exit.t.min(t_max));
+                    let s = self.node_spans(k, ray, ri, lo, hi);
+                    acc = if diff {
+                        if s.is_empty() {
+                            continue;
+                        }
+                        span::difference2(&acc, &s)
+                    } else {
+                        span::intersection2(&acc, &s)
+                    };
+                }
+                acc
+            }
+        }
+    }
+}
+
+/// What a span list says about the start of `[t_min, t_max]`.
+fn first(s: &[span::Span], t_min: f64, t_max: f64) -> Probe {
+    match s.iter().find(|s| s.exit.t >= t_min) {
+        None => Probe::Miss,
+        Some(sp) if sp.enter.t >= t_min => {
+            if sp.enter.t <= t_max {
+                Probe::Enter(sp.enter)
+            } else {
+                Probe::Miss
+            }
+        }
+        Some(_) => Probe::Inside,
+    }
+}

@@ -1,0 +1,203 @@
+//! The set of a line that lies inside a solid, as sorted disjoint intervals, and the booleans
+//! on such sets.
+//!
+//! A [`Span`] is a closed interval `[enter.t, exit.t]` of the ray parameter with the surfaces
+//! that bound it. Lists ([`Spans`]) are sorted by `t` and disjoint. A span of positive length
+//! is solid; a span of length zero is a bare surface (an open mesh) and has no volume:
+//!
+//! - union merges overlapping and touching spans (`exit.t == enter.t`);
+//! - intersection keeps the overlap of two spans when it has positive length, or when one of
+//!   them is a surface lying on the other (a surface inside a solid is still drawn); two solids
+//!   that only touch share nothing;
+//! - difference keeps the parts of the first list outside every later one, and the surfaces
+//!   contributed by a subtracted solid get their normal flipped (they bound the result from the
+//!   other side) but keep their primitive and face. Surfaces (zero-length spans) subtract
+//!   nothing.
+//!
+//! Two-list operations are linear merges; the n-ary union of many lists sorts once.
+
+use smallvec::SmallVec;
+
+use super::ray::Hit;
+
+/// One interval of the ray inside a solid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Span {
+    /// Where the ray enters (smaller `t`).
+    pub enter: Hit,
+    /// Where it leaves (`exit.t >= enter.t`).
+    pub exit: Hit,
+}
+
+impl Span {
+    /// `exit.t - enter.t`.
+    pub fn len(&self) -> f64 {
+        self.exit.t - self.enter.t
+    }
+
+    /// A bare surface: zero length.
+    pub fn is_surface(&self) -> bool {
+        self.exit.t <= self.enter.t
+    }
+}
+
+/// A sorted list of disjoint spans.
+pub type Spans = SmallVec<[Span; 2]>;
+
+/// The union of two span lists (linear merge; touching spans merge).
+pub fn union2(a: &[Span], b: &[Span]) -> Spans {
+    let mut out = Spans::new();
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() || j < b.len() {
+        let next = if j >= b.len() || (i < a.len() && a[i].enter.t <= b[j].enter.t) {
+            i += 1;
+            a[i - 1]
+        } else {
+            j += 1;
+            b[j - 1]
+        };
+        push_merged(&mut out, next);
+    }
+    out
+}
+
+fn push_merged(out: &mut Spans, s: Span) {
+    if let Some(last) = out.last_mut()
+        && s.enter.t <= last.exit.t
+    {
+        if s.exit.t > last.exit.t {
+            last.exit = s.exit;
+        }
+        return;
+    }
+    out.push(s);
+}
+
+/// The union of any number of span lists.
+pub fn union(lists: &[Spans]) -> Spans {
+    match lists.len() {
+        0 => Spans::new(),
+        1 => lists[0].clone(),
+        2 => union2(&lists[0], &lists[1]),
+        _ => {
+            let mut all: Vec<Span> = lists.iter().flat_map(|l| l.iter().copied()).collect();
+            union_unsorted(&mut all)
+        }
+    }
+}
+
+/// The union of spans given in any order (sorted here; `O(n log n)`).
+pub fn union_unsorted(all: &mut [Span]) -> Spans {
+    all.sort_unstable_by(|x, y| x.enter.t.total_cmp(&y.enter.t));
+    let mut out = Spans::new();
+    for s in all.iter() {
+        push_merged(&mut out, *s);
+    }
+    out
+}
+
+/// The intersection of two span lists (linear merge).
+pub fn intersection2(a: &[Span], b: &[Span]) -> Spans {
+    let mut out = Spans::new();
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        let (x, y) = (&a[i], &b[j]);
+        let enter = if x.enter.t >= y.enter.t {
+            x.enter
+        } else {
+            y.enter
+        };
+        let exit = if x.exit.t <= y.exit.t { x.exit } else { y.exit };
+        if enter.t < exit.t || (enter.t == exit.t && (x.is_surface() || y.is_surface())) {
+            out.push(Span { enter, exit });
+        }
+        if x.exit.t <= y.exit.t {
+            i += 1;
+        } else {
+            j += 1;
+        }
+    }
+    out
+}
+
+/// The intersection of any number of span lists (empty for none).
+pub fn intersection(lists: &[Spans]) -> Spans {
+    let Some((first, rest)) = lists.split_first() else {
+        return Spans::new();
+    };
+    let mut acc = first.clone();
+    for l in rest {
+        if acc.is_empty() {
+            break;
+        }
+        acc = intersection2(&acc, l);
+    }
+    acc
+}
+
+/// `a` minus `b` (linear merge); `b`'s surfaces are flipped where they bound the result.
+pub fn difference2(a: &[Span], b: &[Span]) -> Spans {
+    let mut out = Spans::new();
+    let mut j = 0;
+    for s in a {
+        if s.is_surface() {
+            // A bare surface survives unless it lies inside a subtracted solid.
+            while j < b.len() && b[j].exit.t < s.enter.t {
+                j += 1;
+            }
+            let inside = b[j..]
+                .iter()
+                .take_while(|x| x.enter.t <= s.enter.t)
+                .any(|x| !x.is_surface() && x.enter.t < s.enter.t && s.enter.t < x.exit.t);
+            if !inside {
+                out.push(*s);
+            }
+            continue;
+        }
+        let mut cur = *s;
+        let mut alive = true;
+        // Skip subtrahends that end before this span starts; they may still matter to the next.
+        while j < b.len() && b[j].exit.t <= cur.enter.t {
+            j += 1;
+        }
+        let mut k = j;
+        while k < b.len() && b[k].enter.t < cur.exit.t {
+            let x = &b[k];
+            k += 1;
+            if x.is_surface() {
+                continue;
+            }
+            if x.enter.t > cur.enter.t {
+                out.push(Span {
+                    enter: cur.enter,
+                    exit: x.enter.flipped(),
+                });
+            }
+            if x.exit.t < cur.exit.t {
+                cur.enter = x.exit.flipped();
+            } else {
+                alive = false;
+                break;
+            }
+        }
+        if alive && cur.enter.t < cur.exit.t {
+            out.push(cur);
+        }
+    }
+    out
+}
+
+/// The first list minus all the others (empty for none).
+pub fn difference(lists: &[Spans]) -> Spans {
+    let Some((first, rest)) = lists.split_first() else {
+        return Spans::new();
+    };
+    let mut acc = first.clone();
+    for l in rest {
+        if acc.is_empty() {
+            break;
+        }
+        acc = difference2(&acc, l);
+    }
+    acc
+}
