@@ -501,6 +501,15 @@ pub struct PolyInfo {
 /// every face plane, with a tolerance relative to its size), otherwise a triangle mesh with a
 /// BVH. Open meshes are drawn as bare surfaces and inside-out ones flipped, with a warning.
 pub fn prepare_polyhedron(mesh: &Mesh) -> PolyInfo {
+    prepare(mesh, true)
+}
+
+/// Prepares a polyhedron as a general triangle mesh even when it is convex (for comparisons).
+pub fn prepare_mesh(mesh: &Mesh) -> PolyInfo {
+    prepare(mesh, false)
+}
+
+fn prepare(mesh: &Mesh, allow_convex: bool) -> PolyInfo {
     let pts = &mesh.points;
     let faces: Vec<&[u32]> = mesh
         .faces
@@ -567,7 +576,7 @@ pub fn prepare_polyhedron(mesh: &Mesh) -> PolyInfo {
         warning = Some("polyhedron is not closed; drawn as a surface".into());
     }
     let sign = if flip { -1.0 } else { 1.0 };
-    if solid && faces.len() <= 1024 && faces.len() * used.len() <= 4_000_000 {
+    if allow_convex && solid && faces.len() <= 1024 && faces.len() * used.len() <= 4_000_000 {
         let tol = 1e-9 * diag;
         let mut planes = Vec::with_capacity(faces.len());
         let mut convex = true;
