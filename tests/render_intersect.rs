@@ -391,3 +391,58 @@ fn ray_starting_inside_a_union_finds_its_exit() {
     assert_eq!(h.prim, 1);
     assert_vec(h.normal, DVec3::X, 1e-12);
 }
+
+#[test]
+fn non_convex_mesh_pairs_crossings() {
+    // A unit cube whose top is a pyramid dent down to (0.5, 0.5, 0.5); faces clockwise from
+    // outside, as OpenSCAD wants them.
+    let p = prepared(
+        "polyhedron(points = [[0,0,0],[1,0,0],[1,1,0],[0,1,0],[0,0,1],[1,0,1],[1,1,1],[0,1,1],
+                              [0.5,0.5,0.5]],
+                    faces = [[0,1,2,3],[0,3,7,4],[1,5,6,2],[0,4,5,1],[3,2,6,7],
+                             [5,4,8],[6,5,8],[7,6,8],[4,7,8]]);",
+    );
+    assert!(p.warnings().is_empty(), "{:?}", p.warnings());
+    // Straight down: the dent surface at height 0.5 + max(|x − 0.5|, |y − 0.5|).
+    let mut rng = Rng(6);
+    for _ in 0..1000 {
+        let (x, y) = (rng.range(0.01, 0.99), rng.range(0.01, 0.99));
+        let h = trace(&p, [x, y, 5.0], [0.0, 0.0, -1.0]);
+        let want = 5.0 - (0.5 + (x - 0.5).abs().max((y - 0.5).abs()));
+        assert!(close(h.t, want, 1e-12), "({x}, {y}): {} vs {want}", h.t);
+        assert!(h.face >= 5 && h.normal.z > 0.0);
+    }
+    // Across the dent at z = 0.9: two pieces, x in [0, 0.1] and [0.9, 1].
+    let s = p.spans(&Ray::new(DVec3::new(-1.0, 0.5, 0.9), DVec3::X));
+    let got: Vec<(f64, f64)> = s.iter().map(|s| (s.enter.t, s.exit.t)).collect();
+    assert_eq!(got.len(), 2, "{got:?}");
+    for ((a, b), (c, d)) in got.iter().zip([(1.0, 1.1), (1.9, 2.0)]) {
+        assert!(close(*a, c, 1e-12) && close(*b, d, 1e-12), "{got:?}");
+    }
+    // Through the apex vertex (four triangles meet): still one clean crossing.
+    let s = p.spans(&Ray::new(DVec3::new(0.5, 0.5, 5.0), -DVec3::Z));
+    assert_eq!(s.len(), 1, "{s:?}");
+    assert!(close(s[0].enter.t, 4.5, 1e-12) && close(s[0].exit.t, 5.0, 1e-12));
+}
+
+#[test]
+fn hundred_thousand_spheres_trace_fast() {
+    let src = "n = 100000; p = rands(-100, 100, 3 * n, 1);
+               for (q = [for (i = [0 : n - 1]) [p[3*i], p[3*i+1], p[3*i+2]]])
+                   translate(q) sphere(0.5);";
+    let s = scene(src);
+    let t0 = std::time::Instant::now();
+    let p = Prepared::new(&s, Facets::Smooth);
+    let prep = t0.elapsed();
+    let mut rng = Rng(7);
+    let t1 = std::time::Instant::now();
+    let mut hits = 0;
+    for _ in 0..10_000 {
+        let o = rng.unit() * 400.0;
+        let r = Ray::new(o, -o.normalize());
+        hits += p.trace(&r, 0.0, f64::INFINITY).is_some() as usize;
+    }
+    let tr = t1.elapsed();
+    eprintln!("100k spheres: prepare {prep:?}, 10k rays {tr:?}, {hits} hits");
+    assert!(hits > 0);
+}

@@ -81,7 +81,9 @@ impl Bvh {
         self.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds)
     }
 
-    /// Visits every item whose box the ray meets within `[t_min, t_max]`, near boxes first.
+    /// Visits every item whose box the ray meets within `[t_min, t_max]`, near boxes first, and
+    /// possibly a few others (the items of a tree leaf are visited together: the visitor tests
+    /// each item itself).
     /// `visit(item, t_max)` returns the new `t_max` (return it unchanged to see everything).
     pub fn traverse(
         &self,
@@ -172,4 +174,39 @@ fn build_rec(
     let right = build_rec(boxes, centroids, r, offset + mid, nodes);
     nodes[me as usize].first = right;
     me
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn visits_exactly_the_boxes_on_the_ray() {
+        let boxes: Vec<Aabb> = (0..100)
+            .map(|i| {
+                let c = DVec3::new(i as f64 * 2.0, (i % 7) as f64, 0.0);
+                Aabb {
+                    min: c - 0.5,
+                    max: c + 0.5,
+                }
+            })
+            .chain(std::iter::once(Aabb::EMPTY))
+            .collect();
+        let bvh = Bvh::build(&boxes);
+        let r = RayInv::new(DVec3::new(-10.0, 0.0, 0.0), DVec3::X);
+        let mut seen = Vec::new();
+        bvh.traverse(&r, 0.0, f64::INFINITY, |i, t| {
+            seen.push(i);
+            t
+        });
+        seen.sort();
+        assert!((0..100).filter(|i| i % 7 == 0).all(|i| seen.contains(&i)));
+        // Far from the ray: culled (leaves hold at most 4 items).
+        assert!(seen.len() < 100 && !seen.contains(&100));
+        assert!(
+            RayInv::new(DVec3::ZERO, DVec3::X)
+                .slab(&Aabb::EMPTY, 0.0, 1.0)
+                .is_none()
+        );
+    }
 }

@@ -762,3 +762,50 @@ pub fn faceted_frustum(r_bottom: f64, r_top: f64, fragments: u32) -> Convex {
     }
     convex_from_polygons(&polys, DVec3::new(0.0, 0.0, 0.5))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quadric_intervals() {
+        // t² − 1 ≤ 0: [−1, 1].
+        assert_eq!(quadric_le0(1.0, 0.0, -1.0), ([(-1.0, 1.0), (0.0, 0.0)], 1));
+        // −t² + 1 ≤ 0: outside (−1, 1).
+        let (p, n) = quadric_le0(-1.0, 0.0, 1.0);
+        assert_eq!(n, 2);
+        assert_eq!((p[0].1, p[1].0), (-1.0, 1.0));
+        // Linear 2t + 4 ≤ 0: t ≤ −2; no root and a > 0: nothing; NaN: nothing.
+        assert_eq!(quadric_le0(0.0, 1.0, 4.0).0[0], (f64::NEG_INFINITY, -2.0));
+        assert_eq!(quadric_le0(1.0, 0.0, 1.0).1, 0);
+        assert_eq!(quadric_le0(f64::NAN, 0.0, 1.0).1, 0);
+    }
+
+    #[test]
+    fn faceted_face_counts() {
+        // sphere: 2 caps + (rings − 1) bands of `fragments` quads.
+        assert_eq!(faceted_sphere(30).planes.len(), 2 + 14 * 30);
+        assert_eq!(faceted_sphere(5).planes.len(), 2 + 2 * 5);
+        // frustum: sides + caps; a cone has no cap at its apex.
+        assert_eq!(faceted_frustum(1.0, 1.0, 6).planes.len(), 8);
+        assert_eq!(faceted_frustum(1.0, 0.0, 6).planes.len(), 7);
+    }
+
+    #[test]
+    fn degenerate_polyhedra() {
+        let flat = Mesh {
+            points: vec![DVec3::ZERO, DVec3::X, DVec3::Y],
+            faces: vec![vec![0, 1, 2], vec![2, 1, 0]],
+        };
+        // Closed but without volume: a mesh that yields no solid span.
+        let info = prepare_polyhedron(&flat);
+        let l = LeafShape::new(&DAffine3::IDENTITY, info.shape, 0);
+        let r = Ray::new(DVec3::new(0.2, 0.2, 1.0), -DVec3::Z);
+        assert!(l.spans(&r).is_empty());
+        let point = Mesh {
+            points: vec![DVec3::ZERO; 3],
+            faces: vec![vec![0, 1, 2]],
+        };
+        assert!(matches!(prepare_polyhedron(&point).shape, Shape::Empty));
+    }
+}
