@@ -446,3 +446,27 @@ fn hundred_thousand_spheres_trace_fast() {
     eprintln!("100k spheres: prepare {prep:?}, 10k rays {tr:?}, {hits} hits");
     assert!(hits > 0);
 }
+
+#[test]
+fn intersection_of_sphere_and_cube() {
+    let p = prepared("intersection() { sphere(2); cube(2); }");
+    let r = Ray::new(DVec3::new(1.0, 1.0, -5.0), DVec3::Z);
+    let s = p.spans(&r);
+    assert_eq!(s.len(), 1);
+    assert!(close(s[0].enter.t, 5.0, 1e-12));
+    assert_eq!((s[0].enter.prim, s[0].enter.face), (1, 4));
+    assert!(close(s[0].exit.t, 5.0 + 2f64.sqrt(), 1e-12));
+    assert_eq!(s[0].exit.prim, 0);
+    assert_vec(
+        s[0].exit.normal,
+        DVec3::new(1.0, 1.0, 2f64.sqrt()) / 2.0,
+        1e-12,
+    );
+    let h = trace(&p, [1.0, 1.0, -5.0], [0.0, 0.0, 1.0]);
+    assert_eq!(h, s[0].enter);
+    // Beside the cube: nothing.
+    assert!(
+        p.trace(&Ray::new(DVec3::new(-1.0, -1.0, -5.0), DVec3::Z), 0.0, 1e9)
+            .is_none()
+    );
+}
