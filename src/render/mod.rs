@@ -1,14 +1,17 @@
 //! The exact ray-tracing core: rays and hits ([`ray`]), span lists and their booleans
 //! ([`span`]), exact ray–primitive intersection ([`intersect`]), BVHs ([`bvh`]) and the
-//! render-ready scene that traces rays through the CSG tree ([`scene`]).
+//! render-ready scene that traces rays through the CSG tree ([`scene`]); OpenSCAD's PNG camera
+//! ([`camera`]) and its colours and lighting ([`shade`]).
 
 // `!(a < b)` is deliberate throughout: it also rejects NaN, which no input may turn into a hit.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod bvh;
+pub mod camera;
 pub mod intersect;
 pub mod ray;
 pub mod scene;
+pub mod shade;
 pub mod span;
 
 pub use intersect::Facets;
