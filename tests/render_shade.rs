@@ -82,7 +82,7 @@ fn face_colours_are_far_from_rounding_boundaries() {
 
 /// Which rounding OpenGL's float → byte conversion is: only `round` gives all three.
 #[test]
-fn rounding_is_round_half_up_not_truncation() {
+fn rounding_is_to_nearest_not_truncation() {
     let f = [DVec3::Z, DVec3::NEG_Y, DVec3::X].map(cube_face);
     let trunc: Vec<String> = f
         .iter()
