@@ -13,7 +13,9 @@
 //!   the 8-bit framebuffer as `round(c · 255)`, with no transfer function. Every colour here
 //!   is such a value (what ends up in the PNG divided by 255), and [`unit_to_u8`] is the one
 //!   conversion to bytes. [`srgb_to_linear`]/[`linear_to_srgb`] exist for code that wants to
-//!   filter in linear light; OpenSCAD itself never applies them.
+//!   filter in linear light; OpenSCAD itself never applies them. The PNG is 8-bit RGB: the
+//!   framebuffer is read as RGBA bytes and its alpha dropped (`@2021.01:src/imageutils-lodepng.cc`
+//!   `write_png`, `LCT_RGB`; rows flipped in `src/OffscreenContextAll.hpp`).
 
 use glam::DVec3;
 
