@@ -11,4 +11,5 @@ pub mod csg;
 pub mod diag;
 pub mod eval;
 pub mod output;
+pub mod render;
 pub mod syntax;
