@@ -11,12 +11,7 @@ use scadbeam::eval::node::dump_csg;
 use scadbeam::eval::{Evaluated, Limits, Program, evaluate_interpreted, evaluate_with};
 
 fn program(src: &str) -> Program {
-    Program::from_text(
-        std::path::Path::new("/nonexistent/compiled.scad"),
-        "compiled.scad",
-        src.to_string(),
-    )
-    .expect("the program parses")
+    common::program("compiled.scad", src)
 }
 
 /// Evaluates `prog` both ways and checks that the results are equal; returns the compiled one.

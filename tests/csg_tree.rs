@@ -1,19 +1,11 @@
 //! The normalised CSG tree: analytic checks of the lowering rules, and snapshots of the tree of
 //! every model in `examples/`.
 
+mod common;
+
+use common::scene;
 use scadbeam::csg::{self, Csg, Primitive};
 use scadbeam::eval::{Program, evaluate};
-
-fn scene(src: &str) -> csg::Scene {
-    let prog = Program::from_text(
-        std::path::Path::new("/nonexistent/test.scad"),
-        "test.scad",
-        src.into(),
-    )
-    .unwrap_or_else(|_| panic!("parses: {src}"));
-    let ev = evaluate(&prog);
-    csg::lower(&ev.top)
-}
 
 fn only_leaf(s: &csg::Scene) -> &csg::Leaf {
     match s.root.as_ref().expect("a model") {

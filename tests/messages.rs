@@ -2,16 +2,12 @@
 //! checks and missing files, and the camera (`$vp*`) warnings. Expected lines are what
 //! `openscad x.scad -o x.echo` prints for the same model.
 
-use scadbeam::eval::{Program, evaluate};
+mod common;
+
+use scadbeam::eval::evaluate;
 
 fn log(src: &str) -> Vec<String> {
-    let prog = Program::from_text(
-        std::path::Path::new("/nonexistent/msg.scad"),
-        "msg.scad",
-        src.into(),
-    )
-    .expect("parses");
-    evaluate(&prog).log
+    evaluate(&common::program("msg.scad", src)).log
 }
 
 #[test]

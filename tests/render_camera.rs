@@ -2,24 +2,16 @@
 //! produce, the vector → gimbal conversion, `project` as the inverse of `ray`, and the
 //! silhouette of a traced sphere in both projections.
 
+mod common;
+
+use common::{Rng, scene};
 use glam::DVec3;
 use scadbeam::csg::{self, Aabb};
-use scadbeam::eval::{Program, evaluate};
 use scadbeam::render::camera::{
     Camera, CameraSpec, CameraView, Projection, VP_OVERRIDE_WARNING, ViewportVars, parse_camera,
     parse_imgsize, parse_projection,
 };
 use scadbeam::render::{Facets, Prepared};
-
-fn scene(src: &str) -> csg::Scene {
-    let prog = Program::from_text(
-        std::path::Path::new("/nonexistent/test.scad"),
-        "test.scad",
-        src.into(),
-    )
-    .unwrap_or_else(|_| panic!("parses: {src}"));
-    csg::lower(&evaluate(&prog).top)
-}
 
 /// The preview bbox of a scene: the model's box and the background objects' boxes.
 fn bbox(s: &csg::Scene) -> Option<Aabb> {
@@ -48,24 +40,6 @@ fn gimbal(t: [f64; 3], r: [f64; 3], d: f64) -> CameraSpec {
 
 fn assert_vec(a: DVec3, b: DVec3, tol: f64) {
     assert!((a - b).length() <= tol, "{a} != {b}");
-}
-
-/// splitmix64: deterministic random numbers without a dependency.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-    fn vec(&mut self, lo: f64, hi: f64) -> DVec3 {
-        DVec3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
-    }
 }
 
 /// §4.2, verified byte-identical: the default PNG of `cube(10, center=true)` equals

@@ -1,22 +1,13 @@
 //! Ray–leaf and ray–CSG intersection against closed-form answers, and the BVH against brute
 //! force.
 
+mod common;
+
+use common::{Rng, scene};
 use glam::{DAffine3, DVec3};
-use scadbeam::csg::{self, Csg, Mesh, Primitive};
-use scadbeam::eval::{Program, evaluate};
+use scadbeam::csg::{Csg, Mesh, Primitive};
 use scadbeam::render::intersect::{LeafShape, prepare_mesh, prepare_polyhedron};
 use scadbeam::render::{Facets, Hit, Prepared, Ray};
-
-fn scene(src: &str) -> csg::Scene {
-    let prog = Program::from_text(
-        std::path::Path::new("/nonexistent/test.scad"),
-        "test.scad",
-        src.into(),
-    )
-    .unwrap_or_else(|_| panic!("parses: {src}"));
-    let ev = evaluate(&prog);
-    csg::lower(&ev.top)
-}
 
 fn prepared(src: &str) -> Prepared {
     Prepared::new(&scene(src), Facets::Smooth)
@@ -34,34 +25,6 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 
 fn assert_vec(a: DVec3, b: DVec3, tol: f64) {
     assert!((a - b).length() <= tol, "{a} != {b}");
-}
-
-/// splitmix64: deterministic random numbers without a dependency.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-    fn unit(&mut self) -> DVec3 {
-        loop {
-            let v = DVec3::new(
-                self.range(-1.0, 1.0),
-                self.range(-1.0, 1.0),
-                self.range(-1.0, 1.0),
-            );
-            let l = v.length();
-            if l > 0.1 && l <= 1.0 {
-                return v / l;
-            }
-        }
-    }
 }
 
 #[test]

@@ -2,25 +2,17 @@
 //! (byte-exact against OpenSCAD 2021.01's PNG), the colour schemes and the preview colours of
 //! `#`, `%`, cut and coloured surfaces.
 
+mod common;
+
+use common::scene;
 use glam::DVec3;
 use scadbeam::csg::{self, Aabb};
-use scadbeam::eval::{Program, evaluate};
 use scadbeam::render::camera::{Camera, CameraSpec};
 use scadbeam::render::shade::{
     BACKGROUND_MODIFIER, ColorScheme, HIGHLIGHT, Rgba, Role, blend_over, openscad_look, parse_hex,
     preview_color, to_hex, to_rgba8, unit_to_u8,
 };
 use scadbeam::render::{Facets, Prepared};
-
-fn scene(src: &str) -> csg::Scene {
-    let prog = Program::from_text(
-        std::path::Path::new("/nonexistent/test.scad"),
-        "test.scad",
-        src.into(),
-    )
-    .unwrap_or_else(|_| panic!("parses: {src}"));
-    csg::lower(&evaluate(&prog).top)
-}
 
 fn bbox(s: &csg::Scene) -> Option<Aabb> {
     s.root.as_ref().map(|r| r.bounds())

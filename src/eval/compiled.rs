@@ -384,7 +384,7 @@ impl<'p> Compiler<'_, 'p> {
             ExprKind::Member(v, m) => CExpr::Member(self.boxed(v)?, m),
             ExprKind::Let(args, body) => {
                 let mark = self.scope.len();
-                let binds = self.bindings(args, mark);
+                let binds = self.bindings(args, Some(mark));
                 let body = binds.as_ref().and_then(|_| self.boxed(body));
                 self.scope.truncate(mark);
                 CExpr::Let(binds?, body?)
@@ -433,24 +433,28 @@ impl<'p> Compiler<'_, 'p> {
     }
 
     /// `let`-style sequential bindings: a later one sees the earlier ones, and a name bound
-    /// twice in one `let` is one slot. Names enter the scope above `mark`.
-    fn bindings(&mut self, args: &'p [Argument], mark: usize) -> Option<Binds<'p>> {
+    /// twice in one `let` is one slot (`reuse_above`: the scope's length before the `let`; a
+    /// `for`'s variables pass `None`: each is a new nested variable).
+    fn bindings(&mut self, args: &'p [Argument], reuse_above: Option<usize>) -> Option<Binds<'p>> {
         let mut out = Vec::with_capacity(args.len());
         for a in args.iter() {
             let v = self.expr(&a.value)?;
             let slot = match &a.name {
                 None => None,
                 Some(n) if n.name.starts_with('$') => return None,
-                Some(n) => Some(
-                    match self.scope[mark..].iter().find(|(k, _)| **k == n.name) {
-                        Some(&(_, s)) => s,
-                        None => {
-                            let s = self.new_slot();
-                            self.scope.push((&n.name, s));
-                            s
-                        }
-                    },
-                ),
+                Some(n) => {
+                    let again = reuse_above.and_then(|mark| {
+                        self.scope[mark..]
+                            .iter()
+                            .find(|(k, _)| **k == n.name)
+                            .map(|&(_, s)| s)
+                    });
+                    Some(again.unwrap_or_else(|| {
+                        let s = self.new_slot();
+                        self.scope.push((&n.name, s));
+                        s
+                    }))
+                }
             };
             out.push((slot, v));
         }
@@ -551,7 +555,7 @@ impl<'p> Compiler<'_, 'p> {
             ),
             CompKind::Let(args, body) => {
                 let mark = self.scope.len();
-                let binds = self.bindings(args, mark);
+                let binds = self.bindings(args, Some(mark));
                 let body = binds.as_ref().and_then(|_| self.element(body));
                 self.scope.truncate(mark);
                 CElem::Let(binds?, Box::new(body?))
@@ -561,21 +565,7 @@ impl<'p> Compiler<'_, 'p> {
 
     /// A `for`'s variables: each list sees the variables before it.
     fn for_vars(&mut self, args: &'p [Argument]) -> Option<Binds<'p>> {
-        let mut vars = Vec::with_capacity(args.len());
-        for a in args.iter() {
-            let list = self.expr(&a.value)?;
-            let slot = match &a.name {
-                None => None,
-                Some(n) if n.name.starts_with('$') => return None,
-                Some(n) => {
-                    let s = self.new_slot();
-                    self.scope.push((&n.name, s));
-                    Some(s)
-                }
-            };
-            vars.push((slot, list));
-        }
-        Some(vars.into_boxed_slice())
+        self.bindings(args, None)
     }
 }
 
@@ -866,7 +856,11 @@ impl<'p> Interp<'p> {
         if let Some(c) = Resolved::get(&site.resolved, act.env, |f: &CFunc| f.failed.get()) {
             return Ok(c);
         }
-        let def = self.find_loaded_function(site.name, act.env, act.file)?;
+        let def = self
+            .find_loaded_def(site.name, act.env, act.file, Frame::functions)
+            .ok()
+            .flatten()
+            .ok_or(Bail)?;
         let func = self.compiled_fn(def.def).ok_or(Bail)?;
         let env = def.env.upgrade().ok_or(Bail)?;
         let plan = plan(&func, &site.args).ok_or(Bail)?;
@@ -878,28 +872,6 @@ impl<'p> Interp<'p> {
             plan: plan.clone(),
         });
         Ok((func, env, def.file, plan))
-    }
-
-    /// The user function `name` as seen by code of `file` in a frame below `env`, without
-    /// loading a used library (that would evaluate its assignments).
-    fn find_loaded_function(
-        &mut self,
-        name: &str,
-        env: &Rc<Frame<'p>>,
-        file: usize,
-    ) -> CRes<super::interp::Def<'p, FunctionDef>> {
-        let mut f = Some(env);
-        while let Some(fr) = f {
-            if let Some((_, d)) = fr.functions().borrow().iter().find(|(k, _)| k == name) {
-                return Ok(d.clone());
-            }
-            f = fr.parent.as_ref();
-        }
-        if !self.libraries_loaded(file) {
-            return Err(Bail);
-        }
-        self.find_def_in(name, env, file, Frame::functions)
-            .ok_or(Bail)
     }
 
     /// Every parameter's default into its slot (evaluated in the defining frame, `act` being
@@ -1515,34 +1487,6 @@ impl<'p> Interp<'p> {
 
 // ------------------------------------------------------------------------- module loops
 
-/// Built-in modules a compiled `for` loop may instantiate: those whose only effects are
-/// warnings (which bail) and a node. File readers, extrusions, `resize`, `text` and the
-/// deprecated names stay interpreted.
-const LOOP_BUILTINS: [&str; 22] = [
-    "group",
-    "union",
-    "difference",
-    "intersection",
-    "translate",
-    "rotate",
-    "scale",
-    "mirror",
-    "multmatrix",
-    "color",
-    "render",
-    "hull",
-    "minkowski",
-    "cube",
-    "sphere",
-    "cylinder",
-    "polyhedron",
-    "square",
-    "circle",
-    "polygon",
-    "offset",
-    "projection",
-];
-
 /// A compiled `for` (or `intersection_for`) module: its variables and the instances of its
 /// body, with the slots and the failure flag in `func` (whose body is unused).
 pub(crate) struct CLoop<'p> {
@@ -1673,7 +1617,7 @@ pub(crate) struct CBuiltin<'p> {
 }
 
 /// Compiles the `for` module instance `inst`, or `None` if its body uses anything but
-/// built-in modules of [`LOOP_BUILTINS`], `if` and nested `for` loops (with `#` and `%`),
+/// built-in modules that compile (`BuiltinInfo::compiles`), `if` and nested `for` loops (with `#` and `%`),
 /// without assignments, `$` arguments or `$` loop variables.
 pub(crate) fn compile_loop<'p>(inst: &'p Instance, names: &NameSets) -> Option<CLoop<'p>> {
     let InstanceKind::Call { name, args, child } = &inst.kind else {
@@ -1803,12 +1747,9 @@ impl<'p> Compiler<'_, 'p> {
                         body: body.into_boxed_slice(),
                     }));
                 }
-                if !LOOP_BUILTINS.contains(&n) {
-                    return None;
-                }
                 let k = BUILTIN_NAMES.iter().position(|b| *b == n)?;
                 let info: &BuiltinInfo = &BuiltinInfo::table()[k];
-                if info.deprecated.is_some()
+                if !info.compiles
                     || args
                         .iter()
                         .any(|a| a.name.as_ref().is_some_and(|n| n.name.starts_with('$')))
@@ -2104,25 +2045,12 @@ impl<'p> Interp<'p> {
         if let Some(c) = Resolved::get(&u.resolved, act.env, |m: &CModule| m.func.failed.get()) {
             return Ok(c);
         }
-        let mut found = None;
-        let mut f = Some(act.env);
-        while let Some(fr) = f {
-            if let Some((_, d)) = fr.modules().borrow().iter().find(|(k, _)| k == u.name) {
-                found = Some(d.clone());
-                break;
-            }
-            f = fr.parent.as_ref();
-        }
-        let def = match found {
-            Some(d) => d,
-            None => {
-                if !self.libraries_loaded(act.file) {
-                    return Err(Bail);
-                }
-                self.find_def_in(u.name, act.env, act.file, Frame::modules)
-                    .ok_or(Bail)?
-            }
-        };
+        // Without loading a used library (that would evaluate its assignments).
+        let def = self
+            .find_loaded_def(u.name, act.env, act.file, Frame::modules)
+            .ok()
+            .flatten()
+            .ok_or(Bail)?;
         let module = self.compiled_module(def.def).ok_or(Bail)?;
         let env = def.env.upgrade().ok_or(Bail)?;
         let plan = plan(&module.func, &u.args).ok_or(Bail)?;

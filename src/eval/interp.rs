@@ -1270,13 +1270,6 @@ impl<'p> Interp<'p> {
         out
     }
 
-    /// Whether every library that code of `file` uses has been loaded.
-    pub(crate) fn libraries_loaded(&self, file: usize) -> bool {
-        self.used_libraries(file)
-            .iter()
-            .all(|l| self.libraries.contains_key(l))
-    }
-
     /// The frame of a used library, its top-level assignments evaluated once.
     fn library(&mut self, lib: usize) -> Rc<Frame<'p>> {
         if let Some(f) = self.libraries.get(&lib) {
@@ -1322,26 +1315,36 @@ impl<'p> Interp<'p> {
         file: usize,
         table: for<'f> fn(&'f Frame<'p>) -> &'f DefTable<'p, T>,
     ) -> Option<Def<'p, T>> {
-        let find = |fr: &Frame<'p>| {
-            table(fr)
-                .borrow()
-                .iter()
-                .find(|(k, _)| k == name)
-                .map(|(_, d)| d.clone())
-        };
-        let mut f = Some(env);
-        while let Some(fr) = f {
-            if let Some(d) = find(fr) {
-                return Some(d);
-            }
-            f = fr.parent.as_ref();
+        if let Some(d) = lexical_def(name, env, table) {
+            return Some(d);
         }
         for lib in self.used_libraries(file) {
-            if let Some(d) = find(&self.library(lib)) {
+            if let Some(d) = def_in(&self.library(lib), name, table) {
                 return Some(d);
             }
         }
         None
+    }
+
+    /// [`Interp::find_def_in`] without loading a used library (loading evaluates its
+    /// assignments): `Err(())` where it would have to load one.
+    pub(crate) fn find_loaded_def<T>(
+        &self,
+        name: &str,
+        env: &Rc<Frame<'p>>,
+        file: usize,
+        table: for<'f> fn(&'f Frame<'p>) -> &'f DefTable<'p, T>,
+    ) -> Result<Option<Def<'p, T>>, ()> {
+        if let Some(d) = lexical_def(name, env, table) {
+            return Ok(Some(d));
+        }
+        for lib in self.used_libraries(file) {
+            let frame = self.libraries.get(&lib).ok_or(())?;
+            if let Some(d) = def_in(frame, name, table) {
+                return Ok(Some(d));
+            }
+        }
+        Ok(None)
     }
 
     /// A user function named `name` (the caller has checked that the program defines one).
@@ -1366,6 +1369,35 @@ impl<'p> Interp<'p> {
 
 /// Evaluated arguments of a built-in module call (most have at most four).
 pub(crate) type ArgList = Vec<Arg>;
+
+/// The definition `name` in `frame`'s `table` (its functions or its modules).
+fn def_in<'p, T>(
+    frame: &Frame<'p>,
+    name: &str,
+    table: for<'f> fn(&'f Frame<'p>) -> &'f DefTable<'p, T>,
+) -> Option<Def<'p, T>> {
+    table(frame)
+        .borrow()
+        .iter()
+        .find(|(k, _)| k == name)
+        .map(|(_, d)| d.clone())
+}
+
+/// The definition `name` in the lexical chain of `env`, innermost first.
+fn lexical_def<'p, T>(
+    name: &str,
+    env: &Rc<Frame<'p>>,
+    table: for<'f> fn(&'f Frame<'p>) -> &'f DefTable<'p, T>,
+) -> Option<Def<'p, T>> {
+    let mut f = Some(env);
+    while let Some(fr) = f {
+        if let Some(d) = def_in(fr, name, table) {
+            return Some(d);
+        }
+        f = fr.parent.as_ref();
+    }
+    None
+}
 
 /// A user call's arguments as written and the frame they are evaluated in: 2021.01 evaluates
 /// them only once the callee's frame exists (see [`Interp::bind_call`]).

@@ -141,6 +141,10 @@ pub(crate) struct BuiltinInfo {
     /// A leaf whatever its arguments (primitives, `text`, `import`, `surface`).
     pub(crate) leaf_by_name: bool,
     pub(crate) params: Option<Params>,
+    /// Whether compiled code may instantiate it (`eval::compiled`): its only effects are
+    /// warnings and a node. Not the statements (`children`, `echo`, `assert`, `let`, the
+    /// loops), the file readers, the extrusions, `resize`, `text` or the deprecated names.
+    pub(crate) compiles: bool,
 }
 
 /// Every built-in module name with its own handling (the names `call_module` and
@@ -203,6 +207,23 @@ impl BuiltinInfo {
                     "text" | "import" | "import_stl" | "import_dxf" | "import_off" | "surface"
                 ),
             params: builtin_params(name),
+            compiles: !name.is_empty()
+                && deprecated_module(name).is_none()
+                && !matches!(
+                    name,
+                    "children"
+                        | "echo"
+                        | "assert"
+                        | "let"
+                        | "for"
+                        | "intersection_for"
+                        | "linear_extrude"
+                        | "rotate_extrude"
+                        | "resize"
+                        | "text"
+                        | "import"
+                        | "surface"
+                ),
         }
     }
 

@@ -63,3 +63,50 @@ pub fn have_openscad() -> bool {
     }
     ok
 }
+
+/// A program from `src`, called `name` in messages, in a folder that does not exist (so no
+/// `include` or `use` is found). Panics if it does not parse.
+pub fn program(name: &str, src: &str) -> scadbeam::eval::Program {
+    scadbeam::eval::Program::from_text(&Path::new("/nonexistent").join(name), name, src.to_string())
+        .unwrap_or_else(|_| panic!("parses: {src}"))
+}
+
+/// The normalised CSG tree of `src` (as `test.scad`).
+pub fn scene(src: &str) -> scadbeam::csg::Scene {
+    scadbeam::csg::lower(&scadbeam::eval::evaluate(&program("test.scad", src)).top)
+}
+
+/// splitmix64: deterministic random numbers without a dependency.
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// Uniform in [0, 1).
+    pub fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+
+    /// Each coordinate uniform in [lo, hi).
+    pub fn vec(&mut self, lo: f64, hi: f64) -> glam::DVec3 {
+        glam::DVec3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
+    }
+
+    /// A unit vector, uniform over directions.
+    pub fn unit(&mut self) -> glam::DVec3 {
+        loop {
+            let v = self.vec(-1.0, 1.0);
+            let l = v.length();
+            if l > 0.1 && l <= 1.0 {
+                return v / l;
+            }
+        }
+    }
+}
