@@ -34,6 +34,50 @@ struct Cli {
     /// Print nothing but errors.
     #[arg(short = 'q', long = "quiet")]
     quiet: bool,
+    /// PNG: the camera, as OpenSCAD's: `tx,ty,tz,rx,ry,rz,dist` (gimbal) or
+    /// `ex,ey,ez,cx,cy,cz` (eye and centre). Without it the view is fitted to the model.
+    #[arg(long, allow_hyphen_values = true, value_name = "NUMBERS")]
+    camera: Option<String>,
+    /// PNG: fit the distance to the model's bounding box (implied without `--camera`).
+    #[arg(long)]
+    viewall: bool,
+    /// PNG: look at the centre of the model's bounding box (implied without `--camera`; only
+    /// together with viewall, as in OpenSCAD 2021.01).
+    #[arg(long)]
+    autocenter: bool,
+    /// PNG: the image size in pixels.
+    #[arg(long, value_name = "W,H", default_value = "512,512")]
+    imgsize: String,
+    /// PNG: `p` (perspective, the default) or `o` (orthogonal).
+    #[arg(long, value_name = "o|p", default_value = "p")]
+    projection: String,
+    /// PNG: `default` (key light, shadows, soft ambient) or `openscad` (OpenSCAD's preview
+    /// lighting, no shadows).
+    #[arg(long, value_name = "LOOK", default_value = "default")]
+    look: String,
+    /// PNG: antialiasing: `none` (one ray per pixel centre) or `ss:N` (N×N stratified samples).
+    #[arg(long, value_name = "MODE", default_value = "none")]
+    aa: String,
+    /// PNG: round primitives as `exact` (OpenSCAD's polygons), `smooth` (true shapes) or `auto`
+    /// (polygons of at most 8 fragments, true shapes otherwise).
+    #[arg(long, value_name = "MODE", default_value = "auto")]
+    facets: String,
+    /// PNG: the colour scheme (Cornfield, Metallic, Sunset, Starnight, BeforeDawn, Nature,
+    /// DeepOcean, Solarized, Tomorrow, Tomorrow Night, Monotone).
+    #[arg(long, value_name = "NAME", default_value = "Cornfield")]
+    colorscheme: String,
+    /// PNG: shadows of the default look, `on` or `off`.
+    #[arg(long, value_name = "on|off", default_value = "on")]
+    shadows: String,
+    /// PNG: worker threads (0: one per core). The image is the same for any number.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    threads: usize,
+    /// PNG: write render statistics (rays, primitives, seconds per stage) to this JSON file.
+    #[arg(long, value_name = "FILE.json")]
+    stats: Option<PathBuf>,
+    /// PNG: a transparent background (RGBA) instead of the scheme's (RGB).
+    #[arg(long)]
+    transparent: bool,
 }
 
 fn main() -> ExitCode {
@@ -96,9 +140,10 @@ fn run(cli: &Cli) -> ExitCode {
     match format.as_str() {
         "ast" => {}
         "csg" | "echo" => return run_eval(cli, &format),
+        "png" => return run_png(cli),
         _ => {
             return usage_error(format!(
-                "output format `{format}` is not supported yet (supported: ast, csg, echo)"
+                "output format `{format}` is not supported yet (supported: ast, csg, echo, png)"
             ));
         }
     }
@@ -176,6 +221,200 @@ fn run_eval(cli: &Cli, format: &str) -> ExitCode {
     // The process ends here (this runs once per process): its memory goes back to the system
     // at exit, which is faster than freeing a large tree node by node (4 ms of 38 for the
     // 300,000 nodes of benches/models/loop.scad).
+    std::mem::forget(result);
+    std::mem::forget(prog);
+    code
+}
+
+/// Everything the PNG flags say, checked before any work is done.
+struct PngOptions {
+    spec: scadbeam::render::camera::CameraSpec,
+    settings: scadbeam::render::RenderSettings,
+    facets: scadbeam::render::Facets,
+}
+
+fn png_options(cli: &Cli) -> Result<PngOptions, String> {
+    use scadbeam::render::camera::{self, CameraSpec};
+    use scadbeam::render::raster::{MAX_IMAGE_SIDE, MAX_SAMPLES};
+    use scadbeam::render::shade::ColorScheme;
+    use scadbeam::render::{Antialias, Facets, Look, RenderSettings};
+    let mut spec = match &cli.camera {
+        Some(c) => camera::parse_camera(c)?,
+        None => CameraSpec::default(),
+    };
+    spec.viewall = cli.viewall;
+    spec.autocenter = cli.autocenter;
+    let (w, h) = camera::parse_imgsize(&cli.imgsize)?;
+    if w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
+        return Err(format!(
+            "image size {w}x{h} is too large (at most {MAX_IMAGE_SIDE} pixels a side)"
+        ));
+    }
+    spec.width = w;
+    spec.height = h;
+    spec.projection = camera::parse_projection(&cli.projection)?;
+    let look = Look::parse(&cli.look).ok_or_else(|| {
+        format!(
+            "unknown look `{}` (expected `default` or `openscad`)",
+            cli.look
+        )
+    })?;
+    let aa = Antialias::parse(&cli.aa)?;
+    if u64::from(w) * u64::from(h) * u64::from(aa.samples()) > MAX_SAMPLES {
+        return Err(format!(
+            "{w}x{h} pixels with {} samples each is more than {MAX_SAMPLES} samples",
+            aa.samples()
+        ));
+    }
+    let facets = Facets::parse(&cli.facets).ok_or_else(|| {
+        format!(
+            "unknown facets `{}` (expected `exact`, `smooth` or `auto`)",
+            cli.facets
+        )
+    })?;
+    let scheme = ColorScheme::by_name(&cli.colorscheme).ok_or_else(|| {
+        let names: Vec<&str> = ColorScheme::ALL.iter().map(|s| s.name).collect();
+        format!(
+            "unknown colour scheme `{}` (known: {})",
+            cli.colorscheme,
+            names.join(", ")
+        )
+    })?;
+    let shadows = match cli.shadows.to_ascii_lowercase().as_str() {
+        "on" | "true" | "yes" | "1" => true,
+        "off" | "false" | "no" | "0" => false,
+        other => return Err(format!("--shadows takes `on` or `off`, not `{other}`")),
+    };
+    Ok(PngOptions {
+        spec,
+        settings: RenderSettings {
+            look,
+            aa,
+            shadows,
+            scheme,
+            transparent: cli.transparent,
+            threads: cli.threads,
+        },
+        facets,
+    })
+}
+
+/// `-o x.png`: evaluate, lower, prepare, render, encode, write.
+fn run_png(cli: &Cli) -> ExitCode {
+    use scadbeam::eval::{LoadError, Program, evaluate};
+    use scadbeam::render::camera::{Camera, ViewportVars};
+    use scadbeam::render::{Prepared, render};
+    use std::time::Instant;
+    let opts = match png_options(cli) {
+        Ok(o) => o,
+        Err(e) => return usage_error(e),
+    };
+    let dopts = stderr_options();
+    let t_start = Instant::now();
+    let prog = match Program::load(&cli.model) {
+        Ok(p) => p,
+        Err(LoadError::Io(e)) => return usage_error(e),
+        Err(LoadError::Syntax(diags, sources)) => {
+            eprint!("{}", diag::render(&diags, &sources, dopts));
+            return ExitCode::from(EXIT_MODEL_ERROR);
+        }
+    };
+    if !cli.quiet && !prog.warnings.is_empty() {
+        eprint!("{}", diag::render(&prog.warnings, &prog.sources, dopts));
+    }
+    let t_parse = t_start.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let result = evaluate(&prog);
+    if !cli.quiet {
+        let mut located = result.diagnostics.iter().peekable();
+        for (i, line) in result.log.iter().enumerate() {
+            match located.peek() {
+                Some((at, d)) if *at == i => {
+                    eprint!(
+                        "{}",
+                        diag::render(std::slice::from_ref(d), &prog.sources, dopts)
+                    );
+                    located.next();
+                }
+                _ => eprintln!("{line}"),
+            }
+        }
+    }
+    let scene = scadbeam::csg::lower(&result.top);
+    let t_eval = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let prepared = Prepared::new(&scene, opts.facets);
+    if !cli.quiet {
+        for w in scene.warnings.iter().chain(prepared.warnings()) {
+            eprintln!("WARNING: {w}");
+        }
+    }
+    let mut spec = opts.spec;
+    let vp = result.viewport;
+    spec.vars = ViewportVars {
+        vpt: vp.vpt.map(glam::DVec3::from_array),
+        vpr: vp.vpr.map(glam::DVec3::from_array),
+        vpd: vp.vpd,
+        vpf: vp.vpf,
+    };
+    let bbox = scadbeam::csg::preview_bounds(&scene);
+    let camera = Camera::resolve(&spec, Some(bbox));
+    let t_prepare = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let (image, stats) = render(&prepared, &camera, &opts.settings);
+    let t_render = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let png = match image.to_png(opts.settings.transparent) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("scadbeam: cannot encode the PNG: {e}");
+            return ExitCode::from(EXIT_USAGE);
+        }
+    };
+    let t_encode = t.elapsed().as_secs_f64();
+    if let Err(e) = scadbeam::output::write_output(&cli.output, &png) {
+        eprintln!("scadbeam: cannot write `{}`: {e}", cli.output.display());
+        return ExitCode::from(EXIT_USAGE);
+    }
+    if let Some(path) = &cli.stats {
+        let pixels = u64::from(image.width) * u64::from(image.height);
+        let seconds = serde_json::json!({
+            "parse": t_parse,
+            "eval": t_eval,
+            "prepare": t_prepare,
+            "render": t_render,
+            "encode": t_encode,
+        });
+        let json = serde_json::json!({
+            "width": image.width,
+            "height": image.height,
+            "primary_rays": stats.primary_rays,
+            "shadow_rays": stats.shadow_rays,
+            "rays_per_pixel": stats.primary_rays as f64 / pixels as f64,
+            "primitives": prepared.leaf_count(),
+            "parse": t_parse,
+            "eval": t_eval,
+            "prepare": t_prepare,
+            "render": t_render,
+            "seconds": seconds,
+            "threads": if cli.threads == 0 { rayon::current_num_threads() } else { cli.threads },
+            "look": cli.look.to_ascii_lowercase(),
+            "aa": cli.aa.to_ascii_lowercase(),
+        });
+        let mut text = serde_json::to_string_pretty(&json).unwrap_or_default();
+        text.push('\n');
+        if let Err(e) = scadbeam::output::write_output(path, text.as_bytes()) {
+            eprintln!("scadbeam: cannot write `{}`: {e}", path.display());
+            return ExitCode::from(EXIT_USAGE);
+        }
+    }
+    let code = if result.aborted {
+        ExitCode::from(EXIT_MODEL_ERROR)
+    } else {
+        ExitCode::SUCCESS
+    };
+    std::mem::forget(prepared);
+    std::mem::forget(scene);
     std::mem::forget(result);
     std::mem::forget(prog);
     code

@@ -56,15 +56,83 @@ fn outermost_colour_wins() {
     assert_eq!(only_leaf(&s).color, Some([1.0, 0.0, 0.0, 1.0]));
 }
 
+/// `%` leaves the model; `#` follows OpenSCAD 2021.01's `CSGTreeEvaluator::applyToChildren`:
+/// a highlighted operand of a union beside plain ones leaves the model (drawn only as a
+/// highlight, as its PNG shows), a highlighted subtracted operand still cuts, and a highlighted
+/// root stays the model.
 #[test]
-fn background_leaves_the_model_and_highlight_stays() {
+fn background_leaves_the_model_and_highlight_follows_openscad() {
     let s = scene("cube(); %sphere(); #translate([3, 0, 0]) cube();");
     assert_eq!(s.background.len(), 1);
+    assert_eq!(s.highlight.len(), 1);
     let root = s.root.expect("model");
-    assert_eq!(root.leaf_count(), 2);
-    let Csg::Union(kids, _) = root else { panic!() };
-    let Csg::Leaf(l) = &kids[1] else { panic!() };
+    assert_eq!(root.leaf_count(), 1, "the # cube left the union");
+    let Csg::Leaf(l) = &s.highlight[0] else {
+        panic!()
+    };
     assert!(l.flags.highlight);
+    assert_eq!(l.bounds.min.x, 3.0);
+
+    let s = scene("difference() { cube(4); #translate([1, 1, -1]) cylinder(r=1, h=6); }");
+    assert_eq!(s.highlight.len(), 1);
+    let Some(Csg::Difference(kids, _)) = &s.root else {
+        panic!()
+    };
+    assert_eq!(kids.len(), 2, "the # cylinder still cuts");
+
+    let s = scene("#cube(); #sphere();");
+    assert_eq!(
+        s.highlight.len(),
+        1,
+        "a highlighted root is drawn highlighted"
+    );
+    assert_eq!(s.root.expect("and stays the model").leaf_count(), 2);
+
+    let s = scene("#difference() { cube(4); sphere(1); } cube(1);");
+    assert_eq!(s.highlight.len(), 1);
+    assert_eq!(s.root.expect("model").leaf_count(), 1);
+}
+
+/// The default camera's box: products' positive leaves, extended rather than intersected
+/// (OpenSCAD's `CSGProduct::getBoundingBox`), pruned when they do not overlap; subtracted
+/// leaves never count; `#` and `%` trees do; spheres by their polygon's box.
+#[test]
+fn preview_bounds_follow_openscad() {
+    let b = |src: &str| {
+        let bb = csg::preview_bounds(&scene(src));
+        (bb.min.to_array(), bb.max.to_array())
+    };
+    assert_eq!(
+        b("intersection() { cube(1); cube(10); }"),
+        ([0.0; 3], [10.0; 3])
+    );
+    assert_eq!(
+        b("difference() { cube(1); translate([5, 0, 0]) cube(1); }"),
+        ([0.0; 3], [1.0; 3])
+    );
+    assert!(
+        csg::preview_bounds(&scene(
+            "intersection() { cube(1); translate([5, 0, 0]) cube(1); }"
+        ))
+        .is_empty()
+    );
+    assert_eq!(
+        b("cube(1); %translate([5, 0, 0]) cube(1);"),
+        ([0.0; 3], [6.0, 1.0, 1.0])
+    );
+    // $fn = 4: rings at polar 45° and 135°, vertices on the axes: x, y in [-sin 45°, sin 45°].
+    let (lo, hi) = b("sphere(1, $fn=4);");
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    for (got, want) in lo.iter().chain(&hi).zip([-s, -s, -s, s, s, s]) {
+        assert!((got - want).abs() < 1e-12, "{lo:?} {hi:?}");
+    }
+    // $fn = 3: the triangle reaches x = 1 but only x = -1/2 on the other side.
+    let (lo, hi) = b("cylinder(r=2, h=1, $fn=3);");
+    assert!(
+        (lo[0] + 1.0).abs() < 1e-12 && (hi[0] - 2.0).abs() < 1e-12,
+        "{lo:?} {hi:?}"
+    );
+    assert!((hi[1] - 3f64.sqrt()).abs() < 1e-12);
 }
 
 #[test]

@@ -11,6 +11,7 @@ fn hit(t: f64, prim: u32) -> Hit {
         prim,
         face: 0,
         normal: DVec3::X,
+        cut: false,
     }
 }
 

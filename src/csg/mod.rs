@@ -164,13 +164,17 @@ impl Csg {
     }
 }
 
-/// The model: its CSG term and the background (`%`) objects drawn beside it.
+/// The model: its CSG term, and the background (`%`) and highlighted (`#`) subtrees drawn
+/// beside it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     /// The model (`None` if empty).
     pub root: Option<Csg>,
     /// `%` subtrees: drawn, but not part of the model.
     pub background: Vec<Csg>,
+    /// The outermost `#` subtrees, each alone: they stay part of the model and are drawn once
+    /// more, translucent, over it (as OpenSCAD's preview draws its highlight products).
+    pub highlight: Vec<Csg>,
     /// Warnings (OpenSCAD wording or scadbeam's), without location.
     pub warnings: Vec<String>,
 }
@@ -220,6 +224,7 @@ pub fn lower(top: &[Node]) -> Scene {
     let mut scene = Scene {
         root: None,
         background: Vec::new(),
+        highlight: Vec::new(),
         warnings: Vec::new(),
     };
     let st = State {
@@ -227,14 +232,21 @@ pub fn lower(top: &[Node]) -> Scene {
         color: None,
         flags: Flags::default(),
     };
-    let mut kids = Vec::new();
-    for n in top {
-        if let Some(c) = lower_node(n, st, &mut scene) {
-            kids.push(c);
+    let kids = lower_children(top, st, &mut scene);
+    if let Some(root) = fold_union(kids, &mut scene) {
+        // `buildCSGTree`: a highlighted root is drawn highlighted and stays the model.
+        if root.highlighted {
+            scene.highlight.push(root.csg.clone());
         }
+        scene.root = Some(root.csg);
     }
-    scene.root = union(kids);
     scene
+}
+
+/// A lowered subtree and whether it counts as highlighted (`CSGNode::isHighlight`).
+struct Lowered {
+    csg: Csg,
+    highlighted: bool,
 }
 
 fn union(mut kids: Vec<Csg>) -> Option<Csg> {
@@ -248,20 +260,119 @@ fn union(mut kids: Vec<Csg>) -> Option<Csg> {
     }
 }
 
-fn lower_children(nodes: &[Node], st: State, scene: &mut Scene) -> Vec<Csg> {
+fn difference(mut kids: Vec<Csg>) -> Option<Csg> {
+    match kids.len() {
+        0 => None,
+        1 => kids.pop(),
+        _ => {
+            let b = kids[0].bounds();
+            Some(Csg::Difference(kids, b))
+        }
+    }
+}
+
+fn intersection(mut kids: Vec<Csg>) -> Option<Csg> {
+    match kids.len() {
+        0 => None,
+        1 => kids.pop(),
+        _ => {
+            let b = kids
+                .iter()
+                .skip(1)
+                .fold(kids[0].bounds(), |b, k| b.intersection(k.bounds()));
+            Some(Csg::Intersection(kids, b))
+        }
+    }
+}
+
+// How OpenSCAD 2021.01 folds the children of a boolean left to right
+// (`CSGTreeEvaluator::applyToChildren`), for `#`: in a union a highlighted operand next to a
+// plain one leaves the model and is drawn only as a highlight; two highlighted operands stay
+// together, highlighted. In a difference, a highlighted first operand makes the whole
+// difference highlighted, and a highlighted subtracted operand is drawn highlighted too while
+// it still cuts. In an intersection, two highlighted operands make a highlighted result;
+// otherwise each highlighted operand is drawn highlighted and still intersects.
+
+fn fold_union(kids: Vec<Lowered>, scene: &mut Scene) -> Option<Lowered> {
+    let mut acc: Vec<Csg> = Vec::new();
+    let mut acc_hl = false;
+    for k in kids {
+        if acc.is_empty() {
+            acc.push(k.csg);
+            acc_hl = k.highlighted;
+        } else if acc_hl == k.highlighted {
+            acc.push(k.csg);
+        } else if acc_hl {
+            // The highlighted part so far leaves the model.
+            if let Some(h) = union(std::mem::take(&mut acc)) {
+                scene.highlight.push(h);
+            }
+            acc.push(k.csg);
+            acc_hl = false;
+        } else {
+            scene.highlight.push(k.csg);
+        }
+    }
+    union(acc).map(|csg| Lowered {
+        csg,
+        highlighted: acc_hl,
+    })
+}
+
+fn fold_difference(kids: Vec<Lowered>, scene: &mut Scene) -> Option<Lowered> {
+    let mut it = kids.into_iter();
+    let first = it.next()?;
+    let hl = first.highlighted;
+    let mut acc = vec![first.csg];
+    for k in it {
+        if !hl && k.highlighted {
+            scene.highlight.push(k.csg.clone());
+        }
+        acc.push(k.csg);
+    }
+    difference(acc).map(|csg| Lowered {
+        csg,
+        highlighted: hl,
+    })
+}
+
+fn fold_intersection(kids: Vec<Lowered>, scene: &mut Scene) -> Option<Lowered> {
+    let mut it = kids.into_iter();
+    let first = it.next()?;
+    let mut acc_hl = first.highlighted;
+    let mut acc = vec![first.csg];
+    for k in it {
+        if !(acc_hl && k.highlighted) {
+            if acc_hl && let Some(h) = intersection(acc.clone()) {
+                scene.highlight.push(h);
+            }
+            if k.highlighted {
+                scene.highlight.push(k.csg.clone());
+            }
+            acc_hl = false;
+        }
+        acc.push(k.csg);
+    }
+    intersection(acc).map(|csg| Lowered {
+        csg,
+        highlighted: acc_hl,
+    })
+}
+
+fn lower_children(nodes: &[Node], st: State, scene: &mut Scene) -> Vec<Lowered> {
     nodes
         .iter()
         .filter_map(|n| lower_node(n, st, scene))
         .collect()
 }
 
-fn lower_node(n: &Node, st: State, scene: &mut Scene) -> Option<Csg> {
+fn lower_node(n: &Node, st: State, scene: &mut Scene) -> Option<Lowered> {
     stacker::maybe_grow(128 * 1024, 4 * 1024 * 1024, || {
         lower_node_inner(n, st, scene)
     })
 }
 
-fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
+fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
     if n.tags.background && !st.flags.background {
         // `%` leaves the model: drawn beside it, never part of a boolean.
         let mut bst = st;
@@ -269,36 +380,38 @@ fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
         let mut inner = n.clone();
         inner.tags.background = false;
         if let Some(c) = lower_node(&inner, bst, scene) {
-            scene.background.push(c);
+            scene.background.push(c.csg);
         }
         return None;
     }
     if n.tags.highlight {
         st.flags.highlight = true;
     }
+    let mut l = lower_kind(n, st, scene)?;
+    // A `#` node, or any node below one, is highlighted (`t1->setHighlight(true)`).
+    l.highlighted |= st.flags.highlight && !st.flags.background;
+    Some(l)
+}
+
+fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
+    let plain = |c: Option<Csg>| {
+        c.map(|csg| Lowered {
+            csg,
+            highlighted: false,
+        })
+    };
     match &n.kind {
-        NodeKind::Group | NodeKind::Union => union(lower_children(&n.children, st, scene)),
+        NodeKind::Group | NodeKind::Union => {
+            let kids = lower_children(&n.children, st, scene);
+            fold_union(kids, scene)
+        }
         NodeKind::Difference => {
-            let mut kids = lower_children(&n.children, st, scene);
-            if kids.is_empty() {
-                return None;
-            }
-            if kids.len() == 1 {
-                return kids.pop();
-            }
-            let b = kids[0].bounds();
-            Some(Csg::Difference(kids, b))
+            let kids = lower_children(&n.children, st, scene);
+            fold_difference(kids, scene)
         }
         NodeKind::Intersection => {
-            let mut kids = lower_children(&n.children, st, scene);
-            if kids.len() <= 1 {
-                return kids.pop();
-            }
-            let b = kids
-                .iter()
-                .skip(1)
-                .fold(kids[0].bounds(), |b, k| b.intersection(k.bounds()));
-            Some(Csg::Intersection(kids, b))
+            let kids = lower_children(&n.children, st, scene);
+            fold_intersection(kids, scene)
         }
         NodeKind::Transform(m) => {
             let a = affine(m);
@@ -310,13 +423,19 @@ fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
                 return None;
             }
             st.transform *= a;
-            union(lower_children(&n.children, st, scene))
+            {
+                let kids = lower_children(&n.children, st, scene);
+                fold_union(kids, scene)
+            }
         }
         NodeKind::Color(c) => {
             if st.color.is_none() && c.iter().all(|x| *x >= 0.0) {
                 st.color = Some(*c);
             }
-            union(lower_children(&n.children, st, scene))
+            {
+                let kids = lower_children(&n.children, st, scene);
+                fold_union(kids, scene)
+            }
         }
         NodeKind::Cube { size, center } => {
             let s = DVec3::from_array(*size);
@@ -325,7 +444,13 @@ fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
             }
             let offset = if *center { -s / 2.0 } else { DVec3::ZERO };
             let local = DAffine3::from_scale_rotation_translation(s, glam::DQuat::IDENTITY, offset);
-            Some(leaf(Primitive::Cube, local, unit_box(0.0), st, n.span))
+            plain(Some(leaf(
+                Primitive::Cube,
+                local,
+                unit_box(0.0),
+                st,
+                n.span,
+            )))
         }
         NodeKind::Sphere { r, frag } => {
             if !positive(*r) {
@@ -335,7 +460,7 @@ fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
             let p = Primitive::Sphere {
                 fragments: fragments(*r, frag),
             };
-            Some(leaf(p, local, unit_box(-1.0), st, n.span))
+            plain(Some(leaf(p, local, unit_box(-1.0), st, n.span)))
         }
         NodeKind::Cylinder {
             h,
@@ -363,7 +488,7 @@ fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
                 min: DVec3::new(-1.0, -1.0, 0.0),
                 max: DVec3::new(1.0, 1.0, 1.0),
             };
-            Some(leaf(p, local, b, st, n.span))
+            plain(Some(leaf(p, local, b, st, n.span)))
         }
         NodeKind::Polyhedron(p) => {
             let (points, faces) = (&p.points, &p.faces);
@@ -372,17 +497,20 @@ fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
                 .points
                 .iter()
                 .fold(Aabb::EMPTY, |b, p| b.union(Aabb { min: *p, max: *p }));
-            Some(leaf(
+            plain(Some(leaf(
                 Primitive::Polyhedron(Arc::new(mesh)),
                 DAffine3::IDENTITY,
                 b,
                 st,
                 n.span,
-            ))
+            )))
         }
         NodeKind::Other { name, .. } => match *name {
             // render() only changes how OpenSCAD computes the mesh, not the shape.
-            "render" => union(lower_children(&n.children, st, scene)),
+            "render" => {
+                let kids = lower_children(&n.children, st, scene);
+                fold_union(kids, scene)
+            }
             other => {
                 let w = format!("{other}() is not rendered yet; skipped");
                 if !scene.warnings.contains(&w) {
@@ -392,6 +520,188 @@ fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Csg> {
             }
         },
     }
+}
+
+/// The largest number of product boxes [`preview_bounds`] keeps for one intersection before it
+/// merges them (the result is then a superset of OpenSCAD's box).
+pub const MAX_PRODUCT_BOXES: usize = 4096;
+
+/// The box OpenSCAD 2021.01's preview frames the default camera on
+/// (`OpenCSGRenderer::getBoundingBox`): the union over the products of the normalised model,
+/// of the `#` subtrees and of the `%` subtrees, of each product's box. A product's box is the
+/// union (not the intersection: "FIXME: Should intersect rather than extend" in
+/// `CSGProduct::getBoundingBox`) of its positive leaves' boxes; subtracted leaves do not
+/// count, and a product whose leaves' boxes do not all overlap is pruned. Each leaf's box is
+/// the 8-corner transform of its *mesh*'s box ([`Leaf::mesh_bounds`]).
+///
+/// Approximation: the products that normalisation makes from a subtraction inside a
+/// subtraction (`a − (b − c)` gives `a ∩ c`) are left out.
+pub fn preview_bounds(scene: &Scene) -> Aabb {
+    let mut b = Aabb::EMPTY;
+    let trees = scene
+        .root
+        .iter()
+        .chain(&scene.highlight)
+        .chain(&scene.background);
+    for t in trees {
+        for p in products(t) {
+            b = b.union(p.extent);
+        }
+    }
+    b
+}
+
+/// One product of a normal form, as far as its box goes.
+#[derive(Clone, Copy)]
+struct Product {
+    /// The union of its positive leaves' boxes (what OpenSCAD frames).
+    extent: Aabb,
+    /// Their intersection (empty: the product is pruned).
+    common: Aabb,
+}
+
+/// The surviving products of `c`'s normal form.
+fn products(c: &Csg) -> Vec<Product> {
+    stacker::maybe_grow(128 * 1024, 4 * 1024 * 1024, || match c {
+        Csg::Leaf(l) => {
+            let b = l.mesh_bounds();
+            if b.is_empty() {
+                vec![]
+            } else {
+                vec![Product {
+                    extent: b,
+                    common: b,
+                }]
+            }
+        }
+        Csg::Union(k, _) => k.iter().flat_map(products).collect(),
+        Csg::Difference(k, _) => k.first().map(products).unwrap_or_default(),
+        Csg::Intersection(k, _) => {
+            let mut acc: Option<Vec<Product>> = None;
+            for kid in k {
+                let ps = products(kid);
+                acc = Some(match acc {
+                    None => ps,
+                    Some(a) => cross(a, ps),
+                });
+                if acc.as_ref().is_some_and(Vec::is_empty) {
+                    break;
+                }
+            }
+            acc.unwrap_or_default()
+        }
+    })
+}
+
+/// The products of a product of sums: every pair, pruned where the boxes do not overlap.
+fn cross(a: Vec<Product>, b: Vec<Product>) -> Vec<Product> {
+    let merge = |v: Vec<Product>| {
+        let p = v.iter().fold(
+            Product {
+                extent: Aabb::EMPTY,
+                common: Aabb::EMPTY,
+            },
+            |x, y| Product {
+                extent: x.extent.union(y.extent),
+                common: x.common.union(y.common),
+            },
+        );
+        vec![p]
+    };
+    let (a, b) = if a.len().saturating_mul(b.len()) > MAX_PRODUCT_BOXES {
+        (merge(a), merge(b))
+    } else {
+        (a, b)
+    };
+    let mut out = Vec::new();
+    for x in &a {
+        for y in &b {
+            let common = x.common.intersection(y.common);
+            if !common.is_empty() {
+                out.push(Product {
+                    extent: x.extent.union(y.extent),
+                    common,
+                });
+            }
+        }
+    }
+    out
+}
+
+impl Leaf {
+    /// The world box of the mesh OpenSCAD builds for this leaf: the 8-corner transform of the
+    /// local polygon's box (a sphere's rings do not reach its poles; an n-gon's extent depends
+    /// on where its vertices fall). Exact shapes and polyhedra: their own box.
+    pub fn mesh_bounds(&self) -> Aabb {
+        let local = match &self.primitive {
+            Primitive::Sphere { fragments } => {
+                let n = (*fragments).max(3);
+                let rings = n.div_ceil(2);
+                // Ring i at polar angle 180 (i + 0.5) / rings: the top ring is the highest
+                // point, the ring nearest the equator the widest.
+                let polar = |i: u32| 180.0 * (i as f64 + 0.5) / rings as f64;
+                let z = cos_deg(polar(0));
+                let mid = (rings - 1) / 2;
+                let r = sin_deg(polar(mid)).max(sin_deg(polar((mid + 1).min(rings - 1))));
+                let (lo, hi) = ngon_box(n);
+                Aabb {
+                    min: DVec3::new(lo.x * r, lo.y * r, -z),
+                    max: DVec3::new(hi.x * r, hi.y * r, z),
+                }
+            }
+            Primitive::Frustum {
+                r_bottom,
+                r_top,
+                fragments,
+            } => {
+                let r = r_bottom.max(*r_top);
+                let (lo, hi) = ngon_box((*fragments).max(3));
+                Aabb {
+                    min: DVec3::new(lo.x * r, lo.y * r, 0.0),
+                    max: DVec3::new(hi.x * r, hi.y * r, 1.0),
+                }
+            }
+            Primitive::Cube | Primitive::Polyhedron(_) => return self.bounds,
+        };
+        local.transformed(&self.transform)
+    }
+}
+
+/// The box of the unit n-gon with vertices at `360 j / n` degrees (min and max corner in x, y).
+fn ngon_box(n: u32) -> (DVec3, DVec3) {
+    // The vertex nearest each axis direction bounds the polygon there.
+    let near = |deg: f64| -> [f64; 2] {
+        let j = (deg * n as f64 / 360.0).floor();
+        let mut best = [f64::INFINITY, f64::NEG_INFINITY];
+        for k in [j - 1.0, j, j + 1.0, j + 2.0] {
+            let a = 360.0 * k / n as f64;
+            let v = if deg == 0.0 || deg == 180.0 {
+                cos_deg(a)
+            } else {
+                sin_deg(a)
+            };
+            best = [best[0].min(v), best[1].max(v)];
+        }
+        best
+    };
+    let lo = DVec3::new(near(180.0)[0], near(270.0)[0], 0.0);
+    let hi = DVec3::new(near(0.0)[1], near(90.0)[1], 0.0);
+    (lo, hi)
+}
+
+/// `sin` of degrees, exact at multiples of 90° (as OpenSCAD's `sin_degrees`).
+fn sin_deg(a: f64) -> f64 {
+    let r = a.rem_euclid(360.0);
+    if r % 90.0 == 0.0 {
+        [0.0, 1.0, 0.0, -1.0][(r / 90.0) as usize]
+    } else {
+        r.to_radians().sin()
+    }
+}
+
+/// `cos` of degrees, exact at multiples of 90°.
+fn cos_deg(a: f64) -> f64 {
+    sin_deg(a + 90.0)
 }
 
 /// Finite and greater than zero.
@@ -546,6 +856,10 @@ pub fn dump(scene: &Scene) -> String {
     for b in &scene.background {
         out.push_str("background\n");
         node(b, 1, &mut out);
+    }
+    for h in &scene.highlight {
+        out.push_str("highlight\n");
+        node(h, 1, &mut out);
     }
     for w in &scene.warnings {
         out.push_str(&format!("warning: {w}\n"));

@@ -469,6 +469,9 @@ pub struct Evaluated {
     pub diagnostics: Vec<(usize, crate::diag::Diagnostic)>,
     /// Whether evaluation stopped at an error (failed assertion, recursion).
     pub aborted: bool,
+    /// The file's top-level `$vpt/$vpr/$vpd/$vpf` that hold usable values (the camera takes
+    /// them when no `--camera` is given).
+    pub viewport: Viewport,
     /// Calls whose body ran compiled to the end, and compiled runs that bailed (for tests
     /// that check that the fast path is taken).
     #[doc(hidden)]
@@ -612,7 +615,7 @@ fn evaluate_impl(prog: &Program, limits: Limits, compile: bool) -> Evaluated {
         Ok(nodes) => (nodes, false),
         Err(Abort) => (Vec::new(), true),
     };
-    it.camera_warnings(&file);
+    let viewport = it.camera_warnings(&file);
     // Only a model that used `!` needs the walks for the root node.
     let top = if it.saw_root {
         let mut roots = count_roots(&top);
@@ -633,8 +636,24 @@ fn evaluate_impl(prog: &Program, limits: Limits, compile: bool) -> Evaluated {
         log,
         diagnostics,
         aborted,
+        viewport,
         compiled_runs: (it.compiled_ok, it.compiled_bailed),
     }
+}
+
+/// The camera variables a file set at its top level, each if it holds a usable value: `$vpt`
+/// and `$vpr` a vector of 2 or 3 numbers (z = 0 for 2, as OpenSCAD's `Value::getVec3`), `$vpd`
+/// and `$vpf` a number.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Viewport {
+    /// `$vpt`: the point looked at.
+    pub vpt: Option<[f64; 3]>,
+    /// `$vpr`: the rotation, degrees.
+    pub vpr: Option<[f64; 3]>,
+    /// `$vpd`: the distance.
+    pub vpd: Option<f64>,
+    /// `$vpf`: the field of view, degrees.
+    pub vpf: Option<f64>,
 }
 
 /// The spans of all `!` nodes, depth first.
@@ -706,8 +725,10 @@ impl<'p> Interp<'p> {
 
     /// OpenSCAD's warnings when the file sets the camera through `$vpr $vpt $vpd $vpf` (in
     /// that order, as 2021.01's `Camera::updateView` reads them): one for each that cannot be
-    /// converted, then, if any could, that viewall and autocenter are off.
-    fn camera_warnings(&mut self, file: &Rc<Frame<'p>>) {
+    /// converted, then, if any could, that viewall and autocenter are off. Returns the usable
+    /// ones.
+    fn camera_warnings(&mut self, file: &Rc<Frame<'p>>) -> Viewport {
+        let mut vp = Viewport::default();
         let mut any = false;
         for (name, vector) in [
             ("$vpr", true),
@@ -730,6 +751,14 @@ impl<'p> Interp<'p> {
             };
             if ok {
                 any = true;
+                let items = v.as_vector().unwrap_or(&[]);
+                let n = |i: usize| items.get(i).and_then(Value::as_number).unwrap_or(0.0);
+                match name {
+                    "$vpr" => vp.vpr = Some([n(0), n(1), n(2)]),
+                    "$vpt" => vp.vpt = Some([n(0), n(1), n(2)]),
+                    "$vpd" => vp.vpd = v.as_number(),
+                    _ => vp.vpf = v.as_number(),
+                }
             } else {
                 let what = if vector {
                     "a vec3 or vec2 of numbers"
@@ -742,6 +771,7 @@ impl<'p> Interp<'p> {
         if any {
             self.warn_plain("Viewall and autocenter disabled in favor of $vp*");
         }
+        vp
     }
 
     /// OpenSCAD's parser warns, in source order, about every name assigned twice in one scope,

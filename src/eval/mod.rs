@@ -13,5 +13,5 @@ pub mod ops;
 mod stdmap;
 pub mod value;
 
-pub use interp::{Evaluated, Limits, evaluate, evaluate_interpreted, evaluate_with};
+pub use interp::{Evaluated, Limits, Viewport, evaluate, evaluate_interpreted, evaluate_with};
 pub use load::{LoadError, Program};

@@ -23,14 +23,46 @@ use crate::csg::{Aabb, Mesh};
 pub enum Facets {
     /// OpenSCAD's polygons, built from each primitive's `fragments` (`--facets exact`).
     Exact,
-    /// The true quadrics, ignoring `fragments`.
-    #[default]
+    /// The true quadrics, ignoring `fragments` (`--facets smooth`).
     Smooth,
+    /// Polygons where the fragment count is at most [`AUTO_MAX_FRAGMENTS`], so small that the
+    /// polygon is the shape meant (a `$fn = 6` hexagon, a `$fn = 4` pyramid), quadrics otherwise
+    /// (`--facets auto`, the default).
+    #[default]
+    Auto,
 }
 
-/// Above this many fragments a faceted sphere or frustum is drawn as the true shape (the
-/// polygon would have millions of faces and look the same).
+impl Facets {
+    /// Whether a round primitive of `fragments` fragments is drawn as its polygon.
+    pub fn faceted(self, fragments: u32) -> bool {
+        match self {
+            Facets::Exact => fragments <= MAX_FACET_FRAGMENTS,
+            Facets::Smooth => false,
+            Facets::Auto => fragments <= AUTO_MAX_FRAGMENTS,
+        }
+    }
+
+    /// Parses `exact`, `smooth` or `auto`.
+    pub fn parse(s: &str) -> Option<Facets> {
+        match s.to_ascii_lowercase().as_str() {
+            "exact" => Some(Facets::Exact),
+            "smooth" => Some(Facets::Smooth),
+            "auto" => Some(Facets::Auto),
+            _ => None,
+        }
+    }
+}
+
+/// Above this many fragments a faceted sphere or frustum is drawn as the true shape even with
+/// [`Facets::Exact`] (the polygon would have millions of faces and look the same).
 pub const MAX_FACET_FRAGMENTS: u32 = 1024;
+
+/// [`Facets::Auto`] keeps the polygon up to this many fragments. OpenSCAD's default
+/// `$fa = 12, $fs = 2` gives at least 5 fragments and 30 for any radius of 10 or more, so
+/// only deliberate `$fn` values and the smallest default circles (radius up to about 2.5: 5 to
+/// 8 fragments, which OpenSCAD also shows as such polygons) stay polygons; a default circle of
+/// radius 5 (16 fragments) is drawn round.
+pub const AUTO_MAX_FRAGMENTS: u32 = 8;
 
 /// A half-space `n · x <= d` bounding a convex polyhedron, from face `face`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -113,6 +145,7 @@ fn hit(t: f64, prim: u32, face: u32, normal: DVec3) -> Hit {
         prim,
         face,
         normal,
+        cut: false,
     }
 }
 

@@ -56,13 +56,19 @@ pub struct Hit {
     /// Unit world-space normal, pointing out of the solid this surface bounds (a subtracted
     /// solid's surface is flipped: it bounds the difference from the other side).
     pub normal: DVec3,
+    /// The surface bounds the solid from the side its primitive does not: it was contributed by
+    /// a subtracted primitive (an odd number of subtractions deep), a cut wall that OpenSCAD's
+    /// preview draws in the scheme's face-back ("cutout") colour.
+    pub cut: bool,
 }
 
 impl Hit {
-    /// The same surface seen as bounding the other side (normal negated).
+    /// The same surface seen as bounding the other side (normal negated, [`Hit::cut`]
+    /// toggled).
     pub fn flipped(self) -> Hit {
         Hit {
             normal: -self.normal,
+            cut: !self.cut,
             ..self
         }
     }

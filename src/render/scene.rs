@@ -14,8 +14,7 @@ use std::sync::Arc;
 
 use super::bvh::{Bvh, RayInv};
 use super::intersect::{
-    Convex, Facets, LeafShape, MAX_FACET_FRAGMENTS, Shape, faceted_frustum, faceted_sphere,
-    prepare_polyhedron,
+    Convex, Facets, LeafShape, Shape, faceted_frustum, faceted_sphere, prepare_polyhedron,
 };
 use super::ray::{Hit, Ray};
 use super::span::{self, Spans};
@@ -53,6 +52,7 @@ pub struct Prepared {
     children: Vec<u32>,
     root: Option<NodeId>,
     background: Vec<NodeId>,
+    highlight: Vec<NodeId>,
     warnings: Vec<String>,
 }
 
@@ -82,6 +82,7 @@ impl Prepared {
             children: Vec::new(),
             root: None,
             background: Vec::new(),
+            highlight: Vec::new(),
             warnings: Vec::new(),
         };
         let mut b = Builder::default();
@@ -91,6 +92,10 @@ impl Prepared {
         for bg in &scene.background {
             let id = p.add(bg, facets, &mut b);
             p.background.push(NodeId(id));
+        }
+        for h in &scene.highlight {
+            let id = p.add(h, facets, &mut b);
+            p.highlight.push(NodeId(id));
         }
         p
     }
@@ -140,7 +145,7 @@ impl Prepared {
     }
 
     fn shape(&mut self, l: &Leaf, facets: Facets, b: &mut Builder) -> Shape {
-        let faceted = |f: u32| facets == Facets::Exact && f <= MAX_FACET_FRAGMENTS;
+        let faceted = |f: u32| facets.faceted(f);
         match &l.primitive {
             Primitive::Sphere { fragments } if faceted(*fragments) => {
                 let key = (0, *fragments, 0, 0);
@@ -210,6 +215,12 @@ impl Prepared {
     /// The background (`%`) trees.
     pub fn background(&self) -> &[NodeId] {
         &self.background
+    }
+
+    /// The highlighted (`#`) trees, each alone (their leaves are also part of the model, under
+    /// other primitive indices).
+    pub fn highlight(&self) -> &[NodeId] {
+        &self.highlight
     }
 
     /// A node's world AABB (empty for an unknown id).
