@@ -1,0 +1,965 @@
+//! Cross-check of rendering against OpenSCAD 2021.01: `-o x.png --imgsize=320,240` for every
+//! core-only corpus file, compared with the image that the real `openscad` renders for the same
+//! file, under OpenSCAD's own image-comparison rule (below).
+//!
+//! The oracle's images come from `tests/oracle/generate-png` (run here, cached under
+//! `target/oracle/png/320x240/`, re-run only for files that changed; OpenSCAD needs an X display,
+//! the script starts one Xvfb for the batch). Both programs are run the same way as in
+//! `tests/oracle_csg.rs`: from the model's own folder, with its base name as the argument and an
+//! absolute output path, with `LC_ALL=C.UTF-8`, without `OPENSCADPATH`, stdin from `/dev/null`:
+//!
+//! ```text
+//! openscad -o OUT.png --imgsize=320,240 MODEL.scad
+//! scadbeam -o OUT.png --imgsize=320,240 --look openscad --aa none --facets exact MODEL.scad
+//! ```
+//!
+//! Only files "with geometry" are compared: those for which OpenSCAD wrote an image that is not a
+//! single uniform colour. The others (nothing drawn, only the background) are counted and
+//! reported apart.
+//!
+//! # The comparison rule
+//!
+//! OpenSCAD's test suite compares a rendered PNG with the expected one in `tests/image_compare.py`
+//! (openscad/openscad, `Compare3x3` and `CompareImageFiles`; the default comparator since
+//! "Switch to new image_compare.py for testing", #4506, 2023; read at commit
+//! e4fdec49730103274a4e21c2390b9a12882f01aa), called from `compare_png` in
+//! `tests/test_cmdline_tool.py`. What it does:
+//!
+//! 1. Both images are loaded as arrays of their channels (`np.array(Image.open(..), dtype=float)`,
+//!    so H x W x 3 for RGB, x 4 for RGBA) and subtracted: `d = expected - actual`, per pixel and
+//!    channel.
+//! 2. Differences with `|d| < PIXEL_TOLERANCE` (8) are set to 0: a difference of exactly 8 is
+//!    kept. (The docstring and a comment there still say "3", the code uses 8.)
+//! 3. For every 3x3 block of pixels (overlapping: every top-left corner (x, y) with
+//!    `0 <= x < W-2`, `0 <= y < H-2`) and every channel separately, the block fails when the sign
+//!    of `d` is the same non-zero sign in all nine pixels (`abs(sum of the nine signs) == 9`):
+//!    the whole block is brighter, or the whole block darker, by 8 or more in that channel.
+//! 4. The images match when no (block, channel) fails. Any single failing block fails the test;
+//!    there is no count threshold (the percentage and median it prints are only information).
+//!    `compare_png` treats any non-zero exit of the script as a failure, so images of different
+//!    sizes or channel counts (numpy cannot broadcast them) fail, and so do images smaller than
+//!    3x3 (no blocks: 0/0 is NaN, which is not 0).
+//!
+//! Here both images are decoded with the `image` crate and converted to RGBA8, and the four
+//! channels are compared: OpenSCAD 2021.01 writes 8-bit RGB PNGs (alpha 255 after conversion),
+//! so ours must be opaque (or RGB) to match, which is what the Python rule gives when both
+//! files have the same colour type; unlike it, an RGB file and an opaque RGBA file with the
+//! same pixels match. (Palette images are compared by colour, not by palette index.)
+//!
+//! OpenSCAD 2021.01's own suite used another rule (ImageMagick: `-compose difference -composite
+//! -threshold 10% -morphology Erode Square`, fewer than 32 pixels left); the rule above is the
+//! one OpenSCAD uses now, and the stricter of the two in the usual case.
+//!
+//! # The list and the floor
+//!
+//! `tests/oracle/png-known-differences.tsv` lists the files known to differ, with a reason. The
+//! test fails on any other failing file, on a listed file that now matches (or has no geometry),
+//! and on a malformed list. Every run writes its failures in that format to
+//! `target/tmp/oracle-png/differences.tsv`. `MIN_PASS_RATE` is the floor for matching files
+//! among the files with geometry.
+//!
+//! Environment (as for `tests/oracle_csg.rs`):
+//! - `SCADBEAM_REQUIRE_CORPUS=1` / `SCADBEAM_REQUIRE_ORACLE=1`: fail instead of skipping when the
+//!   corpus / `openscad` or an X display for it is missing.
+//! - `SCADBEAM_ORACLE_DIFFS=DIR`: also write `DIR/<file>/{ours,theirs,diff}.png` for every failing
+//!   file and `DIR/differences.tsv` (DIR is emptied first, if it is empty or such a folder).
+//! - `SCADBEAM_ORACLE_SELFTEST=1`: use `openscad` itself as "ours" (with `--imgsize` only, under
+//!   an Xvfb that the test starts when `DISPLAY` is unset) and ignore the list: every file must
+//!   then match, which checks the harness.
+//! - `SCADBEAM_ORACLE_OURS=PROG`: run PROG as "ours" instead of this build's `scadbeam`.
+//! - `OPENSCAD=PROG`: the oracle binary (default `openscad`).
+//!
+//! While `scadbeam` cannot write a PNG yet (it exits with 2, a usage error, on `cube(1);` with the
+//! options above), the test is skipped with a message.
+
+mod common;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fs::{self, File};
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use image::{Rgba, RgbaImage};
+
+/// The image size, for both programs.
+const WIDTH: u32 = 320;
+const HEIGHT: u32 = 240;
+/// OpenSCAD's `PIXEL_TOLERANCE`: per-channel differences below it are ignored.
+const TOLERANCE: i16 = 8;
+/// The least share of the files with geometry that must match.
+const MIN_PASS_RATE: f64 = 0.90;
+/// How long one run of ours may take before it is killed and counted as a difference.
+const TIMEOUT: Duration = Duration::from_secs(60);
+/// Parallel runs of ours (and of the oracle in `generate-png`).
+const THREADS: usize = 2;
+const KNOWN: &str = "tests/oracle/png-known-differences.tsv";
+/// Our options besides `-o` and `--imgsize`: OpenSCAD's colours and lighting, no antialiasing,
+/// the same facets as OpenSCAD.
+const OUR_OPTIONS: [&str; 6] = ["--look", "openscad", "--aa", "none", "--facets", "exact"];
+
+// ---------------------------------------------------------------------------------------------
+// The comparison rule
+
+/// What OpenSCAD's rule says about two images of the same size.
+#[derive(Debug, PartialEq)]
+struct Comparison {
+    /// 3x3 blocks (by top-left corner, overlapping) in which some channel differs by at least
+    /// `TOLERANCE` in the same direction in all nine pixels. The images match when it is 0.
+    failing_blocks: usize,
+    /// Pixels in which some channel differs by at least `TOLERANCE`.
+    differing_pixels: usize,
+    /// Per pixel (row-major): 0 equal within tolerance, 1 differs, 2 lies in a failing block.
+    marks: Vec<u8>,
+    /// Whether there is at least one 3x3 block (OpenSCAD fails images smaller than 3x3).
+    has_blocks: bool,
+}
+
+impl Comparison {
+    fn matches(&self) -> bool {
+        self.has_blocks && self.failing_blocks == 0
+    }
+}
+
+/// OpenSCAD's `Compare3x3` (see the module documentation) on two RGBA images; `Err` when their
+/// sizes differ (a failure for OpenSCAD too).
+fn compare(ours: &RgbaImage, theirs: &RgbaImage) -> Result<Comparison, String> {
+    if ours.dimensions() != theirs.dimensions() {
+        return Err(format!(
+            "size: ours {}x{}, theirs {}x{}",
+            ours.width(),
+            ours.height(),
+            theirs.width(),
+            theirs.height()
+        ));
+    }
+    let (w, h) = (ours.width() as usize, ours.height() as usize);
+    // The sign of each channel's difference after the tolerance cut: -1, 0 or 1.
+    let sign: Vec<[i8; 4]> = theirs
+        .pixels()
+        .zip(ours.pixels())
+        .map(|(t, o)| {
+            std::array::from_fn(|c| {
+                let d = i16::from(t.0[c]) - i16::from(o.0[c]);
+                if d.abs() >= TOLERANCE {
+                    d.signum() as i8
+                } else {
+                    0
+                }
+            })
+        })
+        .collect();
+    let mut marks: Vec<u8> = sign.iter().map(|s| u8::from(s != &[0; 4])).collect();
+    let differing_pixels = marks.iter().filter(|&&m| m != 0).count();
+    let mut failing_blocks = 0;
+    for y in 0..h.saturating_sub(2) {
+        for x in 0..w.saturating_sub(2) {
+            let fails = (0..4).any(|c| {
+                let sum: i32 = (0..3)
+                    .flat_map(|dy| (0..3).map(move |dx| (y + dy) * w + x + dx))
+                    .map(|i| i32::from(sign[i][c]))
+                    .sum();
+                sum.abs() == 9
+            });
+            if fails {
+                failing_blocks += 1;
+                for dy in 0..3 {
+                    for dx in 0..3 {
+                        marks[(y + dy) * w + x + dx] = 2;
+                    }
+                }
+            }
+        }
+    }
+    Ok(Comparison {
+        failing_blocks,
+        differing_pixels,
+        marks,
+        has_blocks: w >= 3 && h >= 3,
+    })
+}
+
+/// The difference image: pixels of failing blocks red (OpenSCAD's mask colour), other pixels
+/// that differ by at least the tolerance yellow, the rest theirs in light grey.
+fn diff_image(theirs: &RgbaImage, cmp: &Comparison) -> RgbaImage {
+    let mut out = RgbaImage::new(theirs.width(), theirs.height());
+    for ((o, t), &m) in out.pixels_mut().zip(theirs.pixels()).zip(&cmp.marks) {
+        *o = match m {
+            2 => Rgba([255, 40, 40, 255]),
+            1 => Rgba([255, 220, 0, 255]),
+            _ => {
+                let [r, g, b, _] = t.0.map(u32::from);
+                let luma = (299 * r + 587 * g + 114 * b) / 1000;
+                let v = (150 + luma * 90 / 255) as u8;
+                Rgba([v, v, v, 255])
+            }
+        };
+    }
+    out
+}
+
+/// Whether an image is one colour throughout (OpenSCAD drew only the background).
+fn is_uniform(img: &RgbaImage) -> bool {
+    let mut px = img.pixels();
+    match px.next() {
+        None => true,
+        Some(first) => px.all(|p| p == first),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Running the programs
+
+/// Prints a line that `cargo test` shows even for a passing test: libtest captures `println!` and
+/// `eprintln!`, not direct writes to stderr.
+fn say(msg: &str) {
+    let _ = writeln!(std::io::stderr(), "{msg}");
+}
+
+fn env_is(name: &str, value: &str) -> bool {
+    std::env::var(name).as_deref() == Ok(value)
+}
+
+fn oracle_program() -> String {
+    std::env::var("OPENSCAD").unwrap_or_else(|_| "openscad".into())
+}
+
+/// Skips (returns false, after saying why) or, with `SCADBEAM_REQUIRE_ORACLE=1`, fails.
+fn oracle_unavailable(why: &str) -> bool {
+    if env_is("SCADBEAM_REQUIRE_ORACLE", "1") {
+        panic!("SCADBEAM_REQUIRE_ORACLE=1 but {why}");
+    }
+    say(&format!("SKIPPED: {why}"));
+    false
+}
+
+fn have_openscad() -> bool {
+    let ok = Command::new(oracle_program())
+        .arg("--version")
+        .stdin(Stdio::null())
+        .output()
+        .is_ok_and(|o| o.status.success());
+    ok || oracle_unavailable(&format!("`{}` cannot be run", oracle_program()))
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Exit {
+    /// The exit code; death by signal N is 128 + N, as the shell reports it.
+    Code(i32),
+    /// Ours ran longer than `TIMEOUT` and was killed.
+    Timeout,
+}
+
+impl std::fmt::Display for Exit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Exit::Code(c) => write!(f, "{c}"),
+            Exit::Timeout => write!(f, "timeout ({}s)", TIMEOUT.as_secs()),
+        }
+    }
+}
+
+fn exit_of(st: ExitStatus) -> Exit {
+    if let Some(c) = st.code() {
+        return Exit::Code(c);
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        if let Some(s) = st.signal() {
+            return Exit::Code(128 + s);
+        }
+    }
+    Exit::Code(-1)
+}
+
+/// How "ours" is run: the program, its options after `-o OUT --imgsize=W,H`, and the X display
+/// it needs (only `openscad` in the self-test).
+struct Ours {
+    program: PathBuf,
+    options: Vec<&'static str>,
+    display: Option<String>,
+}
+
+/// Runs `program -o OUT --imgsize=W,H OPTIONS BASENAME` in the model's folder, as `generate-png`
+/// runs the oracle, with stdout and stderr to `OUT.stdout` / `OUT.stderr`; kills it after
+/// `TIMEOUT`.
+fn run(ours: &Ours, model: &Path, out: &Path) -> Exit {
+    let log = |ext: &str| {
+        let mut p = out.as_os_str().to_owned();
+        p.push(ext);
+        File::create(PathBuf::from(p)).expect("create log file")
+    };
+    let mut cmd = Command::new(&ours.program);
+    cmd.arg("-o")
+        .arg(out)
+        .arg(format!("--imgsize={WIDTH},{HEIGHT}"))
+        .args(&ours.options)
+        .arg(model.file_name().unwrap())
+        .current_dir(model.parent().unwrap())
+        .env_remove("OPENSCADPATH")
+        .env("LC_ALL", "C.UTF-8")
+        .stdin(Stdio::null())
+        .stdout(log(".stdout"))
+        .stderr(log(".stderr"));
+    if let Some(d) = &ours.display {
+        cmd.env("DISPLAY", d);
+    }
+    let mut child = cmd
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot run {}: {e}", ours.program.display()));
+    let deadline = Instant::now() + TIMEOUT;
+    let mut nap = Duration::from_micros(500);
+    loop {
+        if let Some(st) = child.try_wait().expect("wait") {
+            return exit_of(st);
+        }
+        if Instant::now() >= deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Exit::Timeout;
+        }
+        std::thread::sleep(nap);
+        nap = (nap * 2).min(Duration::from_millis(5));
+    }
+}
+
+/// An X server that this test started (for `openscad` as ours); stopped when dropped.
+struct Xvfb {
+    child: Child,
+    display: String,
+    _stdout: BufReader<std::process::ChildStdout>,
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        // SIGTERM, so that it removes its lock file and socket (SIGKILL leaves them behind).
+        let term = Command::new("kill")
+            .arg(self.child.id().to_string())
+            .status()
+            .is_ok_and(|s| s.success());
+        if !term {
+            let _ = self.child.kill();
+        }
+        let _ = self.child.wait();
+    }
+}
+
+/// Starts `Xvfb` on a free display (it prints the number it chose on `-displayfd 1`).
+/// `-noreset`: an X server resets when its last client leaves, and a client that connects
+/// during the reset fails ("Unable to open a connection to the X server").
+fn start_xvfb() -> Option<Xvfb> {
+    let mut child = Command::new("Xvfb")
+        .args(["-displayfd", "1", "-nolisten", "tcp", "-noreset"])
+        .args(["-screen", "0", "1024x768x24"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .ok()?;
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    let mut line = String::new();
+    let _ = stdout.read_line(&mut line);
+    let n = line.trim();
+    if n.is_empty() || !n.bytes().all(|b| b.is_ascii_digit()) {
+        let _ = child.kill();
+        let _ = child.wait();
+        return None;
+    }
+    Some(Xvfb {
+        display: format!(":{n}"),
+        child,
+        _stdout: stdout,
+    })
+}
+
+/// The core-only corpus files, relative to the corpus folder.
+fn core_files(corpus: &Path) -> Vec<String> {
+    let files: Vec<String> = fs::read_to_string(corpus.join("core-only-2021.01-ok.txt"))
+        .expect("core-only-2021.01-ok.txt")
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .map(String::from)
+        .collect();
+    assert!(!files.is_empty(), "no core-only files listed");
+    files
+}
+
+/// Runs `tests/oracle/generate-png` on `files` into `cache` and prints its summary. `false` when
+/// it cannot render (exit 3: no `openscad` or no X display), after skipping or failing as
+/// `SCADBEAM_REQUIRE_ORACLE` says.
+fn generate(corpus: &Path, cache: &Path, files: &[String]) -> bool {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracle/generate-png");
+    let mut child = Command::new("bash")
+        .arg(&script)
+        .arg("--cache")
+        .arg(cache)
+        .arg("--corpus")
+        .arg(corpus)
+        .arg("--openscad")
+        .arg(oracle_program())
+        .arg(format!("--imgsize={WIDTH},{HEIGHT}"))
+        .args(["-j", &THREADS.to_string(), "--list", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        // Its progress note (only when it runs OpenSCAD) and errors: shown as they come.
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("run bash tests/oracle/generate-png");
+    let mut list = files.join("\n");
+    list.push('\n');
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(list.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    if out.status.code() == Some(3) {
+        return oracle_unavailable(
+            "tests/oracle/generate-png cannot render with openscad (exit 3; why is above)",
+        );
+    }
+    assert!(
+        out.status.success(),
+        "tests/oracle/generate-png failed ({}; its errors are above):\n{stdout}",
+        out.status
+    );
+    print!("{stdout}");
+    true
+}
+
+/// Decodes a PNG as RGBA8; `Err` with a short reason.
+fn load(path: &Path) -> Result<RgbaImage, String> {
+    match image::open(path) {
+        Ok(img) => Ok(img.to_rgba8()),
+        Err(e) if !path.exists() => Err(format!("no image ({e})")),
+        Err(e) => Err(format!("cannot decode: {e}")),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The list of known differences
+
+/// `tests/oracle/png-known-differences.tsv` (its text): file -> reason; errors for malformed
+/// lines, duplicates, empty reasons and files not in `core`.
+fn parse_known(text: &str, core: &BTreeSet<&str>) -> Result<BTreeMap<String, String>, Vec<String>> {
+    let mut known = BTreeMap::new();
+    let mut errors = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let n = n + 1;
+        if line.trim().is_empty() || line.starts_with('#') || line == "file\treason" {
+            continue;
+        }
+        let Some((file, reason)) = line.split_once('\t') else {
+            errors.push(format!("line {n}: want `file<TAB>reason`: {line:?}"));
+            continue;
+        };
+        if reason.trim().is_empty() {
+            errors.push(format!("line {n}: {file}: give a reason"));
+        }
+        if !core.contains(file) {
+            errors.push(format!("line {n}: {file} is not a core-only corpus file"));
+        }
+        if known.insert(file.to_string(), reason.to_string()).is_some() {
+            errors.push(format!("line {n}: {file} listed twice"));
+        }
+    }
+    if errors.is_empty() {
+        Ok(known)
+    } else {
+        Err(errors)
+    }
+}
+
+fn known_differences(core: &BTreeSet<&str>) -> BTreeMap<String, String> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(KNOWN);
+    let text = fs::read_to_string(&path).unwrap_or_else(|e| panic!("{KNOWN}: {e}"));
+    parse_known(&text, core).unwrap_or_else(|errors| panic!("{KNOWN}:\n{}", errors.join("\n")))
+}
+
+// ---------------------------------------------------------------------------------------------
+// The test
+
+/// A failing file: its path, the reason (one line), and the images to write next to it.
+struct Failure {
+    rel: String,
+    why: String,
+    theirs: PathBuf,
+    ours: PathBuf,
+    diff: Option<RgbaImage>,
+}
+
+/// Writes theirs and the diff image next to ours for every failure under `work`, and the list of
+/// failures as `differences.tsv`, in the format of the known-differences list.
+fn write_failures(work: &Path, failures: &[Failure]) {
+    let mut tsv = String::from("file\treason\n");
+    for f in failures {
+        let dir = work.join(&f.rel);
+        fs::create_dir_all(&dir).unwrap();
+        if f.ours != dir.join("ours.png") && f.ours.exists() {
+            fs::copy(&f.ours, dir.join("ours.png")).unwrap();
+        }
+        if f.theirs.exists() {
+            fs::copy(&f.theirs, dir.join("theirs.png")).unwrap();
+        }
+        if let Some(d) = &f.diff {
+            d.save(dir.join("diff.png")).unwrap();
+        }
+        tsv.push_str(&format!("{}\t{}\n", f.rel, f.why));
+    }
+    fs::write(work.join("differences.tsv"), tsv).unwrap();
+}
+
+#[test]
+fn core_only_files_render_like_openscad() {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    if !have_openscad() {
+        return;
+    }
+    let selftest = env_is("SCADBEAM_ORACLE_SELFTEST", "1");
+    // In the self-test ours is `openscad`, which needs a display: ours gets its own Xvfb.
+    let mut _xvfb = None;
+    let ours = if selftest {
+        let display = match std::env::var("DISPLAY") {
+            Ok(d) if !d.is_empty() => d,
+            _ => match start_xvfb() {
+                Some(x) => _xvfb.insert(x).display.clone(),
+                None => {
+                    oracle_unavailable("the self-test needs Xvfb (or DISPLAY) for openscad");
+                    return;
+                }
+            },
+        };
+        Ours {
+            program: oracle_program().into(),
+            options: Vec::new(),
+            display: Some(display),
+        }
+    } else {
+        Ours {
+            program: std::env::var("SCADBEAM_ORACLE_OURS")
+                .unwrap_or_else(|_| env!("CARGO_BIN_EXE_scadbeam").to_string())
+                .into(),
+            options: OUR_OPTIONS.to_vec(),
+            display: None,
+        }
+    };
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("oracle-png");
+
+    // Can ours write a PNG? Exit code 2 (usage error) on `cube(1);` means not yet.
+    let probe = Path::new(env!("CARGO_TARGET_TMPDIR")).join("oracle-png-probe");
+    let _ = fs::remove_dir_all(&probe);
+    fs::create_dir_all(&probe).unwrap();
+    fs::write(probe.join("probe.scad"), "cube(1);\n").unwrap();
+    let exit = run(&ours, &probe.join("probe.scad"), &probe.join("probe.png"));
+    if exit == Exit::Code(2) {
+        say(&format!(
+            "SKIPPED: scadbeam cannot write .png yet (exit code 2 on `cube(1);` with \
+             `-o probe.png --imgsize={WIDTH},{HEIGHT} {}`: {})",
+            ours.options.join(" "),
+            fs::read_to_string(probe.join("probe.png.stderr"))
+                .unwrap_or_default()
+                .lines()
+                .next()
+                .unwrap_or("")
+        ));
+        return;
+    }
+
+    let files = core_files(&corpus);
+    let core: BTreeSet<&str> = files.iter().map(String::as_str).collect();
+    let known = if selftest {
+        BTreeMap::new()
+    } else {
+        known_differences(&core)
+    };
+
+    // The oracle, shared with manual runs of `tests/oracle/generate-png`.
+    let target = Path::new(env!("CARGO_TARGET_TMPDIR")).parent().unwrap();
+    let cache = target.join(format!("oracle/png/{WIDTH}x{HEIGHT}"));
+    let started = Instant::now();
+    if !generate(&corpus, &cache, &files) {
+        return;
+    }
+    let oracle_time = started.elapsed();
+
+    // Ours, on THREADS threads, into target/tmp/oracle-png/<file>/ours.png.
+    let _ = fs::remove_dir_all(&tmp);
+    let started = Instant::now();
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<(usize, Exit, Duration)>> = Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..THREADS {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(rel) = files.get(i) else { break };
+                    let dir = tmp.join(rel);
+                    fs::create_dir_all(&dir).unwrap();
+                    let t = Instant::now();
+                    let exit = run(&ours, &corpus.join(rel), &dir.join("ours.png"));
+                    results.lock().unwrap().push((i, exit, t.elapsed()));
+                }
+            });
+        }
+    });
+    let ours_time = started.elapsed();
+    let mut results = results.into_inner().unwrap();
+    results.sort_by_key(|r| std::cmp::Reverse(r.2));
+    let slowest: Vec<String> = results
+        .iter()
+        .take(5)
+        .map(|(i, _, t)| format!("{} {:.2}s", files[*i], t.as_secs_f64()))
+        .collect();
+    println!("slowest runs of ours: {}", slowest.join(", "));
+    results.sort_by_key(|r| r.0);
+
+    // Compare.
+    let mut pass = 0;
+    let mut no_geometry = Vec::new();
+    let mut failures = Vec::new();
+    for (i, exit, _) in &results {
+        let rel = &files[*i];
+        let theirs_path = cache.join("out").join(rel).join("out.png");
+        let theirs = match load(&theirs_path) {
+            Ok(img) if !is_uniform(&img) => img,
+            Ok(_) => {
+                no_geometry.push(format!("{rel} (uniform image)"));
+                continue;
+            }
+            Err(e) => {
+                no_geometry.push(format!("{rel} ({e})"));
+                continue;
+            }
+        };
+        let ours_path = tmp.join(rel).join("ours.png");
+        let exited = format!("ours exited {exit}");
+        let (why, diff) = match load(&ours_path) {
+            Err(e) => (format!("ours: {e}; {exited}"), None),
+            Ok(img) => match compare(&img, &theirs) {
+                Err(size) => (format!("{size}; {exited}"), None),
+                Ok(c) if c.matches() && *exit != Exit::Timeout => {
+                    pass += 1;
+                    continue;
+                }
+                Ok(c) => (
+                    format!(
+                        "{} failing 3x3 blocks, {} pixels differ; {exited}",
+                        c.failing_blocks, c.differing_pixels
+                    ),
+                    Some(diff_image(&theirs, &c)),
+                ),
+            },
+        };
+        failures.push(Failure {
+            rel: rel.clone(),
+            why,
+            theirs: theirs_path,
+            ours: ours_path,
+            diff,
+        });
+    }
+    write_failures(&tmp, &failures);
+    if let Ok(dir) = std::env::var("SCADBEAM_ORACLE_DIFFS") {
+        let dir = PathBuf::from(dir);
+        let empty = fs::read_dir(&dir).map_or(true, |mut d| d.next().is_none());
+        assert!(
+            empty || dir.join("differences.tsv").is_file(),
+            "SCADBEAM_ORACLE_DIFFS={}: not emptied, it is neither empty nor a folder of \
+             differences (no differences.tsv)",
+            dir.display()
+        );
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        write_failures(&dir, &failures);
+        say(&format!(
+            "wrote {} failing files to {}/<file>/{{ours,theirs,diff}}.png",
+            failures.len(),
+            dir.display()
+        ));
+    }
+
+    // Report.
+    let with_geometry = results.len() - no_geometry.len();
+    let listed = failures
+        .iter()
+        .filter(|f| known.contains_key(&f.rel))
+        .count();
+    let summary = format!(
+        "{}png: {pass}/{with_geometry} core-only files with geometry match OpenSCAD ({listed} \
+         listed differences, {} without geometry; oracle {:.1}s, ours {:.1}s)",
+        if selftest {
+            "SELF-TEST (ours = openscad): "
+        } else {
+            ""
+        },
+        no_geometry.len(),
+        oracle_time.as_secs_f64(),
+        ours_time.as_secs_f64()
+    );
+    say(&summary);
+    println!("without geometry:\n  {}", no_geometry.join("\n  "));
+
+    // Check against the list of known differences.
+    let failing: BTreeSet<&str> = failures.iter().map(|f| f.rel.as_str()).collect();
+    let mut problems = Vec::new();
+    for f in &failures {
+        if !known.contains_key(&f.rel) {
+            problems.push(format!("{}: {}", f.rel, f.why));
+        }
+    }
+    let unexpected = problems.len();
+    let geometry_free: BTreeSet<&str> = no_geometry
+        .iter()
+        .map(|l| l.split(" (").next().unwrap_or(l))
+        .collect();
+    for (rel, reason) in &known {
+        if geometry_free.contains(rel.as_str()) {
+            problems.push(format!(
+                "{rel} has no geometry in OpenSCAD's image, so it is not compared (listed: \
+                 {reason}): remove it from {KNOWN}"
+            ));
+        } else if !failing.contains(rel.as_str()) {
+            problems.push(format!(
+                "{rel} now matches OpenSCAD (listed: {reason}): remove it from {KNOWN}"
+            ));
+        }
+    }
+    assert!(
+        problems.is_empty(),
+        "{summary}\n{unexpected} unexpected differences, {} stale list entries:\n  {}\n\
+         Images (ours, theirs, diff): {}/<file>/; all failures as TSV: {}",
+        problems.len() - unexpected,
+        problems.join("\n  "),
+        tmp.display(),
+        tmp.join("differences.tsv").display()
+    );
+    assert!(with_geometry > 0, "no core-only file has geometry");
+    let rate = pass as f64 / with_geometry as f64;
+    assert!(
+        rate >= MIN_PASS_RATE,
+        "{summary}\nonly {:.1}% of the files with geometry match, MIN_PASS_RATE is {:.0}%",
+        rate * 100.0,
+        MIN_PASS_RATE * 100.0
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// The rule itself, on small synthetic images
+
+mod rule {
+    use super::*;
+
+    const GREY: Rgba<u8> = Rgba([100, 100, 100, 255]);
+
+    fn plain(w: u32, h: u32) -> RgbaImage {
+        RgbaImage::from_pixel(w, h, GREY)
+    }
+
+    /// `base` with `delta` added to the channel `c` of the pixels at `points`.
+    fn changed(base: &RgbaImage, points: &[(u32, u32)], c: usize, delta: i16) -> RgbaImage {
+        let mut img = base.clone();
+        for &(x, y) in points {
+            let p = img.get_pixel_mut(x, y);
+            p.0[c] = (i16::from(p.0[c]) + delta) as u8;
+        }
+        img
+    }
+
+    fn block(x0: u32, y0: u32) -> Vec<(u32, u32)> {
+        (0..3)
+            .flat_map(|dy| (0..3).map(move |dx| (x0 + dx, y0 + dy)))
+            .collect()
+    }
+
+    fn cmp(a: &RgbaImage, b: &RgbaImage) -> Comparison {
+        compare(a, b).unwrap()
+    }
+
+    #[test]
+    fn identical_images_match() {
+        let a = plain(10, 8);
+        let c = cmp(&a, &a);
+        assert!(c.matches());
+        assert_eq!((c.failing_blocks, c.differing_pixels), (0, 0));
+    }
+
+    #[test]
+    fn a_single_differing_pixel_matches() {
+        let a = plain(10, 8);
+        let b = changed(&a, &[(4, 4)], 0, 155);
+        let c = cmp(&b, &a);
+        assert!(c.matches());
+        assert_eq!((c.failing_blocks, c.differing_pixels), (0, 1));
+    }
+
+    #[test]
+    fn a_brighter_3x3_block_fails() {
+        let a = plain(10, 8);
+        let b = changed(&a, &block(3, 2), 1, 20);
+        let c = cmp(&b, &a);
+        assert!(!c.matches());
+        assert_eq!((c.failing_blocks, c.differing_pixels), (1, 9));
+        // Its nine pixels are marked as a failing block, the others not at all.
+        assert_eq!(c.marks.iter().filter(|&&m| m == 2).count(), 9);
+        assert_eq!(c.marks[(3 * 10 + 4) as usize], 2);
+        // Darker fails just the same, and the direction of the comparison does not matter.
+        let d = changed(&a, &block(3, 2), 1, -20);
+        assert_eq!(cmp(&d, &a).failing_blocks, 1);
+        assert_eq!(cmp(&a, &d).failing_blocks, 1);
+    }
+
+    #[test]
+    fn a_block_with_mixed_directions_matches() {
+        let a = plain(10, 8);
+        let mut b = changed(&a, &block(3, 2), 2, 20);
+        b.get_pixel_mut(4, 3).0[2] = 80; // the centre darker, the eight others brighter
+        let c = cmp(&b, &a);
+        assert!(c.matches());
+        assert_eq!(c.differing_pixels, 9);
+    }
+
+    #[test]
+    fn directions_count_per_channel() {
+        // Every pixel of the block differs in some channel, but no channel in all nine pixels.
+        let a = plain(10, 8);
+        let pts = block(3, 2);
+        let b = changed(&a, &pts[..5], 0, 30);
+        let b = changed(&b, &pts[5..], 1, 30);
+        assert!(cmp(&b, &a).matches());
+        // One channel brighter and another darker in all nine pixels: fails (per channel).
+        let b = changed(&a, &pts, 0, 30);
+        let b = changed(&b, &pts, 1, -30);
+        assert_eq!(cmp(&b, &a).failing_blocks, 1);
+    }
+
+    #[test]
+    fn the_tolerance_is_8_inclusive() {
+        let a = plain(10, 8);
+        // |d| = 7 < 8 is cut to 0: a whole block 7 brighter matches.
+        let b = changed(&a, &block(3, 2), 0, 7);
+        let c = cmp(&b, &a);
+        assert!(c.matches());
+        assert_eq!(c.differing_pixels, 0);
+        // |d| = 8 is kept (`d[abs(d) < 8] = 0`): a whole block 8 brighter or darker fails.
+        assert_eq!(cmp(&changed(&a, &block(3, 2), 0, 8), &a).failing_blocks, 1);
+        assert_eq!(cmp(&changed(&a, &block(3, 2), 0, -8), &a).failing_blocks, 1);
+        // One pixel of the block within tolerance saves the block.
+        let mut b = changed(&a, &block(3, 2), 0, 8);
+        b.get_pixel_mut(5, 4).0[0] = 107;
+        assert!(cmp(&b, &a).matches());
+    }
+
+    #[test]
+    fn blocks_overlap() {
+        // A 4x3 region: two overlapping blocks (corners (3,2) and (4,2)).
+        let a = plain(10, 8);
+        let mut pts = block(3, 2);
+        pts.extend([(6, 2), (6, 3), (6, 4)]);
+        assert_eq!(cmp(&changed(&a, &pts, 0, 50), &a).failing_blocks, 2);
+        // Blocks at the image's corners count too.
+        let b = changed(&a, &block(0, 0), 0, 50);
+        let b = changed(&b, &block(7, 5), 0, 50);
+        assert_eq!(cmp(&b, &a).failing_blocks, 2);
+        // A 3x2 strip is no block.
+        let strip = [(0, 0), (1, 0), (2, 0), (0, 1), (1, 1), (2, 1)];
+        assert!(cmp(&changed(&a, &strip, 0, 50), &a).matches());
+    }
+
+    #[test]
+    fn alpha_is_a_channel() {
+        let a = plain(5, 5);
+        let b = changed(&a, &block(1, 1), 3, -100);
+        assert_eq!(cmp(&b, &a).failing_blocks, 1);
+    }
+
+    #[test]
+    fn sizes_must_agree() {
+        let e = compare(&plain(10, 8), &plain(8, 10)).unwrap_err();
+        assert_eq!(e, "size: ours 10x8, theirs 8x10");
+    }
+
+    #[test]
+    fn images_smaller_than_3x3_fail() {
+        // OpenSCAD's script divides by the number of blocks, 0: NaN is not 0%, a failure.
+        assert!(!cmp(&plain(2, 5), &plain(2, 5)).matches());
+        assert!(cmp(&plain(3, 3), &plain(3, 3)).matches());
+    }
+
+    #[test]
+    fn the_diff_image_marks_blocks_and_pixels() {
+        let a = plain(10, 8);
+        let b = changed(&a, &block(3, 2), 0, 50);
+        let b = changed(&b, &[(8, 7)], 0, 50);
+        let b = changed(&b, &[(0, 7)], 0, 3);
+        let d = diff_image(&a, &cmp(&b, &a));
+        assert_eq!(*d.get_pixel(4, 3), Rgba([255, 40, 40, 255]));
+        assert_eq!(*d.get_pixel(8, 7), Rgba([255, 220, 0, 255]));
+        let grey = *d.get_pixel(0, 0);
+        assert_eq!(grey.0[0], grey.0[1]);
+        assert_eq!(*d.get_pixel(0, 7), grey); // within tolerance: as equal
+    }
+
+    #[test]
+    fn uniform_images() {
+        let a = plain(4, 4);
+        assert!(is_uniform(&a));
+        assert!(!is_uniform(&changed(&a, &[(3, 3)], 2, 1)));
+    }
+
+    #[test]
+    fn png_colour_types_decode_alike() {
+        // OpenSCAD writes RGB; an opaque RGBA or a grey file with the same pixels compares equal.
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("oracle-png-rule");
+        fs::create_dir_all(&dir).unwrap();
+        let rgb = image::RgbImage::from_pixel(4, 4, image::Rgb([100, 100, 100]));
+        rgb.save(dir.join("rgb.png")).unwrap();
+        plain(4, 4).save(dir.join("rgba.png")).unwrap();
+        image::GrayImage::from_pixel(4, 4, image::Luma([100]))
+            .save(dir.join("grey.png"))
+            .unwrap();
+        let rgb = load(&dir.join("rgb.png")).unwrap();
+        assert!(cmp(&load(&dir.join("rgba.png")).unwrap(), &rgb).matches());
+        assert!(cmp(&load(&dir.join("grey.png")).unwrap(), &rgb).matches());
+        assert!(
+            load(&dir.join("missing.png"))
+                .unwrap_err()
+                .starts_with("no image")
+        );
+    }
+
+    #[test]
+    fn the_list_of_known_differences() {
+        let core: BTreeSet<&str> = ["a.scad", "b/c.scad"].into();
+        let ok = "# comment\nfile\treason\n\na.scad\tedges one pixel off\n";
+        let known = parse_known(ok, &core).unwrap();
+        assert_eq!(known["a.scad"], "edges one pixel off");
+        let bad = "a.scad\n\
+                   b/c.scad\t \n\
+                   x.scad\tnot core\n\
+                   a.scad\tfirst\n\
+                   a.scad\ttwice\n";
+        let errors = parse_known(bad, &core).unwrap_err();
+        assert_eq!(
+            errors,
+            [
+                "line 1: want `file<TAB>reason`: \"a.scad\"",
+                "line 2: b/c.scad: give a reason",
+                "line 3: x.scad is not a core-only corpus file",
+                "line 5: a.scad listed twice",
+            ]
+        );
+        // The file in the repository parses.
+        let text = fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(KNOWN)).unwrap();
+        let header = text.lines().find(|l| !l.starts_with('#'));
+        assert_eq!(header, Some("file\treason"));
+    }
+}
