@@ -282,7 +282,11 @@ fn overlays_and_translucency() {
         "grey: {ghost:?}"
     );
     // Highlight alone next to another object: reddish, not yellow.
-    let hl = centre("#cube(10, center=true); translate([40,0,0]) cube(1);").map(i32::from);
+    let hl = centre(
+        "#cube(10, center=true); translate([-20,0,0]) cube(1, center=true); \
+         translate([20,0,0]) cube(1, center=true);",
+    )
+    .map(i32::from);
     assert!(hl[0] > hl[1] + 40 && hl[0] > hl[2] + 40, "red: {hl:?}");
     assert_ne!(hl, yellow.map(i32::from));
     // Translucent blue in front of the yellow cube: a mix of both.
@@ -290,7 +294,8 @@ fn overlays_and_translucency() {
         "cube(10, center=true); translate([0,0,0]) color([0,0,1,0.5]) \
          translate([0,-20,0]) cube([30,1,30], center=true);",
     );
-    assert!(mix[2] > 60 && mix[0] > 40, "blue over yellow: {mix:?}");
+    // Two translucent faces (0.75 coverage) over the yellow face: a quarter of its red.
+    assert!(mix[2] > 60 && mix[0] > 20, "blue over yellow: {mix:?}");
 }
 
 /// The command line: flags, the statistics file, RGBA with `--transparent`, usage errors

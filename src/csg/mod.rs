@@ -112,6 +112,9 @@ pub struct Flags {
     pub highlight: bool,
     /// `%`: drawn as background, not part of the model.
     pub background: bool,
+    /// Inside `render()`: OpenSCAD's preview draws the subtree as one mesh, so colours from
+    /// within it are lost and its cut walls take the material colour.
+    pub rendered: bool,
 }
 
 /// A primitive placed in the world.
@@ -233,20 +236,35 @@ pub fn lower(top: &[Node]) -> Scene {
         flags: Flags::default(),
     };
     let kids = lower_children(top, st, &mut scene);
-    if let Some(root) = fold_union(kids, &mut scene) {
+    if let Some(root) = fold_union(kids, &mut scene)
+        && let Some(csg) = root.csg
+    {
         // `buildCSGTree`: a highlighted root is drawn highlighted and stays the model.
         if root.highlighted {
-            scene.highlight.push(root.csg.clone());
+            scene.highlight.push(csg.clone());
         }
-        scene.root = Some(root.csg);
+        scene.root = Some(csg);
     }
     scene
 }
 
-/// A lowered subtree and whether it counts as highlighted (`CSGNode::isHighlight`).
+/// A lowered subtree: a CSG term, or the empty set (`None`: an empty group, a degenerate
+/// primitive, an intersection with nothing), and whether it counts as highlighted
+/// (`CSGNode::isHighlight`). A subtree that is no term at all (only `%` objects, an
+/// unsupported node) is not a `Lowered`: it takes no part in its parent's boolean, while the
+/// empty set does (an intersection with it is empty, as in OpenSCAD).
 struct Lowered {
-    csg: Csg,
+    csg: Option<Csg>,
     highlighted: bool,
+}
+
+impl Lowered {
+    fn empty() -> Lowered {
+        Lowered {
+            csg: None,
+            highlighted: false,
+        }
+    }
 }
 
 fn union(mut kids: Vec<Csg>) -> Option<Csg> {
@@ -294,27 +312,30 @@ fn intersection(mut kids: Vec<Csg>) -> Option<Csg> {
 // otherwise each highlighted operand is drawn highlighted and still intersects.
 
 fn fold_union(kids: Vec<Lowered>, scene: &mut Scene) -> Option<Lowered> {
+    let mut any = false;
     let mut acc: Vec<Csg> = Vec::new();
     let mut acc_hl = false;
     for k in kids {
+        any = true;
+        let Some(c) = k.csg else { continue };
         if acc.is_empty() {
-            acc.push(k.csg);
+            acc.push(c);
             acc_hl = k.highlighted;
         } else if acc_hl == k.highlighted {
-            acc.push(k.csg);
+            acc.push(c);
         } else if acc_hl {
             // The highlighted part so far leaves the model.
             if let Some(h) = union(std::mem::take(&mut acc)) {
                 scene.highlight.push(h);
             }
-            acc.push(k.csg);
+            acc.push(c);
             acc_hl = false;
         } else {
-            scene.highlight.push(k.csg);
+            scene.highlight.push(c);
         }
     }
-    union(acc).map(|csg| Lowered {
-        csg,
+    any.then(|| Lowered {
+        csg: union(acc),
         highlighted: acc_hl,
     })
 }
@@ -323,38 +344,56 @@ fn fold_difference(kids: Vec<Lowered>, scene: &mut Scene) -> Option<Lowered> {
     let mut it = kids.into_iter();
     let first = it.next()?;
     let hl = first.highlighted;
-    let mut acc = vec![first.csg];
+    let Some(first) = first.csg else {
+        return Some(Lowered::empty());
+    };
+    let mut acc = vec![first];
     for k in it {
+        let Some(c) = k.csg else { continue };
         if !hl && k.highlighted {
-            scene.highlight.push(k.csg.clone());
+            scene.highlight.push(c.clone());
         }
-        acc.push(k.csg);
+        acc.push(c);
     }
-    difference(acc).map(|csg| Lowered {
-        csg,
+    Some(Lowered {
+        csg: difference(acc),
         highlighted: hl,
     })
 }
 
 fn fold_intersection(kids: Vec<Lowered>, scene: &mut Scene) -> Option<Lowered> {
+    if kids.is_empty() {
+        return None;
+    }
+    if kids.iter().any(|k| k.csg.is_none()) {
+        // An intersection with the empty set is empty (pruned, as OpenSCAD prunes it).
+        return Some(Lowered::empty());
+    }
     let mut it = kids.into_iter();
     let first = it.next()?;
     let mut acc_hl = first.highlighted;
-    let mut acc = vec![first.csg];
+    let mut acc = Vec::from_iter(first.csg);
     for k in it {
-        if !(acc_hl && k.highlighted) {
+        let Some(c) = k.csg else { continue };
+        // Two highlighted operands whose boxes miss each other: the intersection is pruned to
+        // the empty set, and both are drawn highlighted.
+        let pruned = acc
+            .iter()
+            .fold(c.bounds(), |b, x| b.intersection(x.bounds()))
+            .is_empty();
+        if !(acc_hl && k.highlighted) || pruned {
             if acc_hl && let Some(h) = intersection(acc.clone()) {
                 scene.highlight.push(h);
             }
             if k.highlighted {
-                scene.highlight.push(k.csg.clone());
+                scene.highlight.push(c.clone());
             }
             acc_hl = false;
         }
-        acc.push(k.csg);
+        acc.push(c);
     }
-    intersection(acc).map(|csg| Lowered {
-        csg,
+    Some(Lowered {
+        csg: intersection(acc),
         highlighted: acc_hl,
     })
 }
@@ -379,8 +418,8 @@ fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowere
         bst.flags.background = true;
         let mut inner = n.clone();
         inner.tags.background = false;
-        if let Some(c) = lower_node(&inner, bst, scene) {
-            scene.background.push(c.csg);
+        if let Some(Lowered { csg: Some(c), .. }) = lower_node(&inner, bst, scene) {
+            scene.background.push(c);
         }
         return None;
     }
@@ -388,6 +427,11 @@ fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowere
         st.flags.highlight = true;
     }
     let mut l = lower_kind(n, st, scene)?;
+    if l.csg.is_none() && st.flags.rendered {
+        // `render()` builds its mesh with the geometry evaluator, which skips empty children
+        // (`difference() { group(); cube(); }` is the cube there) instead of pruning.
+        return None;
+    }
     // A `#` node, or any node below one, is highlighted (`t1->setHighlight(true)`).
     l.highlighted |= st.flags.highlight && !st.flags.background;
     Some(l)
@@ -395,15 +439,23 @@ fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowere
 
 fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
     let plain = |c: Option<Csg>| {
-        c.map(|csg| Lowered {
-            csg,
+        Some(Lowered {
+            csg: c,
             highlighted: false,
         })
     };
+    // A group-like node without children is the empty set (`CSGNode::createEmptySet`).
+    let group = |st: State, scene: &mut Scene| {
+        if n.children.is_empty() {
+            return Some(Lowered::empty());
+        }
+        let kids = lower_children(&n.children, st, scene);
+        fold_union(kids, scene)
+    };
     match &n.kind {
-        NodeKind::Group | NodeKind::Union => {
-            let kids = lower_children(&n.children, st, scene);
-            fold_union(kids, scene)
+        NodeKind::Group | NodeKind::Union => group(st, scene),
+        NodeKind::Difference | NodeKind::Intersection if n.children.is_empty() => {
+            Some(Lowered::empty())
         }
         NodeKind::Difference => {
             let kids = lower_children(&n.children, st, scene);
@@ -420,27 +472,25 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
                 scene
                     .warnings
                     .push("dropping a subtree under a singular or non-finite transform".into());
-                return None;
+                return plain(None);
             }
             st.transform *= a;
-            {
-                let kids = lower_children(&n.children, st, scene);
-                fold_union(kids, scene)
-            }
+            group(st, scene)
         }
         NodeKind::Color(c) => {
-            if st.color.is_none() && c.iter().all(|x| *x >= 0.0) {
+            // `if (!state.color().isValid()) state.setColor(node.color)`: a colour with a
+            // channel below 0 (`color(alpha = 0.5)`) is not valid, so an inner one replaces
+            // it; `render()` keeps only the colour from outside it.
+            let valid = |c: &[f64; 4]| c.iter().all(|x| *x >= 0.0);
+            if !st.flags.rendered && !st.color.as_ref().is_some_and(valid) {
                 st.color = Some(*c);
             }
-            {
-                let kids = lower_children(&n.children, st, scene);
-                fold_union(kids, scene)
-            }
+            group(st, scene)
         }
         NodeKind::Cube { size, center } => {
             let s = DVec3::from_array(*size);
             if !(positive(s.x) && positive(s.y) && positive(s.z)) {
-                return None;
+                return plain(None);
             }
             let offset = if *center { -s / 2.0 } else { DVec3::ZERO };
             let local = DAffine3::from_scale_rotation_translation(s, glam::DQuat::IDENTITY, offset);
@@ -454,7 +504,7 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
         }
         NodeKind::Sphere { r, frag } => {
             if !positive(*r) {
-                return None;
+                return plain(None);
             }
             let local = DAffine3::from_scale(DVec3::splat(*r));
             let p = Primitive::Sphere {
@@ -471,7 +521,7 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
         } => {
             let rmax = r1.max(*r2);
             if !positive(*h) || !positive(rmax) || *r1 < 0.0 || *r2 < 0.0 {
-                return None;
+                return plain(None);
             }
             let z0 = if *center { -h / 2.0 } else { 0.0 };
             let local = DAffine3::from_scale_rotation_translation(
@@ -492,7 +542,9 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
         }
         NodeKind::Polyhedron(p) => {
             let (points, faces) = (&p.points, &p.faces);
-            let mesh = polyhedron_mesh(points, faces, &mut scene.warnings)?;
+            let Some(mesh) = polyhedron_mesh(points, faces, &mut scene.warnings) else {
+                return plain(None);
+            };
             let b = mesh
                 .points
                 .iter()
@@ -508,8 +560,8 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
         NodeKind::Other { name, .. } => match *name {
             // render() only changes how OpenSCAD computes the mesh, not the shape.
             "render" => {
-                let kids = lower_children(&n.children, st, scene);
-                fold_union(kids, scene)
+                st.flags.rendered = true;
+                group(st, scene)
             }
             other => {
                 let w = format!("{other}() is not rendered yet; skipped");
@@ -531,11 +583,10 @@ pub const MAX_PRODUCT_BOXES: usize = 4096;
 /// of the `#` subtrees and of the `%` subtrees, of each product's box. A product's box is the
 /// union (not the intersection: "FIXME: Should intersect rather than extend" in
 /// `CSGProduct::getBoundingBox`) of its positive leaves' boxes; subtracted leaves do not
-/// count, and a product whose leaves' boxes do not all overlap is pruned. Each leaf's box is
-/// the 8-corner transform of its *mesh*'s box ([`Leaf::mesh_bounds`]).
-///
-/// Approximation: the products that normalisation makes from a subtraction inside a
-/// subtraction (`a − (b − c)` gives `a ∩ c`) are left out.
+/// count, and a product whose leaves' boxes do not all overlap is pruned. Normalisation turns
+/// a subtraction inside a subtraction into a positive product (`a − (b − c)` gives
+/// `(a − b) ∪ (a ∩ c)`), so `c` counts where it overlaps `a`. Each leaf's box is the 8-corner
+/// transform of its *mesh*'s box ([`Leaf::mesh_bounds`]).
 pub fn preview_bounds(scene: &Scene) -> Aabb {
     let mut b = Aabb::EMPTY;
     let trees = scene
@@ -552,12 +603,14 @@ pub fn preview_bounds(scene: &Scene) -> Aabb {
 }
 
 /// One product of a normal form, as far as its box goes.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 struct Product {
     /// The union of its positive leaves' boxes (what OpenSCAD frames).
     extent: Aabb,
     /// Their intersection (empty: the product is pruned).
     common: Aabb,
+    /// The products of what it subtracts (they become positive when it is subtracted).
+    holes: Vec<Product>,
 }
 
 /// The surviving products of `c`'s normal form.
@@ -571,18 +624,47 @@ fn products(c: &Csg) -> Vec<Product> {
                 vec![Product {
                     extent: b,
                     common: b,
+                    holes: vec![],
                 }]
             }
         }
-        Csg::Union(k, _) => k.iter().flat_map(products).collect(),
-        Csg::Difference(k, _) => k.first().map(products).unwrap_or_default(),
+        Csg::Union(k, _) => capped(k.iter().flat_map(products).collect()),
+        Csg::Difference(k, _) => {
+            let Some((first, rest)) = k.split_first() else {
+                return vec![];
+            };
+            let subs: Vec<Product> = rest.iter().flat_map(products).collect();
+            let mut out = Vec::new();
+            for mut p in products(first) {
+                // p − q = (p − q's positives) ∪ (p ∩ q's holes); a q whose box misses p's is
+                // pruned (`CSGOperation::createCSGNode` returns p).
+                let touching: Vec<&Product> = subs
+                    .iter()
+                    .filter(|q| !p.common.intersection(q.common).is_empty())
+                    .collect();
+                for q in &touching {
+                    out.extend(q.holes.iter().filter_map(|h| meet(&p, h)));
+                }
+                p.holes.extend(touching.into_iter().cloned());
+                out.push(p);
+            }
+            capped(out)
+        }
         Csg::Intersection(k, _) => {
             let mut acc: Option<Vec<Product>> = None;
             for kid in k {
                 let ps = products(kid);
                 acc = Some(match acc {
                     None => ps,
-                    Some(a) => cross(a, ps),
+                    Some(a) => {
+                        let mut out = Vec::new();
+                        for x in &a {
+                            for y in &ps {
+                                out.extend(meet(x, y));
+                            }
+                        }
+                        capped(out)
+                    }
                 });
                 if acc.as_ref().is_some_and(Vec::is_empty) {
                     break;
@@ -593,39 +675,45 @@ fn products(c: &Csg) -> Vec<Product> {
     })
 }
 
-/// The products of a product of sums: every pair, pruned where the boxes do not overlap.
-fn cross(a: Vec<Product>, b: Vec<Product>) -> Vec<Product> {
-    let merge = |v: Vec<Product>| {
-        let p = v.iter().fold(
-            Product {
-                extent: Aabb::EMPTY,
-                common: Aabb::EMPTY,
-            },
-            |x, y| Product {
-                extent: x.extent.union(y.extent),
-                common: x.common.union(y.common),
-            },
-        );
-        vec![p]
-    };
-    let (a, b) = if a.len().saturating_mul(b.len()) > MAX_PRODUCT_BOXES {
-        (merge(a), merge(b))
-    } else {
-        (a, b)
-    };
-    let mut out = Vec::new();
-    for x in &a {
-        for y in &b {
-            let common = x.common.intersection(y.common);
-            if !common.is_empty() {
-                out.push(Product {
-                    extent: x.extent.union(y.extent),
-                    common,
-                });
-            }
-        }
+/// The product of two products, unless their boxes do not overlap (pruned).
+fn meet(x: &Product, y: &Product) -> Option<Product> {
+    let common = x.common.intersection(y.common);
+    if common.is_empty() {
+        return None;
     }
-    out
+    let mut holes = x.holes.clone();
+    holes.extend(y.holes.iter().cloned());
+    Some(Product {
+        extent: x.extent.union(y.extent),
+        common,
+        holes,
+    })
+}
+
+/// Keeps a product list to [`MAX_PRODUCT_BOXES`]: beyond it, one product covering all (the box
+/// is then a superset of OpenSCAD's).
+fn capped(v: Vec<Product>) -> Vec<Product> {
+    let size: usize = v.iter().map(|p| 1 + p.holes.len()).sum();
+    if size <= MAX_PRODUCT_BOXES {
+        return v;
+    }
+    let all = |v: &[Product]| v.iter().fold(Aabb::EMPTY, |b, p| b.union(p.extent));
+    let extent = all(&v);
+    let holes: Vec<Product> = v.iter().flat_map(|p| p.holes.iter().cloned()).collect();
+    let hole = all(&holes);
+    vec![Product {
+        extent,
+        common: extent,
+        holes: if hole.is_empty() {
+            vec![]
+        } else {
+            vec![Product {
+                extent: hole,
+                common: hole,
+                holes: vec![],
+            }]
+        },
+    }]
 }
 
 impl Leaf {

@@ -644,22 +644,56 @@ fn prepare(mesh: &Mesh, allow_convex: bool) -> PolyInfo {
             };
         }
     }
-    // General mesh: fan-triangulate every face.
+    // General mesh: triangulate every face (ear clipping in the face's plane, so concave
+    // faces stay inside their outline, as OpenSCAD's tessellator keeps them).
     let mut tris = Vec::new();
+    let mut ear = earcut::Earcut::new();
+    let mut flat: Vec<[f64; 2]> = Vec::new();
+    let mut idx: Vec<u32> = Vec::new();
     for (fi, f) in mesh.faces.iter().enumerate() {
         if f.len() < 3 || f.iter().any(|&i| (i as usize) >= pts.len()) {
             continue;
         }
-        let v0 = pts[f[0] as usize];
-        for w in f[1..].windows(2) {
-            let (a, b) = (pts[w[0] as usize], pts[w[1] as usize]);
-            let (a, b) = if flip { (b, a) } else { (a, b) };
-            let (e1, e2) = (a - v0, b - v0);
+        let n = newell(pts, f);
+        idx.clear();
+        if f.len() > 3 && n.length() > 0.0 {
+            // Drop the axis the face is most nearly perpendicular to.
+            let a = n.abs();
+            let (u, v) = if a.x >= a.y && a.x >= a.z {
+                (1, 2)
+            } else if a.y >= a.z {
+                (2, 0)
+            } else {
+                (0, 1)
+            };
+            flat.clear();
+            flat.extend(f.iter().map(|&i| {
+                let p = pts[i as usize].to_array();
+                [p[u], p[v]]
+            }));
+            ear.earcut(flat.iter().copied(), &[] as &[u32], &mut idx);
+        }
+        if idx.is_empty() {
+            // A triangle, or a face earcut cannot split: a fan.
+            for k in 1..f.len() as u32 - 1 {
+                idx.extend([0, k, k + 1]);
+            }
+        }
+        for t in idx.chunks_exact(3) {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|k| pts[f[k as usize] as usize]);
+            // Keep the face's winding (earcut's own order is not the face's).
+            let (b, c) = if (b - a).cross(c - a).dot(n) < 0.0 {
+                (c, b)
+            } else {
+                (b, c)
+            };
+            let (b, c) = if flip { (c, b) } else { (b, c) };
+            let (e1, e2) = (b - a, c - a);
             if e1.cross(e2) == DVec3::ZERO {
                 continue;
             }
             tris.push(Tri {
-                v0,
+                v0: a,
                 e1,
                 e2,
                 face: fi as u32,

@@ -376,7 +376,7 @@ impl<'a> Tracer<'a> {
             match first {
                 None => return self.background,
                 Some(h) => {
-                    let (c, _) = self.surface(&ray, &h, model_role(&h), stats);
+                    let (c, _) = self.surface(&ray, &h, self.model_role(&h), stats);
                     if c[3] >= 1.0 {
                         return c;
                     }
@@ -389,7 +389,7 @@ impl<'a> Tracer<'a> {
         let mut base = self.background;
         let mut t_opaque = t1;
         if let (Some(h), Some(root)) = (first, self.scene.root()) {
-            let (c, opaque) = self.surface(&ray, &h, model_role(&h), stats);
+            let (c, opaque) = self.surface(&ray, &h, self.model_role(&h), stats);
             if opaque {
                 base = c;
                 t_opaque = h.t;
@@ -401,7 +401,7 @@ impl<'a> Tracer<'a> {
                         if !(b.t > h.t) || b.t > t1 || b.t > t_opaque {
                             continue;
                         }
-                        let (c, opaque) = self.surface(&ray, &b, model_role(&b), stats);
+                        let (c, opaque) = self.surface(&ray, &b, self.model_role(&b), stats);
                         if opaque {
                             base = c;
                             t_opaque = b.t;
@@ -433,6 +433,16 @@ impl<'a> Tracer<'a> {
             acc = over(*c, acc);
         }
         acc
+    }
+
+    /// A model surface's role: cut walls take the cutout colour, except inside `render()`.
+    fn model_role(&self, h: &Hit) -> Role {
+        let rendered = self.scene.leaf(h.prim).is_some_and(|l| l.flags.rendered);
+        if h.cut && !rendered {
+            Role::Cutout
+        } else {
+            Role::Material
+        }
     }
 
     /// Adds the surfaces of `tree` along `ray` up to `limit` as translucent layers.
@@ -502,10 +512,6 @@ impl<'a> Tracer<'a> {
         let ch = |c: f64| (c * k).clamp(0.0, 1.0);
         [ch(base[0]), ch(base[1]), ch(base[2]), base[3]]
     }
-}
-
-fn model_role(h: &Hit) -> Role {
-    if h.cut { Role::Cutout } else { Role::Material }
 }
 
 /// Premultiplied `src` over premultiplied `dst`.
