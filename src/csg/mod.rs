@@ -545,10 +545,13 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
             let Some(mesh) = polyhedron_mesh(points, faces, &mut scene.warnings) else {
                 return plain(None);
             };
+            // The box of the points the faces use (OpenSCAD's PolySet has no others).
             let b = mesh
-                .points
+                .faces
                 .iter()
-                .fold(Aabb::EMPTY, |b, p| b.union(Aabb { min: *p, max: *p }));
+                .flatten()
+                .map(|&i| mesh.points[i as usize])
+                .fold(Aabb::EMPTY, |b, p| b.union(Aabb { min: p, max: p }));
             plain(Some(leaf(
                 Primitive::Polyhedron(Arc::new(mesh)),
                 DAffine3::IDENTITY,

@@ -32,12 +32,27 @@ impl RayInv {
         if b.is_empty() {
             return None;
         }
+        // `lt`/`gt` pick the first operand unless the second is strictly better, so a NaN
+        // (0 · ∞: the ray in a face's plane) never wins: it constrains nothing. They compile
+        // to single min/max instructions.
+        #[inline(always)]
+        fn lt(a: f64, b: f64) -> f64 {
+            if b < a { b } else { a }
+        }
+        #[inline(always)]
+        fn gt(a: f64, b: f64) -> f64 {
+            if b > a { b } else { a }
+        }
         let t0 = (b.min - self.origin) * self.inv;
         let t1 = (b.max - self.origin) * self.inv;
-        let near = t0.min(t1);
-        let far = t0.max(t1);
-        let tn = near.x.max(near.y).max(near.z).max(t_min);
-        let tf = far.x.min(far.y).min(far.z).min(t_max);
+        let tn = gt(
+            gt(gt(t_min, lt(t0.x, t1.x)), lt(t0.y, t1.y)),
+            lt(t0.z, t1.z),
+        );
+        let tf = lt(
+            lt(lt(t_max, gt(t0.x, t1.x)), gt(t0.y, t1.y)),
+            gt(t0.z, t1.z),
+        );
         let m = tn.abs().max(tf.abs());
         let slack = if m.is_finite() { 1e-12 * m } else { 0.0 };
         if tn <= tf + slack { Some(tn) } else { None }

@@ -190,36 +190,49 @@ impl LeafShape {
     /// rays and degenerate results give nothing (never a NaN span).
     pub fn local_spans(&self, ray: &Ray) -> Spans {
         let mut out = Spans::new();
-        if !ray.is_valid() {
-            return out;
+        self.local_spans_into(ray, &mut out);
+        out
+    }
+
+    /// [`LeafShape::local_spans`], appended to `out` (sorted and disjoint among themselves).
+    pub fn local_spans_into<E: Extend<Span>>(&self, ray: &Ray, out: &mut E) {
+        if ray.is_valid() {
+            self.local_spans_valid(ray, out);
         }
+    }
+
+    /// [`LeafShape::local_spans_into`] for a ray already known to be valid (finite): the
+    /// tracer checks that once per ray, not once per leaf. Every shape function rejects what a
+    /// non-finite local ray (overflow) would give, and [`push`] drops non-finite spans.
+    pub(crate) fn local_spans_valid<E: Extend<Span>>(&self, ray: &Ray, out: &mut E) {
         let o = self.inverse.transform_point3(ray.origin);
         let d = self.inverse.transform_vector3(ray.dir);
-        if !o.is_finite() || !d.is_finite() || d == DVec3::ZERO {
-            return out;
+        if d == DVec3::ZERO {
+            return;
         }
         let p = self.prim;
         match &self.shape {
-            Shape::Sphere => push(&mut out, sphere(o, d, p)),
-            Shape::Frustum { r_bottom, r_top } => {
-                push(&mut out, frustum(o, d, *r_bottom, *r_top, p))
+            Shape::Sphere => push(out, sphere(o, d, p)),
+            Shape::Frustum { r_bottom, r_top } => push(out, frustum(o, d, *r_bottom, *r_top, p)),
+            Shape::Cube => push(out, cube(o, d, p)),
+            Shape::Convex(c) => push(out, convex(&c.planes, o, d, p)),
+            Shape::Mesh(m) => {
+                let mut tmp = Spans::new();
+                m.spans(o, d, p, &mut tmp);
+                out.extend(tmp);
             }
-            Shape::Cube => push(&mut out, cube(o, d, p)),
-            Shape::Convex(c) => push(&mut out, convex(&c.planes, o, d, p)),
-            Shape::Mesh(m) => m.spans(o, d, p, &mut out),
             Shape::Empty => {}
         }
-        out
     }
 }
 
-fn push(out: &mut Spans, s: Option<Span>) {
+fn push<E: Extend<Span>>(out: &mut E, s: Option<Span>) {
     if let Some(s) = s
         && s.enter.t < s.exit.t
         && s.enter.t.is_finite()
         && s.exit.t.is_finite()
     {
-        out.push(s);
+        out.extend(std::iter::once(s));
     }
 }
 

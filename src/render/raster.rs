@@ -190,12 +190,13 @@ impl Image {
     }
 }
 
-/// The key light of [`Look::Shaded`], in eye space (towards the light: up, left, towards the
-/// viewer), unit length.
+/// The key light of [`Look::Shaded`], in eye space (towards the light), unit length:
+/// `normalize(−1, 1.6, 0.6)`, from the upper left of the picture and a little from the
+/// viewer's side, so that shadows fall down and right, in front of what casts them.
 pub const KEY_LIGHT: DVec3 = DVec3::new(
-    -0.485_071_250_072_665_9,
-    0.727_606_875_108_998_9,
-    0.485_071_250_072_665_9,
+    -0.505_076_272_276_105_3,
+    0.808_122_035_641_768_7,
+    0.303_045_763_365_663_2,
 );
 /// [`Look::Shaded`]: the key light's strength.
 pub const KEY_STRENGTH: f64 = 0.72;
@@ -541,7 +542,7 @@ mod tests {
 
     #[test]
     fn key_light_is_unit() {
-        let k = DVec3::new(-2.0, 3.0, 2.0).normalize();
+        let k = DVec3::new(-1.0, 1.6, 0.6).normalize();
         assert!((KEY_LIGHT - k).length() < 1e-15);
     }
 

@@ -20,6 +20,9 @@ use super::ray::{Hit, Ray};
 use super::span::{self, Spans};
 use crate::csg::{Aabb, Csg, Leaf, Primitive, Scene};
 
+/// Tree recursion makes sure of stack room once every this many levels.
+const STACK_CHECK_EVERY: u32 = 16;
+
 /// Unions with more children than this get a BVH over them.
 pub const UNION_BVH_MIN: usize = 8;
 
@@ -265,11 +268,11 @@ impl Prepared {
             return None;
         }
         let ri = RayInv::new(ray.origin, ray.dir);
-        let h = match self.probe(node.0, ray, &ri, t_min, t_max) {
+        let h = match self.probe(node.0, ray, &ri, t_min, t_max, 0) {
             Probe::Miss => return None,
             Probe::Enter(h) => h,
             Probe::Inside => {
-                let s = self.node_spans(node.0, ray, &ri, t_min, t_max);
+                let s = self.node_spans(node.0, ray, &ri, t_min, t_max, 0);
                 let sp = s.iter().find(|s| s.exit.t >= t_min)?;
                 let h = if sp.enter.t >= t_min {
                     sp.enter
@@ -299,7 +302,7 @@ impl Prepared {
             return Spans::new();
         }
         let ri = RayInv::new(ray.origin, ray.dir);
-        let mut s = self.node_spans(node.0, ray, &ri, t_min, t_max);
+        let mut s = self.node_spans(node.0, ray, &ri, t_min, t_max, 0);
         for sp in s.iter_mut() {
             sp.enter = self.finish(sp.enter);
             sp.exit = self.finish(sp.exit);
@@ -318,13 +321,27 @@ impl Prepared {
         &self.children[n.first as usize..(n.first + n.count) as usize]
     }
 
-    fn probe(&self, ni: u32, ray: &Ray, ri: &RayInv, t_min: f64, t_max: f64) -> Probe {
-        stacker::maybe_grow(64 * 1024, 2 * 1024 * 1024, || {
-            self.probe_inner(ni, ray, ri, t_min, t_max)
-        })
+    /// Recursion checks the stack only every [`STACK_CHECK_EVERY`] levels (reading the stack's
+    /// limit costs more than a shallow level's work).
+    fn probe(&self, ni: u32, ray: &Ray, ri: &RayInv, t_min: f64, t_max: f64, depth: u32) -> Probe {
+        if depth % STACK_CHECK_EVERY == STACK_CHECK_EVERY - 1 {
+            stacker::maybe_grow(256 * 1024, 2 * 1024 * 1024, || {
+                self.probe_inner(ni, ray, ri, t_min, t_max, depth)
+            })
+        } else {
+            self.probe_inner(ni, ray, ri, t_min, t_max, depth)
+        }
     }
 
-    fn probe_inner(&self, ni: u32, ray: &Ray, ri: &RayInv, t_min: f64, t_max: f64) -> Probe {
+    fn probe_inner(
+        &self,
+        ni: u32,
+        ray: &Ray,
+        ri: &RayInv,
+        t_min: f64,
+        t_max: f64,
+        depth: u32,
+    ) -> Probe {
         let n = &self.nodes[ni as usize];
         if ri.slab(&n.bounds, t_min, t_max).is_none() {
             return Probe::Miss;
@@ -339,7 +356,7 @@ impl Prepared {
                     if inside {
                         return f64::NEG_INFINITY;
                     }
-                    match self.probe(k, ray, ri, t_min, lim) {
+                    match self.probe(k, ray, ri, t_min, lim, depth + 1) {
                         Probe::Enter(h) if best.is_none_or(|b| h.t < b.t) => {
                             best = Some(h);
                             h.t
@@ -369,75 +386,149 @@ impl Prepared {
                     best.map_or(Probe::Miss, Probe::Enter)
                 }
             }
-            Kind::Difference | Kind::Intersection => {
-                first(&self.node_spans(ni, ray, ri, t_min, t_max), t_min, t_max)
-            }
+            Kind::Difference | Kind::Intersection => first(
+                &self.node_spans(ni, ray, ri, t_min, t_max, depth),
+                t_min,
+                t_max,
+            ),
         }
     }
 
-    fn node_spans(&self, ni: u32, ray: &Ray, ri: &RayInv, t_min: f64, t_max: f64) -> Spans {
-        stacker::maybe_grow(64 * 1024, 2 * 1024 * 1024, || {
-            self.node_spans_inner(ni, ray, ri, t_min, t_max)
+    fn node_spans(
+        &self,
+        ni: u32,
+        ray: &Ray,
+        ri: &RayInv,
+        t_min: f64,
+        t_max: f64,
+        depth: u32,
+    ) -> Spans {
+        SPAN_ARENA.with(|cell| {
+            let mut arena = cell.take();
+            arena.clear();
+            self.spans_into(ni, ray, ri, t_min, t_max, depth, &mut arena);
+            let out: Spans = arena.iter().copied().collect();
+            cell.set(arena);
+            out
         })
     }
 
-    fn node_spans_inner(&self, ni: u32, ray: &Ray, ri: &RayInv, t_min: f64, t_max: f64) -> Spans {
+    /// Appends the spans of node `ni` that overlap `[t_min, t_max]` (sorted, disjoint) to
+    /// `buf`, which is used as a stack: each node's result replaces what its children appended.
+    #[allow(clippy::too_many_arguments)]
+    fn spans_into(
+        &self,
+        ni: u32,
+        ray: &Ray,
+        ri: &RayInv,
+        t_min: f64,
+        t_max: f64,
+        depth: u32,
+        buf: &mut Vec<span::Span>,
+    ) {
+        if depth % STACK_CHECK_EVERY == STACK_CHECK_EVERY - 1 {
+            stacker::maybe_grow(256 * 1024, 2 * 1024 * 1024, || {
+                self.spans_into_inner(ni, ray, ri, t_min, t_max, depth, buf)
+            })
+        } else {
+            self.spans_into_inner(ni, ray, ri, t_min, t_max, depth, buf)
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn spans_into_inner(
+        &self,
+        ni: u32,
+        ray: &Ray,
+        ri: &RayInv,
+        t_min: f64,
+        t_max: f64,
+        depth: u32,
+        buf: &mut Vec<span::Span>,
+    ) {
         let n = &self.nodes[ni as usize];
         if ri.slab(&n.bounds, t_min, t_max).is_none() {
-            return Spans::new();
+            return;
         }
+        let start = buf.len();
         let kids = self.kids(n);
         match &n.kind {
             Kind::Leaf(p) => {
-                let mut s = self.shapes[*p as usize].local_spans(ray);
-                s.retain(|s| s.exit.t >= t_min && s.enter.t <= t_max);
-                s
+                self.shapes[*p as usize].local_spans_valid(ray, buf);
+                // Keep only what overlaps the interval (in place).
+                let mut w = start;
+                for r in start..buf.len() {
+                    let s = buf[r];
+                    if s.exit.t >= t_min && s.enter.t <= t_max {
+                        buf[w] = s;
+                        w += 1;
+                    }
+                }
+                buf.truncate(w);
             }
             Kind::Union(bvh) => {
-                let mut all: Vec<span::Span> = Vec::new();
                 let mut lists = 0;
-                let mut collect = |k: u32| {
-                    let s = self.node_spans(k, ray, ri, t_min, t_max);
-                    if !s.is_empty() {
+                let mut collect = |k: u32, buf: &mut Vec<span::Span>| {
+                    let before = buf.len();
+                    self.spans_into(k, ray, ri, t_min, t_max, depth + 1, buf);
+                    if buf.len() > before {
                         lists += 1;
-                        all.extend_from_slice(&s);
                     }
                 };
                 match bvh {
                     Some(b) => b.traverse(ri, t_min, t_max, |i, lim| {
-                        collect(kids[i as usize]);
+                        collect(kids[i as usize], buf);
                         lim
                     }),
-                    None => kids.iter().for_each(|&k| collect(k)),
+                    None => {
+                        for &k in kids {
+                            // Cull here: a call per missed child costs more than the test.
+                            let b = &self.nodes[k as usize].bounds;
+                            if ri.slab(b, t_min, t_max).is_some() {
+                                collect(k, buf);
+                            }
+                        }
+                    }
                 }
-                if lists <= 1 {
-                    all.into_iter().collect()
-                } else {
-                    span::union_unsorted(&mut all)
+                if lists > 1 {
+                    span::union_in_place(buf, start);
                 }
             }
             Kind::Intersection | Kind::Difference => {
                 let diff = matches!(n.kind, Kind::Difference);
-                let mut acc = self.node_spans(kids[0], ray, ri, t_min, t_max);
+                self.spans_into(kids[0], ray, ri, t_min, t_max, depth + 1, buf);
                 for &k in &kids[1..] {
-                    let (Some(a), Some(b)) = (acc.first(), acc.last()) else {
+                    if buf.len() == start {
                         break;
-                    };
-                    let (lo, hi) = (a.enter.t.max(t_min), b.exit.t.min(t_max));
-                    let s = self.node_spans(k, ray, ri, lo, hi);
-                    acc = if diff {
-                        if s.is_empty() {
-                            continue;
+                    }
+                    let lo = buf[start].enter.t.max(t_min);
+                    let hi = buf[buf.len() - 1].exit.t.min(t_max);
+                    let mid = buf.len();
+                    if ri.slab(&self.nodes[k as usize].bounds, lo, hi).is_some() {
+                        self.spans_into(k, ray, ri, lo, hi, depth + 1, buf);
+                    }
+                    if buf.len() == mid {
+                        if !diff {
+                            buf.truncate(start);
                         }
-                        span::difference2(&acc, &s)
+                        continue;
+                    }
+                    let r = if diff {
+                        span::difference2(&buf[start..mid], &buf[mid..])
                     } else {
-                        span::intersection2(&acc, &s)
+                        span::intersection2(&buf[start..mid], &buf[mid..])
                     };
+                    buf.truncate(start);
+                    buf.extend_from_slice(&r);
                 }
-                acc
             }
         }
     }
+}
+
+thread_local! {
+    /// Per-thread span stack for [`Prepared::spans_into`].
+    static SPAN_ARENA: std::cell::Cell<Vec<span::Span>> = const { std::cell::Cell::new(Vec::new()) };
 }
 
 /// What a span list says about the start of `[t_min, t_max]`.

@@ -96,6 +96,37 @@ pub fn union_unsorted(all: &mut [Span]) -> Spans {
     out
 }
 
+/// The union of the spans in `buf[start..]` (several sorted lists one after another, in any
+/// order), in place: `buf[start..]` becomes their sorted, merged union.
+pub fn union_in_place(buf: &mut Vec<Span>, start: usize) {
+    let tail = &mut buf[start..];
+    if tail.len() <= 16 {
+        // Insertion sort: few spans, often nearly sorted.
+        for i in 1..tail.len() {
+            let mut j = i;
+            while j > 0 && tail[j - 1].enter.t > tail[j].enter.t {
+                tail.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+    } else {
+        tail.sort_unstable_by(|x, y| x.enter.t.total_cmp(&y.enter.t));
+    }
+    let mut w = start;
+    for r in start..buf.len() {
+        let s = buf[r];
+        if w > start && s.enter.t <= buf[w - 1].exit.t {
+            if s.exit.t > buf[w - 1].exit.t {
+                buf[w - 1].exit = s.exit;
+            }
+        } else {
+            buf[w] = s;
+            w += 1;
+        }
+    }
+    buf.truncate(w);
+}
+
 /// The intersection of two span lists (linear merge).
 pub fn intersection2(a: &[Span], b: &[Span]) -> Spans {
     let mut out = Spans::new();
