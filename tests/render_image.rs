@@ -400,3 +400,77 @@ fn colour_schemes_apply() {
         assert_ne!(img.get(10, 10), bg, "{}", scheme.name);
     }
 }
+
+/// Per-tile culling is conservative: for rays through a tile, tracing with the tile's node mask
+/// finds exactly what tracing the whole tree finds, in both projections, on a CSG scene whose
+/// parts fall in different tiles.
+#[test]
+fn tile_culling_never_changes_a_hit() {
+    use scadbeam::render::scene::{Frustum, NodeMask};
+    let src = "difference() { cube([40,40,4], center=true); \
+               for (i=[0:3]) rotate([0,0,90*i+45]) translate([14,0,-5]) cylinder(r=2,h=10); } \
+               for (i=[0:5]) translate([-25+10*i, 28, 0]) intersection() { sphere(5); cube(8, center=true); } \
+               translate([0,0,8]) union() { sphere(3); translate([0,0,4]) cube(2); }";
+    let s = scene(src);
+    let p = Prepared::new(&s, Facets::Auto);
+    for projection in [Projection::Perspective, Projection::Orthogonal] {
+        let spec = CameraSpec {
+            width: 96,
+            height: 64,
+            projection,
+            ..CameraSpec::default()
+        };
+        let cam = Camera::resolve(&spec, Some(csg::preview_bounds(&s)));
+        let (t0, t1) = cam.clip();
+        let mut mask = NodeMask::default();
+        let mut hits = 0;
+        for (x0, y0) in [(0, 0), (16, 16), (32, 8), (48, 32), (80, 48), (40, 24)] {
+            let (x1, y1) = (x0 + 16, y0 + 16);
+            let (fx0, fy0, fx1, fy1) = (
+                x0 as f64 - 1.0,
+                y0 as f64 - 1.0,
+                x1 as f64 + 1.0,
+                y1 as f64 + 1.0,
+            );
+            let corners =
+                [(fx0, fy0), (fx1, fy0), (fx1, fy1), (fx0, fy1)].map(|(x, y)| cam.ray(x, y));
+            let f = match projection {
+                Projection::Perspective => {
+                    Frustum::from_point(corners[0].origin, corners.map(|r| r.dir))
+                }
+                Projection::Orthogonal => {
+                    Frustum::from_parallel(corners.map(|r| r.origin), corners[0].dir)
+                }
+            };
+            p.cull(&f, &mut mask);
+            for j in 0..16 {
+                for i in 0..16 {
+                    let r = cam.ray(x0 as f64 + i as f64 + 0.5, y0 as f64 + j as f64 + 0.5);
+                    let a = p.trace(&r, t0, t1);
+                    let b = p.trace_masked(&r, t0, t1, &mask);
+                    assert_eq!(a, b, "{projection:?} tile ({x0},{y0}) pixel ({i},{j})");
+                    hits += a.is_some() as usize;
+                }
+            }
+        }
+        assert!(hits > 300, "the tiles see the model ({hits} hits)");
+        // The check can fail: the mask of a corner tile, used for rays through the centre
+        // tile, hides the model there.
+        let corner =
+            [(-1.0, -1.0), (17.0, -1.0), (17.0, 17.0), (-1.0, 17.0)].map(|(x, y)| cam.ray(x, y));
+        let f = match projection {
+            Projection::Perspective => Frustum::from_point(corner[0].origin, corner.map(|r| r.dir)),
+            Projection::Orthogonal => {
+                Frustum::from_parallel(corner.map(|r| r.origin), corner[0].dir)
+            }
+        };
+        p.cull(&f, &mut mask);
+        let wrong = (0..16 * 16)
+            .filter(|k| {
+                let r = cam.ray(40.5 + (k % 16) as f64, 24.5 + (k / 16) as f64);
+                p.trace(&r, t0, t1) != p.trace_masked(&r, t0, t1, &mask)
+            })
+            .count();
+        assert!(wrong > 100, "a wrong mask is noticed ({wrong} rays)");
+    }
+}

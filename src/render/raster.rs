@@ -17,8 +17,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::camera::Camera;
+use super::camera::Projection;
 use super::ray::{Hit, Ray};
-use super::scene::{NodeId, Prepared};
+use super::scene::{Frustum, NodeId, NodeMask, Prepared};
 use super::shade::{self, ColorScheme, Rgba, Role};
 
 /// Tiles are this many pixels square (the last row and column may be smaller).
@@ -264,6 +265,8 @@ pub fn render(
 #[derive(Default)]
 struct Scratch {
     layers: Vec<(f64, Rgba)>,
+    /// The nodes that matter to the current tile's rays.
+    mask: NodeMask,
 }
 
 /// Everything a sample needs, resolved once per render.
@@ -323,6 +326,25 @@ impl<'a> Tracer<'a> {
         let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
         let mut out = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
         let mut stats = RenderStats::default();
+        // The tile's candidate nodes: those whose boxes meet the rays through the tile (one
+        // pixel of margin all round, so every sample position is well inside).
+        let (fx0, fy0, fx1, fy1) = (
+            x0 as f64 - 1.0,
+            y0 as f64 - 1.0,
+            x1 as f64 + 1.0,
+            y1 as f64 + 1.0,
+        );
+        let corners =
+            [(fx0, fy0), (fx1, fy0), (fx1, fy1), (fx0, fy1)].map(|(x, y)| self.camera.ray(x, y));
+        let frustum = match self.camera.projection() {
+            Projection::Perspective => {
+                Frustum::from_point(corners[0].origin, corners.map(|r| r.dir))
+            }
+            Projection::Orthogonal => {
+                Frustum::from_parallel(corners.map(|r| r.origin), corners[0].dir)
+            }
+        };
+        self.scene.cull(&frustum, &mut scratch.mask);
         for y in y0..y1 {
             for x in x0..x1 {
                 let c = self.pixel(x, y, scratch, &mut stats);
@@ -372,7 +394,7 @@ impl<'a> Tracer<'a> {
         stats.primary_rays += 1;
         let ray = self.camera.ray(px, py);
         let (t0, t1) = (self.t_near, self.t_far);
-        let first = self.scene.trace(&ray, t0, t1);
+        let first = self.scene.trace_masked(&ray, t0, t1, &scratch.mask);
         if !self.overlays {
             match first {
                 None => return self.background,

@@ -16,12 +16,17 @@ use super::bvh::{Bvh, RayInv};
 use super::intersect::{
     Convex, Facets, LeafShape, Shape, faceted_frustum, faceted_sphere, prepare_polyhedron,
 };
+use glam::DVec3;
+
 use super::ray::{Hit, Ray};
 use super::span::{self, Spans};
 use crate::csg::{Aabb, Csg, Leaf, Primitive, Scene};
 
 /// Tree recursion makes sure of stack room once every this many levels.
 const STACK_CHECK_EVERY: u32 = 16;
+
+/// Tile culling ([`Prepared::cull`]) stops at unions with more children than this.
+pub const MASK_CHILDREN_MAX: usize = 64;
 
 /// Unions with more children than this get a BVH over them.
 pub const UNION_BVH_MIN: usize = 8;
@@ -67,6 +72,89 @@ enum Probe {
     Enter(Hit),
     /// The start is inside (or on the boundary of) the solid: the caller needs spans.
     Inside,
+}
+
+/// A region of space bounded by planes `n · x <= d`: the rays through an image tile.
+#[derive(Clone, Debug, Default)]
+pub struct Frustum {
+    planes: Vec<(DVec3, f64)>,
+}
+
+impl Frustum {
+    /// The region between rays from one point `origin` along `corners` (given in order around
+    /// the region; a perspective tile).
+    pub fn from_point(origin: DVec3, corners: [DVec3; 4]) -> Frustum {
+        let centre = corners.iter().sum::<DVec3>() / 4.0;
+        let planes = (0..4)
+            .map(|i| {
+                let n = corners[i].cross(corners[(i + 1) % 4]);
+                let n = if n.dot(centre) > 0.0 { -n } else { n };
+                (n, n.dot(origin))
+            })
+            .collect();
+        Frustum { planes }
+    }
+
+    /// The region swept by parallel rays along `dir` from the quadrilateral `origins` (given
+    /// in order around it; an orthogonal tile).
+    pub fn from_parallel(origins: [DVec3; 4], dir: DVec3) -> Frustum {
+        let centre = origins.iter().sum::<DVec3>() / 4.0;
+        let planes = (0..4)
+            .map(|i| {
+                let n = (origins[(i + 1) % 4] - origins[i]).cross(dir);
+                let n = if n.dot(centre - origins[i]) > 0.0 {
+                    -n
+                } else {
+                    n
+                };
+                (n, n.dot(origins[i]))
+            })
+            .collect();
+        Frustum { planes }
+    }
+
+    /// Whether `b` lies wholly outside one of the planes (conservative: `false` may still
+    /// miss).
+    pub fn misses(&self, b: &Aabb) -> bool {
+        if b.is_empty() {
+            return true;
+        }
+        self.planes.iter().any(|&(n, d)| {
+            // The corner of the box furthest inside the plane.
+            let p = DVec3::new(
+                if n.x > 0.0 { b.min.x } else { b.max.x },
+                if n.y > 0.0 { b.min.y } else { b.max.y },
+                if n.z > 0.0 { b.min.z } else { b.max.z },
+            );
+            let v = n.dot(p) - d;
+            v > 1e-9 * (d.abs() + n.length() * p.abs().max_element())
+        })
+    }
+}
+
+/// Which nodes of a [`Prepared`] tree can matter to the rays of one [`Frustum`] (from
+/// [`Prepared::cull`]): per-tile candidate lists. Below a union of more than
+/// [`MASK_CHILDREN_MAX`] children nothing is culled (its BVH does it per ray).
+#[derive(Clone, Debug, Default)]
+pub struct NodeMask {
+    active: Vec<u32>,
+    open: Vec<u32>,
+    epoch: u32,
+}
+
+impl NodeMask {
+    fn active(&self, n: u32) -> bool {
+        self.active[n as usize] == self.epoch
+    }
+
+    /// The mask for the children of node `n`: none below a BVH union.
+    fn below(&self, n: u32) -> Option<&NodeMask> {
+        if self.open[n as usize] == self.epoch {
+            None
+        } else {
+            Some(self)
+        }
+    }
 }
 
 #[derive(Default)]
@@ -127,7 +215,24 @@ impl Prepared {
             Csg::Difference(k, _) => (k, Kind::Difference),
             Csg::Intersection(k, _) => (k, Kind::Intersection),
         };
-        let ids: Vec<u32> = kids.iter().map(|k| self.add(k, facets, b)).collect();
+        // Flatten what associativity allows, so that a ray visits fewer nodes: a union's
+        // union children, an intersection's intersection children, and a difference's
+        // subtracted unions (a − (b ∪ c) = a − b − c).
+        let mut flat: Vec<&Csg> = Vec::with_capacity(kids.len());
+        for (i, k) in kids.iter().enumerate() {
+            let inline = match (&kind, k) {
+                (Kind::Union(_), Csg::Union(..)) => true,
+                (Kind::Intersection, Csg::Intersection(..)) => true,
+                (Kind::Difference, Csg::Union(..)) => i > 0,
+                _ => false,
+            };
+            if inline {
+                flatten_into(k, &mut flat);
+            } else {
+                flat.push(k);
+            }
+        }
+        let ids: Vec<u32> = flat.iter().map(|k| self.add(k, facets, b)).collect();
         let kind = match kind {
             Kind::Union(_) if ids.len() > UNION_BVH_MIN => {
                 let boxes: Vec<Aabb> = ids.iter().map(|&i| self.nodes[i as usize].bounds).collect();
@@ -246,6 +351,69 @@ impl Prepared {
         self.trace_node(self.root?, ray, t_min, t_max)
     }
 
+    /// Marks in `mask` the nodes whose boxes meet `frustum` (and whose parents do).
+    pub fn cull(&self, frustum: &Frustum, mask: &mut NodeMask) {
+        if mask.active.len() != self.nodes.len() {
+            mask.active = vec![0; self.nodes.len()];
+            mask.open = vec![0; self.nodes.len()];
+            mask.epoch = 0;
+        }
+        mask.epoch = mask.epoch.wrapping_add(1);
+        if mask.epoch == 0 {
+            mask.active.fill(0);
+            mask.open.fill(0);
+            mask.epoch = 1;
+        }
+        if let Some(r) = self.root {
+            self.cull_node(r.0, frustum, mask, 0);
+        }
+    }
+
+    fn cull_node(&self, ni: u32, f: &Frustum, mask: &mut NodeMask, depth: u32) {
+        if depth % STACK_CHECK_EVERY == STACK_CHECK_EVERY - 1 {
+            stacker::maybe_grow(256 * 1024, 2 * 1024 * 1024, || {
+                self.cull_node_inner(ni, f, mask, depth)
+            })
+        } else {
+            self.cull_node_inner(ni, f, mask, depth)
+        }
+    }
+
+    fn cull_node_inner(&self, ni: u32, f: &Frustum, mask: &mut NodeMask, depth: u32) {
+        let n = &self.nodes[ni as usize];
+        if f.misses(&n.bounds) {
+            return;
+        }
+        mask.active[ni as usize] = mask.epoch;
+        match &n.kind {
+            Kind::Leaf(_) => {}
+            // A large union's children are left to its BVH (culling them per tile would cost
+            // more than it saves).
+            Kind::Union(Some(_)) if n.count as usize > MASK_CHILDREN_MAX => {
+                mask.open[ni as usize] = mask.epoch
+            }
+            _ => {
+                for &k in self.kids(n) {
+                    self.cull_node(k, f, mask, depth + 1);
+                }
+            }
+        }
+    }
+
+    /// [`Prepared::trace`] for a ray inside the frustum `mask` was culled for: nodes the
+    /// mask leaves out are not visited.
+    pub fn trace_masked(&self, ray: &Ray, t_min: f64, t_max: f64, mask: &NodeMask) -> Option<Hit> {
+        let root = self.root?;
+        if mask.active.len() != self.nodes.len() || !mask.active(root.0) {
+            return if mask.active.len() == self.nodes.len() {
+                None
+            } else {
+                self.trace(ray, t_min, t_max)
+            };
+        }
+        self.trace_in(root, ray, t_min, t_max, Some(mask))
+    }
+
     /// The first surface of any background (`%`) tree in `[t_min, t_max]`, each tree traced
     /// alone (they are not part of the model and do not combine).
     pub fn trace_background(&self, ray: &Ray, t_min: f64, t_max: f64) -> Option<Hit> {
@@ -264,15 +432,26 @@ impl Prepared {
     /// The first surface of the solid of `node` in `[t_min, t_max]`: an entry, or the exit if
     /// the ray starts inside.
     pub fn trace_node(&self, node: NodeId, ray: &Ray, t_min: f64, t_max: f64) -> Option<Hit> {
+        self.trace_in(node, ray, t_min, t_max, None)
+    }
+
+    fn trace_in(
+        &self,
+        node: NodeId,
+        ray: &Ray,
+        t_min: f64,
+        t_max: f64,
+        mask: Option<&NodeMask>,
+    ) -> Option<Hit> {
         if !ray.is_valid() || !(t_min <= t_max) || (node.0 as usize) >= self.nodes.len() {
             return None;
         }
         let ri = RayInv::new(ray.origin, ray.dir);
-        let h = match self.probe(node.0, ray, &ri, t_min, t_max, 0) {
+        let h = match self.probe(node.0, ray, &ri, t_min, t_max, 0, mask) {
             Probe::Miss => return None,
             Probe::Enter(h) => h,
             Probe::Inside => {
-                let s = self.node_spans(node.0, ray, &ri, t_min, t_max, 0);
+                let s = self.node_spans(node.0, ray, &ri, t_min, t_max, 0, mask);
                 let sp = s.iter().find(|s| s.exit.t >= t_min)?;
                 let h = if sp.enter.t >= t_min {
                     sp.enter
@@ -302,7 +481,7 @@ impl Prepared {
             return Spans::new();
         }
         let ri = RayInv::new(ray.origin, ray.dir);
-        let mut s = self.node_spans(node.0, ray, &ri, t_min, t_max, 0);
+        let mut s = self.node_spans(node.0, ray, &ri, t_min, t_max, 0, None);
         for sp in s.iter_mut() {
             sp.enter = self.finish(sp.enter);
             sp.exit = self.finish(sp.exit);
@@ -323,16 +502,27 @@ impl Prepared {
 
     /// Recursion checks the stack only every [`STACK_CHECK_EVERY`] levels (reading the stack's
     /// limit costs more than a shallow level's work).
-    fn probe(&self, ni: u32, ray: &Ray, ri: &RayInv, t_min: f64, t_max: f64, depth: u32) -> Probe {
+    #[allow(clippy::too_many_arguments)]
+    fn probe(
+        &self,
+        ni: u32,
+        ray: &Ray,
+        ri: &RayInv,
+        t_min: f64,
+        t_max: f64,
+        depth: u32,
+        mask: Option<&NodeMask>,
+    ) -> Probe {
         if depth % STACK_CHECK_EVERY == STACK_CHECK_EVERY - 1 {
             stacker::maybe_grow(256 * 1024, 2 * 1024 * 1024, || {
-                self.probe_inner(ni, ray, ri, t_min, t_max, depth)
+                self.probe_inner(ni, ray, ri, t_min, t_max, depth, mask)
             })
         } else {
-            self.probe_inner(ni, ray, ri, t_min, t_max, depth)
+            self.probe_inner(ni, ray, ri, t_min, t_max, depth, mask)
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn probe_inner(
         &self,
         ni: u32,
@@ -341,13 +531,22 @@ impl Prepared {
         t_min: f64,
         t_max: f64,
         depth: u32,
+        mask: Option<&NodeMask>,
     ) -> Probe {
+        if mask.is_some_and(|m| !m.active(ni)) {
+            return Probe::Miss;
+        }
         let n = &self.nodes[ni as usize];
         if ri.slab(&n.bounds, t_min, t_max).is_none() {
             return Probe::Miss;
         }
+        let mask = mask.and_then(|m| m.below(ni));
         match &n.kind {
-            Kind::Leaf(p) => first(&self.shapes[*p as usize].local_spans(ray), t_min, t_max),
+            Kind::Leaf(p) => {
+                let mut s = Spans::new();
+                self.shapes[*p as usize].local_spans_valid(ray, &mut s);
+                first(&s, t_min, t_max)
+            }
             Kind::Union(bvh) => {
                 let kids = self.kids(n);
                 let mut best: Option<Hit> = None;
@@ -356,7 +555,7 @@ impl Prepared {
                     if inside {
                         return f64::NEG_INFINITY;
                     }
-                    match self.probe(k, ray, ri, t_min, lim, depth + 1) {
+                    match self.probe(k, ray, ri, t_min, lim, depth + 1, mask) {
                         Probe::Enter(h) if best.is_none_or(|b| h.t < b.t) => {
                             best = Some(h);
                             h.t
@@ -386,14 +585,19 @@ impl Prepared {
                     best.map_or(Probe::Miss, Probe::Enter)
                 }
             }
-            Kind::Difference | Kind::Intersection => first(
-                &self.node_spans(ni, ray, ri, t_min, t_max, depth),
-                t_min,
-                t_max,
-            ),
+            Kind::Difference | Kind::Intersection => SPAN_ARENA.with(|cell| {
+                // Read the first span straight from the stack (no copy of the list).
+                let mut arena = cell.take();
+                arena.clear();
+                self.spans_into(ni, ray, ri, t_min, t_max, depth, &mut arena, mask);
+                let p = first(&arena, t_min, t_max);
+                cell.set(arena);
+                p
+            }),
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn node_spans(
         &self,
         ni: u32,
@@ -402,11 +606,31 @@ impl Prepared {
         t_min: f64,
         t_max: f64,
         depth: u32,
+        mask: Option<&NodeMask>,
+    ) -> Spans {
+        if mask.is_some_and(|m| !m.active(ni)) {
+            return Spans::new();
+        }
+        let mask = mask.and_then(|m| m.below(ni));
+        self.node_spans_below(ni, ray, ri, t_min, t_max, depth, mask)
+    }
+
+    /// The spans of `ni`, whose own mask check was done; `mask` applies to its children.
+    #[allow(clippy::too_many_arguments)]
+    fn node_spans_below(
+        &self,
+        ni: u32,
+        ray: &Ray,
+        ri: &RayInv,
+        t_min: f64,
+        t_max: f64,
+        depth: u32,
+        mask: Option<&NodeMask>,
     ) -> Spans {
         SPAN_ARENA.with(|cell| {
             let mut arena = cell.take();
             arena.clear();
-            self.spans_into(ni, ray, ri, t_min, t_max, depth, &mut arena);
+            self.spans_into(ni, ray, ri, t_min, t_max, depth, &mut arena, mask);
             let out: Spans = arena.iter().copied().collect();
             cell.set(arena);
             out
@@ -425,13 +649,14 @@ impl Prepared {
         t_max: f64,
         depth: u32,
         buf: &mut Vec<span::Span>,
+        mask: Option<&NodeMask>,
     ) {
         if depth % STACK_CHECK_EVERY == STACK_CHECK_EVERY - 1 {
             stacker::maybe_grow(256 * 1024, 2 * 1024 * 1024, || {
-                self.spans_into_inner(ni, ray, ri, t_min, t_max, depth, buf)
+                self.spans_into_inner(ni, ray, ri, t_min, t_max, depth, buf, mask)
             })
         } else {
-            self.spans_into_inner(ni, ray, ri, t_min, t_max, depth, buf)
+            self.spans_into_inner(ni, ray, ri, t_min, t_max, depth, buf, mask)
         }
     }
 
@@ -445,12 +670,17 @@ impl Prepared {
         t_max: f64,
         depth: u32,
         buf: &mut Vec<span::Span>,
+        mask: Option<&NodeMask>,
     ) {
         let n = &self.nodes[ni as usize];
         if ri.slab(&n.bounds, t_min, t_max).is_none() {
             return;
         }
         let start = buf.len();
+        // A child is visited if the mask (for `ni`'s children) keeps it; its own children get
+        // the mask below it.
+        let keep = |k: u32| mask.is_none_or(|m| m.active(k));
+        let sub = |k: u32| mask.and_then(|m| m.below(k));
         let kids = self.kids(n);
         match &n.kind {
             Kind::Leaf(p) => {
@@ -469,8 +699,11 @@ impl Prepared {
             Kind::Union(bvh) => {
                 let mut lists = 0;
                 let mut collect = |k: u32, buf: &mut Vec<span::Span>| {
+                    if !keep(k) {
+                        return;
+                    }
                     let before = buf.len();
-                    self.spans_into(k, ray, ri, t_min, t_max, depth + 1, buf);
+                    self.spans_into(k, ray, ri, t_min, t_max, depth + 1, buf, sub(k));
                     if buf.len() > before {
                         lists += 1;
                     }
@@ -496,7 +729,9 @@ impl Prepared {
             }
             Kind::Intersection | Kind::Difference => {
                 let diff = matches!(n.kind, Kind::Difference);
-                self.spans_into(kids[0], ray, ri, t_min, t_max, depth + 1, buf);
+                if keep(kids[0]) {
+                    self.spans_into(kids[0], ray, ri, t_min, t_max, depth + 1, buf, sub(kids[0]));
+                }
                 for &k in &kids[1..] {
                     if buf.len() == start {
                         break;
@@ -504,8 +739,8 @@ impl Prepared {
                     let lo = buf[start].enter.t.max(t_min);
                     let hi = buf[buf.len() - 1].exit.t.min(t_max);
                     let mid = buf.len();
-                    if ri.slab(&self.nodes[k as usize].bounds, lo, hi).is_some() {
-                        self.spans_into(k, ray, ri, lo, hi, depth + 1, buf);
+                    if keep(k) && ri.slab(&self.nodes[k as usize].bounds, lo, hi).is_some() {
+                        self.spans_into(k, ray, ri, lo, hi, depth + 1, buf, sub(k));
                     }
                     if buf.len() == mid {
                         if !diff {
@@ -529,6 +764,26 @@ impl Prepared {
 thread_local! {
     /// Per-thread span stack for [`Prepared::spans_into`].
     static SPAN_ARENA: std::cell::Cell<Vec<span::Span>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// Pushes the operands of a union (or intersection), inlining nested ones of the same kind
+/// (iteratively: nesting may be deep).
+fn flatten_into<'a>(c: &'a Csg, out: &mut Vec<&'a Csg>) {
+    let same = |x: &Csg| {
+        matches!(
+            (c, x),
+            (Csg::Union(..), Csg::Union(..)) | (Csg::Intersection(..), Csg::Intersection(..))
+        )
+    };
+    let mut stack: Vec<&'a Csg> = vec![c];
+    while let Some(x) = stack.pop() {
+        match x {
+            Csg::Union(k, _) | Csg::Intersection(k, _) if same(x) => {
+                stack.extend(k.iter().rev());
+            }
+            _ => out.push(x),
+        }
+    }
 }
 
 /// What a span list says about the start of `[t_min, t_max]`.

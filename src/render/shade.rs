@@ -43,7 +43,9 @@ pub fn unit_to_u8(c: f64) -> u8 {
     if c.is_nan() {
         return 0;
     }
-    (c.clamp(0.0, 1.0) * 255.0).round() as u8
+    // Rounds half up, as `round()` does for non-negative numbers, without libm's software
+    // `round` (no SSE4.1 in the baseline target): the conversion truncates.
+    (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
 }
 
 /// A byte to a channel in `[0, 1]`.
