@@ -1,5 +1,6 @@
 //! Renderer benchmarks (issue 4): rays per second per core on a CSG scene of 28 primitives at
-//! 1024×768 with `--aa none`, with and without shadows; the cost per ray at 100, 10,000 and
+//! 1024×768 with `--aa none`, with and without shadows, in the default (fitted) view and
+//! filling the frame; the cost per ray at 100, 10,000 and
 //! 100,000 primitives (a for-loop grid of spheres and cubes, seen whole); a sweep over image
 //! size and thread count. Every group's throughput is in primary rays, so criterion prints
 //! rays per second (`elem/s`); the per-core figures are the `threads=1` ones.
@@ -68,6 +69,21 @@ fn rays(c: &mut Criterion) {
     for (name, shadows) in [("shadows_off", false), ("shadows_on", true)] {
         let st = settings(shadows, 1);
         g.bench_function(name, |b| b.iter(|| black_box(render(&p, &cam, &st))));
+    }
+    g.finish();
+    // The same scene filling the frame (97% of the rays hit it; 13% in the default view).
+    let spec = CameraSpec {
+        width: 1024,
+        height: 768,
+        ..scadbeam::render::camera::parse_camera("0,0,0,55,0,25,70").expect("camera")
+    };
+    let close = Camera::resolve(&spec, Some(csg::preview_bounds(&s)));
+    let mut g = c.benchmark_group("rays/csg28_1024x768_filled");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(1024 * 768));
+    for (name, shadows) in [("shadows_off", false), ("shadows_on", true)] {
+        let st = settings(shadows, 1);
+        g.bench_function(name, |b| b.iter(|| black_box(render(&p, &close, &st))));
     }
     g.finish();
 }

@@ -74,7 +74,10 @@ fn examples_match_their_reference_images() {
             continue;
         }
         let Ok(theirs) = image::open(&reference) else {
-            failures.push(format!("{name}: no reference image at {}", reference.display()));
+            failures.push(format!(
+                "{name}: no reference image at {}",
+                reference.display()
+            ));
             continue;
         };
         let theirs = theirs.to_rgb8();

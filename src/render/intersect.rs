@@ -359,41 +359,42 @@ fn frustum(o: DVec3, d: DVec3, rb: f64, rt: f64, prim: u32) -> Option<Span> {
 
 /// The unit cube by the slab method, remembering which face bounds each end.
 fn cube(o: DVec3, d: DVec3, prim: u32) -> Option<Span> {
+    // Slabs of the unit cube, one axis at a time (unrolled; one division per axis).
     let mut t0 = f64::NEG_INFINITY;
     let mut t1 = f64::INFINITY;
     let (mut f0, mut f1) = (0u32, 0u32);
-    for axis in 0..3 {
-        let (oa, da) = (o[axis], d[axis]);
+    let (mut n0, mut n1) = (DVec3::ZERO, DVec3::ZERO);
+    let mut axis = |oa: f64, da: f64, lo: u32, unit: DVec3| -> bool {
         if da == 0.0 {
-            if !(0.0..=1.0).contains(&oa) {
-                return None;
-            }
-            continue;
+            return (0.0..=1.0).contains(&oa);
         }
-        let ta = -oa / da;
-        let tb = (1.0 - oa) / da;
-        let (near, far, fn_, ff) = if da > 0.0 {
-            (ta, tb, 2 * axis as u32, 2 * axis as u32 + 1)
+        let inv = 1.0 / da;
+        let ta = -oa * inv;
+        let tb = (1.0 - oa) * inv;
+        let (near, far, fn_, ff, nn) = if da > 0.0 {
+            (ta, tb, lo, lo + 1, -unit)
         } else {
-            (tb, ta, 2 * axis as u32 + 1, 2 * axis as u32)
+            (tb, ta, lo + 1, lo, unit)
         };
         if near > t0 {
             t0 = near;
             f0 = fn_;
+            n0 = nn;
         }
         if far < t1 {
             t1 = far;
             f1 = ff;
+            n1 = -nn;
         }
-    }
-    let normal = |f: u32| {
-        let mut n = DVec3::ZERO;
-        n[(f / 2) as usize] = if f.is_multiple_of(2) { -1.0 } else { 1.0 };
-        n
+        true
     };
+    if !(axis(o.x, d.x, 0, DVec3::X) && axis(o.y, d.y, 2, DVec3::Y) && axis(o.z, d.z, 4, DVec3::Z))
+    {
+        return None;
+    }
     Some(Span {
-        enter: hit(t0, prim, f0, normal(f0)),
-        exit: hit(t1, prim, f1, normal(f1)),
+        enter: hit(t0, prim, f0, n0),
+        exit: hit(t1, prim, f1, n1),
     })
 }
 

@@ -568,10 +568,17 @@ impl Prepared {
                     }
                 };
                 match bvh {
-                    Some(b) => b.traverse(ri, t_min, t_max, |i, lim| visit(kids[i as usize], lim)),
-                    None => {
+                    // Under a tile mask the few children that matter are cheaper to scan than
+                    // the BVH is to walk.
+                    Some(b) if mask.is_none() => {
+                        b.traverse(ri, t_min, t_max, |i, lim| visit(kids[i as usize], lim))
+                    }
+                    _ => {
                         let mut lim = t_max;
                         for &k in kids {
+                            if mask.is_some_and(|m| !m.active(k)) {
+                                continue;
+                            }
                             lim = visit(k, lim);
                             if lim == f64::NEG_INFINITY {
                                 break;
@@ -627,6 +634,12 @@ impl Prepared {
         depth: u32,
         mask: Option<&NodeMask>,
     ) -> Spans {
+        if ri
+            .slab(&self.nodes[ni as usize].bounds, t_min, t_max)
+            .is_none()
+        {
+            return Spans::new();
+        }
         SPAN_ARENA.with(|cell| {
             let mut arena = cell.take();
             arena.clear();
@@ -672,10 +685,8 @@ impl Prepared {
         buf: &mut Vec<span::Span>,
         mask: Option<&NodeMask>,
     ) {
+        // The caller has checked that the ray meets this node's box (once is enough).
         let n = &self.nodes[ni as usize];
-        if ri.slab(&n.bounds, t_min, t_max).is_none() {
-            return;
-        }
         let start = buf.len();
         // A child is visited if the mask (for `ni`'s children) keeps it; its own children get
         // the mask below it.
@@ -685,16 +696,27 @@ impl Prepared {
         match &n.kind {
             Kind::Leaf(p) => {
                 self.shapes[*p as usize].local_spans_valid(ray, buf);
-                // Keep only what overlaps the interval (in place).
-                let mut w = start;
-                for r in start..buf.len() {
-                    let s = buf[r];
-                    if s.exit.t >= t_min && s.enter.t <= t_max {
-                        buf[w] = s;
-                        w += 1;
+                // Keep only what overlaps the interval (in place; most leaves give one span).
+                let overlaps = |s: &span::Span| s.exit.t >= t_min && s.enter.t <= t_max;
+                match &buf[start..] {
+                    [] => {}
+                    [one] => {
+                        if !overlaps(one) {
+                            buf.truncate(start);
+                        }
+                    }
+                    _ => {
+                        let mut w = start;
+                        for r in start..buf.len() {
+                            let s = buf[r];
+                            if overlaps(&s) {
+                                buf[w] = s;
+                                w += 1;
+                            }
+                        }
+                        buf.truncate(w);
                     }
                 }
-                buf.truncate(w);
             }
             Kind::Union(bvh) => {
                 let mut lists = 0;
@@ -709,12 +731,21 @@ impl Prepared {
                     }
                 };
                 match bvh {
-                    Some(b) => b.traverse(ri, t_min, t_max, |i, lim| {
-                        collect(kids[i as usize], buf);
+                    Some(b) if mask.is_none() => b.traverse(ri, t_min, t_max, |i, lim| {
+                        let k = kids[i as usize];
+                        if ri
+                            .slab(&self.nodes[k as usize].bounds, t_min, t_max)
+                            .is_some()
+                        {
+                            collect(k, buf);
+                        }
                         lim
                     }),
-                    None => {
+                    _ => {
                         for &k in kids {
+                            if !keep(k) {
+                                continue;
+                            }
                             // Cull here: a call per missed child costs more than the test.
                             let b = &self.nodes[k as usize].bounds;
                             if ri.slab(b, t_min, t_max).is_some() {
@@ -729,8 +760,13 @@ impl Prepared {
             }
             Kind::Intersection | Kind::Difference => {
                 let diff = matches!(n.kind, Kind::Difference);
-                if keep(kids[0]) {
-                    self.spans_into(kids[0], ray, ri, t_min, t_max, depth + 1, buf, sub(kids[0]));
+                let k0 = kids[0];
+                if keep(k0)
+                    && ri
+                        .slab(&self.nodes[k0 as usize].bounds, t_min, t_max)
+                        .is_some()
+                {
+                    self.spans_into(k0, ray, ri, t_min, t_max, depth + 1, buf, sub(k0));
                 }
                 for &k in &kids[1..] {
                     if buf.len() == start {
