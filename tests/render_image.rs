@@ -114,7 +114,7 @@ fn covered_area(img: &Image) -> f64 {
 fn sphere_silhouette_radius_matches_projection() {
     let (w, h) = (200u32, 160u32);
     let fov = 22.5f64;
-    for (r, d) in [(10.0, 80.0), (3.0, 20.0), (25.0, 140.0)] {
+    for (r, d) in [(10.0f64, 80.0f64), (3.0, 20.0), (25.0, 140.0)] {
         for projection in [Projection::Perspective, Projection::Orthogonal] {
             let mut spec = parse_camera(&format!("0,0,0,55,0,25,{d}")).unwrap();
             spec.width = w;
@@ -129,7 +129,7 @@ fn sphere_silhouette_radius_matches_projection() {
             let measured = (covered_area(&img) / std::f64::consts::PI).sqrt();
             let half = (fov / 2.0).to_radians().tan();
             let want = match projection {
-                Projection::Perspective => (h as f64 / 2.0) * (r / d as f64).asin().tan() / half,
+                Projection::Perspective => (h as f64 / 2.0) * (r / d).asin().tan() / half,
                 Projection::Orthogonal => (h as f64 / 2.0) * r / (d * half),
             };
             assert!(
@@ -473,4 +473,34 @@ fn tile_culling_never_changes_a_hit() {
             .count();
         assert!(wrong > 100, "a wrong mask is noticed ({wrong} rays)");
     }
+}
+
+/// The deepest trees a model can build (a recursive module thousands of calls deep, each level a
+/// boolean) prepare and render without overflowing the stack, on a small test thread.
+#[test]
+fn deep_trees_render() {
+    let src = "module m(n) { if (n > 0) difference() { union() { m(n - 1); \
+               translate([n * 0.001, 0, 0]) cube(1); } translate([0, 0, 5]) cube(0.5); } \
+               else sphere(1); } m(4000);";
+    let s = scene(src);
+    let handle = std::thread::Builder::new()
+        .stack_size(2 * 1024 * 1024)
+        .spawn(move || {
+            let p = Prepared::new(&s, Facets::Auto);
+            let spec = CameraSpec {
+                width: 24,
+                height: 24,
+                ..CameraSpec::default()
+            };
+            let cam = Camera::resolve(&spec, Some(csg::preview_bounds(&s)));
+            let (img, stats) = render(&p, &cam, &RenderSettings::default());
+            assert_eq!(stats.primary_rays, 24 * 24);
+            img.pixels
+                .iter()
+                .filter(|p| p[..3] != [0xff, 0xff, 0xe5])
+                .count()
+        })
+        .unwrap();
+    let drawn = handle.join().expect("no stack overflow");
+    assert!(drawn > 20, "the model is drawn ({drawn} pixels)");
 }
