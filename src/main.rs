@@ -235,7 +235,7 @@ struct PngOptions {
 
 fn png_options(cli: &Cli) -> Result<PngOptions, String> {
     use scadbeam::render::camera::{self, CameraSpec};
-    use scadbeam::render::raster::{MAX_IMAGE_SIDE, MAX_SAMPLES};
+    use scadbeam::render::raster::{MAX_IMAGE_SIDE, MAX_SAMPLES, MAX_THREADS};
     use scadbeam::render::shade::ColorScheme;
     use scadbeam::render::{Antialias, Facets, Look, RenderSettings};
     let mut spec = match &cli.camera {
@@ -264,6 +264,12 @@ fn png_options(cli: &Cli) -> Result<PngOptions, String> {
         return Err(format!(
             "{w}x{h} pixels with {} samples each is more than {MAX_SAMPLES} samples",
             aa.samples()
+        ));
+    }
+    if cli.threads > MAX_THREADS {
+        return Err(format!(
+            "--threads {} is too many (at most {MAX_THREADS}; 0 means one per core)",
+            cli.threads
         ));
     }
     let facets = Facets::parse(&cli.facets).ok_or_else(|| {

@@ -358,6 +358,7 @@ fn png_command_line() {
         vec!["--imgsize=100000,10"],
         vec!["--camera=1,2,3"],
         vec!["--projection=x"],
+        vec!["--threads", "100000"],
     ] {
         let mut a = vec![scad.to_str().unwrap(), "-o", bad.to_str().unwrap()];
         a.extend(args.iter());

@@ -28,6 +28,9 @@ pub const TILE: u32 = 32;
 /// The largest `N` of `--aa ss:N` (N² samples per pixel).
 pub const MAX_SUPERSAMPLE: u32 = 16;
 
+/// The most worker threads a render starts (more is clamped; the command line refuses it).
+pub const MAX_THREADS: usize = 256;
+
 /// The largest image side accepted, in pixels.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
 
@@ -111,7 +114,7 @@ pub struct RenderSettings {
     pub scheme: ColorScheme,
     /// A transparent background (RGBA output) instead of the scheme's.
     pub transparent: bool,
-    /// Worker threads; `0` means one per core.
+    /// Worker threads; `0` means one per core; at most [`MAX_THREADS`].
     pub threads: usize,
 }
 
@@ -236,7 +239,7 @@ pub fn render(
         run(&tiles)
     } else {
         match rayon::ThreadPoolBuilder::new()
-            .num_threads(settings.threads)
+            .num_threads(settings.threads.min(MAX_THREADS))
             .build()
         {
             Ok(pool) => pool.install(|| run(&tiles)),
