@@ -433,3 +433,57 @@ fn intersection_of_sphere_and_cube() {
             .is_none()
     );
 }
+
+/// A faceted primitive with many faces is traced as a mesh with a BVH instead of half-spaces
+/// (`scene::CONVEX_MAX_PLANES`): both give the same spans, the same faces and normals, on random
+/// rays through OpenSCAD's polygonal sphere and cone, and the mesh is closed and needs no
+/// flipping (no warning).
+#[test]
+fn faceted_mesh_matches_faceted_half_spaces() {
+    use scadbeam::render::intersect::{
+        Shape, faceted_frustum, faceted_frustum_mesh, faceted_sphere, faceted_sphere_mesh,
+    };
+    let cases: Vec<(Shape, scadbeam::render::intersect::PolyInfo, DVec3)> = vec![
+        (
+            Shape::Convex(std::sync::Arc::new(faceted_sphere(100))),
+            prepare_mesh(&faceted_sphere_mesh(100)),
+            DVec3::ZERO,
+        ),
+        (
+            Shape::Convex(std::sync::Arc::new(faceted_frustum(1.0, 0.0, 90))),
+            prepare_mesh(&faceted_frustum_mesh(1.0, 0.0, 90)),
+            DVec3::new(0.0, 0.0, 0.5),
+        ),
+        (
+            Shape::Convex(std::sync::Arc::new(faceted_frustum(0.4, 1.0, 70))),
+            prepare_mesh(&faceted_frustum_mesh(0.4, 1.0, 70)),
+            DVec3::new(0.0, 0.0, 0.5),
+        ),
+    ];
+    let mut rng = Rng(11);
+    for (convex, mesh, centre) in cases {
+        assert_eq!(mesh.warning, None);
+        let a = LeafShape::new(&DAffine3::IDENTITY, convex, 0);
+        let b = LeafShape::new(&DAffine3::IDENTITY, mesh.shape, 0);
+        let (mut hits, mut same_face) = (0, 0);
+        for _ in 0..2000 {
+            let o = centre + rng.unit() * 3.0;
+            let target = centre + rng.vec(-0.8, 0.8);
+            let r = Ray::new(o, target - o);
+            let (sa, sb) = (a.spans(&r), b.spans(&r));
+            assert_eq!(sa.len(), sb.len(), "ray {r:?}");
+            for (x, y) in sa.iter().zip(&sb) {
+                hits += 1;
+                assert!(close(x.enter.t, y.enter.t, 1e-9) && close(x.exit.t, y.exit.t, 1e-9));
+                if x.enter.face == y.enter.face && x.exit.face == y.exit.face {
+                    same_face += 1;
+                    assert_vec(x.enter.normal, y.enter.normal, 1e-9);
+                    assert_vec(x.exit.normal, y.exit.normal, 1e-9);
+                }
+            }
+        }
+        assert!(hits > 1000, "{hits}");
+        // Only rays through an edge may name the neighbouring face.
+        assert!(same_face * 100 >= hits * 99, "{same_face} of {hits}");
+    }
+}

@@ -776,72 +776,110 @@ fn convex_from_polygons(polys: &[(Vec<DVec3>, u32)], centre: DVec3) -> Convex {
     Convex { planes }
 }
 
-/// OpenSCAD's polygonal unit sphere for `fragments`: `(fragments + 1) / 2` rings of
-/// `fragments` points at polar angles `180 (i + 0.5) / rings`, closed by two ring caps.
-pub fn faceted_sphere(fragments: u32) -> Convex {
+/// OpenSCAD's polygonal unit sphere for `fragments` as an indexed mesh: `(fragments + 1) / 2`
+/// rings of `fragments` points at polar angles `180 (i + 0.5) / rings`, closed by two ring
+/// caps. Faces are counter-clockwise seen from outside; a face's index is its face id (the top
+/// cap 0, the band quads, the bottom cap last).
+pub fn faceted_sphere_mesh(fragments: u32) -> Mesh {
     let n = fragments.max(3);
     let rings = n.div_ceil(2);
-    let ring: Vec<Vec<DVec3>> = (0..rings)
-        .map(|i| {
-            let phi = 180.0 * (i as f64 + 0.5) / rings as f64;
-            let (s, c) = sin_cos_deg(phi);
-            (0..n)
-                .map(|j| {
-                    let (sj, cj) = sin_cos_deg(360.0 * j as f64 / n as f64);
-                    DVec3::new(s * cj, s * sj, c)
-                })
-                .collect()
-        })
-        .collect();
-    let mut polys = vec![(ring[0].clone(), 0)];
-    let mut id = 1;
-    for w in ring.windows(2) {
-        for j in 0..n as usize {
-            let k = (j + 1) % n as usize;
-            polys.push((vec![w[0][j], w[0][k], w[1][k], w[1][j]], id));
-            id += 1;
+    let mut points = Vec::with_capacity((rings * n) as usize);
+    for i in 0..rings {
+        let phi = 180.0 * (i as f64 + 0.5) / rings as f64;
+        let (s, c) = sin_cos_deg(phi);
+        for j in 0..n {
+            let (sj, cj) = sin_cos_deg(360.0 * j as f64 / n as f64);
+            points.push(DVec3::new(s * cj, s * sj, c));
         }
     }
-    polys.push((ring[rings as usize - 1].clone(), id));
-    convex_from_polygons(&polys, DVec3::ZERO)
+    let at = |ring: u32, j: u32| ring * n + j % n;
+    let mut faces = vec![(0..n).map(|j| at(0, j)).collect::<Vec<u32>>()];
+    for r in 0..rings - 1 {
+        for j in 0..n {
+            faces.push(vec![at(r, j), at(r, j + 1), at(r + 1, j + 1), at(r + 1, j)]);
+        }
+    }
+    faces.push((0..n).map(|j| at(rings - 1, j)).collect());
+    outward(Mesh { points, faces }, DVec3::ZERO)
 }
 
-/// OpenSCAD's polygonal frustum: `fragments`-gons at angles `360 i / fragments` at z = 0
-/// (radius `r_bottom`) and z = 1 (radius `r_top`); a zero radius is an apex point.
-pub fn faceted_frustum(r_bottom: f64, r_top: f64, fragments: u32) -> Convex {
-    let n = fragments.max(3) as usize;
-    let circle = |r: f64, z: f64| -> Vec<DVec3> {
-        (0..n)
-            .map(|j| {
-                let (s, c) = sin_cos_deg(360.0 * j as f64 / n as f64);
-                DVec3::new(r * c, r * s, z)
-            })
-            .collect()
+/// OpenSCAD's polygonal sphere as half-spaces ([`faceted_sphere_mesh`]'s faces).
+pub fn faceted_sphere(fragments: u32) -> Convex {
+    convex_of(&faceted_sphere_mesh(fragments), DVec3::ZERO)
+}
+
+/// OpenSCAD's polygonal frustum as an indexed mesh: `fragments`-gons at angles
+/// `360 i / fragments` at z = 0 (radius `r_bottom`) and z = 1 (radius `r_top`); a zero radius
+/// is an apex point. Faces counter-clockwise from outside, face id = index: the sides, then
+/// the bottom cap, then the top cap (a cap of radius 0 does not exist).
+pub fn faceted_frustum_mesh(r_bottom: f64, r_top: f64, fragments: u32) -> Mesh {
+    let n = fragments.max(3);
+    let mut points = Vec::new();
+    let mut circle = |r: f64, z: f64| -> Vec<u32> {
+        if r > 0.0 {
+            (0..n)
+                .map(|j| {
+                    let (s, c) = sin_cos_deg(360.0 * j as f64 / n as f64);
+                    points.push(DVec3::new(r * c, r * s, z));
+                    points.len() as u32 - 1
+                })
+                .collect()
+        } else {
+            points.push(DVec3::new(0.0, 0.0, z));
+            vec![points.len() as u32 - 1; n as usize]
+        }
     };
     let (bot, top) = (circle(r_bottom, 0.0), circle(r_top, 1.0));
-    let mut polys = Vec::with_capacity(n + 2);
-    for j in 0..n {
-        let k = (j + 1) % n;
-        let mut p = Vec::with_capacity(4);
-        p.push(bot[j]);
+    let mut faces = Vec::with_capacity(n as usize + 2);
+    for j in 0..n as usize {
+        let k = (j + 1) % n as usize;
+        let mut f = vec![bot[j]];
         if r_bottom > 0.0 {
-            p.push(bot[k]);
+            f.push(bot[k]);
         }
-        p.push(top[k]);
+        f.push(top[k]);
         if r_top > 0.0 {
-            p.push(top[j]);
+            f.push(top[j]);
         }
-        polys.push((p, j as u32));
+        faces.push(f);
     }
-    let mut id = n as u32;
     if r_bottom > 0.0 {
-        polys.push((bot, id));
-        id += 1;
+        faces.push(bot);
     }
     if r_top > 0.0 {
-        polys.push((top, id));
+        faces.push(top);
     }
-    convex_from_polygons(&polys, DVec3::new(0.0, 0.0, 0.5))
+    outward(Mesh { points, faces }, DVec3::new(0.0, 0.0, 0.5))
+}
+
+/// OpenSCAD's polygonal frustum as half-spaces ([`faceted_frustum_mesh`]'s faces).
+pub fn faceted_frustum(r_bottom: f64, r_top: f64, fragments: u32) -> Convex {
+    convex_of(
+        &faceted_frustum_mesh(r_bottom, r_top, fragments),
+        DVec3::new(0.0, 0.0, 0.5),
+    )
+}
+
+/// Turns every face of a mesh that is convex about `centre` to run counter-clockwise seen from
+/// outside.
+fn outward(mut m: Mesh, centre: DVec3) -> Mesh {
+    for f in &mut m.faces {
+        let c = f.iter().map(|&i| m.points[i as usize]).sum::<DVec3>() / f.len() as f64;
+        if newell(&m.points, f).dot(c - centre) < 0.0 {
+            f.reverse();
+        }
+    }
+    m
+}
+
+fn convex_of(m: &Mesh, centre: DVec3) -> Convex {
+    let polys: Vec<(Vec<DVec3>, u32)> = m
+        .faces
+        .iter()
+        .enumerate()
+        .map(|(i, f)| (f.iter().map(|&k| m.points[k as usize]).collect(), i as u32))
+        .collect();
+    convex_from_polygons(&polys, centre)
 }
 
 #[cfg(test)]

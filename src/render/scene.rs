@@ -14,7 +14,8 @@ use std::sync::Arc;
 
 use super::bvh::{Bvh, RayInv};
 use super::intersect::{
-    Convex, Facets, LeafShape, Shape, faceted_frustum, faceted_sphere, prepare_polyhedron,
+    Convex, Facets, LeafShape, Shape, faceted_frustum, faceted_frustum_mesh, faceted_sphere,
+    faceted_sphere_mesh, prepare_mesh, prepare_polyhedron,
 };
 use glam::DVec3;
 
@@ -160,7 +161,7 @@ impl NodeMask {
 #[derive(Default)]
 struct Builder {
     polys: HashMap<*const crate::csg::Mesh, Shape>,
-    facets: HashMap<(u8, u32, u64, u64), Arc<Convex>>,
+    facets: HashMap<(u8, u32, u64, u64), Shape>,
 }
 
 impl Prepared {
@@ -256,12 +257,14 @@ impl Prepared {
         let faceted = |f: u32| facets.faceted(f);
         match &l.primitive {
             Primitive::Sphere { fragments } if faceted(*fragments) => {
-                let key = (0, *fragments, 0, 0);
-                let c = b
-                    .facets
-                    .entry(key)
-                    .or_insert_with(|| Arc::new(faceted_sphere(*fragments)));
-                Shape::Convex(c.clone())
+                let n = (*fragments).max(3);
+                let planes = 2 + (n.div_ceil(2) - 1) * n;
+                b.facets
+                    .entry((0, n, 0, 0))
+                    .or_insert_with(|| {
+                        faceted_shape(planes, || faceted_sphere(n), || faceted_sphere_mesh(n))
+                    })
+                    .clone()
             }
             Primitive::Sphere { .. } => Shape::Sphere,
             Primitive::Frustum {
@@ -269,12 +272,17 @@ impl Prepared {
                 r_top,
                 fragments,
             } if faceted(*fragments) => {
-                let key = (1, *fragments, r_bottom.to_bits(), r_top.to_bits());
-                let c = b
-                    .facets
-                    .entry(key)
-                    .or_insert_with(|| Arc::new(faceted_frustum(*r_bottom, *r_top, *fragments)));
-                Shape::Convex(c.clone())
+                let (rb, rt, n) = (*r_bottom, *r_top, (*fragments).max(3));
+                b.facets
+                    .entry((1, n, rb.to_bits(), rt.to_bits()))
+                    .or_insert_with(|| {
+                        faceted_shape(
+                            n + 2,
+                            || faceted_frustum(rb, rt, n),
+                            || faceted_frustum_mesh(rb, rt, n),
+                        )
+                    })
+                    .clone()
             }
             Primitive::Frustum {
                 r_bottom, r_top, ..
@@ -800,6 +808,23 @@ impl Prepared {
 thread_local! {
     /// Per-thread span stack for [`Prepared::spans_into`].
     static SPAN_ARENA: std::cell::Cell<Vec<span::Span>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// A faceted round primitive with more planes than this is traced as a triangle mesh with a
+/// BVH (logarithmic in its faces) rather than clipped by every half-space (linear).
+pub const CONVEX_MAX_PLANES: u32 = 64;
+
+/// The shape of a faceted primitive of `planes` faces: half-spaces when few, a mesh otherwise.
+fn faceted_shape(
+    planes: u32,
+    convex: impl FnOnce() -> Convex,
+    mesh: impl FnOnce() -> crate::csg::Mesh,
+) -> Shape {
+    if planes <= CONVEX_MAX_PLANES {
+        Shape::Convex(Arc::new(convex()))
+    } else {
+        prepare_mesh(&mesh()).shape
+    }
 }
 
 /// Pushes the operands of a union (or intersection), inlining nested ones of the same kind
