@@ -168,21 +168,52 @@ fn run(cli: &Cli) -> ExitCode {
     write(cli, &out).unwrap_or(ExitCode::SUCCESS)
 }
 
-/// `-o x.csg` / `-o x.echo`: evaluate the model.
-fn run_eval(cli: &Cli, format: &str) -> ExitCode {
-    use scadbeam::eval::{LoadError, Program, evaluate, node::dump_csg};
+/// Loads the model and everything it includes or uses, printing the parser's warnings; on
+/// failure the exit code (after printing why).
+fn load_program(cli: &Cli) -> Result<scadbeam::eval::Program, ExitCode> {
+    use scadbeam::eval::{LoadError, Program};
     let opts = stderr_options();
-    let prog = match Program::load(&cli.model) {
-        Ok(p) => p,
-        Err(LoadError::Io(e)) => return usage_error(e),
+    match Program::load(&cli.model) {
+        Ok(prog) => {
+            if !cli.quiet && !prog.warnings.is_empty() {
+                eprint!("{}", diag::render(&prog.warnings, &prog.sources, opts));
+            }
+            Ok(prog)
+        }
+        Err(LoadError::Io(e)) => Err(usage_error(e)),
         Err(LoadError::Syntax(diags, sources)) => {
             eprint!("{}", diag::render(&diags, &sources, opts));
-            return ExitCode::from(EXIT_MODEL_ERROR);
+            Err(ExitCode::from(EXIT_MODEL_ERROR))
         }
-    };
-    if !cli.quiet && !prog.warnings.is_empty() {
-        eprint!("{}", diag::render(&prog.warnings, &prog.sources, opts));
     }
+}
+
+/// Prints the evaluation's messages on stderr: lines with a place in the source as
+/// diagnostics with a snippet, the others (ECHO, TRACE, ...) as OpenSCAD prints them.
+fn print_log(result: &scadbeam::eval::Evaluated, prog: &scadbeam::eval::Program) {
+    let opts = stderr_options();
+    let mut located = result.diagnostics.iter().peekable();
+    for (i, line) in result.log.iter().enumerate() {
+        match located.peek() {
+            Some((at, d)) if *at == i => {
+                eprint!(
+                    "{}",
+                    diag::render(std::slice::from_ref(d), &prog.sources, opts)
+                );
+                located.next();
+            }
+            _ => eprintln!("{line}"),
+        }
+    }
+}
+
+/// `-o x.csg` / `-o x.echo`: evaluate the model.
+fn run_eval(cli: &Cli, format: &str) -> ExitCode {
+    use scadbeam::eval::{evaluate, node::dump_csg};
+    let prog = match load_program(cli) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
     let result = evaluate(&prog);
     let mut log = String::new();
     for line in &result.log {
@@ -190,21 +221,7 @@ fn run_eval(cli: &Cli, format: &str) -> ExitCode {
         log.push('\n');
     }
     if !cli.quiet {
-        // On stderr, lines with a place in the source are shown as diagnostics with a snippet;
-        // the others (ECHO, TRACE, ...) as OpenSCAD prints them.
-        let mut located = result.diagnostics.iter().peekable();
-        for (i, line) in result.log.iter().enumerate() {
-            match located.peek() {
-                Some((at, d)) if *at == i => {
-                    eprint!(
-                        "{}",
-                        diag::render(std::slice::from_ref(d), &prog.sources, opts)
-                    );
-                    located.next();
-                }
-                _ => eprintln!("{line}"),
-            }
-        }
+        print_log(&result, &prog);
     }
     // Like OpenSCAD, a model whose evaluation stopped (failed assertion, recursion) still has a
     // complete `.csg` (the empty tree) and `.echo` (ending with the error); the exit code says
@@ -307,7 +324,7 @@ fn png_options(cli: &Cli) -> Result<PngOptions, String> {
 
 /// `-o x.png`: evaluate, lower, prepare, render, encode, write.
 fn run_png(cli: &Cli) -> ExitCode {
-    use scadbeam::eval::{LoadError, Program, evaluate};
+    use scadbeam::eval::evaluate;
     use scadbeam::render::camera::{Camera, ViewportVars};
     use scadbeam::render::{Prepared, render};
     use std::time::Instant;
@@ -315,36 +332,16 @@ fn run_png(cli: &Cli) -> ExitCode {
         Ok(o) => o,
         Err(e) => return usage_error(e),
     };
-    let dopts = stderr_options();
     let t_start = Instant::now();
-    let prog = match Program::load(&cli.model) {
+    let prog = match load_program(cli) {
         Ok(p) => p,
-        Err(LoadError::Io(e)) => return usage_error(e),
-        Err(LoadError::Syntax(diags, sources)) => {
-            eprint!("{}", diag::render(&diags, &sources, dopts));
-            return ExitCode::from(EXIT_MODEL_ERROR);
-        }
+        Err(code) => return code,
     };
-    if !cli.quiet && !prog.warnings.is_empty() {
-        eprint!("{}", diag::render(&prog.warnings, &prog.sources, dopts));
-    }
     let t_parse = t_start.elapsed().as_secs_f64();
     let t = Instant::now();
     let result = evaluate(&prog);
     if !cli.quiet {
-        let mut located = result.diagnostics.iter().peekable();
-        for (i, line) in result.log.iter().enumerate() {
-            match located.peek() {
-                Some((at, d)) if *at == i => {
-                    eprint!(
-                        "{}",
-                        diag::render(std::slice::from_ref(d), &prog.sources, dopts)
-                    );
-                    located.next();
-                }
-                _ => eprintln!("{line}"),
-            }
-        }
+        print_log(&result, &prog);
     }
     let scene = scadbeam::csg::lower(&result.top);
     let t_eval = t.elapsed().as_secs_f64();

@@ -407,7 +407,7 @@ fn colour_schemes_apply() {
 /// parts fall in different tiles.
 #[test]
 fn tile_culling_never_changes_a_hit() {
-    use scadbeam::render::scene::{Frustum, NodeMask};
+    use scadbeam::render::scene::NodeMask;
     let src = "difference() { cube([40,40,4], center=true); \
                for (i=[0:3]) rotate([0,0,90*i+45]) translate([14,0,-5]) cylinder(r=2,h=10); } \
                for (i=[0:5]) translate([-25+10*i, 28, 0]) intersection() { sphere(5); cube(8, center=true); } \
@@ -427,22 +427,12 @@ fn tile_culling_never_changes_a_hit() {
         let mut hits = 0;
         for (x0, y0) in [(0, 0), (16, 16), (32, 8), (48, 32), (80, 48), (40, 24)] {
             let (x1, y1) = (x0 + 16, y0 + 16);
-            let (fx0, fy0, fx1, fy1) = (
+            let f = cam.frustum(
                 x0 as f64 - 1.0,
                 y0 as f64 - 1.0,
                 x1 as f64 + 1.0,
                 y1 as f64 + 1.0,
             );
-            let corners =
-                [(fx0, fy0), (fx1, fy0), (fx1, fy1), (fx0, fy1)].map(|(x, y)| cam.ray(x, y));
-            let f = match projection {
-                Projection::Perspective => {
-                    Frustum::from_point(corners[0].origin, corners.map(|r| r.dir))
-                }
-                Projection::Orthogonal => {
-                    Frustum::from_parallel(corners.map(|r| r.origin), corners[0].dir)
-                }
-            };
             p.cull(&f, &mut mask);
             for j in 0..16 {
                 for i in 0..16 {
@@ -457,14 +447,7 @@ fn tile_culling_never_changes_a_hit() {
         assert!(hits > 300, "the tiles see the model ({hits} hits)");
         // The check can fail: the mask of a corner tile, used for rays through the centre
         // tile, hides the model there.
-        let corner =
-            [(-1.0, -1.0), (17.0, -1.0), (17.0, 17.0), (-1.0, 17.0)].map(|(x, y)| cam.ray(x, y));
-        let f = match projection {
-            Projection::Perspective => Frustum::from_point(corner[0].origin, corner.map(|r| r.dir)),
-            Projection::Orthogonal => {
-                Frustum::from_parallel(corner.map(|r| r.origin), corner[0].dir)
-            }
-        };
+        let f = cam.frustum(-1.0, -1.0, 17.0, 17.0);
         p.cull(&f, &mut mask);
         let wrong = (0..16 * 16)
             .filter(|k| {

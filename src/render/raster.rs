@@ -17,9 +17,8 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::camera::Camera;
-use super::camera::Projection;
 use super::ray::{Hit, Ray};
-use super::scene::{Frustum, NodeId, NodeMask, Prepared};
+use super::scene::{NodeId, NodeMask, Prepared};
 use super::shade::{self, ColorScheme, Rgba, Role};
 
 /// Tiles are this many pixels square (the last row and column may be smaller).
@@ -331,22 +330,12 @@ impl<'a> Tracer<'a> {
         let mut stats = RenderStats::default();
         // The tile's candidate nodes: those whose boxes meet the rays through the tile (one
         // pixel of margin all round, so every sample position is well inside).
-        let (fx0, fy0, fx1, fy1) = (
+        let frustum = self.camera.frustum(
             x0 as f64 - 1.0,
             y0 as f64 - 1.0,
             x1 as f64 + 1.0,
             y1 as f64 + 1.0,
         );
-        let corners =
-            [(fx0, fy0), (fx1, fy0), (fx1, fy1), (fx0, fy1)].map(|(x, y)| self.camera.ray(x, y));
-        let frustum = match self.camera.projection() {
-            Projection::Perspective => {
-                Frustum::from_point(corners[0].origin, corners.map(|r| r.dir))
-            }
-            Projection::Orthogonal => {
-                Frustum::from_parallel(corners.map(|r| r.origin), corners[0].dir)
-            }
-        };
         self.scene.cull(&frustum, &mut scratch.mask);
         for y in y0..y1 {
             for x in x0..x1 {

@@ -26,6 +26,17 @@ use crate::csg::{Aabb, Csg, Leaf, Primitive, Scene};
 /// Tree recursion makes sure of stack room once every this many levels.
 const STACK_CHECK_EVERY: u32 = 16;
 
+/// Runs `f` (one level of a tree recursion `depth` deep) with stack room ensured every
+/// [`STACK_CHECK_EVERY`] levels: reading the stack's limit costs more than a shallow level.
+#[inline(always)]
+fn deep<R>(depth: u32, f: impl FnOnce() -> R) -> R {
+    if depth % STACK_CHECK_EVERY == STACK_CHECK_EVERY - 1 {
+        stacker::maybe_grow(256 * 1024, 2 * 1024 * 1024, f)
+    } else {
+        f()
+    }
+}
+
 /// Tile culling ([`Prepared::cull`]) stops at unions with more children than this.
 pub const MASK_CHILDREN_MAX: usize = 64;
 
@@ -378,13 +389,7 @@ impl Prepared {
     }
 
     fn cull_node(&self, ni: u32, f: &Frustum, mask: &mut NodeMask, depth: u32) {
-        if depth % STACK_CHECK_EVERY == STACK_CHECK_EVERY - 1 {
-            stacker::maybe_grow(256 * 1024, 2 * 1024 * 1024, || {
-                self.cull_node_inner(ni, f, mask, depth)
-            })
-        } else {
-            self.cull_node_inner(ni, f, mask, depth)
-        }
+        deep(depth, || self.cull_node_inner(ni, f, mask, depth))
     }
 
     fn cull_node_inner(&self, ni: u32, f: &Frustum, mask: &mut NodeMask, depth: u32) {
@@ -508,8 +513,6 @@ impl Prepared {
         &self.children[n.first as usize..(n.first + n.count) as usize]
     }
 
-    /// Recursion checks the stack only every [`STACK_CHECK_EVERY`] levels (reading the stack's
-    /// limit costs more than a shallow level's work).
     #[allow(clippy::too_many_arguments)]
     fn probe(
         &self,
@@ -521,13 +524,9 @@ impl Prepared {
         depth: u32,
         mask: Option<&NodeMask>,
     ) -> Probe {
-        if depth % STACK_CHECK_EVERY == STACK_CHECK_EVERY - 1 {
-            stacker::maybe_grow(256 * 1024, 2 * 1024 * 1024, || {
-                self.probe_inner(ni, ray, ri, t_min, t_max, depth, mask)
-            })
-        } else {
+        deep(depth, || {
             self.probe_inner(ni, ray, ri, t_min, t_max, depth, mask)
-        }
+        })
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -672,13 +671,9 @@ impl Prepared {
         buf: &mut Vec<span::Span>,
         mask: Option<&NodeMask>,
     ) {
-        if depth % STACK_CHECK_EVERY == STACK_CHECK_EVERY - 1 {
-            stacker::maybe_grow(256 * 1024, 2 * 1024 * 1024, || {
-                self.spans_into_inner(ni, ray, ri, t_min, t_max, depth, buf, mask)
-            })
-        } else {
+        deep(depth, || {
             self.spans_into_inner(ni, ray, ri, t_min, t_max, depth, buf, mask)
-        }
+        })
     }
 
     #[allow(clippy::too_many_arguments)]
