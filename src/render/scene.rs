@@ -43,6 +43,12 @@ pub const MASK_CHILDREN_MAX: usize = 64;
 /// Unions with more children than this get a BVH over them.
 pub const UNION_BVH_MIN: usize = 8;
 
+/// One ray being traced, with its slab-test form.
+struct Query<'r> {
+    ray: &'r Ray,
+    ri: RayInv,
+}
+
 /// A node of the prepared tree.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct NodeId(pub u32);
@@ -459,12 +465,15 @@ impl Prepared {
         if !ray.is_valid() || !(t_min <= t_max) || (node.0 as usize) >= self.nodes.len() {
             return None;
         }
-        let ri = RayInv::new(ray.origin, ray.dir);
-        let h = match self.probe(node.0, ray, &ri, t_min, t_max, 0, mask) {
+        let q = Query {
+            ray,
+            ri: RayInv::new(ray.origin, ray.dir),
+        };
+        let h = match self.probe(node.0, &q, t_min, t_max, 0, mask) {
             Probe::Miss => return None,
             Probe::Enter(h) => h,
             Probe::Inside => {
-                let s = self.node_spans(node.0, ray, &ri, t_min, t_max, 0, mask);
+                let s = self.node_spans(node.0, &q, t_min, t_max, 0, mask);
                 let sp = s.iter().find(|s| s.exit.t >= t_min)?;
                 let h = if sp.enter.t >= t_min {
                     sp.enter
@@ -493,8 +502,11 @@ impl Prepared {
         if !ray.is_valid() || !(t_min <= t_max) || (node.0 as usize) >= self.nodes.len() {
             return Spans::new();
         }
-        let ri = RayInv::new(ray.origin, ray.dir);
-        let mut s = self.node_spans(node.0, ray, &ri, t_min, t_max, 0, None);
+        let q = Query {
+            ray,
+            ri: RayInv::new(ray.origin, ray.dir),
+        };
+        let mut s = self.node_spans(node.0, &q, t_min, t_max, 0, None);
         for sp in s.iter_mut() {
             sp.enter = self.finish(sp.enter);
             sp.exit = self.finish(sp.exit);
@@ -513,33 +525,28 @@ impl Prepared {
         &self.children[n.first as usize..(n.first + n.count) as usize]
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn probe(
         &self,
         ni: u32,
-        ray: &Ray,
-        ri: &RayInv,
+        q: &Query<'_>,
         t_min: f64,
         t_max: f64,
         depth: u32,
         mask: Option<&NodeMask>,
     ) -> Probe {
-        deep(depth, || {
-            self.probe_inner(ni, ray, ri, t_min, t_max, depth, mask)
-        })
+        deep(depth, || self.probe_inner(ni, q, t_min, t_max, depth, mask))
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn probe_inner(
         &self,
         ni: u32,
-        ray: &Ray,
-        ri: &RayInv,
+        q: &Query<'_>,
         t_min: f64,
         t_max: f64,
         depth: u32,
         mask: Option<&NodeMask>,
     ) -> Probe {
+        let (ray, ri) = (q.ray, &q.ri);
         if mask.is_some_and(|m| !m.active(ni)) {
             return Probe::Miss;
         }
@@ -562,7 +569,7 @@ impl Prepared {
                     if inside {
                         return f64::NEG_INFINITY;
                     }
-                    match self.probe(k, ray, ri, t_min, lim, depth + 1, mask) {
+                    match self.probe(k, q, t_min, lim, depth + 1, mask) {
                         Probe::Enter(h) if best.is_none_or(|b| h.t < b.t) => {
                             best = Some(h);
                             h.t
@@ -603,7 +610,7 @@ impl Prepared {
                 // Read the first span straight from the stack (no copy of the list).
                 let mut arena = cell.take();
                 arena.clear();
-                self.spans_into(ni, ray, ri, t_min, t_max, depth, &mut arena, mask);
+                self.spans_into(ni, q, t_min, t_max, depth, &mut arena, mask);
                 let p = first(&arena, t_min, t_max);
                 cell.set(arena);
                 p
@@ -611,12 +618,10 @@ impl Prepared {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn node_spans(
         &self,
         ni: u32,
-        ray: &Ray,
-        ri: &RayInv,
+        q: &Query<'_>,
         t_min: f64,
         t_max: f64,
         depth: u32,
@@ -626,21 +631,20 @@ impl Prepared {
             return Spans::new();
         }
         let mask = mask.and_then(|m| m.below(ni));
-        self.node_spans_below(ni, ray, ri, t_min, t_max, depth, mask)
+        self.node_spans_below(ni, q, t_min, t_max, depth, mask)
     }
 
     /// The spans of `ni`, whose own mask check was done; `mask` applies to its children.
-    #[allow(clippy::too_many_arguments)]
     fn node_spans_below(
         &self,
         ni: u32,
-        ray: &Ray,
-        ri: &RayInv,
+        q: &Query<'_>,
         t_min: f64,
         t_max: f64,
         depth: u32,
         mask: Option<&NodeMask>,
     ) -> Spans {
+        let ri = &q.ri;
         if ri
             .slab(&self.nodes[ni as usize].bounds, t_min, t_max)
             .is_none()
@@ -650,7 +654,7 @@ impl Prepared {
         SPAN_ARENA.with(|cell| {
             let mut arena = cell.take();
             arena.clear();
-            self.spans_into(ni, ray, ri, t_min, t_max, depth, &mut arena, mask);
+            self.spans_into(ni, q, t_min, t_max, depth, &mut arena, mask);
             let out: Spans = arena.iter().copied().collect();
             cell.set(arena);
             out
@@ -663,8 +667,7 @@ impl Prepared {
     fn spans_into(
         &self,
         ni: u32,
-        ray: &Ray,
-        ri: &RayInv,
+        q: &Query<'_>,
         t_min: f64,
         t_max: f64,
         depth: u32,
@@ -672,7 +675,7 @@ impl Prepared {
         mask: Option<&NodeMask>,
     ) {
         deep(depth, || {
-            self.spans_into_inner(ni, ray, ri, t_min, t_max, depth, buf, mask)
+            self.spans_into_inner(ni, q, t_min, t_max, depth, buf, mask)
         })
     }
 
@@ -680,14 +683,14 @@ impl Prepared {
     fn spans_into_inner(
         &self,
         ni: u32,
-        ray: &Ray,
-        ri: &RayInv,
+        q: &Query<'_>,
         t_min: f64,
         t_max: f64,
         depth: u32,
         buf: &mut Vec<span::Span>,
         mask: Option<&NodeMask>,
     ) {
+        let (ray, ri) = (q.ray, &q.ri);
         // The caller has checked that the ray meets this node's box (once is enough).
         let n = &self.nodes[ni as usize];
         let start = buf.len();
@@ -728,7 +731,7 @@ impl Prepared {
                         return;
                     }
                     let before = buf.len();
-                    self.spans_into(k, ray, ri, t_min, t_max, depth + 1, buf, sub(k));
+                    self.spans_into(k, q, t_min, t_max, depth + 1, buf, sub(k));
                     if buf.len() > before {
                         lists += 1;
                     }
@@ -769,7 +772,7 @@ impl Prepared {
                         .slab(&self.nodes[k0 as usize].bounds, t_min, t_max)
                         .is_some()
                 {
-                    self.spans_into(k0, ray, ri, t_min, t_max, depth + 1, buf, sub(k0));
+                    self.spans_into(k0, q, t_min, t_max, depth + 1, buf, sub(k0));
                 }
                 for &k in &kids[1..] {
                     if buf.len() == start {
@@ -779,7 +782,7 @@ impl Prepared {
                     let hi = buf[buf.len() - 1].exit.t.min(t_max);
                     let mid = buf.len();
                     if keep(k) && ri.slab(&self.nodes[k as usize].bounds, lo, hi).is_some() {
-                        self.spans_into(k, ray, ri, lo, hi, depth + 1, buf, sub(k));
+                        self.spans_into(k, q, lo, hi, depth + 1, buf, sub(k));
                     }
                     if buf.len() == mid {
                         if !diff {
