@@ -35,10 +35,12 @@
 
 mod common;
 
+use common::oracle::{Exit, env_is, oracle_program, run_generator, run_model, say};
+
 use std::collections::{BTreeMap, BTreeSet};
-use std::fs::{self, File};
+use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitStatus, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
@@ -74,23 +76,6 @@ impl Kind {
     }
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-enum Exit {
-    /// The exit code; death by signal N is 128 + N, as the shell reports it.
-    Code(i32),
-    /// Ours ran longer than `TIMEOUT` and was killed.
-    Timeout,
-}
-
-impl std::fmt::Display for Exit {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Exit::Code(c) => write!(f, "{c}"),
-            Exit::Timeout => write!(f, "timeout ({}s)", TIMEOUT.as_secs()),
-        }
-    }
-}
-
 /// What one program did for one file and kind: its exit and the file it wrote, if any.
 #[derive(PartialEq, Debug)]
 struct Outcome {
@@ -119,21 +104,6 @@ impl Selection {
     }
 }
 
-/// Prints a line that `cargo test` shows even for a passing test: libtest captures `println!` and
-/// `eprintln!`, not direct writes to stderr.
-fn say(msg: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{msg}");
-}
-
-fn env_is(name: &str, value: &str) -> bool {
-    std::env::var(name).as_deref() == Ok(value)
-}
-
-fn oracle_program() -> String {
-    std::env::var("OPENSCAD").unwrap_or_else(|_| "openscad".into())
-}
-
 fn have_openscad() -> bool {
     let ok = Command::new(oracle_program())
         .arg("--version")
@@ -149,55 +119,10 @@ fn have_openscad() -> bool {
     ok
 }
 
-fn exit_of(st: ExitStatus) -> Exit {
-    if let Some(c) = st.code() {
-        return Exit::Code(c);
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::process::ExitStatusExt;
-        if let Some(s) = st.signal() {
-            return Exit::Code(128 + s);
-        }
-    }
-    Exit::Code(-1)
-}
-
 /// Runs `program -o OUT BASENAME` in the model's folder, as `generate` runs the oracle, with
 /// stdout and stderr to `OUT.stdout` / `OUT.stderr`; kills it after `TIMEOUT`.
 fn run(program: &Path, model: &Path, out: &Path) -> Exit {
-    let log = |ext: &str| {
-        let mut p = out.as_os_str().to_owned();
-        p.push(ext);
-        File::create(PathBuf::from(p)).expect("create log file")
-    };
-    let mut child = Command::new(program)
-        .arg("-o")
-        .arg(out)
-        .arg(model.file_name().unwrap())
-        .current_dir(model.parent().unwrap())
-        .env_remove("OPENSCADPATH")
-        .env("LC_ALL", "C.UTF-8")
-        .stdin(Stdio::null())
-        .stdout(log(".stdout"))
-        .stderr(log(".stderr"))
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot run {}: {e}", program.display()));
-    let deadline = Instant::now() + TIMEOUT;
-    // Most runs take a few milliseconds: poll often (a `waitpid` each time costs nothing).
-    let mut nap = Duration::from_micros(200);
-    loop {
-        if let Some(st) = child.try_wait().expect("wait") {
-            return exit_of(st);
-        }
-        if Instant::now() >= deadline {
-            let _ = child.kill();
-            let _ = child.wait();
-            return Exit::Timeout;
-        }
-        std::thread::sleep(nap);
-        nap = (nap * 2).min(Duration::from_millis(2));
-    }
+    run_model(program, &[], model, out, TIMEOUT, |_| {})
 }
 
 /// The corpus files of a selection, relative to the corpus folder.
@@ -239,32 +164,18 @@ fn accepted_files(corpus: &Path) -> Vec<String> {
 
 /// Runs `tests/oracle/generate` on `files` into `cache` and prints its summary.
 fn generate(corpus: &Path, cache: &Path, files: &[String]) {
-    use std::io::Write;
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracle/generate");
-    let mut child = Command::new("bash")
-        .arg(&script)
-        .arg("--cache")
-        .arg(cache)
-        .arg("--corpus")
-        .arg(corpus)
-        .arg("--openscad")
-        .arg(oracle_program())
-        .args(["-j", &THREADS.to_string(), "--list", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        // Its progress note (only when it runs OpenSCAD) and errors: shown as they come.
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("run bash tests/oracle/generate");
-    let mut list = files.join("\n");
-    list.push('\n');
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(list.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
+    let args = [
+        "--cache".to_string(),
+        cache.display().to_string(),
+        "--corpus".into(),
+        corpus.display().to_string(),
+        "--openscad".into(),
+        oracle_program(),
+        "-j".into(),
+        THREADS.to_string(),
+    ];
+    let out = run_generator(&script, &args, files);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -320,7 +231,7 @@ fn show(line: Option<&[u8]>) -> String {
 /// difference (the test counts it apart), but it is mentioned when the texts differ.
 fn describe(ours: &Outcome, theirs: &Outcome) -> Option<String> {
     let text = text_difference(ours.text.as_deref(), theirs.text.as_deref());
-    if text.is_none() && ours.exit != Exit::Timeout {
+    if text.is_none() && !matches!(ours.exit, Exit::Timeout(_)) {
         return None;
     }
     let mut parts = Vec::new();
@@ -692,7 +603,7 @@ fn describe_reports_the_first_difference() {
     // Same text, other exit code: equal (counted apart by the test).
     assert_eq!(describe(&o(1, Some("a\n")), &o(0, Some("a\n"))), None);
     let timeout = Outcome {
-        exit: Exit::Timeout,
+        exit: Exit::Timeout(TIMEOUT.as_secs()),
         text: None,
     };
     assert_eq!(

@@ -74,11 +74,13 @@
 
 mod common;
 
+use common::oracle::{Exit, env_is, oracle_program, run_generator, run_model, say};
+
 use std::collections::{BTreeMap, BTreeSet};
-use std::fs::{self, File};
-use std::io::{BufRead, BufReader, Write};
+use std::fs;
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
@@ -213,20 +215,6 @@ fn is_uniform(img: &RgbaImage) -> bool {
 // ---------------------------------------------------------------------------------------------
 // Running the programs
 
-/// Prints a line that `cargo test` shows even for a passing test: libtest captures `println!` and
-/// `eprintln!`, not direct writes to stderr.
-fn say(msg: &str) {
-    let _ = writeln!(std::io::stderr(), "{msg}");
-}
-
-fn env_is(name: &str, value: &str) -> bool {
-    std::env::var(name).as_deref() == Ok(value)
-}
-
-fn oracle_program() -> String {
-    std::env::var("OPENSCAD").unwrap_or_else(|_| "openscad".into())
-}
-
 /// Skips (returns false, after saying why) or, with `SCADBEAM_REQUIRE_ORACLE=1`, fails.
 fn oracle_unavailable(why: &str) -> bool {
     if env_is("SCADBEAM_REQUIRE_ORACLE", "1") {
@@ -245,37 +233,6 @@ fn have_openscad() -> bool {
     ok || oracle_unavailable(&format!("`{}` cannot be run", oracle_program()))
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-enum Exit {
-    /// The exit code; death by signal N is 128 + N, as the shell reports it.
-    Code(i32),
-    /// Ours ran longer than `TIMEOUT` and was killed.
-    Timeout,
-}
-
-impl std::fmt::Display for Exit {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Exit::Code(c) => write!(f, "{c}"),
-            Exit::Timeout => write!(f, "timeout ({}s)", TIMEOUT.as_secs()),
-        }
-    }
-}
-
-fn exit_of(st: ExitStatus) -> Exit {
-    if let Some(c) = st.code() {
-        return Exit::Code(c);
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::process::ExitStatusExt;
-        if let Some(s) = st.signal() {
-            return Exit::Code(128 + s);
-        }
-    }
-    Exit::Code(-1)
-}
-
 /// How "ours" is run: the program, its options after `-o OUT --imgsize=W,H`, and the X display
 /// it needs (only `openscad` in the self-test).
 struct Ours {
@@ -288,43 +245,13 @@ struct Ours {
 /// runs the oracle, with stdout and stderr to `OUT.stdout` / `OUT.stderr`; kills it after
 /// `TIMEOUT`.
 fn run(ours: &Ours, model: &Path, out: &Path) -> Exit {
-    let log = |ext: &str| {
-        let mut p = out.as_os_str().to_owned();
-        p.push(ext);
-        File::create(PathBuf::from(p)).expect("create log file")
-    };
-    let mut cmd = Command::new(&ours.program);
-    cmd.arg("-o")
-        .arg(out)
-        .arg(format!("--imgsize={WIDTH},{HEIGHT}"))
-        .args(&ours.options)
-        .arg(model.file_name().unwrap())
-        .current_dir(model.parent().unwrap())
-        .env_remove("OPENSCADPATH")
-        .env("LC_ALL", "C.UTF-8")
-        .stdin(Stdio::null())
-        .stdout(log(".stdout"))
-        .stderr(log(".stderr"));
-    if let Some(d) = &ours.display {
-        cmd.env("DISPLAY", d);
-    }
-    let mut child = cmd
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot run {}: {e}", ours.program.display()));
-    let deadline = Instant::now() + TIMEOUT;
-    let mut nap = Duration::from_micros(500);
-    loop {
-        if let Some(st) = child.try_wait().expect("wait") {
-            return exit_of(st);
+    let mut args = vec![format!("--imgsize={WIDTH},{HEIGHT}")];
+    args.extend(ours.options.iter().map(|o| o.to_string()));
+    run_model(&ours.program, &args, model, out, TIMEOUT, |cmd| {
+        if let Some(d) = &ours.display {
+            cmd.env("DISPLAY", d);
         }
-        if Instant::now() >= deadline {
-            let _ = child.kill();
-            let _ = child.wait();
-            return Exit::Timeout;
-        }
-        std::thread::sleep(nap);
-        nap = (nap * 2).min(Duration::from_millis(5));
-    }
+    })
 }
 
 /// An X server that this test started (for `openscad` as ours); stopped when dropped.
@@ -394,31 +321,18 @@ fn core_files(corpus: &Path) -> Vec<String> {
 /// `SCADBEAM_REQUIRE_ORACLE` says.
 fn generate(corpus: &Path, cache: &Path, files: &[String]) -> bool {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracle/generate-png");
-    let mut child = Command::new("bash")
-        .arg(&script)
-        .arg("--cache")
-        .arg(cache)
-        .arg("--corpus")
-        .arg(corpus)
-        .arg("--openscad")
-        .arg(oracle_program())
-        .arg(format!("--imgsize={WIDTH},{HEIGHT}"))
-        .args(["-j", &THREADS.to_string(), "--list", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        // Its progress note (only when it runs OpenSCAD) and errors: shown as they come.
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("run bash tests/oracle/generate-png");
-    let mut list = files.join("\n");
-    list.push('\n');
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(list.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
+    let args = [
+        "--cache".to_string(),
+        cache.display().to_string(),
+        "--corpus".into(),
+        corpus.display().to_string(),
+        "--openscad".into(),
+        oracle_program(),
+        format!("--imgsize={WIDTH},{HEIGHT}"),
+        "-j".into(),
+        THREADS.to_string(),
+    ];
+    let out = run_generator(&script, &args, files);
     let stdout = String::from_utf8_lossy(&out.stdout);
     if out.status.code() == Some(3) {
         return oracle_unavailable(
@@ -646,7 +560,7 @@ fn core_only_files_render_like_openscad() {
             Err(e) => (format!("ours: {e}; {exited}"), None),
             Ok(img) => match compare(&img, &theirs) {
                 Err(size) => (format!("{size}; {exited}"), None),
-                Ok(c) if c.matches() && *exit != Exit::Timeout => {
+                Ok(c) if c.matches() && !matches!(exit, Exit::Timeout(_)) => {
                     pass += 1;
                     continue;
                 }
