@@ -9,7 +9,7 @@ use glam::DVec3;
 use scadbeam::csg::{self, Aabb};
 use scadbeam::render::camera::{Camera, CameraSpec};
 use scadbeam::render::shade::{
-    BACKGROUND_MODIFIER, ColorScheme, HIGHLIGHT, Rgba, Role, blend_over, openscad_look, parse_hex,
+    BACKGROUND_MODIFIER, ColorScheme, HIGHLIGHT, Rgba, Role, openscad_look, over, parse_hex,
     preview_color, to_hex, to_rgba8, unit_to_u8,
 };
 use scadbeam::render::{Facets, Prepared};
@@ -164,12 +164,31 @@ fn preview_colours() {
     assert_eq!(to_hex(BACKGROUND_MODIFIER), "#b4b4b4");
 }
 
+/// Premultiplied `over` is OpenGL's `SRC_ALPHA, ONE_MINUS_SRC_ALPHA` blend over an opaque
+/// colour, and composes associatively over a transparent one.
 #[test]
 fn blending() {
     let bg = ColorScheme::CORNFIELD.background;
-    assert_eq!(blend_over([0.2, 0.4, 0.6, 1.0], bg), [0.2, 0.4, 0.6, 1.0]);
-    assert_eq!(blend_over([0.2, 0.4, 0.6, 0.0], bg), bg);
-    let h = blend_over(HIGHLIGHT, [0.0, 0.0, 0.0, 1.0]);
+    let pm = |c: Rgba| [c[0] * c[3], c[1] * c[3], c[2] * c[3], c[3]];
+    assert_eq!(over(pm([0.2, 0.4, 0.6, 1.0]), bg), [0.2, 0.4, 0.6, 1.0]);
+    assert_eq!(over(pm([0.2, 0.4, 0.6, 0.0]), bg), bg);
+    let h = over(pm(HIGHLIGHT), [0.0, 0.0, 0.0, 1.0]);
     let a = 128.0 / 255.0;
     assert!((h[0] - a).abs() < 1e-15 && (h[1] - 81.0 / 255.0 * a).abs() < 1e-15);
+    // OpenGL's formula on straight colours, over the opaque background.
+    let g =
+        |s: Rgba, d: Rgba| -> Rgba { std::array::from_fn(|i| s[i] * s[3] + d[i] * (1.0 - s[3])) };
+    let x = over(pm(HIGHLIGHT), bg);
+    let y = g(HIGHLIGHT, bg);
+    for i in 0..3 {
+        assert!((x[i] - y[i]).abs() < 1e-15);
+    }
+    // Two layers over a transparent background, then over the scheme's: the same as both
+    // layers over the scheme's background directly.
+    let (l1, l2) = (pm([1.0, 0.0, 0.0, 0.5]), pm([0.0, 0.0, 1.0, 0.25]));
+    let a = over(over(l2, over(l1, [0.0; 4])), bg);
+    let b = over(l2, over(l1, bg));
+    for i in 0..4 {
+        assert!((a[i] - b[i]).abs() < 1e-15, "{a:?} {b:?}");
+    }
 }

@@ -445,7 +445,7 @@ impl<'a> Tracer<'a> {
         layers.sort_by(|a, b| b.0.total_cmp(&a.0));
         let mut acc = base;
         for (_, c) in layers.iter() {
-            acc = over(*c, acc);
+            acc = shade::over(*c, acc);
         }
         acc
     }
@@ -527,12 +527,6 @@ impl<'a> Tracer<'a> {
         let ch = |c: f64| (c * k).clamp(0.0, 1.0);
         [ch(base[0]), ch(base[1]), ch(base[2]), base[3]]
     }
-}
-
-/// Premultiplied `src` over premultiplied `dst`.
-fn over(src: Rgba, dst: Rgba) -> Rgba {
-    let k = 1.0 - src[3];
-    std::array::from_fn(|i| src[i] + dst[i] * k)
 }
 
 /// A position in `[0, 1)²` from a pixel and a sample index: a hash, the same on every run.

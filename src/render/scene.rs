@@ -433,21 +433,6 @@ impl Prepared {
         self.trace_in(root, ray, t_min, t_max, Some(mask))
     }
 
-    /// The first surface of any background (`%`) tree in `[t_min, t_max]`, each tree traced
-    /// alone (they are not part of the model and do not combine).
-    pub fn trace_background(&self, ray: &Ray, t_min: f64, t_max: f64) -> Option<Hit> {
-        let mut best: Option<Hit> = None;
-        for &b in &self.background {
-            let lim = best.map_or(t_max, |h| h.t);
-            if let Some(h) = self.trace_node(b, ray, t_min, lim)
-                && best.is_none_or(|x| h.t < x.t)
-            {
-                best = Some(h);
-            }
-        }
-        best
-    }
-
     /// The first surface of the solid of `node` in `[t_min, t_max]`: an entry, or the exit if
     /// the ray starts inside.
     pub fn trace_node(&self, node: NodeId, ray: &Ray, t_min: f64, t_max: f64) -> Option<Hit> {

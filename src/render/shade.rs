@@ -312,7 +312,7 @@ pub enum Role {
 ///
 /// How 2021.01 draws them (`renderCSGProducts`): the model's products first, then the `%`
 /// products, then the `#` products, each alone, blended over what is there
-/// ([`blend_over`], depth test `GL_LEQUAL`); a translucent surface draws its back faces
+/// ([`over`], depth test `GL_LEQUAL`); a translucent surface draws its back faces
 /// first, then its front faces.
 pub fn preview_color(scheme: &ColorScheme, role: Role, user: Option<Rgba>) -> Rgba {
     let base = match role {
@@ -348,11 +348,13 @@ pub fn openscad_look(base: Rgba, n_eye: DVec3) -> Rgba {
     [ch(base[0]), ch(base[1]), ch(base[2]), base[3]]
 }
 
-/// `glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA)`: `src` over `dst`, channel by channel
-/// including alpha (OpenGL blends alpha with the same factors).
-pub fn blend_over(src: Rgba, dst: Rgba) -> Rgba {
-    let a = src[3];
-    std::array::from_fn(|i| src[i] * a + dst[i] * (1.0 - a))
+/// `src` over `dst`, both premultiplied (`[r·a, g·a, b·a, a]`): `src + dst · (1 − src.a)`.
+/// Over an opaque `dst` the colour is OpenGL's `glBlendFunc(GL_SRC_ALPHA,
+/// GL_ONE_MINUS_SRC_ALPHA)` of the straight colours, as OpenSCAD blends; premultiplied, it also
+/// composes over a transparent background (`--transparent`).
+pub fn over(src: Rgba, dst: Rgba) -> Rgba {
+    let k = 1.0 - src[3];
+    std::array::from_fn(|i| src[i] + dst[i] * k)
 }
 
 #[cfg(test)]
