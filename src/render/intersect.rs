@@ -204,6 +204,7 @@ impl LeafShape {
     /// [`LeafShape::local_spans_into`] for a ray already known to be valid (finite): the
     /// tracer checks that once per ray, not once per leaf. Every shape function rejects what a
     /// non-finite local ray (overflow) would give, and [`push`] drops non-finite spans.
+    #[inline(always)]
     pub(crate) fn local_spans_valid<E: Extend<Span>>(&self, ray: &Ray, out: &mut E) {
         let o = self.inverse.transform_point3(ray.origin);
         let d = self.inverse.transform_vector3(ray.dir);

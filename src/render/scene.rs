@@ -157,12 +157,21 @@ impl Frustum {
 pub struct NodeMask {
     active: Vec<u32>,
     open: Vec<u32>,
+    /// For an active node, the node that has the same solid for the tile's rays: a union
+    /// with one active child is that child, a difference whose subtracted children are all
+    /// inactive is its first child (followed down), so a ray skips the levels in between.
+    target: Vec<u32>,
     epoch: u32,
 }
 
 impl NodeMask {
     fn active(&self, n: u32) -> bool {
         self.active[n as usize] == self.epoch
+    }
+
+    /// What to visit for node `n` (active): itself or the descendant with the same solid.
+    fn target(&self, n: u32) -> u32 {
+        self.target[n as usize]
     }
 
     /// The mask for the children of node `n`: none below a BVH union.
@@ -381,6 +390,7 @@ impl Prepared {
         if mask.active.len() != self.nodes.len() {
             mask.active = vec![0; self.nodes.len()];
             mask.open = vec![0; self.nodes.len()];
+            mask.target = (0..self.nodes.len() as u32).collect();
             mask.epoch = 0;
         }
         mask.epoch = mask.epoch.wrapping_add(1);
@@ -403,7 +413,7 @@ impl Prepared {
         if f.misses(&n.bounds) {
             return;
         }
-        mask.active[ni as usize] = mask.epoch;
+        let mut target = ni;
         match &n.kind {
             Kind::Leaf(_) => {}
             // A large union's children are left to its BVH (culling them per tile would cost
@@ -411,12 +421,40 @@ impl Prepared {
             Kind::Union(Some(_)) if n.count as usize > MASK_CHILDREN_MAX => {
                 mask.open[ni as usize] = mask.epoch
             }
-            _ => {
-                for &k in self.kids(n) {
+            kind => {
+                let kids = self.kids(n);
+                for &k in kids {
                     self.cull_node(k, f, mask, depth + 1);
+                }
+                let live = |k: &&u32| mask.active(**k);
+                match kind {
+                    Kind::Union(_) => {
+                        let mut it = kids.iter().filter(live);
+                        match (it.next(), it.next()) {
+                            (None, _) => return, // no child meets the tile: nothing here
+                            (Some(&k), None) => target = mask.target(k),
+                            _ => {}
+                        }
+                    }
+                    Kind::Difference => {
+                        if !mask.active(kids[0]) {
+                            return;
+                        }
+                        if !kids[1..].iter().any(|k| mask.active(*k)) {
+                            target = mask.target(kids[0]);
+                        }
+                    }
+                    // An intersection with a child that misses the tile is empty there.
+                    _ => {
+                        if !kids.iter().all(|k| mask.active(*k)) {
+                            return;
+                        }
+                    }
                 }
             }
         }
+        mask.active[ni as usize] = mask.epoch;
+        mask.target[ni as usize] = target;
     }
 
     /// [`Prepared::trace`] for a ray inside the frustum `mask` was culled for: nodes the
@@ -430,7 +468,8 @@ impl Prepared {
                 self.trace(ray, t_min, t_max)
             };
         }
-        self.trace_in(root, ray, t_min, t_max, Some(mask))
+        let target = NodeId(mask.target(root.0));
+        self.trace_in(target, ray, t_min, t_max, Some(mask))
     }
 
     /// The first surface of the solid of `node` in `[t_min, t_max]`: an entry, or the exit if
@@ -575,9 +614,11 @@ impl Prepared {
                     _ => {
                         let mut lim = t_max;
                         for &k in kids {
-                            if mask.is_some_and(|m| !m.active(k)) {
-                                continue;
-                            }
+                            let k = match mask {
+                                Some(m) if !m.active(k) => continue,
+                                Some(m) => m.target(k),
+                                None => k,
+                            };
                             lim = visit(k, lim);
                             if lim == f64::NEG_INFINITY {
                                 break;
@@ -648,7 +689,9 @@ impl Prepared {
 
     /// Appends the spans of node `ni` that overlap `[t_min, t_max]` (sorted, disjoint) to
     /// `buf`, which is used as a stack: each node's result replaces what its children appended.
+    /// A leaf is handled here, inline in its parent's loop (most visits are leaves).
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn spans_into(
         &self,
         ni: u32,
@@ -659,9 +702,40 @@ impl Prepared {
         buf: &mut Vec<span::Span>,
         mask: Option<&NodeMask>,
     ) {
+        if let Kind::Leaf(p) = self.nodes[ni as usize].kind {
+            return self.leaf_into(p, q.ray, t_min, t_max, buf);
+        }
         deep(depth, || {
             self.spans_into_inner(ni, q, t_min, t_max, depth, buf, mask)
         })
+    }
+
+    /// Appends leaf `p`'s spans that overlap `[t_min, t_max]` to `buf`.
+    #[inline(always)]
+    fn leaf_into(&self, p: u32, ray: &Ray, t_min: f64, t_max: f64, buf: &mut Vec<span::Span>) {
+        let start = buf.len();
+        self.shapes[p as usize].local_spans_valid(ray, buf);
+        // Keep only what overlaps the interval (in place; most leaves give one span).
+        let overlaps = |s: &span::Span| s.exit.t >= t_min && s.enter.t <= t_max;
+        match &buf[start..] {
+            [] => {}
+            [one] => {
+                if !overlaps(one) {
+                    buf.truncate(start);
+                }
+            }
+            _ => {
+                let mut w = start;
+                for r in start..buf.len() {
+                    let s = buf[r];
+                    if overlaps(&s) {
+                        buf[w] = s;
+                        w += 1;
+                    }
+                }
+                buf.truncate(w);
+            }
+        }
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -682,39 +756,18 @@ impl Prepared {
         // A child is visited if the mask (for `ni`'s children) keeps it; its own children get
         // the mask below it.
         let keep = |k: u32| mask.is_none_or(|m| m.active(k));
+        let to = |k: u32| mask.map_or(k, |m| m.target(k));
         let sub = |k: u32| mask.and_then(|m| m.below(k));
         let kids = self.kids(n);
         match &n.kind {
-            Kind::Leaf(p) => {
-                self.shapes[*p as usize].local_spans_valid(ray, buf);
-                // Keep only what overlaps the interval (in place; most leaves give one span).
-                let overlaps = |s: &span::Span| s.exit.t >= t_min && s.enter.t <= t_max;
-                match &buf[start..] {
-                    [] => {}
-                    [one] => {
-                        if !overlaps(one) {
-                            buf.truncate(start);
-                        }
-                    }
-                    _ => {
-                        let mut w = start;
-                        for r in start..buf.len() {
-                            let s = buf[r];
-                            if overlaps(&s) {
-                                buf[w] = s;
-                                w += 1;
-                            }
-                        }
-                        buf.truncate(w);
-                    }
-                }
-            }
+            Kind::Leaf(p) => self.leaf_into(*p, ray, t_min, t_max, buf),
             Kind::Union(bvh) => {
                 let mut lists = 0;
                 let mut collect = |k: u32, buf: &mut Vec<span::Span>| {
                     if !keep(k) {
                         return;
                     }
+                    let k = to(k);
                     let before = buf.len();
                     self.spans_into(k, q, t_min, t_max, depth + 1, buf, sub(k));
                     if buf.len() > before {
@@ -751,8 +804,8 @@ impl Prepared {
             }
             Kind::Intersection | Kind::Difference => {
                 let diff = matches!(n.kind, Kind::Difference);
-                let k0 = kids[0];
-                if keep(k0)
+                let k0 = to(kids[0]);
+                if keep(kids[0])
                     && ri
                         .slab(&self.nodes[k0 as usize].bounds, t_min, t_max)
                         .is_some()
@@ -766,8 +819,11 @@ impl Prepared {
                     let lo = buf[start].enter.t.max(t_min);
                     let hi = buf[buf.len() - 1].exit.t.min(t_max);
                     let mid = buf.len();
-                    if keep(k) && ri.slab(&self.nodes[k as usize].bounds, lo, hi).is_some() {
-                        self.spans_into(k, q, lo, hi, depth + 1, buf, sub(k));
+                    if keep(k) {
+                        let k = to(k);
+                        if ri.slab(&self.nodes[k as usize].bounds, lo, hi).is_some() {
+                            self.spans_into(k, q, lo, hi, depth + 1, buf, sub(k));
+                        }
                     }
                     if buf.len() == mid {
                         if !diff {
