@@ -14,7 +14,8 @@
 //!   other side) but keep their primitive and face. Surfaces (zero-length spans) subtract
 //!   nothing.
 //!
-//! Two-list operations are linear merges; the n-ary union of many lists sorts once.
+//! Two-list operations are linear merges; the n-ary union of many lists sorts once
+//! ([`union_in_place`], which the tracer also uses on its span stack).
 
 use smallvec::SmallVec;
 
@@ -81,19 +82,10 @@ pub fn union(lists: &[Spans]) -> Spans {
         2 => union2(&lists[0], &lists[1]),
         _ => {
             let mut all: Vec<Span> = lists.iter().flat_map(|l| l.iter().copied()).collect();
-            union_unsorted(&mut all)
+            union_in_place(&mut all, 0);
+            all.into_iter().collect()
         }
     }
-}
-
-/// The union of spans given in any order (sorted here; `O(n log n)`).
-pub fn union_unsorted(all: &mut [Span]) -> Spans {
-    all.sort_unstable_by(|x, y| x.enter.t.total_cmp(&y.enter.t));
-    let mut out = Spans::new();
-    for s in all.iter() {
-        push_merged(&mut out, *s);
-    }
-    out
 }
 
 /// The union of the spans in `buf[start..]` (several sorted lists one after another, in any
@@ -153,6 +145,12 @@ pub fn intersection2(a: &[Span], b: &[Span]) -> Spans {
 
 /// The intersection of any number of span lists (empty for none).
 pub fn intersection(lists: &[Spans]) -> Spans {
+    fold(lists, intersection2)
+}
+
+/// `op` applied from the left: the first list, then with each of the others, stopping once
+/// nothing is left (empty for no lists).
+fn fold(lists: &[Spans], op: fn(&[Span], &[Span]) -> Spans) -> Spans {
     let Some((first, rest)) = lists.split_first() else {
         return Spans::new();
     };
@@ -161,7 +159,7 @@ pub fn intersection(lists: &[Spans]) -> Spans {
         if acc.is_empty() {
             break;
         }
-        acc = intersection2(&acc, l);
+        acc = op(&acc, l);
     }
     acc
 }
@@ -220,15 +218,5 @@ pub fn difference2(a: &[Span], b: &[Span]) -> Spans {
 
 /// The first list minus all the others (empty for none).
 pub fn difference(lists: &[Spans]) -> Spans {
-    let Some((first, rest)) = lists.split_first() else {
-        return Spans::new();
-    };
-    let mut acc = first.clone();
-    for l in rest {
-        if acc.is_empty() {
-            break;
-        }
-        acc = difference2(&acc, l);
-    }
-    acc
+    fold(lists, difference2)
 }
