@@ -9,6 +9,7 @@
 // `!(a < b)` is deliberate throughout: it also rejects NaN, which no input may turn into a hit.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod beam;
 pub mod bvh;
 pub mod camera;
 pub mod intersect;

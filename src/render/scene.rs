@@ -17,8 +17,6 @@ use super::intersect::{
     Convex, Facets, LeafShape, Shape, faceted_frustum, faceted_frustum_mesh, faceted_sphere,
     faceted_sphere_mesh, prepare_mesh, prepare_polyhedron,
 };
-use glam::DVec3;
-
 use super::ray::{Hit, Ray};
 use super::span::{self, Spans};
 use crate::csg::{Aabb, Csg, Leaf, Primitive, Scene};
@@ -92,63 +90,7 @@ enum Probe {
     Inside,
 }
 
-/// A region of space bounded by planes `n · x <= d`: the rays through an image tile.
-#[derive(Clone, Debug, Default)]
-pub struct Frustum {
-    planes: Vec<(DVec3, f64)>,
-}
-
-impl Frustum {
-    /// The region between rays from one point `origin` along `corners` (given in order around
-    /// the region; a perspective tile).
-    pub fn from_point(origin: DVec3, corners: [DVec3; 4]) -> Frustum {
-        let centre = corners.iter().sum::<DVec3>() / 4.0;
-        let planes = (0..4)
-            .map(|i| {
-                let n = corners[i].cross(corners[(i + 1) % 4]);
-                let n = if n.dot(centre) > 0.0 { -n } else { n };
-                (n, n.dot(origin))
-            })
-            .collect();
-        Frustum { planes }
-    }
-
-    /// The region swept by parallel rays along `dir` from the quadrilateral `origins` (given
-    /// in order around it; an orthogonal tile).
-    pub fn from_parallel(origins: [DVec3; 4], dir: DVec3) -> Frustum {
-        let centre = origins.iter().sum::<DVec3>() / 4.0;
-        let planes = (0..4)
-            .map(|i| {
-                let n = (origins[(i + 1) % 4] - origins[i]).cross(dir);
-                let n = if n.dot(centre - origins[i]) > 0.0 {
-                    -n
-                } else {
-                    n
-                };
-                (n, n.dot(origins[i]))
-            })
-            .collect();
-        Frustum { planes }
-    }
-
-    /// Whether `b` lies wholly outside one of the planes (conservative: `false` may still
-    /// miss).
-    pub fn misses(&self, b: &Aabb) -> bool {
-        if b.is_empty() {
-            return true;
-        }
-        self.planes.iter().any(|&(n, d)| {
-            // The corner of the box furthest inside the plane.
-            let p = DVec3::new(
-                if n.x > 0.0 { b.min.x } else { b.max.x },
-                if n.y > 0.0 { b.min.y } else { b.max.y },
-                if n.z > 0.0 { b.min.z } else { b.max.z },
-            );
-            let v = n.dot(p) - d;
-            v > 1e-9 * (d.abs() + n.length() * p.abs().max_element())
-        })
-    }
-}
+pub use super::beam::Frustum;
 
 /// Which nodes of a [`Prepared`] tree can matter to the rays of one [`Frustum`] (from
 /// [`Prepared::cull`]): per-tile candidate lists. Below a union of more than
@@ -415,7 +357,15 @@ impl Prepared {
         }
         let mut target = ni;
         match &n.kind {
-            Kind::Leaf(_) => {}
+            Kind::Leaf(p) => {
+                // The box may meet the beam where the shape does not (a rotated cylinder).
+                let leaf = &self.sources[*p as usize];
+                if f.to_local(&leaf.transform)
+                    .misses_primitive(&leaf.primitive)
+                {
+                    return;
+                }
+            }
             // A large union's children are left to its BVH (culling them per tile would cost
             // more than it saves).
             Kind::Union(Some(_)) if n.count as usize > MASK_CHILDREN_MAX => {
