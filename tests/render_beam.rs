@@ -168,6 +168,26 @@ fn beams_that_miss_are_culled() {
         ],
     );
     assert!(!at.to_local(&DAffine3::IDENTITY).misses_primitive(&p));
+    // Off a corner of the beam (the square [-1, 1]² at z = 0): no single side plane separates a
+    // sphere of radius 0.5 at (1.45, 1.45, 0) from the beam (each is 0.45 away), but the beam
+    // edge is 0.63 away, so the exact test drops it; a little closer in, it stays.
+    let off = |c: f64| {
+        DAffine3::from_scale_rotation_translation(
+            DVec3::splat(0.5),
+            DQuat::IDENTITY,
+            DVec3::new(c, c, 0.0),
+        )
+    };
+    assert!(at.to_local(&off(1.45)).misses_primitive(&p));
+    assert!(!at.to_local(&off(1.3)).misses_primitive(&p));
+    let planes_only = Frustum {
+        kind: scadbeam::render::beam::BeamKind::Planes,
+        ..at.to_local(&off(1.45))
+    };
+    assert!(
+        !planes_only.misses_primitive(&p),
+        "side planes alone keep it"
+    );
     // Scaled and moved: the unit cube scaled by 0.1 at x = 5 is missed by the beam at the origin.
     let small = DAffine3::from_scale_rotation_translation(
         DVec3::splat(0.1),

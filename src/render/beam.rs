@@ -14,9 +14,34 @@ use crate::csg::{Aabb, Primitive};
 /// vision pyramid, or a parallel beam for an orthogonal view).
 #[derive(Clone, Debug, Default)]
 pub struct Frustum {
+    /// How the beam was made: its apex and edge directions, or its start quad and direction.
+    pub kind: BeamKind,
     /// The bounding planes, outward normal and offset: four sides, and for a pyramid the
     /// plane through its apex (rays go forward from it).
     pub planes: SmallVec<[(DVec3, f64); 5]>,
+}
+
+/// The generators of a beam.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum BeamKind {
+    /// Rays from `apex` along any mix of the four edge directions (in order around).
+    Pyramid {
+        /// Where the rays start.
+        apex: DVec3,
+        /// The corner rays' directions.
+        edges: [DVec3; 4],
+    },
+    /// Parallel rays along `dir` through the quadrilateral `corners` (in order around), both
+    /// ways.
+    Prism {
+        /// The start quad.
+        corners: [DVec3; 4],
+        /// The direction.
+        dir: DVec3,
+    },
+    /// A frustum of planes only (tests that need generators keep everything).
+    #[default]
+    Planes,
 }
 
 impl Frustum {
@@ -34,7 +59,13 @@ impl Frustum {
         // The rays start at the apex: nothing behind it (the plane through the apex across the
         // beam's middle direction) can be met.
         planes.push((-centre, -centre.dot(origin)));
-        Frustum { planes }
+        Frustum {
+            kind: BeamKind::Pyramid {
+                apex: origin,
+                edges: corners,
+            },
+            planes,
+        }
     }
 
     /// The region swept by parallel rays along `dir` from the quadrilateral `origins` (given
@@ -52,7 +83,13 @@ impl Frustum {
                 (n, n.dot(origins[i]))
             })
             .collect();
-        Frustum { planes }
+        Frustum {
+            kind: BeamKind::Prism {
+                corners: origins,
+                dir,
+            },
+            planes,
+        }
     }
 
     /// Whether `b` lies wholly outside one of the planes (conservative: `false` may still
@@ -79,7 +116,20 @@ impl Frustum {
     /// is `(Aᵀ n) · y <= d − n · b`.
     pub fn to_local(&self, transform: &DAffine3) -> Frustum {
         let at = transform.matrix3.transpose();
+        let inv = transform.inverse();
+        let kind = match self.kind {
+            BeamKind::Pyramid { apex, edges } => BeamKind::Pyramid {
+                apex: inv.transform_point3(apex),
+                edges: edges.map(|e| inv.transform_vector3(e)),
+            },
+            BeamKind::Prism { corners, dir } => BeamKind::Prism {
+                corners: corners.map(|c| inv.transform_point3(c)),
+                dir: inv.transform_vector3(dir),
+            },
+            BeamKind::Planes => BeamKind::Planes,
+        };
         Frustum {
+            kind,
             planes: self
                 .planes
                 .iter()
@@ -88,11 +138,69 @@ impl Frustum {
         }
     }
 
-    /// Whether one plane separates the primitive's exact canonical shape (in the frame these
-    /// planes are in) from the beam: conservative, `false` may still miss. OpenSCAD's faceted
-    /// spheres and frusta lie inside the exact ones, so the test holds for them too; polyhedra
-    /// are left to their world box (always `false` here).
+    /// The squared distance from `p` to the beam (0 inside); `None` for a beam of planes only.
+    /// Exact: the nearest point of a convex beam lies inside it, on a side, on an edge or at
+    /// the apex, and each candidate counts only where it is one.
+    pub fn distance2(&self, p: DVec3) -> Option<f64> {
+        if self.planes.len() < 4 {
+            return None;
+        }
+        let inside = self.planes[..4].iter().all(|&(n, d)| n.dot(p) <= d);
+        match self.kind {
+            BeamKind::Pyramid { apex, edges } => {
+                if inside && self.planes.get(4).is_none_or(|&(n, d)| n.dot(p) <= d) {
+                    return Some(0.0);
+                }
+                let v = p - apex;
+                let mut best = v.length_squared();
+                for i in 0..4 {
+                    let (e, f) = (edges[i], edges[(i + 1) % 4]);
+                    // The edge ray.
+                    let t = v.dot(e) / e.length_squared();
+                    if t > 0.0 {
+                        best = best.min((v - e * t).length_squared());
+                    }
+                    // The side between e and f: the foot of p in its plane, if inside the wedge.
+                    if let Some(d2) = wedge_distance2(v, e, f) {
+                        best = best.min(d2);
+                    }
+                }
+                Some(best)
+            }
+            BeamKind::Prism { corners, dir } => {
+                if inside {
+                    return Some(0.0);
+                }
+                // Across the direction the prism is its quad: the distance to its sides.
+                let k = dir.normalize();
+                let flat = |x: DVec3| x - k * x.dot(k);
+                let q = flat(p);
+                let mut best = f64::INFINITY;
+                for i in 0..4 {
+                    let (a, b) = (flat(corners[i]), flat(corners[(i + 1) % 4]));
+                    let ab = b - a;
+                    let t = ((q - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+                    best = best.min((q - a - ab * t).length_squared());
+                }
+                Some(best)
+            }
+            BeamKind::Planes => None,
+        }
+    }
+
+    /// Whether the primitive's exact canonical shape (in the frame this beam is in) misses the
+    /// beam: conservative, `false` may still miss. The unit sphere is tested exactly (its
+    /// centre's distance to the beam, the paper's side planes and edge-tangent planes in one);
+    /// frusta and cubes are dropped when one plane separates them. OpenSCAD's faceted spheres
+    /// and frusta lie inside the exact ones, so the test holds for them too; polyhedra are left
+    /// to their world box (always `false` here).
     pub fn misses_primitive(&self, p: &Primitive) -> bool {
+        if let Primitive::Sphere { .. } = p
+            && let Some(d2) = self.distance2(DVec3::ZERO)
+        {
+            // Exact for the unit sphere: its centre's distance to the beam.
+            return d2 > 1.0 + 1e-9;
+        }
         self.planes.iter().any(|&(n, d)| {
             // The lowest value of n · y over the shape.
             let low = match p {
@@ -110,4 +218,26 @@ impl Frustum {
             low - d > 1e-9 * (d.abs() + n.length())
         })
     }
+}
+
+/// The squared distance from `v` (relative to the apex) to the flat wedge spanned by `e` and
+/// `f`, if the foot of `v` in the wedge's plane lies inside it.
+fn wedge_distance2(v: DVec3, e: DVec3, f: DVec3) -> Option<f64> {
+    let n = e.cross(f);
+    let nn = n.length_squared();
+    if !(nn > 0.0) {
+        return None;
+    }
+    let h = v.dot(n) / nn;
+    let foot = v - n * h;
+    // foot = a e + b f: solve with the Gram matrix.
+    let (ee, ef, ff) = (e.dot(e), e.dot(f), f.dot(f));
+    let (fe, fv) = (foot.dot(e), foot.dot(f));
+    let det = ee * ff - ef * ef;
+    if !(det > 0.0) {
+        return None;
+    }
+    let a = (fe * ff - fv * ef) / det;
+    let b = (fv * ee - fe * ef) / det;
+    (a >= 0.0 && b >= 0.0).then(|| h * h * nn)
 }
