@@ -239,5 +239,5 @@ fn wedge_distance2(v: DVec3, e: DVec3, f: DVec3) -> Option<f64> {
     }
     let a = (fe * ff - fv * ef) / det;
     let b = (fv * ee - fe * ef) / det;
-    (a >= 0.0 && b >= 0.0).then(|| h * h * nn)
+    (a >= 0.0 && b >= 0.0).then_some(h * h * nn)
 }
