@@ -188,6 +188,43 @@ fn beams_that_miss_are_culled() {
         !planes_only.misses_primitive(&p),
         "side planes alone keep it"
     );
+    // A diamond beam (|x| + |y| <= 1.4 at z = 0) and a box just past its tip: no side plane
+    // separates them (x + y over the box goes down to 1.25), the box's own face normal does
+    // (the box starts at x = 1.45, the beam ends at 1.4): the separating-axis test drops it.
+    let diamond = Frustum::from_point(
+        DVec3::new(0.0, 0.0, 10.0),
+        [
+            DVec3::new(0.14, 0.0, -1.0),
+            DVec3::new(0.0, 0.14, -1.0),
+            DVec3::new(-0.14, 0.0, -1.0),
+            DVec3::new(0.0, -0.14, -1.0),
+        ],
+    );
+    let box_at = |x: f64| {
+        DAffine3::from_scale_rotation_translation(
+            DVec3::new(0.45, 0.4, 0.2),
+            DQuat::IDENTITY,
+            DVec3::new(x, -0.2, -0.1),
+        )
+    };
+    assert!(
+        diamond
+            .to_local(&box_at(1.45))
+            .misses_primitive(&Primitive::Cube)
+    );
+    assert!(
+        !diamond
+            .to_local(&box_at(1.3))
+            .misses_primitive(&Primitive::Cube)
+    );
+    let planes_only = Frustum {
+        kind: scadbeam::render::beam::BeamKind::Planes,
+        ..diamond.to_local(&box_at(1.45))
+    };
+    assert!(
+        !planes_only.misses_primitive(&Primitive::Cube),
+        "side planes alone keep it"
+    );
     // Scaled and moved: the unit cube scaled by 0.1 at x = 5 is missed by the beam at the origin.
     let small = DAffine3::from_scale_rotation_translation(
         DVec3::splat(0.1),

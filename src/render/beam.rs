@@ -190,8 +190,9 @@ impl Frustum {
 
     /// Whether the primitive's exact canonical shape (in the frame this beam is in) misses the
     /// beam: conservative, `false` may still miss. The unit sphere is tested exactly (its
-    /// centre's distance to the beam, the paper's side planes and edge-tangent planes in one);
-    /// frusta and cubes are dropped when one plane separates them. OpenSCAD's faceted spheres
+    /// centre's distance to the beam, the paper's side planes and edge-tangent planes in one),
+    /// the unit cube exactly too (separating axes); frusta are dropped when one beam plane
+    /// separates them. OpenSCAD's faceted spheres
     /// and frusta lie inside the exact ones, so the test holds for them too; polyhedra are left
     /// to their world box (always `false` here).
     pub fn misses_primitive(&self, p: &Primitive) -> bool {
@@ -200,6 +201,11 @@ impl Frustum {
         {
             // Exact for the unit sphere: its centre's distance to the beam.
             return d2 > 1.0 + 1e-9;
+        }
+        if let Primitive::Cube = p
+            && let Some(apart) = self.separates_unit_cube()
+        {
+            return apart;
         }
         self.planes.iter().any(|&(n, d)| {
             // The lowest value of n · y over the shape.
@@ -217,6 +223,73 @@ impl Frustum {
             // A relative margin: rounding never drops a shape a ray grazes.
             low - d > 1e-9 * (d.abs() + n.length())
         })
+    }
+}
+
+impl Frustum {
+    /// Whether an axis separates the unit cube [0, 1]³ from the beam (the separating axis
+    /// theorem for two convex polyhedra: the cube's face normals, the beam's side normals and
+    /// the cross products of their edges); exact. `None` for a beam of planes only.
+    fn separates_unit_cube(&self) -> Option<bool> {
+        // The beam's edge directions and the points its projections are measured from.
+        let (points, edges): (SmallVec<[DVec3; 4]>, SmallVec<[DVec3; 5]>) = match self.kind {
+            BeamKind::Pyramid { apex, edges } => {
+                (SmallVec::from_slice(&[apex]), SmallVec::from_slice(&edges))
+            }
+            BeamKind::Prism { corners, dir } => {
+                let mut e: SmallVec<[DVec3; 5]> =
+                    (0..4).map(|i| corners[(i + 1) % 4] - corners[i]).collect();
+                e.push(dir);
+                (SmallVec::from_slice(&corners), e)
+            }
+            BeamKind::Planes => return None,
+        };
+        let (rays, both_ways): (SmallVec<[DVec3; 4]>, bool) = match self.kind {
+            BeamKind::Pyramid { edges, .. } => (SmallVec::from_slice(&edges), false),
+            BeamKind::Prism { dir, .. } => (SmallVec::from_slice(&[dir]), true),
+            BeamKind::Planes => return None,
+        };
+        // The beam's extent along `a`: its generating points, swept along its rays.
+        let beam_range = |a: DVec3| -> (f64, f64) {
+            let mut lo = f64::INFINITY;
+            let mut hi = f64::NEG_INFINITY;
+            for p in &points {
+                let v = p.dot(a);
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+            for r in &rays {
+                let v = r.dot(a);
+                if v > 0.0 || (both_ways && v != 0.0) {
+                    hi = f64::INFINITY;
+                }
+                if v < 0.0 || (both_ways && v != 0.0) {
+                    lo = f64::NEG_INFINITY;
+                }
+            }
+            (lo, hi)
+        };
+        let cube_range = |a: DVec3| -> (f64, f64) {
+            (
+                a.x.min(0.0) + a.y.min(0.0) + a.z.min(0.0),
+                a.x.max(0.0) + a.y.max(0.0) + a.z.max(0.0),
+            )
+        };
+        let apart = |a: DVec3| -> bool {
+            let len = a.length();
+            if !(len > 1e-12) {
+                return false;
+            }
+            let ((blo, bhi), (clo, chi)) = (beam_range(a), cube_range(a));
+            let margin = 1e-9 * (len + blo.abs().min(bhi.abs()).min(1e300));
+            clo > bhi + margin || chi < blo - margin
+        };
+        let axes = [DVec3::X, DVec3::Y, DVec3::Z];
+        let sides = self.planes.iter().map(|&(n, _)| n);
+        let crosses = axes
+            .iter()
+            .flat_map(|x| edges.iter().map(move |e| x.cross(*e)));
+        Some(axes.iter().copied().chain(sides).chain(crosses).any(apart))
     }
 }
 
