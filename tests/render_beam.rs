@@ -110,15 +110,25 @@ impl BeamSpec {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(600))]
+    #![proptest_config(ProptestConfig::with_cases(2000))]
 
     #[test]
     fn a_primitive_any_ray_of_the_beam_hits_is_kept(
         (prim, shape) in primitive(),
         tf in transform(),
         spec in beam(),
+        aim in v3(),
+        aimed in any::<bool>(),
         samples in proptest::collection::vec((0.0f64..=1.0, 0.0f64..=1.0), 64),
     ) {
+        // Half the beams are aimed near the primitive, so that they graze it often.
+        let mut spec = spec;
+        if aimed {
+            let target = tf.translation + aim * 2.0;
+            if (target - spec.apex).length() > 1e-6 {
+                spec.axis = (target - spec.apex).normalize();
+            }
+        }
         let leaf = LeafShape::new(&tf, shape, 0);
         let culled = spec.frustum().to_local(&tf).misses_primitive(&prim);
         for (s, t) in samples.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.5, 0.5)]) {

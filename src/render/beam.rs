@@ -191,8 +191,8 @@ impl Frustum {
     /// Whether the primitive's exact canonical shape (in the frame this beam is in) misses the
     /// beam: conservative, `false` may still miss. The unit sphere is tested exactly (its
     /// centre's distance to the beam, the paper's side planes and edge-tangent planes in one),
-    /// the unit cube exactly too (separating axes); frusta are dropped when one beam plane
-    /// separates them. OpenSCAD's faceted spheres
+    /// the unit cube exactly too (separating axes); a frustum by the separating axes its axis
+    /// and the beam's planes and edges give. OpenSCAD's faceted spheres
     /// and frusta lie inside the exact ones, so the test holds for them too; polyhedra are left
     /// to their world box (always `false` here).
     pub fn misses_primitive(&self, p: &Primitive) -> bool {
@@ -202,10 +202,15 @@ impl Frustum {
             // Exact for the unit sphere: its centre's distance to the beam.
             return d2 > 1.0 + 1e-9;
         }
-        if let Primitive::Cube = p
-            && let Some(apart) = self.separates_unit_cube()
+        let axes: &[DVec3] = match p {
+            Primitive::Cube => &[DVec3::X, DVec3::Y, DVec3::Z],
+            Primitive::Frustum { .. } => &[DVec3::Z],
+            _ => &[],
+        };
+        if !axes.is_empty()
+            && let Some(true) = self.separated(axes, |a| range_along(p, a))
         {
-            return apart;
+            return true;
         }
         self.planes.iter().any(|&(n, d)| {
             // The lowest value of n · y over the shape.
@@ -227,10 +232,12 @@ impl Frustum {
 }
 
 impl Frustum {
-    /// Whether an axis separates the unit cube [0, 1]³ from the beam (the separating axis
-    /// theorem for two convex polyhedra: the cube's face normals, the beam's side normals and
-    /// the cross products of their edges); exact. `None` for a beam of planes only.
-    fn separates_unit_cube(&self) -> Option<bool> {
+    /// Whether an axis separates a convex shape from the beam: the shape's face normals or axis
+    /// (`axes`, which are also its edge directions), the beam's side normals, and the cross
+    /// products of the shape's and the beam's edges (the separating axis theorem; exact for the
+    /// cube, a sound subset of the axes for a frustum). `range` is the shape's extent along an
+    /// axis. `None` for a beam of planes only.
+    fn separated(&self, axes: &[DVec3], range: impl Fn(DVec3) -> (f64, f64)) -> Option<bool> {
         // The beam's edge directions and the points its projections are measured from.
         let (points, edges): (SmallVec<[DVec3; 4]>, SmallVec<[DVec3; 5]>) = match self.kind {
             BeamKind::Pyramid { apex, edges } => {
@@ -269,27 +276,42 @@ impl Frustum {
             }
             (lo, hi)
         };
-        let cube_range = |a: DVec3| -> (f64, f64) {
-            (
-                a.x.min(0.0) + a.y.min(0.0) + a.z.min(0.0),
-                a.x.max(0.0) + a.y.max(0.0) + a.z.max(0.0),
-            )
-        };
         let apart = |a: DVec3| -> bool {
             let len = a.length();
             if !(len > 1e-12) {
                 return false;
             }
-            let ((blo, bhi), (clo, chi)) = (beam_range(a), cube_range(a));
+            let ((blo, bhi), (clo, chi)) = (beam_range(a), range(a));
             let margin = 1e-9 * (len + blo.abs().min(bhi.abs()).min(1e300));
             clo > bhi + margin || chi < blo - margin
         };
-        let axes = [DVec3::X, DVec3::Y, DVec3::Z];
         let sides = self.planes.iter().map(|&(n, _)| n);
         let crosses = axes
             .iter()
             .flat_map(|x| edges.iter().map(move |e| x.cross(*e)));
         Some(axes.iter().copied().chain(sides).chain(crosses).any(apart))
+    }
+}
+
+/// The extent of a canonical primitive along `a`: `(min, max)` of `a · y` over it.
+fn range_along(p: &Primitive, a: DVec3) -> (f64, f64) {
+    match p {
+        Primitive::Cube => (
+            a.x.min(0.0) + a.y.min(0.0) + a.z.min(0.0),
+            a.x.max(0.0) + a.y.max(0.0) + a.z.max(0.0),
+        ),
+        Primitive::Frustum {
+            r_bottom, r_top, ..
+        } => {
+            // The two rims: radius r at height z spans z·a_z ± r·|a_xy|.
+            let h = a.truncate().length();
+            (
+                (-r_bottom * h).min(a.z - r_top * h),
+                (r_bottom * h).max(a.z + r_top * h),
+            )
+        }
+        Primitive::Sphere { .. } => (-a.length(), a.length()),
+        Primitive::Polyhedron(_) => (f64::NEG_INFINITY, f64::INFINITY),
     }
 }
 
