@@ -165,17 +165,7 @@ fn accepted_files(corpus: &Path) -> Vec<String> {
 /// Runs `tests/oracle/generate` on `files` into `cache` and prints its summary.
 fn generate(corpus: &Path, cache: &Path, files: &[String]) {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracle/generate");
-    let args = [
-        "--cache".to_string(),
-        cache.display().to_string(),
-        "--corpus".into(),
-        corpus.display().to_string(),
-        "--openscad".into(),
-        oracle_program(),
-        "-j".into(),
-        THREADS.to_string(),
-    ];
-    let out = run_generator(&script, &args, files);
+    let out = run_generator(&script, corpus, cache, THREADS, &[], files);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),

@@ -321,18 +321,14 @@ fn core_files(corpus: &Path) -> Vec<String> {
 /// `SCADBEAM_REQUIRE_ORACLE` says.
 fn generate(corpus: &Path, cache: &Path, files: &[String]) -> bool {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracle/generate-png");
-    let args = [
-        "--cache".to_string(),
-        cache.display().to_string(),
-        "--corpus".into(),
-        corpus.display().to_string(),
-        "--openscad".into(),
-        oracle_program(),
-        format!("--imgsize={WIDTH},{HEIGHT}"),
-        "-j".into(),
-        THREADS.to_string(),
-    ];
-    let out = run_generator(&script, &args, files);
+    let out = run_generator(
+        &script,
+        corpus,
+        cache,
+        THREADS,
+        &[format!("--imgsize={WIDTH},{HEIGHT}")],
+        files,
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     if out.status.code() == Some(3) {
         return oracle_unavailable(

@@ -26,7 +26,8 @@ use smallvec::SmallVec;
 
 use super::builtins;
 use super::interp::{
-    Frame, Interp, MAX_CALL_DEPTH, MAX_RANGE_ELEMENTS, MAX_TAIL_ITERATIONS, find_var, range_len,
+    DefTable, Frame, Interp, MAX_CALL_DEPTH, MAX_RANGE_ELEMENTS, MAX_TAIL_ITERATIONS, find_var,
+    range_len,
 };
 use super::modules::{BUILTIN_NAMES, BuiltinInfo, Params};
 use super::names::{BOUND, FUNCTION, NameSets};
@@ -853,25 +854,52 @@ impl<'p> Interp<'p> {
     /// A call site's callee, its defining frame and file, and the argument plan.
     fn resolve(&mut self, site: &CallSite<'p>, act: Act<'_, 'p>) -> CRes<Callee<'p, CFunc<'p>>> {
         self.ccheck(&site.check, act)?;
-        if let Some(c) = Resolved::get(&site.resolved, act.env, |f: &CFunc| f.failed.get()) {
+        self.resolve_callee(
+            &site.resolved,
+            site.name,
+            &site.args,
+            act,
+            Frame::functions,
+            Self::compiled_fn,
+            |f: &CFunc<'p>| f,
+        )
+    }
+
+    /// The callee of a call site (a function or a module), from the site's cache while the
+    /// caller's frame is the one it was found from, else looked up (without loading a used
+    /// library: that would evaluate its assignments), compiled and cached with its argument
+    /// plan.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn resolve_callee<D, T>(
+        &mut self,
+        cell: &RefCell<Option<Resolved<'p, T>>>,
+        name: &Name,
+        args: &[(Option<&'p Name>, CExpr<'p>)],
+        act: Act<'_, 'p>,
+        table: for<'f> fn(&'f Frame<'p>) -> &'f DefTable<'p, D>,
+        compile: impl FnOnce(&mut Self, &'p D) -> Option<Rc<T>>,
+        code: impl Fn(&T) -> &CFunc<'p>,
+    ) -> CRes<Callee<'p, T>> {
+        if let Some(c) = Resolved::get(cell, act.env, |t: &T| code(t).failed.get()) {
             return Ok(c);
         }
         let def = self
-            .find_loaded_def(site.name, act.env, act.file, Frame::functions)
+            .find_loaded_def(name, act.env, act.file, table)
             .ok()
             .flatten()
             .ok_or(Bail)?;
-        let func = self.compiled_fn(def.def).ok_or(Bail)?;
+        let callee = compile(self, def.def).ok_or(Bail)?;
         let env = def.env.upgrade().ok_or(Bail)?;
-        let plan = plan(&func, &site.args).ok_or(Bail)?;
-        *site.resolved.borrow_mut() = Some(Resolved {
+        let plan = plan(code(&callee), args).ok_or(Bail)?;
+        *cell.borrow_mut() = Some(Resolved {
             from: Rc::downgrade(act.env),
-            callee: func.clone(),
+            callee: callee.clone(),
             env: def.env.clone(),
             file: def.file,
             plan: plan.clone(),
         });
-        Ok((func, env, def.file, plan))
+        Ok((callee, env, def.file, plan))
     }
 
     /// Every parameter's default into its slot (evaluated in the defining frame, `act` being
@@ -2042,26 +2070,15 @@ impl<'p> Interp<'p> {
         u: &CUserCall<'p>,
         act: Act<'_, 'p>,
     ) -> CRes<Callee<'p, CModule<'p>>> {
-        if let Some(c) = Resolved::get(&u.resolved, act.env, |m: &CModule| m.func.failed.get()) {
-            return Ok(c);
-        }
-        // Without loading a used library (that would evaluate its assignments).
-        let def = self
-            .find_loaded_def(u.name, act.env, act.file, Frame::modules)
-            .ok()
-            .flatten()
-            .ok_or(Bail)?;
-        let module = self.compiled_module(def.def).ok_or(Bail)?;
-        let env = def.env.upgrade().ok_or(Bail)?;
-        let plan = plan(&module.func, &u.args).ok_or(Bail)?;
-        *u.resolved.borrow_mut() = Some(Resolved {
-            from: Rc::downgrade(act.env),
-            callee: module.clone(),
-            env: def.env.clone(),
-            file: def.file,
-            plan: plan.clone(),
-        });
-        Ok((module, env, def.file, plan))
+        self.resolve_callee(
+            &u.resolved,
+            u.name,
+            &u.args,
+            act,
+            Frame::modules,
+            Self::compiled_module,
+            |m: &CModule<'p>| &m.func,
+        )
     }
 
     /// Counts a node (bailing past the limit) and adds it with its modifiers.

@@ -582,18 +582,14 @@ impl Prepared {
                     best.map_or(Probe::Miss, Probe::Enter)
                 }
             }
-            Kind::Difference | Kind::Intersection => SPAN_ARENA.with(|cell| {
+            Kind::Difference | Kind::Intersection => {
                 // Read the first span straight from the stack (no copy of the list).
-                let mut arena = cell.take();
-                arena.clear();
-                self.spans_into(ni, q, t_min, t_max, depth, &mut arena, mask);
-                let p = first(&arena, t_min, t_max);
-                cell.set(arena);
-                p
-            }),
+                self.with_spans(ni, q, t_min, t_max, depth, mask, |s| first(s, t_min, t_max))
+            }
         }
     }
 
+    /// The spans of `ni` (whose box and mask it checks itself), world normals not applied.
     fn node_spans(
         &self,
         ni: u32,
@@ -603,15 +599,23 @@ impl Prepared {
         depth: u32,
         mask: Option<&NodeMask>,
     ) -> Spans {
-        if mask.is_some_and(|m| !m.active(ni)) {
+        if mask.is_some_and(|m| !m.active(ni))
+            || q.ri
+                .slab(&self.nodes[ni as usize].bounds, t_min, t_max)
+                .is_none()
+        {
             return Spans::new();
         }
         let mask = mask.and_then(|m| m.below(ni));
-        self.node_spans_below(ni, q, t_min, t_max, depth, mask)
+        self.with_spans(ni, q, t_min, t_max, depth, mask, |s| {
+            s.iter().copied().collect()
+        })
     }
 
-    /// The spans of `ni`, whose own mask check was done; `mask` applies to its children.
-    fn node_spans_below(
+    /// Runs `f` on the spans of `ni` (box and own mask checked by the caller; `mask` applies to
+    /// its children), built on this thread's span stack.
+    #[allow(clippy::too_many_arguments)]
+    fn with_spans<R>(
         &self,
         ni: u32,
         q: &Query<'_>,
@@ -619,21 +623,15 @@ impl Prepared {
         t_max: f64,
         depth: u32,
         mask: Option<&NodeMask>,
-    ) -> Spans {
-        let ri = &q.ri;
-        if ri
-            .slab(&self.nodes[ni as usize].bounds, t_min, t_max)
-            .is_none()
-        {
-            return Spans::new();
-        }
+        f: impl FnOnce(&[span::Span]) -> R,
+    ) -> R {
         SPAN_ARENA.with(|cell| {
             let mut arena = cell.take();
             arena.clear();
             self.spans_into(ni, q, t_min, t_max, depth, &mut arena, mask);
-            let out: Spans = arena.iter().copied().collect();
+            let r = f(&arena);
             cell.set(arena);
-            out
+            r
         })
     }
 

@@ -106,12 +106,27 @@ pub fn run_model(
     }
 }
 
-/// Runs a generator script (`bash SCRIPT ARGS... --list -`) with `files` on its stdin, one a
-/// line; its stderr (progress, errors) goes straight to ours.
-pub fn run_generator(script: &Path, args: &[String], files: &[String]) -> Output {
+/// Runs a cache generator script (`bash SCRIPT --cache CACHE --corpus CORPUS --openscad
+/// ORACLE -j JOBS EXTRA... --list -`) with `files` on its stdin, one a line; its stderr
+/// (progress, errors) goes straight to ours.
+pub fn run_generator(
+    script: &Path,
+    corpus: &Path,
+    cache: &Path,
+    jobs: usize,
+    extra: &[String],
+    files: &[String],
+) -> Output {
     let mut child = Command::new("bash")
         .arg(script)
-        .args(args)
+        .arg("--cache")
+        .arg(cache)
+        .arg("--corpus")
+        .arg(corpus)
+        .arg("--openscad")
+        .arg(oracle_program())
+        .args(["-j", &jobs.to_string()])
+        .args(extra)
         .args(["--list", "-"])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
