@@ -62,30 +62,30 @@ fn rays(c: &mut Criterion) {
     .expect("model");
     let s = scene_of("render_csg.scad", &src);
     let p = Prepared::new(&s, Facets::Auto);
-    let cam = camera(&s, 1024, 768);
-    let mut g = c.benchmark_group("rays/csg28_1024x768");
-    g.sample_size(10);
-    g.throughput(Throughput::Elements(1024 * 768));
-    for (name, shadows) in [("shadows_off", false), ("shadows_on", true)] {
-        let st = settings(shadows, 1);
-        g.bench_function(name, |b| b.iter(|| black_box(render(&p, &cam, &st))));
-    }
-    g.finish();
-    // The same scene filling the frame (97% of the rays hit it; 13% in the default view).
+    // The default (fitted) view, where 13% of the rays hit the model, and the same scene
+    // filling the frame (97% hit).
     let spec = CameraSpec {
         width: 1024,
         height: 768,
         ..scadbeam::render::camera::parse_camera("0,0,0,55,0,25,70").expect("camera")
     };
-    let close = Camera::resolve(&spec, Some(csg::preview_bounds(&s)));
-    let mut g = c.benchmark_group("rays/csg28_1024x768_filled");
-    g.sample_size(10);
-    g.throughput(Throughput::Elements(1024 * 768));
-    for (name, shadows) in [("shadows_off", false), ("shadows_on", true)] {
-        let st = settings(shadows, 1);
-        g.bench_function(name, |b| b.iter(|| black_box(render(&p, &close, &st))));
+    let views = [
+        ("rays/csg28_1024x768", camera(&s, 1024, 768)),
+        (
+            "rays/csg28_1024x768_filled",
+            Camera::resolve(&spec, Some(csg::preview_bounds(&s))),
+        ),
+    ];
+    for (group, cam) in &views {
+        let mut g = c.benchmark_group(*group);
+        g.sample_size(10);
+        g.throughput(Throughput::Elements(1024 * 768));
+        for (name, shadows) in [("shadows_off", false), ("shadows_on", true)] {
+            let st = settings(shadows, 1);
+            g.bench_function(name, |b| b.iter(|| black_box(render(&p, cam, &st))));
+        }
+        g.finish();
     }
-    g.finish();
 }
 
 fn per_ray(c: &mut Criterion) {
