@@ -55,9 +55,20 @@ struct Cli {
     /// lighting, no shadows).
     #[arg(long, value_name = "LOOK", default_value = "default")]
     look: String,
-    /// PNG: antialiasing: `none` (one ray per pixel centre) or `ss:N` (N×N stratified samples).
-    #[arg(long, value_name = "MODE", default_value = "none")]
+    /// PNG: antialiasing: `beam` (the beam tracer, regions split down to 1/8 pixel), `beam:D`
+    /// (down to 1/D pixel, D = 1, 2, 4, 8 or 16), `none` (one ray per pixel centre) or `ss:N`
+    /// (N×N stratified samples).
+    #[arg(long, value_name = "MODE", default_value = "beam")]
     aa: String,
+    /// PNG, `--aa beam`: also write the region tree over the image (4× larger) to this PNG,
+    /// each split region outlined by why it was split: red an edge, green a small object,
+    /// blue a shadow.
+    #[arg(long = "debug-subdivision", value_name = "FILE.png")]
+    debug_subdivision: Option<PathBuf>,
+    /// PNG, `--aa beam`: drop candidates hidden behind an opaque face (`on`, the default) or
+    /// keep them (`off`, to measure what it saves).
+    #[arg(long = "beam-occlusion", value_name = "on|off", default_value = "on")]
+    beam_occlusion: String,
     /// PNG: round primitives as `exact` (OpenSCAD's polygons), `smooth` (true shapes) or `auto`
     /// (polygons of at most 8 fragments, true shapes otherwise).
     #[arg(long, value_name = "MODE", default_value = "auto")]
@@ -303,11 +314,18 @@ fn png_options(cli: &Cli) -> Result<PngOptions, String> {
             names.join(", ")
         )
     })?;
-    let shadows = match cli.shadows.to_ascii_lowercase().as_str() {
-        "on" | "true" | "yes" | "1" => true,
-        "off" | "false" | "no" | "0" => false,
-        other => return Err(format!("--shadows takes `on` or `off`, not `{other}`")),
+    let on_off = |flag: &str, v: &str| match v.to_ascii_lowercase().as_str() {
+        "on" | "true" | "yes" | "1" => Ok(true),
+        "off" | "false" | "no" | "0" => Ok(false),
+        other => Err(format!("{flag} takes `on` or `off`, not `{other}`")),
     };
+    let shadows = on_off("--shadows", &cli.shadows)?;
+    let beam_occlusion = on_off("--beam-occlusion", &cli.beam_occlusion)?;
+    if cli.debug_subdivision.is_some() && !matches!(aa, Antialias::Beam(_)) {
+        return Err(
+            "--debug-subdivision needs `--aa beam` (the region tree is the beam tracer's)".into(),
+        );
+    }
     Ok(PngOptions {
         spec,
         settings: RenderSettings {
@@ -317,6 +335,7 @@ fn png_options(cli: &Cli) -> Result<PngOptions, String> {
             scheme,
             transparent: cli.transparent,
             threads: cli.threads,
+            beam_occlusion,
         },
         facets,
     })
@@ -325,8 +344,9 @@ fn png_options(cli: &Cli) -> Result<PngOptions, String> {
 /// `-o x.png`: evaluate, lower, prepare, render, encode, write.
 fn run_png(cli: &Cli) -> ExitCode {
     use scadbeam::eval::evaluate;
+    use scadbeam::render::Prepared;
     use scadbeam::render::camera::{Camera, ViewportVars};
-    use scadbeam::render::{Prepared, render};
+    use scadbeam::render::raster::render_with_subdivision;
     use std::time::Instant;
     let opts = match png_options(cli) {
         Ok(o) => o,
@@ -364,7 +384,12 @@ fn run_png(cli: &Cli) -> ExitCode {
     let camera = Camera::resolve(&spec, Some(bbox));
     let t_prepare = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let (image, stats) = render(&prepared, &camera, &opts.settings);
+    let (image, stats, debug) = if cli.debug_subdivision.is_some() {
+        render_with_subdivision(&prepared, &camera, &opts.settings)
+    } else {
+        let (i, s) = scadbeam::render::render(&prepared, &camera, &opts.settings);
+        (i, s, None)
+    };
     let t_render = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let png = match image.to_png(opts.settings.transparent) {
@@ -378,6 +403,16 @@ fn run_png(cli: &Cli) -> ExitCode {
     if let Err(e) = scadbeam::output::write_output(&cli.output, &png) {
         eprintln!("scadbeam: cannot write `{}`: {e}", cli.output.display());
         return ExitCode::from(EXIT_USAGE);
+    }
+    if let (Some(path), Some(img)) = (&cli.debug_subdivision, &debug) {
+        let written = img
+            .to_png(false)
+            .map_err(|e| e.to_string())
+            .and_then(|b| scadbeam::output::write_output(path, &b).map_err(|e| e.to_string()));
+        if let Err(e) = written {
+            eprintln!("scadbeam: cannot write `{}`: {e}", path.display());
+            return ExitCode::from(EXIT_USAGE);
+        }
     }
     if let Some(path) = &cli.stats {
         let pixels = u64::from(image.width) * u64::from(image.height);
@@ -394,6 +429,8 @@ fn run_png(cli: &Cli) -> ExitCode {
             "primary_rays": stats.primary_rays,
             "shadow_rays": stats.shadow_rays,
             "rays_per_pixel": stats.primary_rays as f64 / pixels as f64,
+            "shadow_rays_per_pixel": stats.shadow_rays as f64 / pixels as f64,
+            "all_rays_per_pixel": (stats.primary_rays + stats.shadow_rays) as f64 / pixels as f64,
             "primitives": prepared.leaf_count(),
             "parse": t_parse,
             "eval": t_eval,
@@ -404,6 +441,28 @@ fn run_png(cli: &Cli) -> ExitCode {
             "look": cli.look.to_ascii_lowercase(),
             "aa": cli.aa.to_ascii_lowercase(),
         });
+        let mut json = json;
+        if matches!(opts.settings.aa, scadbeam::render::Antialias::Beam(_)) {
+            let b = &stats.beam;
+            let regions = b.regions().max(1) as f64;
+            json["beam"] = serde_json::json!({
+                "regions": b.regions(),
+                "regions_per_depth": b.regions_per_depth.to_vec(),
+                "uniform": b.uniform,
+                "ambiguous": b.ambiguous,
+                "finest_ambiguous": b.finest_ambiguous,
+                "split_edge": b.split_edge,
+                "split_small_object": b.split_small,
+                "split_shadow": b.split_shadow,
+                "candidates_per_beam": b.candidates as f64 / regions,
+                "light_beams": b.light_beams,
+                "candidates_per_light_beam": b.light_candidates as f64 / (b.light_beams.max(1) as f64),
+                "extra_rays": b.extra_rays,
+                "extra_shadow_rays": b.extra_shadow_rays,
+                "occluded_candidates": b.occluded,
+                "occlusion": opts.settings.beam_occlusion,
+            });
+        }
         let mut text = serde_json::to_string_pretty(&json).unwrap_or_default();
         text.push('\n');
         if let Err(e) = scadbeam::output::write_output(path, text.as_bytes()) {

@@ -39,6 +39,26 @@ pub enum BeamKind {
         /// The direction.
         dir: DVec3,
     },
+    /// Parallel rays along `dir` from the quadrilateral `corners` (in order around, in a plane
+    /// across `dir`), forwards only: a light beam from a patch towards a directional light.
+    HalfPrism {
+        /// The start quad.
+        corners: [DVec3; 4],
+        /// The direction.
+        dir: DVec3,
+    },
+    /// A bounded convex polytope, the hull of `points[..count]`, whose edges run along
+    /// `edges[..edge_count]`: the part of a beam in front of an occluding face.
+    Hull {
+        /// The vertices.
+        points: [DVec3; 8],
+        /// How many of `points` are used.
+        count: u8,
+        /// The edge directions.
+        edges: [DVec3; 12],
+        /// How many of `edges` are used.
+        edge_count: u8,
+    },
     /// A frustum of planes only (tests that need generators keep everything).
     #[default]
     Planes,
@@ -92,6 +112,41 @@ impl Frustum {
         }
     }
 
+    /// A light beam: parallel rays along `dir` from the quadrilateral `corners` (in order
+    /// around, in a plane across `dir`), forwards only.
+    pub fn from_parallel_forward(corners: [DVec3; 4], dir: DVec3) -> Frustum {
+        let mut f = Frustum::from_parallel(corners, dir);
+        f.kind = BeamKind::HalfPrism { corners, dir };
+        f.planes.push((-dir, -dir.dot(corners[0])));
+        f
+    }
+
+    /// The part of the beam of four corner rays between their points `near` and `far` (in
+    /// order around; `far` on an occluding face): the hull of the eight points, bounded by
+    /// this beam's side planes and by `cap`, the face's plane (`n · x <= d` in front of it).
+    pub fn front_part(&self, near: [DVec3; 4], far: [DVec3; 4], cap: (DVec3, f64)) -> Frustum {
+        let mut points = [DVec3::ZERO; 8];
+        points[..4].copy_from_slice(&near);
+        points[4..].copy_from_slice(&far);
+        let mut edges = [DVec3::ZERO; 12];
+        for i in 0..4 {
+            edges[i] = far[i] - near[i];
+            edges[4 + i] = near[(i + 1) % 4] - near[i];
+            edges[8 + i] = far[(i + 1) % 4] - far[i];
+        }
+        let mut planes: SmallVec<[(DVec3, f64); 5]> = self.planes.iter().take(4).copied().collect();
+        planes.push(cap);
+        Frustum {
+            kind: BeamKind::Hull {
+                points,
+                count: 8,
+                edges,
+                edge_count: 12,
+            },
+            planes,
+        }
+    }
+
     /// Whether `b` lies wholly outside one of the planes (conservative: `false` may still
     /// miss).
     pub fn misses(&self, b: &Aabb) -> bool {
@@ -115,8 +170,12 @@ impl Frustum {
     /// The planes in a leaf's local frame, given its local → world map: `n · (A y + b) <= d`
     /// is `(Aᵀ n) · y <= d − n · b`.
     pub fn to_local(&self, transform: &DAffine3) -> Frustum {
+        self.to_local_with(transform, &transform.inverse())
+    }
+
+    /// [`Frustum::to_local`] with the inverse map already known (world → local).
+    pub fn to_local_with(&self, transform: &DAffine3, inv: &DAffine3) -> Frustum {
         let at = transform.matrix3.transpose();
-        let inv = transform.inverse();
         let kind = match self.kind {
             BeamKind::Pyramid { apex, edges } => BeamKind::Pyramid {
                 apex: inv.transform_point3(apex),
@@ -125,6 +184,21 @@ impl Frustum {
             BeamKind::Prism { corners, dir } => BeamKind::Prism {
                 corners: corners.map(|c| inv.transform_point3(c)),
                 dir: inv.transform_vector3(dir),
+            },
+            BeamKind::HalfPrism { corners, dir } => BeamKind::HalfPrism {
+                corners: corners.map(|c| inv.transform_point3(c)),
+                dir: inv.transform_vector3(dir),
+            },
+            BeamKind::Hull {
+                points,
+                count,
+                edges,
+                edge_count,
+            } => BeamKind::Hull {
+                points: points.map(|c| inv.transform_point3(c)),
+                count,
+                edges: edges.map(|e| inv.transform_vector3(e)),
+                edge_count,
             },
             BeamKind::Planes => BeamKind::Planes,
         };
@@ -167,7 +241,8 @@ impl Frustum {
                 }
                 Some(best)
             }
-            BeamKind::Prism { corners, dir } => {
+            // A half prism lies inside its whole prism: the distance to that is a lower bound.
+            BeamKind::Prism { corners, dir } | BeamKind::HalfPrism { corners, dir } => {
                 if inside {
                     return Some(0.0);
                 }
@@ -184,7 +259,7 @@ impl Frustum {
                 }
                 Some(best)
             }
-            BeamKind::Planes => None,
+            BeamKind::Hull { .. } | BeamKind::Planes => None,
         }
     }
 
@@ -193,26 +268,58 @@ impl Frustum {
     /// centre's distance to the beam, the paper's side planes and edge-tangent planes in one),
     /// the unit cube exactly too (separating axes); a frustum by the separating axes its axis
     /// and the beam's planes and edges give. OpenSCAD's faceted spheres
-    /// and frusta lie inside the exact ones, so the test holds for them too; polyhedra are left
-    /// to their world box (always `false` here).
+    /// and frusta lie inside the exact ones, so the test holds for them too. A polyhedron is
+    /// dropped when all its vertices lie outside one plane (the paper's test for convex
+    /// polyhedra; sound for any mesh, which lies in the hull of its vertices).
+    ///
+    /// Planes beyond the generators' (an occluding face, a light beam's base) are honoured by
+    /// the plane tests, so a beam with extra planes culls at least as much as without them.
     pub fn misses_primitive(&self, p: &Primitive) -> bool {
-        if let Primitive::Sphere { .. } = p
-            && let Some(d2) = self.distance2(DVec3::ZERO)
-        {
-            // Exact for the unit sphere: its centre's distance to the beam.
-            return d2 > 1.0 + 1e-9;
-        }
-        let axes: &[DVec3] = match p {
-            Primitive::Cube => &[DVec3::X, DVec3::Y, DVec3::Z],
-            Primitive::Frustum { .. } => &[DVec3::Z],
-            _ => &[],
+        // 1. A point of the shape inside every plane: keep the shape (keeping is always sound;
+        // for a beam its planes describe exactly, the shape does meet it).
+        let inner = match p {
+            Primitive::Sphere { .. } => Some(DVec3::ZERO),
+            Primitive::Cube => Some(DVec3::splat(0.5)),
+            Primitive::Frustum { .. } => Some(DVec3::new(0.0, 0.0, 0.5)),
+            Primitive::Polyhedron(_) => None,
         };
-        if !axes.is_empty()
-            && let Some(true) = self.separated(axes, |a| range_along(p, a))
+        if let Some(q) = inner
+            && self.planes.iter().all(|&(n, d)| n.dot(q) <= d)
         {
-            return true;
+            return false;
         }
-        self.planes.iter().any(|&(n, d)| {
+        // 1b. The beam's middle ray (or segment) meets the shape: keep it. This is what keeps
+        // a large primitive (a floor) cheaply.
+        if let Some((o, dir, t0, t1)) = self.middle() {
+            let ri_hit = |lo: DVec3, hi: DVec3| slab(o, dir, t0, t1, lo, hi);
+            let hit = match p {
+                Primitive::Cube => ri_hit(DVec3::ZERO, DVec3::ONE),
+                Primitive::Frustum {
+                    r_bottom, r_top, ..
+                } => {
+                    // The square inside the thinner rim, up the whole height.
+                    let r = r_bottom.min(*r_top) * std::f64::consts::FRAC_1_SQRT_2;
+                    r > 0.0 && ri_hit(DVec3::new(-r, -r, 0.0), DVec3::new(r, r, 1.0))
+                }
+                Primitive::Sphere { .. } => {
+                    // The inscribed cube.
+                    let r = 1.0 / 3f64.sqrt();
+                    ri_hit(DVec3::splat(-r), DVec3::splat(r))
+                }
+                Primitive::Polyhedron(_) => false,
+            };
+            if hit {
+                return false;
+            }
+        }
+        // 2. One plane with the whole shape outside it.
+        if let Primitive::Polyhedron(m) = p {
+            return self.planes.iter().any(|&(n, d)| {
+                let margin = 1e-9 * (d.abs() + n.length());
+                !m.points.is_empty() && m.points.iter().all(|v| n.dot(*v) - d > margin)
+            });
+        }
+        let by_plane = self.planes.iter().any(|&(n, d)| {
             // The lowest value of n · y over the shape.
             let low = match p {
                 Primitive::Sphere { .. } => -n.length(),
@@ -227,11 +334,111 @@ impl Frustum {
             };
             // A relative margin: rounding never drops a shape a ray grazes.
             low - d > 1e-9 * (d.abs() + n.length())
-        })
+        });
+        if by_plane {
+            return true;
+        }
+        // 3. The exact tests: the sphere's centre distance (the paper's edge-tangent planes),
+        // separating axes for the cube and the frustum.
+        if let Primitive::Sphere { .. } = p {
+            return self
+                .distance2(DVec3::ZERO)
+                .is_some_and(|d2| d2 > 1.0 + 1e-9);
+        }
+        let mut axes: SmallVec<[DVec3; 4]> = match p {
+            Primitive::Cube => SmallVec::from_slice(&[DVec3::X, DVec3::Y, DVec3::Z]),
+            Primitive::Frustum { .. } => SmallVec::from_slice(&[DVec3::Z]),
+            _ => SmallVec::new(),
+        };
+        if let Primitive::Frustum {
+            r_bottom, r_top, ..
+        } = p
+            && let Some((o, dir, _, _)) = self.middle()
+        {
+            // The side's tangent plane facing the beam (the paper's P1/P2, Fig. 9): its normal,
+            // and its generator line (crossed with the beam's edges below).
+            let w = DVec3::new(o.x, o.y, 0.0);
+            let m = DVec3::new(dir.x, dir.y, 0.0);
+            // The azimuth of the middle ray's closest approach to the axis.
+            let rho = if m.length_squared() > 1e-300 {
+                (w - m * (w.dot(m) / m.length_squared())).normalize_or_zero()
+            } else {
+                w.normalize_or_zero()
+            };
+            if rho != DVec3::ZERO {
+                axes.push(DVec3::new(rho.x, rho.y, r_bottom - r_top));
+                axes.push(DVec3::new(
+                    (r_top - r_bottom) * rho.x,
+                    (r_top - r_bottom) * rho.y,
+                    1.0,
+                ));
+            }
+        }
+        !axes.is_empty() && self.separated(&axes, |a| range_along(p, a)) == Some(true)
     }
 }
 
 impl Frustum {
+    /// Whether the flat convex polygon with these vertices (in order) misses the beam, by
+    /// separating axes: its normal, its edges crossed with the beam's, the beam's planes.
+    /// Conservative (a non-convex polygon is tested as its hull). `false` for a beam of planes
+    /// only.
+    pub fn misses_polygon(&self, v: &[DVec3]) -> bool {
+        if v.len() < 3 {
+            return false;
+        }
+        let mut axes: SmallVec<[DVec3; 8]> = SmallVec::new();
+        let mut n = DVec3::ZERO;
+        for i in 0..v.len() {
+            let (a, b) = (v[i], v[(i + 1) % v.len()]);
+            n += (a - v[0]).cross(b - v[0]);
+            if axes.len() < 7 {
+                axes.push(b - a);
+            }
+        }
+        axes.insert(0, n);
+        let range = |a: DVec3| {
+            v.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    let t = a.dot(*p);
+                    (lo.min(t), hi.max(t))
+                })
+        };
+        self.separated(&axes, range) == Some(true)
+    }
+}
+
+impl Frustum {
+    /// A ray inside the beam: origin, direction and parameter range (the middle of its
+    /// generators).
+    fn middle(&self) -> Option<(DVec3, DVec3, f64, f64)> {
+        match self.kind {
+            BeamKind::Pyramid { apex, edges } => {
+                Some((apex, edges.iter().sum::<DVec3>() * 0.25, 0.0, f64::INFINITY))
+            }
+            BeamKind::Prism { corners, dir } => Some((
+                corners.iter().sum::<DVec3>() * 0.25,
+                dir,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+            )),
+            BeamKind::HalfPrism { corners, dir } => Some((
+                corners.iter().sum::<DVec3>() * 0.25,
+                dir,
+                0.0,
+                f64::INFINITY,
+            )),
+            BeamKind::Hull {
+                points, count: 8, ..
+            } => {
+                let near = points[..4].iter().sum::<DVec3>() * 0.25;
+                let far = points[4..].iter().sum::<DVec3>() * 0.25;
+                Some((near, far - near, 0.0, 1.0))
+            }
+            _ => None,
+        }
+    }
+
     /// Whether an axis separates a convex shape from the beam: the shape's face normals or axis
     /// (`axes`, which are also its edge directions), the beam's side normals, and the cross
     /// products of the shape's and the beam's edges (the separating axis theorem; exact for the
@@ -239,21 +446,32 @@ impl Frustum {
     /// axis. `None` for a beam of planes only.
     fn separated(&self, axes: &[DVec3], range: impl Fn(DVec3) -> (f64, f64)) -> Option<bool> {
         // The beam's edge directions and the points its projections are measured from.
-        let (points, edges): (SmallVec<[DVec3; 4]>, SmallVec<[DVec3; 5]>) = match self.kind {
+        let (points, edges): (SmallVec<[DVec3; 8]>, SmallVec<[DVec3; 12]>) = match self.kind {
             BeamKind::Pyramid { apex, edges } => {
                 (SmallVec::from_slice(&[apex]), SmallVec::from_slice(&edges))
             }
-            BeamKind::Prism { corners, dir } => {
-                let mut e: SmallVec<[DVec3; 5]> =
+            BeamKind::Prism { corners, dir } | BeamKind::HalfPrism { corners, dir } => {
+                let mut e: SmallVec<[DVec3; 12]> =
                     (0..4).map(|i| corners[(i + 1) % 4] - corners[i]).collect();
                 e.push(dir);
                 (SmallVec::from_slice(&corners), e)
             }
+            BeamKind::Hull {
+                points,
+                count,
+                edges,
+                edge_count,
+            } => (
+                SmallVec::from_slice(&points[..count as usize]),
+                SmallVec::from_slice(&edges[..edge_count as usize]),
+            ),
             BeamKind::Planes => return None,
         };
         let (rays, both_ways): (SmallVec<[DVec3; 4]>, bool) = match self.kind {
             BeamKind::Pyramid { edges, .. } => (SmallVec::from_slice(&edges), false),
             BeamKind::Prism { dir, .. } => (SmallVec::from_slice(&[dir]), true),
+            BeamKind::HalfPrism { dir, .. } => (SmallVec::from_slice(&[dir]), false),
+            BeamKind::Hull { .. } => (SmallVec::new(), false),
             BeamKind::Planes => return None,
         };
         // The beam's extent along `a`: its generating points, swept along its rays.
@@ -291,6 +509,30 @@ impl Frustum {
             .flat_map(|x| edges.iter().map(move |e| x.cross(*e)));
         Some(axes.iter().copied().chain(sides).chain(crosses).any(apart))
     }
+}
+
+/// Whether the ray `o + t·dir`, `t` in `[t0, t1]`, meets the box `[lo, hi]` (with a small
+/// shrink so that a graze does not count).
+fn slab(o: DVec3, dir: DVec3, t0: f64, t1: f64, lo: DVec3, hi: DVec3) -> bool {
+    let (mut a, mut b) = (t0, t1);
+    let pad = (hi - lo) * 1e-9;
+    let (lo, hi) = (lo + pad, hi - pad);
+    for i in 0..3 {
+        if dir[i] == 0.0 {
+            if o[i] < lo[i] || o[i] > hi[i] {
+                return false;
+            }
+            continue;
+        }
+        let (u, v) = ((lo[i] - o[i]) / dir[i], (hi[i] - o[i]) / dir[i]);
+        let (u, v) = if u < v { (u, v) } else { (v, u) };
+        a = a.max(u);
+        b = b.min(v);
+        if !(a <= b) {
+            return false;
+        }
+    }
+    true
 }
 
 /// The extent of a canonical primitive along `a`: `(min, max)` of `a · y` over it.

@@ -96,6 +96,32 @@ impl Bvh {
         self.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds)
     }
 
+    /// Visits every item whose subtree boxes all pass `meets` (a conservative region test:
+    /// `meets` may say yes to a box the region misses, never no to one it meets), in tree
+    /// order. Items of a tree leaf are visited together; the visitor tests each item itself.
+    pub fn visit_boxes(&self, mut meets: impl FnMut(&Aabb) -> bool, mut visit: impl FnMut(u32)) {
+        if self.nodes.is_empty() || !meets(&self.nodes[0].bounds) {
+            return;
+        }
+        let mut stack: smallvec::SmallVec<[u32; 64]> = smallvec::SmallVec::new();
+        stack.push(0);
+        while let Some(ni) = stack.pop() {
+            let n = &self.nodes[ni as usize];
+            if n.count > 0 {
+                let s = n.first as usize;
+                for &it in &self.items[s..s + n.count as usize] {
+                    visit(it);
+                }
+                continue;
+            }
+            for c in [n.first, ni + 1] {
+                if meets(&self.nodes[c as usize].bounds) {
+                    stack.push(c);
+                }
+            }
+        }
+    }
+
     /// Visits every item whose box the ray meets within `[t_min, t_max]`, near boxes first, and
     /// possibly a few others (the items of a tree leaf are visited together: the visitor tests
     /// each item itself).

@@ -435,6 +435,25 @@ fn convex(planes: &[Plane], o: DVec3, d: DVec3, prim: u32) -> Option<Span> {
 }
 
 impl TriMesh {
+    /// Whether some triangle may meet `beam` (in this mesh's frame): the mesh's BVH nodes
+    /// against the beam's planes, then each triangle by separating axes
+    /// ([`super::beam::Frustum::misses_polygon`]). Conservative.
+    pub fn meets_beam(&self, beam: &super::beam::Frustum) -> bool {
+        let found = std::cell::Cell::new(false);
+        self.bvh.visit_boxes(
+            |b| !found.get() && !beam.misses(b),
+            |i| {
+                if !found.get() {
+                    let t = &self.tris[i as usize];
+                    found.set(!beam.misses_polygon(&[t.v0, t.v0 + t.e1, t.v0 + t.e2]));
+                }
+            },
+        );
+        found.get()
+    }
+}
+
+impl TriMesh {
     fn spans(&self, o: DVec3, d: DVec3, prim: u32, out: &mut Spans) {
         let ri = RayInv::new(o, d);
         let mut xs: Vec<(f64, bool, u32, DVec3)> = Vec::new();

@@ -10,6 +10,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod beam;
+pub mod beamtrace;
 pub mod bvh;
 pub mod camera;
 pub mod intersect;

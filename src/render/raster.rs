@@ -60,23 +60,48 @@ impl Look {
     }
 }
 
-/// The baseline antialiasing modes (the beam tracer is measured against them).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Antialiasing: the beam tracer (the default) and the baselines it is measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Antialias {
     /// One ray through each pixel centre (`--aa none`).
-    #[default]
     None,
     /// N×N stratified samples per pixel, one in each cell of an N×N grid at a position that is
     /// a pure function of the pixel and the sample index (`--aa ss:N`).
     Supersample(u32),
+    /// The beam tracer (`--aa beam`, `--aa beam:D`): image regions are split until uniform,
+    /// down to regions `1/D` pixel wide (`D` a power of two from 1 to
+    /// [`super::beamtrace::MAX_FINEST`]; default [`super::beamtrace::DEFAULT_FINEST`]).
+    Beam(u32),
+}
+
+impl Default for Antialias {
+    fn default() -> Antialias {
+        Antialias::Beam(super::beamtrace::DEFAULT_FINEST)
+    }
 }
 
 impl Antialias {
-    /// Parses `none` or `ss:N` (1 ≤ N ≤ [`MAX_SUPERSAMPLE`]).
+    /// Parses `none`, `ss:N` (1 ≤ N ≤ [`MAX_SUPERSAMPLE`]), `beam`, `beam:D` or `beam:1/D`
+    /// (D a power of two up to [`super::beamtrace::MAX_FINEST`]).
     pub fn parse(s: &str) -> Result<Antialias, String> {
+        use super::beamtrace::{DEFAULT_FINEST, MAX_FINEST};
         let s = s.trim().to_ascii_lowercase();
         if s == "none" {
             return Ok(Antialias::None);
+        }
+        if s == "beam" {
+            return Ok(Antialias::Beam(DEFAULT_FINEST));
+        }
+        if let Some(d) = s.strip_prefix("beam:") {
+            let d = d.strip_prefix("1/").unwrap_or(d);
+            return match d.parse::<u32>() {
+                Ok(d) if (1..=MAX_FINEST).contains(&d) && d.is_power_of_two() => {
+                    Ok(Antialias::Beam(d))
+                }
+                _ => Err(format!(
+                    "`beam:{d}`: the finest region is 1/D pixel, D a power of two from 1 to {MAX_FINEST}"
+                )),
+            };
         }
         if let Some(n) = s.strip_prefix("ss:") {
             return match n.parse::<u32>() {
@@ -87,15 +112,19 @@ impl Antialias {
             };
         }
         Err(format!(
-            "unknown antialiasing `{s}` (expected `none` or `ss:N`)"
+            "unknown antialiasing `{s}` (expected `beam`, `beam:D`, `none` or `ss:N`)"
         ))
     }
 
-    /// Samples per pixel.
+    /// Samples per pixel, for the limit on a render's work ([`MAX_SAMPLES`]): the beam
+    /// tracer counts as 4 (it traces about one ray per pixel plus its subdivision; its worst
+    /// case, every region split to the finest level, is bounded by the lattice of `(D·w + 1) ×
+    /// (D·h + 1)` corner rays).
     pub fn samples(self) -> u32 {
         match self {
             Antialias::None => 1,
             Antialias::Supersample(n) => n * n,
+            Antialias::Beam(_) => 4,
         }
     }
 }
@@ -115,17 +144,21 @@ pub struct RenderSettings {
     pub transparent: bool,
     /// Worker threads; `0` means one per core; at most [`MAX_THREADS`].
     pub threads: usize,
+    /// The beam tracer drops candidates wholly behind the opaque face all four corners of a
+    /// region see (issue 5 (b)); `false` measures what that saves.
+    pub beam_occlusion: bool,
 }
 
 impl Default for RenderSettings {
     fn default() -> RenderSettings {
         RenderSettings {
             look: Look::Shaded,
-            aa: Antialias::None,
+            aa: Antialias::default(),
             shadows: true,
             scheme: ColorScheme::CORNFIELD,
             transparent: false,
             threads: 0,
+            beam_occlusion: true,
         }
     }
 }
@@ -137,12 +170,15 @@ pub struct RenderStats {
     pub primary_rays: u64,
     /// Rays towards the light.
     pub shadow_rays: u64,
+    /// What the beam tracer counted (zero for the other modes).
+    pub beam: super::beamtrace::BeamStats,
 }
 
 impl std::ops::AddAssign for RenderStats {
     fn add_assign(&mut self, o: RenderStats) {
         self.primary_rays += o.primary_rays;
         self.shadow_rays += o.shadow_rays;
+        self.beam += o.beam;
     }
 }
 
@@ -215,24 +251,56 @@ pub fn render(
     camera: &Camera,
     settings: &RenderSettings,
 ) -> (Image, RenderStats) {
+    let (img, stats, _) = render_tiles(scene, camera, settings, false);
+    (img, stats)
+}
+
+/// [`render`], and with the beam tracer a picture of its region tree over the image (the
+/// paper's Image 2), [`super::beamtrace::DEBUG_SCALE`] times larger, each split region
+/// outlined in the colour of why it was split. `None` for the other modes.
+pub fn render_with_subdivision(
+    scene: &Prepared,
+    camera: &Camera,
+    settings: &RenderSettings,
+) -> (Image, RenderStats, Option<Image>) {
+    let (img, stats, splits) = render_tiles(scene, camera, settings, true);
+    let debug = matches!(settings.aa, Antialias::Beam(_))
+        .then(|| super::beamtrace::draw_subdivision(&img, &splits));
+    (img, stats, debug)
+}
+
+fn render_tiles(
+    scene: &Prepared,
+    camera: &Camera,
+    settings: &RenderSettings,
+    record: bool,
+) -> (Image, RenderStats, Vec<super::beamtrace::Split>) {
     let (w, h) = (camera.width(), camera.height());
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
         .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE)))
         .collect();
-    let tracer = Tracer::new(scene, camera, settings);
-    let run = |tiles: &[(u32, u32)]| -> Vec<(Vec<[u8; 4]>, RenderStats)> {
+    let mut tracer = Tracer::new(scene, camera, settings);
+    tracer.record = record;
+    let tracer = tracer;
+    let one = |scratch: &mut Scratch, x0: u32, y0: u32| match settings.aa {
+        Antialias::Beam(d) => super::beamtrace::tile(&tracer, d, x0, y0, scratch),
+        _ => {
+            let (px, st) = tracer.tile(x0, y0, scratch);
+            (px, st, Vec::new())
+        }
+    };
+    type TileOut = (Vec<[u8; 4]>, RenderStats, Vec<super::beamtrace::Split>);
+    let run = |tiles: &[(u32, u32)]| -> Vec<TileOut> {
         tiles
             .par_iter()
-            .map_init(Scratch::default, |scratch, &(x0, y0)| {
-                tracer.tile(x0, y0, scratch)
-            })
+            .map_init(Scratch::default, |scratch, &(x0, y0)| one(scratch, x0, y0))
             .collect()
     };
-    let results = if settings.threads == 1 {
+    let results: Vec<TileOut> = if settings.threads == 1 {
         let mut scratch = Scratch::default();
         tiles
             .iter()
-            .map(|&(x0, y0)| tracer.tile(x0, y0, &mut scratch))
+            .map(|&(x0, y0)| one(&mut scratch, x0, y0))
             .collect()
     } else if settings.threads == 0 {
         run(&tiles)
@@ -251,8 +319,10 @@ pub fn render(
         pixels: vec![[0; 4]; (w as usize) * (h as usize)],
     };
     let mut stats = RenderStats::default();
-    for (&(x0, y0), (px, st)) in tiles.iter().zip(results) {
+    let mut splits = Vec::new();
+    for (&(x0, y0), (px, st, sp)) in tiles.iter().zip(results) {
         stats += st;
+        splits.extend(sp);
         let tw = TILE.min(w - x0);
         for (i, row) in px.chunks(tw as usize).enumerate() {
             let y = y0 + i as u32;
@@ -260,32 +330,53 @@ pub fn render(
             img.pixels[at..at + row.len()].copy_from_slice(row);
         }
     }
-    (img, stats)
+    (img, stats, splits)
 }
 
 /// Per-worker scratch space.
 #[derive(Default)]
-struct Scratch {
-    layers: Vec<(f64, Rgba)>,
+pub(super) struct Scratch {
+    pub(super) layers: Vec<(f64, Rgba)>,
     /// The nodes that matter to the current tile's rays.
-    mask: NodeMask,
+    pub(super) mask: NodeMask,
+    /// The beam tracer's per-tile state.
+    pub(super) beam: super::beamtrace::BeamScratch,
+}
+
+/// A lit surface as [`Tracer::surface_detail`] reports it.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct SurfaceShade {
+    /// The colour, premultiplied.
+    pub(super) color: Rgba,
+    /// The colour without the key light (as in a shadow), premultiplied.
+    pub(super) unlit: Rgba,
+    /// Opaque (alpha 1).
+    pub(super) opaque: bool,
+    /// The key light falls on this side of the surface (and shadows are drawn).
+    pub(super) facing: bool,
+    /// Facing and not shadowed.
+    pub(super) lit: bool,
 }
 
 /// Everything a sample needs, resolved once per render.
-struct Tracer<'a> {
-    scene: &'a Prepared,
-    camera: &'a Camera,
-    settings: &'a RenderSettings,
-    t_near: f64,
-    t_far: f64,
+pub(super) struct Tracer<'a> {
+    pub(super) scene: &'a Prepared,
+    pub(super) camera: &'a Camera,
+    pub(super) settings: &'a RenderSettings,
+    pub(super) t_near: f64,
+    pub(super) t_far: f64,
     /// The key light in world space (towards the light).
-    light: DVec3,
+    pub(super) light: DVec3,
     /// Offset of shadow-ray origins along the normal (relative to the scene's size).
-    shadow_eps: f64,
+    pub(super) shadow_eps: f64,
+    /// The scene's size (for relative tolerances).
+    pub(super) size: f64,
     /// The background, premultiplied.
-    background: Rgba,
+    pub(super) background: Rgba,
     /// Whether any surface can be translucent (else a sample stops at its first hit).
-    overlays: bool,
+    pub(super) overlays: bool,
+    /// The beam tracer records its split regions (for `--debug-subdivision`).
+    pub(super) record: bool,
 }
 
 impl<'a> Tracer<'a> {
@@ -318,8 +409,10 @@ impl<'a> Tracer<'a> {
                 .transform_vector3(KEY_LIGHT)
                 .normalize(),
             shadow_eps: 1e-9 * size.max(1e-300),
+            size,
             background,
             overlays: !scene.background().is_empty() || !scene.highlight().is_empty(),
+            record: false,
         }
     }
 
@@ -349,7 +442,9 @@ impl<'a> Tracer<'a> {
     /// The premultiplied colour of pixel `(x, y)`.
     fn pixel(&self, x: u32, y: u32, scratch: &mut Scratch, stats: &mut RenderStats) -> Rgba {
         match self.settings.aa {
-            Antialias::None => self.sample(x as f64 + 0.5, y as f64 + 0.5, scratch, stats),
+            Antialias::None | Antialias::Beam(_) => {
+                self.sample(x as f64 + 0.5, y as f64 + 0.5, scratch, stats)
+            }
             Antialias::Supersample(n) => {
                 let mut acc = [0.0; 4];
                 for s in 0..n * n {
@@ -368,7 +463,7 @@ impl<'a> Tracer<'a> {
     }
 
     /// Straight 8-bit RGBA of a premultiplied colour.
-    fn finish(&self, c: Rgba) -> [u8; 4] {
+    pub(super) fn finish(&self, c: Rgba) -> [u8; 4] {
         let a = c[3];
         if a <= 0.0 {
             return [0, 0, 0, 0];
@@ -382,11 +477,30 @@ impl<'a> Tracer<'a> {
     }
 
     /// The premultiplied colour seen along the ray through pixel-coordinate point `(px, py)`.
-    fn sample(&self, px: f64, py: f64, scratch: &mut Scratch, stats: &mut RenderStats) -> Rgba {
+    pub(super) fn sample(
+        &self,
+        px: f64,
+        py: f64,
+        scratch: &mut Scratch,
+        stats: &mut RenderStats,
+    ) -> Rgba {
         stats.primary_rays += 1;
         let ray = self.camera.ray(px, py);
         let (t0, t1) = (self.t_near, self.t_far);
         let first = self.scene.trace_masked(&ray, t0, t1, &scratch.mask);
+        self.compose(&ray, first, scratch, stats)
+    }
+
+    /// The premultiplied colour seen along `ray`, whose first model surface is `first`.
+    pub(super) fn compose(
+        &self,
+        ray: &Ray,
+        first: Option<Hit>,
+        scratch: &mut Scratch,
+        stats: &mut RenderStats,
+    ) -> Rgba {
+        let ray = *ray;
+        let t1 = self.t_far;
         if !self.overlays {
             match first {
                 None => return self.background,
@@ -451,7 +565,7 @@ impl<'a> Tracer<'a> {
     }
 
     /// A model surface's role: cut walls take the cutout colour, except inside `render()`.
-    fn model_role(&self, h: &Hit) -> Role {
+    pub(super) fn model_role(&self, h: &Hit) -> Role {
         let rendered = self.scene.leaf(h.prim).is_some_and(|l| l.flags.rendered);
         if h.cut && !rendered {
             Role::Cutout
@@ -486,37 +600,79 @@ impl<'a> Tracer<'a> {
 
     /// The lit, premultiplied colour of a surface and whether it is opaque.
     fn surface(&self, ray: &Ray, h: &Hit, role: Role, stats: &mut RenderStats) -> (Rgba, bool) {
+        let s = self.surface_detail(ray, h, role, stats, None);
+        (s.color, s.opaque)
+    }
+
+    /// The lit surface: colours with and without the key light, and whether it falls here.
+    /// `lit_hint` (the beam tracer's light-uniform regions) stands in for the shadow ray.
+    pub(super) fn surface_detail(
+        &self,
+        ray: &Ray,
+        h: &Hit,
+        role: Role,
+        stats: &mut RenderStats,
+        lit_hint: Option<bool>,
+    ) -> SurfaceShade {
         let user = self.scene.leaf(h.prim).and_then(|l| l.color);
         let base = shade::preview_color(&self.settings.scheme, role, user);
         let alpha = base[3].clamp(0.0, 1.0);
-        let lit = match self.settings.look {
-            Look::OpenScad => shade::openscad_look(base, self.camera.eye_normal(h.normal)),
-            Look::Shaded => self.shaded(ray, h, base, role, stats),
+        let (lit_c, unlit_c, facing, lit) = match self.settings.look {
+            Look::OpenScad => {
+                let c = shade::openscad_look(base, self.camera.eye_normal(h.normal));
+                (c, c, false, true)
+            }
+            Look::Shaded => self.shaded(ray, h, base, role, stats, lit_hint),
         };
-        let opaque = alpha >= 1.0;
-        (
-            [lit[0] * alpha, lit[1] * alpha, lit[2] * alpha, alpha],
-            opaque,
-        )
+        let pm = |c: Rgba| [c[0] * alpha, c[1] * alpha, c[2] * alpha, alpha];
+        SurfaceShade {
+            color: pm(lit_c),
+            unlit: pm(unlit_c),
+            opaque: alpha >= 1.0,
+            facing,
+            lit,
+        }
+    }
+
+    /// Where a shadow ray from the surface point `p` with normal `n` (facing the light) starts.
+    pub(super) fn shadow_origin(&self, p: DVec3, n: DVec3) -> DVec3 {
+        p + n * (self.shadow_eps * (1.0 + p.abs().max_element()))
     }
 
     /// [`Look::Shaded`]: ambient from the viewer's side and the sky, plus the key light where
-    /// it is not shadowed by the model.
-    fn shaded(&self, ray: &Ray, h: &Hit, base: Rgba, role: Role, stats: &mut RenderStats) -> Rgba {
+    /// it is not shadowed by the model. Returns the lit and the unlit colour, whether the light
+    /// falls on this side with shadows drawn, and whether it reaches the point.
+    fn shaded(
+        &self,
+        ray: &Ray,
+        h: &Hit,
+        base: Rgba,
+        role: Role,
+        stats: &mut RenderStats,
+        lit_hint: Option<bool>,
+    ) -> (Rgba, Rgba, bool, bool) {
         let mut n = h.normal;
         if n.dot(ray.dir) > 0.0 {
             n = -n;
         }
         let n_eye = self.camera.eye_normal(n);
-        let mut k = AMBIENT_STRENGTH + SKY_STRENGTH * n_eye.y.max(0.0);
+        let k0 = AMBIENT_STRENGTH + SKY_STRENGTH * n_eye.y.max(0.0);
+        let mut k = k0;
         let diffuse = n.dot(self.light);
+        let mut facing = false;
+        let mut lit = false;
         if diffuse > 0.0 {
-            let lit = if self.settings.shadows && matches!(role, Role::Material | Role::Cutout) {
-                stats.shadow_rays += 1;
-                let p = ray.at(h.t);
-                let o = p + n * (self.shadow_eps * (1.0 + p.abs().max_element()));
-                let shadow = Ray::new(o, self.light);
-                self.scene.trace(&shadow, 0.0, f64::INFINITY).is_none()
+            lit = if self.settings.shadows && matches!(role, Role::Material | Role::Cutout) {
+                facing = true;
+                match lit_hint {
+                    Some(l) => l,
+                    None => {
+                        stats.shadow_rays += 1;
+                        let o = self.shadow_origin(ray.at(h.t), n);
+                        let shadow = Ray::new(o, self.light);
+                        self.scene.trace(&shadow, 0.0, f64::INFINITY).is_none()
+                    }
+                }
             } else {
                 true
             };
@@ -524,8 +680,13 @@ impl<'a> Tracer<'a> {
                 k += KEY_STRENGTH * diffuse;
             }
         }
-        let ch = |c: f64| (c * k).clamp(0.0, 1.0);
-        [ch(base[0]), ch(base[1]), ch(base[2]), base[3]]
+        let ch = |c: f64, k: f64| (c * k).clamp(0.0, 1.0);
+        (
+            [ch(base[0], k), ch(base[1], k), ch(base[2], k), base[3]],
+            [ch(base[0], k0), ch(base[1], k0), ch(base[2], k0), base[3]],
+            facing,
+            lit,
+        )
     }
 }
 
@@ -570,6 +731,11 @@ mod tests {
         assert_eq!(Antialias::parse("ss:4"), Ok(Antialias::Supersample(4)));
         assert!(Antialias::parse("ss:0").is_err());
         assert!(Antialias::parse("ss:17").is_err());
-        assert!(Antialias::parse("beam").is_err());
+        assert_eq!(Antialias::parse("beam"), Ok(Antialias::Beam(8)));
+        assert_eq!(Antialias::parse("beam:4"), Ok(Antialias::Beam(4)));
+        assert_eq!(Antialias::parse("beam:1/16"), Ok(Antialias::Beam(16)));
+        assert!(Antialias::parse("beam:3").is_err());
+        assert!(Antialias::parse("beam:32").is_err());
+        assert!(Antialias::parse("beam:0").is_err());
     }
 }

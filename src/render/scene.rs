@@ -78,6 +78,9 @@ pub struct Prepared {
     background: Vec<NodeId>,
     highlight: Vec<NodeId>,
     warnings: Vec<String>,
+    /// For a leaf in a subtracted operand: the leaves (a range of indices, as leaves are
+    /// numbered depth-first) of the first operand of the innermost difference subtracting it.
+    minuend: Vec<Option<(u32, u32)>>,
 }
 
 /// What a node says about the start of an interval.
@@ -144,6 +147,7 @@ impl Prepared {
             background: Vec::new(),
             highlight: Vec::new(),
             warnings: Vec::new(),
+            minuend: Vec::new(),
         };
         let mut b = Builder::default();
         if let Some(r) = &scene.root {
@@ -171,6 +175,7 @@ impl Prepared {
                 let shape = self.shape(l, facets, b);
                 self.shapes.push(LeafShape::new(&l.transform, shape, prim));
                 self.sources.push((**l).clone());
+                self.minuend.push(None);
                 let id = self.nodes.len() as u32;
                 self.nodes.push(Node {
                     kind: Kind::Leaf(prim),
@@ -201,7 +206,22 @@ impl Prepared {
                 flat.push(k);
             }
         }
-        let ids: Vec<u32> = flat.iter().map(|k| self.add(k, facets, b)).collect();
+        let mut ranges = Vec::with_capacity(flat.len());
+        let mut ids = Vec::with_capacity(flat.len());
+        for k in &flat {
+            let before = self.shapes.len() as u32;
+            ids.push(self.add(k, facets, b));
+            ranges.push((before, self.shapes.len() as u32));
+        }
+        if let Kind::Difference = kind
+            && let Some(&first) = ranges.first()
+        {
+            for &(lo, hi) in &ranges[1..] {
+                for m in &mut self.minuend[lo as usize..hi as usize] {
+                    m.get_or_insert(first);
+                }
+            }
+        }
         let kind = match kind {
             Kind::Union(_) if ids.len() > UNION_BVH_MIN => {
                 let boxes: Vec<Aabb> = ids.iter().map(|&i| self.nodes[i as usize].bounds).collect();
@@ -405,6 +425,173 @@ impl Prepared {
         }
         mask.active[ni as usize] = mask.epoch;
         mask.target[ni as usize] = target;
+    }
+
+    /// Appends to `out` the leaves under `node` that can meet `frustum`: a leaf is left out
+    /// only when its box or its exact shape misses the beam, when an ancestor's box does, when
+    /// an intersection it is under has an operand whose box misses, or when the difference it
+    /// is under has a first operand whose box misses (the beam tracer's candidate lists, §2.1).
+    /// Conservative: every leaf a ray inside the beam can cross a surface of is kept.
+    pub fn leaves_in(&self, node: NodeId, frustum: &Frustum, out: &mut Vec<u32>) {
+        if (node.0 as usize) < self.nodes.len() {
+            self.leaves_rec(node.0, frustum, out, 0);
+        }
+    }
+
+    fn leaves_rec(&self, ni: u32, f: &Frustum, out: &mut Vec<u32>, depth: u32) {
+        deep(depth, || {
+            let n = &self.nodes[ni as usize];
+            if f.misses(&n.bounds) {
+                return;
+            }
+            match &n.kind {
+                Kind::Leaf(p) => {
+                    if !self.leaf_misses_shape(*p, f) {
+                        out.push(*p);
+                    }
+                }
+                Kind::Union(Some(bvh)) => {
+                    let kids = self.kids(n);
+                    bvh.visit_boxes(
+                        |b| !f.misses(b),
+                        |i| self.leaves_rec(kids[i as usize], f, out, depth + 1),
+                    );
+                }
+                Kind::Intersection => {
+                    let kids = self.kids(n);
+                    if kids
+                        .iter()
+                        .any(|&k| f.misses(&self.nodes[k as usize].bounds))
+                    {
+                        return;
+                    }
+                    for &k in kids {
+                        self.leaves_rec(k, f, out, depth + 1);
+                    }
+                }
+                Kind::Difference => {
+                    let kids = self.kids(n);
+                    if kids
+                        .first()
+                        .is_none_or(|&k| f.misses(&self.nodes[k as usize].bounds))
+                    {
+                        return;
+                    }
+                    for &k in kids {
+                        self.leaves_rec(k, f, out, depth + 1);
+                    }
+                }
+                Kind::Union(None) => {
+                    for &k in self.kids(n) {
+                        self.leaves_rec(k, f, out, depth + 1);
+                    }
+                }
+            }
+        })
+    }
+
+    /// Whether leaf `prim` certainly misses `frustum`: its world box, then its exact shape in
+    /// its canonical frame. `true` for an unknown leaf.
+    pub fn leaf_misses(&self, prim: u32, frustum: &Frustum) -> bool {
+        match self.sources.get(prim as usize) {
+            Some(l) => frustum.misses(&l.bounds) || self.leaf_misses_shape(prim, frustum),
+            None => true,
+        }
+    }
+
+    fn leaf_misses_shape(&self, prim: u32, f: &Frustum) -> bool {
+        let (leaf, shape) = (&self.sources[prim as usize], &self.shapes[prim as usize]);
+        if matches!(shape.shape, Shape::Empty) {
+            return true;
+        }
+        let local = f.to_local_with(&leaf.transform, &shape.inverse);
+        if local.misses_primitive(&leaf.primitive) {
+            return true;
+        }
+        // Polyhedra, exactly: no face meets the beam (a bounded beam could lie inside the
+        // solid without crossing a face, so only unbounded beams are tested so).
+        if let Primitive::Polyhedron(m) = &leaf.primitive
+            && !matches!(
+                local.kind,
+                super::beam::BeamKind::Hull { .. } | super::beam::BeamKind::Planes
+            )
+        {
+            return match &shape.shape {
+                Shape::Mesh(tm) => !tm.meets_beam(&local),
+                Shape::Convex(_) => {
+                    let mut pts: smallvec::SmallVec<[glam::DVec3; 16]> = smallvec::SmallVec::new();
+                    m.faces.iter().all(|face| {
+                        pts.clear();
+                        pts.extend(
+                            face.iter()
+                                .filter_map(|&i| m.points.get(i as usize).copied()),
+                        );
+                        local.misses_polygon(&pts)
+                    })
+                }
+                _ => false,
+            };
+        }
+        false
+    }
+
+    /// Drops from `list[start..]` (sorted) the subtracted leaves whose minuend has no leaf
+    /// left in it other than `exclude`: what is subtracted from nothing in the beam changes
+    /// nothing there (repeated for nested differences).
+    pub fn prune_subtracted(&self, list: &mut Vec<u32>, start: usize, exclude: Option<u32>) {
+        loop {
+            // Decide on the list as it is, then compact.
+            let seg = &list[start..];
+            let present = |lo: u32, hi: u32| {
+                let j = seg.partition_point(|&q| q < lo);
+                seg[j..]
+                    .iter()
+                    .take_while(|&&q| q < hi)
+                    .any(|&q| Some(q) != exclude)
+            };
+            let keep: smallvec::SmallVec<[bool; 64]> = seg
+                .iter()
+                .map(|&p| match self.minuend.get(p as usize).copied().flatten() {
+                    Some((lo, hi)) => present(lo, hi),
+                    None => true,
+                })
+                .collect();
+            if keep.iter().all(|k| *k) {
+                return;
+            }
+            let mut w = start;
+            for (i, k) in keep.into_iter().enumerate() {
+                if k {
+                    list[w] = list[start + i];
+                    w += 1;
+                }
+            }
+            list.truncate(w);
+        }
+    }
+
+    /// The intersectable shape of leaf `prim`.
+    pub fn leaf_shape(&self, prim: u32) -> Option<&LeafShape> {
+        self.shapes.get(prim as usize)
+    }
+
+    /// Whether face `face` of leaf `prim` is flat (a plane in world space too, as affine maps
+    /// keep planes): cube faces, convex polyhedra's faces, frustum caps. A mesh's faces may be
+    /// non-planar polygons and a sphere or a frustum's side is curved: `false`.
+    pub fn face_is_planar(&self, prim: u32, face: u32) -> bool {
+        match self.shapes.get(prim as usize).map(|s| &s.shape) {
+            Some(Shape::Cube | Shape::Convex(_)) => true,
+            Some(Shape::Frustum { .. }) => face != 0,
+            _ => false,
+        }
+    }
+
+    /// Whether leaf `prim` is convex (no ray leaving its surface outwards meets it again).
+    pub fn leaf_is_convex(&self, prim: u32) -> bool {
+        matches!(
+            self.shapes.get(prim as usize).map(|s| &s.shape),
+            Some(Shape::Sphere | Shape::Frustum { .. } | Shape::Cube | Shape::Convex(_))
+        )
     }
 
     /// [`Prepared::trace`] for a ray inside the frustum `mask` was culled for: nodes the

@@ -1,0 +1,1205 @@
+//! The beam tracer (`--aa beam`): Hasenfratz & Ghazanfarpour, *Rendering CSG scenes with
+//! general antialiasing* (CSG 96), §2, on top of the exact ray tracer.
+//!
+//! Every root tile ([`super::raster::TILE`] pixels square) is a region with a vision beam
+//! ([`super::beam::Frustum`]) and a conservative list of the leaves that can meet it. A region
+//! is split in four (pixel-aligned while it is larger than a pixel, in halves below) until it
+//! is *uniform* or `1/D` pixel wide. Each child's list is its parent's, filtered by the child's
+//! beam (the same list when nothing was culled). A region is uniform when its list is empty, or
+//! when its four corner rays see the same first surface (leaf, face, side), cross the bare
+//! candidates in the same order through the same faces, every candidate crossed by all four
+//! (so a candidate in the beam that no corner ray meets, a small object, splits the region),
+//! and, for a surface the key light falls on, the light beam from the patch is uniform too
+//! (§2.2): fully lit or fully shadowed by what crosses all four shadow rays alike.
+//!
+//! Pixels (§2.4): rays through pixel and sub-pixel corners, cached per tile on the `1/D`
+//! lattice and shared by neighbouring regions; a uniform region of a pixel or more gives each
+//! of its pixels the mean of that pixel's corners (traced, but with the light's verdict in
+//! place of shadow rays, and with no ray at all where the list is empty); a sub-pixel region
+//! adds the mean of its corners weighted by its area. At the finest level an ambiguous region
+//! also aims a ray at each candidate no corner ray met, and a shadow ray at each light
+//! candidate no corner's shadow ray met, and weights what they see by an estimate of the area
+//! the candidate (or its shadow) covers, so that nothing smaller than the finest region
+//! vanishes.
+//!
+//! Occlusion (beyond the paper): when all four corners see the same opaque flat face, a
+//! candidate lying wholly behind that face's plane within the beam is dropped.
+//!
+//! Every tile is a pure function of the scene, the camera, the settings and its position; the
+//! image does not depend on the number of threads.
+
+use glam::DVec3;
+
+use super::beam::Frustum;
+use super::raster::{RenderStats, Scratch, TILE, Tracer};
+use super::ray::{Hit, Ray};
+use super::shade::Rgba;
+use super::span::Span;
+use crate::csg::Primitive;
+
+/// The default finest region: 1/8 pixel (`--aa beam` is `--aa beam:8`).
+pub const DEFAULT_FINEST: u32 = 8;
+/// The finest region `--aa beam:D` accepts: 1/16 pixel.
+pub const MAX_FINEST: u32 = 16;
+/// Levels of the region tree counted in [`BeamStats::regions_per_depth`] (a 32-pixel tile
+/// split to 1/16 pixel has 10; deeper levels, which edge tiles of odd sizes may reach, are
+/// counted in the last).
+pub const MAX_LEVELS: usize = 12;
+/// `--debug-subdivision` draws its picture this many times larger than the image.
+pub const DEBUG_SCALE: u32 = 4;
+
+/// What the beam tracer counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BeamStats {
+    /// Regions visited at each level of the region tree (0 = root tiles).
+    pub regions_per_depth: [u64; MAX_LEVELS],
+    /// Regions found uniform.
+    pub uniform: u64,
+    /// Regions found ambiguous (split, or finished at the finest level).
+    pub ambiguous: u64,
+    /// Ambiguous regions at the finest level.
+    pub finest_ambiguous: u64,
+    /// Splits because the corners see different surfaces or cross candidates differently.
+    pub split_edge: u64,
+    /// Splits because a candidate in the beam is crossed by some corner rays and not others,
+    /// or by none (a small object).
+    pub split_small: u64,
+    /// Splits because the light beam was not uniform (a shadow edge or a small shadow).
+    pub split_shadow: u64,
+    /// Sum over regions of their candidate list's length.
+    pub candidates: u64,
+    /// Light beams built (one per light test).
+    pub light_beams: u64,
+    /// Sum over light beams of their candidate list's length.
+    pub light_candidates: u64,
+    /// Rays aimed at candidates no corner ray met (finest level).
+    pub extra_rays: u64,
+    /// Shadow rays aimed at light candidates no corner's shadow ray met (finest level).
+    pub extra_shadow_rays: u64,
+    /// Candidates dropped as wholly behind an opaque face (occlusion).
+    pub occluded: u64,
+}
+
+impl std::ops::AddAssign for BeamStats {
+    fn add_assign(&mut self, o: BeamStats) {
+        for (a, b) in self.regions_per_depth.iter_mut().zip(o.regions_per_depth) {
+            *a += b;
+        }
+        self.uniform += o.uniform;
+        self.ambiguous += o.ambiguous;
+        self.finest_ambiguous += o.finest_ambiguous;
+        self.split_edge += o.split_edge;
+        self.split_small += o.split_small;
+        self.split_shadow += o.split_shadow;
+        self.candidates += o.candidates;
+        self.light_beams += o.light_beams;
+        self.light_candidates += o.light_candidates;
+        self.extra_rays += o.extra_rays;
+        self.extra_shadow_rays += o.extra_shadow_rays;
+        self.occluded += o.occluded;
+    }
+}
+
+impl BeamStats {
+    /// All regions visited.
+    pub fn regions(&self) -> u64 {
+        self.regions_per_depth.iter().sum()
+    }
+}
+
+/// Why a region was split (the colours of `--debug-subdivision`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SplitReason {
+    /// The corners see different surfaces, or cross the candidates differently (red).
+    Edge,
+    /// A candidate in the beam is met by no corner ray (green).
+    SmallObject,
+    /// The light beam is not uniform (blue).
+    Shadow,
+}
+
+/// A split region, in pixel coordinates (for `--debug-subdivision`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Split {
+    /// Left, top, right, bottom.
+    pub rect: [f64; 4],
+    /// Why.
+    pub reason: SplitReason,
+}
+
+/// The first model surface a corner ray sees.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Key {
+    prim: u32,
+    face: u32,
+    cut: bool,
+}
+
+/// A traced corner of the lattice.
+#[derive(Clone, Copy, Debug)]
+struct Corner {
+    ray: Ray,
+    /// Premultiplied colour.
+    color: Rgba,
+    /// The colour with the key light shadowed (simple corners).
+    unlit: Rgba,
+    key: Option<Key>,
+    /// The colour is the first surface's alone (it is opaque and there are no overlays).
+    simple: bool,
+    /// The first surface's point and its normal towards the viewer.
+    point: DVec3,
+    normal: DVec3,
+    /// The key light falls on this side of the surface (and shadows are drawn).
+    facing: bool,
+    /// Facing and not shadowed.
+    lit: bool,
+}
+
+/// What the region's test says the inside of a uniform region is.
+#[derive(Clone, Copy, Debug)]
+enum Fill {
+    /// Nothing can be there: the background, no ray needed.
+    Empty,
+    /// Every ray sees this surface; `lit` is the light's verdict when it is known.
+    Surface { key: Option<Key>, lit: Option<bool> },
+}
+
+/// One crossing of a candidate's surface by a ray.
+#[derive(Clone, Copy, Debug)]
+struct Event {
+    t: f64,
+    /// The candidate's position in the list.
+    idx: u32,
+    face: u32,
+    exit: bool,
+}
+
+/// A rectangle of the tile's lattice (`D` units per pixel), half-open.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Rect {
+    a0: u32,
+    b0: u32,
+    a1: u32,
+    b1: u32,
+}
+
+/// Per-worker state of the beam tracer (reset for every tile).
+#[derive(Default)]
+pub struct BeamScratch {
+    /// For each lattice index: the tile stamp it was traced in and where in `corners`.
+    slots: Vec<(u32, u32)>,
+    /// The current tile's stamp.
+    stamp: u32,
+    /// The current tile's traced corners.
+    corners: Vec<Corner>,
+    /// Candidate lists, a stack: a region's children push theirs after it.
+    lists: Vec<u32>,
+    /// Accumulated premultiplied colour per pixel of the tile.
+    accum: Vec<Rgba>,
+    events: [Vec<Event>; 4],
+    spans: Vec<Span>,
+    crossed: Vec<bool>,
+    unmet: Vec<u32>,
+    splits: Vec<Split>,
+}
+
+/// The tile being rendered.
+struct TileCtx {
+    /// Its top-left pixel.
+    x0: u32,
+    y0: u32,
+    /// Its size in pixels.
+    tw: u32,
+    th: u32,
+    /// Lattice units per pixel.
+    d: u32,
+    stats: RenderStats,
+}
+
+impl TileCtx {
+    fn px(&self, a: u32) -> f64 {
+        self.x0 as f64 + a as f64 / self.d as f64
+    }
+    fn py(&self, b: u32) -> f64 {
+        self.y0 as f64 + b as f64 / self.d as f64
+    }
+    fn index(&self, a: u32, b: u32) -> u32 {
+        b * (self.tw * self.d + 1) + a
+    }
+}
+
+/// Renders one tile with the beam tracer: its pixels row by row, what it counted, and the
+/// regions it split when the tracer records them.
+pub(super) fn tile(
+    tr: &Tracer<'_>,
+    d: u32,
+    x0: u32,
+    y0: u32,
+    scratch: &mut Scratch,
+) -> (Vec<[u8; 4]>, RenderStats, Vec<Split>) {
+    let (w, h) = (tr.camera.width(), tr.camera.height());
+    let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+    let d = d.clamp(1, MAX_FINEST);
+    let mut ctx = TileCtx {
+        x0,
+        y0,
+        tw: x1 - x0,
+        th: y1 - y0,
+        d,
+        stats: RenderStats::default(),
+    };
+    // The tile's node mask (for tracing corner rays through the CSG tree), with a pixel of
+    // margin, as the other modes use.
+    let margin = tr.camera.frustum(
+        x0 as f64 - 1.0,
+        y0 as f64 - 1.0,
+        x1 as f64 + 1.0,
+        y1 as f64 + 1.0,
+    );
+    tr.scene.cull(&margin, &mut scratch.mask);
+    let bs = &mut scratch.beam;
+    bs.corners.clear();
+    let lattice = ((ctx.tw * d + 1) * (ctx.th * d + 1)) as usize;
+    if bs.slots.len() < lattice {
+        bs.slots.resize(lattice, (0, 0));
+    }
+    bs.stamp = bs.stamp.wrapping_add(1);
+    if bs.stamp == 0 {
+        bs.slots.fill((0, 0));
+        bs.stamp = 1;
+    }
+    bs.lists.clear();
+    bs.splits.clear();
+    bs.accum.clear();
+    bs.accum.resize((ctx.tw * ctx.th) as usize, [0.0; 4]);
+    // The root list: every leaf of the model and the overlays that can meet the tile's beam.
+    let root = Rect {
+        a0: 0,
+        b0: 0,
+        a1: ctx.tw * d,
+        b1: ctx.th * d,
+    };
+    let beam = tr
+        .camera
+        .frustum(x0 as f64, y0 as f64, x1 as f64, y1 as f64);
+    let nodes = tr
+        .scene
+        .root()
+        .into_iter()
+        .chain(tr.scene.background().iter().copied())
+        .chain(tr.scene.highlight().iter().copied());
+    for n in nodes {
+        tr.scene.leaves_in(n, &beam, &mut bs.lists);
+    }
+    bs.lists.sort_unstable();
+    bs.lists.dedup();
+    let len = bs.lists.len();
+    let bt = BeamTracer { tr };
+    bt.region(&mut ctx, scratch, root, &beam, (0, len), None, 0);
+    let out = scratch.beam.accum.iter().map(|c| tr.finish(*c)).collect();
+    let splits = std::mem::take(&mut scratch.beam.splits);
+    (out, ctx.stats, splits)
+}
+
+struct BeamTracer<'t, 'a> {
+    tr: &'t Tracer<'a>,
+}
+
+/// The uniform test's answer.
+enum Verdict {
+    Uniform(Fill),
+    /// Ambiguous: why, the list the children start from (occlusion may have shortened it),
+    /// and the light list when the light beam was what failed.
+    Split {
+        reason: SplitReason,
+        list: (usize, usize),
+        light: Option<(usize, usize)>,
+    },
+}
+
+impl BeamTracer<'_, '_> {
+    /// Visits one region: tests it and fills it, or splits it.
+    #[allow(clippy::too_many_arguments)]
+    fn region(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        r: Rect,
+        beam: &Frustum,
+        list: (usize, usize),
+        light: Option<(usize, usize)>,
+        level: usize,
+    ) {
+        let bstats = &mut ctx.stats.beam;
+        bstats.regions_per_depth[level.min(MAX_LEVELS - 1)] += 1;
+        bstats.candidates += (list.1 - list.0) as u64;
+        if list.0 == list.1 {
+            // Nothing can meet the beam: the background, without a ray.
+            ctx.stats.beam.uniform += 1;
+            self.fill(ctx, s, r, None, Fill::Empty);
+            return;
+        }
+        let c = [
+            self.corner(ctx, s, r.a0, r.b0, None),
+            self.corner(ctx, s, r.a1, r.b0, None),
+            self.corner(ctx, s, r.a1, r.b1, None),
+            self.corner(ctx, s, r.a0, r.b1, None),
+        ];
+        let top = s.beam.lists.len();
+        let verdict = self.test(ctx, s, beam, &c, list, light);
+        match verdict {
+            Verdict::Uniform(fill) => {
+                ctx.stats.beam.uniform += 1;
+                self.fill(ctx, s, r, Some(&c), fill);
+            }
+            Verdict::Split {
+                reason,
+                list,
+                light,
+            } => {
+                ctx.stats.beam.ambiguous += 1;
+                let finest = r.a1 - r.a0 == 1 && r.b1 - r.b0 == 1;
+                if finest {
+                    ctx.stats.beam.finest_ambiguous += 1;
+                    self.finest(ctx, s, r, beam, &c, list, light, reason);
+                } else {
+                    match reason {
+                        SplitReason::Edge => ctx.stats.beam.split_edge += 1,
+                        SplitReason::SmallObject => ctx.stats.beam.split_small += 1,
+                        SplitReason::Shadow => ctx.stats.beam.split_shadow += 1,
+                    }
+                    if self.tr.record {
+                        s.beam.splits.push(Split {
+                            rect: [ctx.px(r.a0), ctx.py(r.b0), ctx.px(r.a1), ctx.py(r.b1)],
+                            reason,
+                        });
+                    }
+                    // Children test only the light sub-beams when the light was the reason.
+                    let light = if reason == SplitReason::Shadow {
+                        light
+                    } else {
+                        None
+                    };
+                    let base = s.beam.lists.len();
+                    let (kids, count) = children(r, ctx.d);
+                    for &child in &kids[..count] {
+                        let cb = self.tr.camera.frustum(
+                            ctx.px(child.a0),
+                            ctx.py(child.b0),
+                            ctx.px(child.a1),
+                            ctx.py(child.b1),
+                        );
+                        let sub = self.filter(s, list, &cb);
+                        self.region(ctx, s, child, &cb, sub, light, level + 1);
+                        s.beam.lists.truncate(base);
+                    }
+                }
+            }
+        }
+        s.beam.lists.truncate(top);
+    }
+
+    /// The candidates of `list` that can meet `beam`, pushed as a new list (or `list` itself
+    /// when nothing was culled).
+    fn filter(&self, s: &mut Scratch, list: (usize, usize), beam: &Frustum) -> (usize, usize) {
+        let start = s.beam.lists.len();
+        for k in list.0..list.1 {
+            let p = s.beam.lists[k];
+            if !self.tr.scene.leaf_misses(p, beam) {
+                s.beam.lists.push(p);
+            }
+        }
+        self.tr
+            .scene
+            .prune_subtracted(&mut s.beam.lists, start, None);
+        if s.beam.lists.len() - start == list.1 - list.0 {
+            s.beam.lists.truncate(start);
+            list
+        } else {
+            (start, s.beam.lists.len())
+        }
+    }
+
+    /// The corner at lattice point `(a, b)`, traced once per tile.
+    fn corner(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        a: u32,
+        b: u32,
+        fill: Option<Fill>,
+    ) -> Corner {
+        let id = ctx.index(a, b) as usize;
+        let (stamp, at) = s.beam.slots[id];
+        if stamp == s.beam.stamp {
+            return s.beam.corners[at as usize];
+        }
+        let tr = self.tr;
+        let (px, py) = (ctx.px(a), ctx.py(b));
+        let stats = &mut ctx.stats;
+        stats.primary_rays += 1;
+        let ray = tr.camera.ray(px, py);
+        let first = tr.scene.trace_masked(&ray, tr.t_near, tr.t_far, &s.mask);
+        let mut c = Corner {
+            ray,
+            color: tr.background,
+            unlit: tr.background,
+            key: None,
+            simple: true,
+            point: DVec3::ZERO,
+            normal: DVec3::ZERO,
+            facing: false,
+            lit: false,
+        };
+        if let Some(h) = first {
+            let key = key_of(&h);
+            c.key = Some(key);
+            c.point = ray.at(h.t);
+            c.normal = if h.normal.dot(ray.dir) > 0.0 {
+                -h.normal
+            } else {
+                h.normal
+            };
+            let hint = match fill {
+                Some(Fill::Surface {
+                    key: Some(k),
+                    lit: Some(l),
+                }) if k == key => Some(l),
+                _ => None,
+            };
+            let sh = tr.surface_detail(&ray, &h, tr.model_role(&h), stats, hint);
+            c.facing = sh.facing;
+            c.lit = sh.lit;
+            if sh.opaque && !tr.overlays {
+                c.color = sh.color;
+                c.unlit = sh.unlit;
+            } else {
+                c.simple = false;
+            }
+        } else if tr.overlays {
+            c.simple = false;
+        }
+        if !c.simple {
+            c.color = tr.compose(&ray, first, s, &mut ctx.stats);
+            c.unlit = c.color;
+        }
+        s.beam.slots[id] = (s.beam.stamp, s.beam.corners.len() as u32);
+        s.beam.corners.push(c);
+        c
+    }
+
+    /// The uniform test (Fig. 2), occlusion and the light test.
+    fn test(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        beam: &Frustum,
+        c: &[Corner; 4],
+        list: (usize, usize),
+        light: Option<(usize, usize)>,
+    ) -> Verdict {
+        let split = |reason, list| Verdict::Split {
+            reason,
+            list,
+            light: None,
+        };
+        // Fig. 2 (a)–(c): the four first surfaces differ (different objects, faces or sides).
+        if c.iter()
+            .any(|x| x.key != c[0].key || x.simple != c[0].simple)
+        {
+            return split(SplitReason::Edge, list);
+        }
+        let mut list = list;
+        // Occlusion: the candidates behind the opaque flat face all four corners see.
+        if self.tr.settings.beam_occlusion
+            && c[0].simple
+            && let Some(k) = c[0].key
+            && self.tr.scene.face_is_planar(k.prim, k.face)
+        {
+            list = self.occlude(ctx, s, beam, c, list, k.prim);
+        }
+        // Fig. 2 (d)–(f): along each corner ray, the bare candidates' crossings.
+        let (t0, t1) = (self.tr.t_near, self.tr.t_far);
+        let rays = c.map(|x| x.ray);
+        match self.compare(s, &rays, list, t0, t1) {
+            Crossing::Same => {}
+            Crossing::Differ => return split(SplitReason::Edge, list),
+            Crossing::Unmet => return split(SplitReason::SmallObject, list),
+        }
+        // §2.2: the light beam from the patch the four corners see.
+        let Some(key) = c[0].key else {
+            return Verdict::Uniform(Fill::Surface {
+                key: None,
+                lit: None,
+            });
+        };
+        if !c[0].simple || !c.iter().any(|x| x.facing) {
+            return Verdict::Uniform(Fill::Surface {
+                key: Some(key),
+                lit: None,
+            });
+        }
+        match self.light_test(ctx, s, c, key, light) {
+            Ok(lit) => Verdict::Uniform(Fill::Surface {
+                key: Some(key),
+                lit: Some(lit),
+            }),
+            Err(ll) => Verdict::Split {
+                reason: SplitReason::Shadow,
+                list,
+                light: Some(ll),
+            },
+        }
+    }
+
+    /// Drops from `list` the candidates (other than `keep`) wholly behind the plane of the
+    /// face the four corners see, within `beam`.
+    fn occlude(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        beam: &Frustum,
+        c: &[Corner; 4],
+        list: (usize, usize),
+        keep: u32,
+    ) -> (usize, usize) {
+        let n = c[0].normal;
+        if !(n.length_squared() > 0.0) {
+            return list;
+        }
+        // The beam in front of (or on) the face: the hull of the corner rays from the near
+        // clip to their hits, and n · x >= d − margin.
+        let d = c
+            .iter()
+            .map(|x| n.dot(x.point))
+            .fold(f64::INFINITY, f64::min);
+        let margin = 1e-7 * self.tr.size;
+        let near = c.map(|x| x.ray.at(self.tr.t_near));
+        let far = c.map(|x| x.point);
+        let front = beam.front_part(near, far, (-n, -(d - margin)));
+        let start = s.beam.lists.len();
+        for k in list.0..list.1 {
+            let p = s.beam.lists[k];
+            if p == keep || !self.tr.scene.leaf_misses(p, &front) {
+                s.beam.lists.push(p);
+            }
+        }
+        let kept = s.beam.lists.len() - start;
+        ctx.stats.beam.occluded += ((list.1 - list.0) - kept) as u64;
+        if kept == list.1 - list.0 {
+            s.beam.lists.truncate(start);
+            list
+        } else {
+            (start, s.beam.lists.len())
+        }
+    }
+
+    /// Compares the crossings of the candidates in `list` along the four rays within
+    /// `(t0, t1)`.
+    fn compare(
+        &self,
+        s: &mut Scratch,
+        rays: &[Ray; 4],
+        list: (usize, usize),
+        t0: f64,
+        t1: f64,
+    ) -> Crossing {
+        let n = list.1 - list.0;
+        let bs = &mut s.beam;
+        for (k, ray) in rays.iter().enumerate() {
+            let mut ev = std::mem::take(&mut bs.events[k]);
+            ev.clear();
+            for (i, &p) in bs.lists[list.0..list.1].iter().enumerate() {
+                let Some(shape) = self.tr.scene.leaf_shape(p) else {
+                    continue;
+                };
+                bs.spans.clear();
+                shape.local_spans_into(ray, &mut bs.spans);
+                for sp in &bs.spans {
+                    for (b, exit) in [(sp.enter, false), (sp.exit, true)] {
+                        if b.t > t0 && b.t < t1 {
+                            ev.push(Event {
+                                t: b.t,
+                                idx: i as u32,
+                                face: b.face,
+                                exit,
+                            });
+                        }
+                        if sp.is_surface() {
+                            break;
+                        }
+                    }
+                }
+            }
+            canonical_order(&mut ev);
+            bs.events[k] = ev;
+        }
+        bs.crossed.clear();
+        bs.crossed.resize(n, false);
+        for ev in &bs.events {
+            for e in ev {
+                bs.crossed[e.idx as usize] = true;
+            }
+        }
+        if bs.crossed.iter().any(|x| !x) {
+            return Crossing::Unmet;
+        }
+        let same = |a: &[Event], b: &[Event]| {
+            a.len() == b.len()
+                && a.iter()
+                    .zip(b)
+                    .all(|(x, y)| x.idx == y.idx && x.face == y.face && x.exit == y.exit)
+        };
+        let ev = &bs.events;
+        if !(1..4).all(|k| same(&ev[0], &ev[k])) {
+            return Crossing::Differ;
+        }
+        // Every candidate crossed by all four rays: the first ray crosses all of them.
+        bs.crossed.fill(false);
+        for e in &ev[0] {
+            bs.crossed[e.idx as usize] = true;
+        }
+        if bs.crossed.iter().any(|x| !x) {
+            Crossing::Unmet
+        } else {
+            Crossing::Same
+        }
+    }
+
+    /// The light beam of a patch whose four corners see the same surface (§2.2, Figs. 4–5):
+    /// `Ok(lit)` when it is uniform, else the light list for the children.
+    fn light_test(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        c: &[Corner; 4],
+        key: Key,
+        parent: Option<(usize, usize)>,
+    ) -> Result<bool, (usize, usize)> {
+        let lb = self.light_beam(c, key);
+        ctx.stats.beam.light_beams += 1;
+        let start = s.beam.lists.len();
+        match parent {
+            Some(pl) => {
+                for k in pl.0..pl.1 {
+                    let p = s.beam.lists[k];
+                    if !self.tr.scene.leaf_misses(p, &lb) {
+                        s.beam.lists.push(p);
+                    }
+                }
+            }
+            None => {
+                if let Some(root) = self.tr.scene.root() {
+                    self.tr.scene.leaves_in(root, &lb, &mut s.beam.lists);
+                }
+            }
+        }
+        // A convex leaf does not shadow its own outside (a shadow ray leaving it never meets
+        // it again); the inside of a subtracted one (a cut wall) it can bound.
+        if self.tr.scene.leaf_is_convex(key.prim) && !key.cut {
+            let mut w = start;
+            for k in start..s.beam.lists.len() {
+                if s.beam.lists[k] != key.prim {
+                    s.beam.lists[w] = s.beam.lists[k];
+                    w += 1;
+                }
+            }
+            s.beam.lists.truncate(w);
+        }
+        // What is subtracted only from the receiver (or from nothing here) casts no shadow.
+        let receiver = (self.tr.scene.leaf_is_convex(key.prim) && !key.cut).then_some(key.prim);
+        self.tr
+            .scene
+            .prune_subtracted(&mut s.beam.lists, start, receiver);
+        let ll = (start, s.beam.lists.len());
+        ctx.stats.beam.light_candidates += (ll.1 - ll.0) as u64;
+        let mut facing = c.iter().filter(|x| x.facing);
+        let lit = facing.next().is_some_and(|x| x.lit);
+        if facing.any(|x| x.lit != lit) {
+            return Err(ll);
+        }
+        if ll.0 == ll.1 {
+            // Nothing can shadow the patch.
+            return if lit { Ok(true) } else { Err(ll) };
+        }
+        let rays = c.map(|x| Ray::new(self.tr.shadow_origin(x.point, x.normal), self.tr.light));
+        match self.compare(s, &rays, ll, 0.0, f64::INFINITY) {
+            Crossing::Same => Ok(lit),
+            _ => Err(ll),
+        }
+    }
+
+    /// The light beam of the patch the four corners see: parallel rays towards the key light
+    /// through a rectangle (across the light) holding the corners' hit points, closed by a base
+    /// plane across the light just below the patch. Flat faces get a tight beam; curved ones
+    /// a quarter of the patch's size more all round and half its size below, for the patch's
+    /// bulge between its corners.
+    fn light_beam(&self, c: &[Corner; 4], key: Key) -> Frustum {
+        let l = self.tr.light;
+        let (u, v) = l.any_orthonormal_pair();
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for x in c {
+            for (i, a) in [u, v, l].iter().enumerate() {
+                let t = a.dot(x.point);
+                lo[i] = lo[i].min(t);
+                hi[i] = hi[i].max(t);
+            }
+        }
+        let ext = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(hi[2] - lo[2]);
+        let planar = self.tr.scene.face_is_planar(key.prim, key.face);
+        let tiny = 1e-7 * self.tr.size;
+        let (grow, below) = if planar {
+            (0.02 * ext + tiny, tiny)
+        } else {
+            (0.25 * ext + tiny, 0.5 * ext + tiny)
+        };
+        let base = lo[2] - below;
+        let at = |a: f64, b: f64| u * a + v * b + l * base;
+        let (a0, a1, b0, b1) = (lo[0] - grow, hi[0] + grow, lo[1] - grow, hi[1] + grow);
+        Frustum::from_parallel_forward([at(a0, b0), at(a1, b0), at(a1, b1), at(a0, b1)], l)
+    }
+
+    /// Colours a uniform region.
+    fn fill(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        r: Rect,
+        c: Option<&[Corner; 4]>,
+        fill: Fill,
+    ) {
+        let d = ctx.d;
+        if r.a1 - r.a0 < d || r.b1 - r.b0 < d {
+            // A sub-pixel region: its corners' mean, weighted by its area.
+            let col = match (fill, c) {
+                (Fill::Empty, _) | (_, None) => self.tr.background,
+                (_, Some(c)) => mean(c.iter().map(|x| x.color)),
+            };
+            let wgt = ((r.a1 - r.a0) * (r.b1 - r.b0)) as f64 / (d * d) as f64;
+            let (px, py) = (r.a0 / d, r.b0 / d);
+            let acc = &mut s.beam.accum[(py * ctx.tw + px) as usize];
+            for i in 0..4 {
+                acc[i] += col[i] * wgt;
+            }
+            return;
+        }
+        // A pixel or more: each pixel the mean of its four corners.
+        for py in r.b0 / d..r.b1 / d {
+            for px in r.a0 / d..r.a1 / d {
+                let col = match fill {
+                    Fill::Empty => self.tr.background,
+                    Fill::Surface { .. } => {
+                        let (a, b) = (px * d, py * d);
+                        let k = [(a, b), (a + d, b), (a + d, b + d), (a, b + d)]
+                            .map(|(a, b)| self.corner(ctx, s, a, b, Some(fill)).color);
+                        mean(k.into_iter())
+                    }
+                };
+                s.beam.accum[(py * ctx.tw + px) as usize] = col;
+            }
+        }
+    }
+
+    /// Colours an ambiguous region of the finest level: its corners' mean, with what rays
+    /// aimed at the candidates (or shadow casters) no corner ray met see, weighted by the area
+    /// they are estimated to cover.
+    #[allow(clippy::too_many_arguments)]
+    fn finest(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        r: Rect,
+        beam: &Frustum,
+        c: &[Corner; 4],
+        list: (usize, usize),
+        light: Option<(usize, usize)>,
+        reason: SplitReason,
+    ) {
+        let d = ctx.d;
+        let mut col = mean(c.iter().map(|x| x.color));
+        let region_area = 1.0 / (d * d) as f64; // in square pixels
+        if reason == SplitReason::SmallObject {
+            // Which candidates no corner ray crossed (s.beam.crossed still holds it when the
+            // first pass found them; recompute to be sure).
+            let rays = c.map(|x| x.ray);
+            let _ = self.compare(s, &rays, list, self.tr.t_near, self.tr.t_far);
+            let mut unmet = std::mem::take(&mut s.beam.unmet);
+            unmet.clear();
+            unmet.extend(
+                (list.0..list.1)
+                    .filter(|&k| !s.beam.crossed[k - list.0])
+                    .map(|k| s.beam.lists[k]),
+            );
+            let mut total = 0.0;
+            let mut add = [0.0; 4];
+            for &p in &unmet {
+                let Some((point, r_w, len_w)) = self.core(p, beam) else {
+                    continue;
+                };
+                let (qx, qy) = self.tr.camera.project(point);
+                let (x0, y0, x1, y1) = (ctx.px(r.a0), ctx.py(r.b0), ctx.px(r.a1), ctx.py(r.b1));
+                let (qx, qy) = (qx.clamp(x0, x1), qy.clamp(y0, y1));
+                if !(qx.is_finite() && qy.is_finite()) {
+                    continue;
+                }
+                ctx.stats.beam.extra_rays += 1;
+                // Only what the aimed ray shows is there: it must cross the candidate.
+                let ray = self.tr.camera.ray(qx, qy);
+                let crosses = self.tr.scene.leaf_shape(p).is_some_and(|sh| {
+                    sh.local_spans(&ray)
+                        .iter()
+                        .any(|sp| sp.exit.t > self.tr.t_near && sp.enter.t < self.tr.t_far)
+                });
+                if !crosses {
+                    continue;
+                }
+                // Its share of the region: the projected area of something smaller than the
+                // region; a larger thing that meets no corner passes through with a sliver of
+                // itself, counted as one sample of five.
+                let px_per = self.pixels_per_unit(point);
+                let (rp, lp) = (r_w * px_per, len_w * px_per);
+                let side = 1.0 / d as f64;
+                let w = if 2.0 * rp >= side {
+                    0.2
+                } else {
+                    let cover = if lp > 0.0 {
+                        2.0 * rp * lp.min(side * std::f64::consts::SQRT_2)
+                    } else {
+                        std::f64::consts::PI * rp * rp
+                    };
+                    (cover / region_area).clamp(0.0, 1.0)
+                };
+                let seen = self.tr.sample(qx, qy, s, &mut ctx.stats);
+                for i in 0..4 {
+                    add[i] += seen[i] * w;
+                }
+                total += w;
+            }
+            s.beam.unmet = unmet;
+            if total > 0.0 {
+                let keep = (1.0 - total).max(0.0);
+                let norm = if total > 1.0 { 1.0 / total } else { 1.0 };
+                for i in 0..4 {
+                    col[i] = col[i] * keep + add[i] * norm;
+                }
+            }
+        } else if reason == SplitReason::Shadow
+            && let Some(ll) = light
+        {
+            col = self.small_shadows(ctx, s, c, ll, col);
+        }
+        let (px, py) = (r.a0 / d, r.b0 / d);
+        let acc = &mut s.beam.accum[(py * ctx.tw + px) as usize];
+        for i in 0..4 {
+            acc[i] += col[i] * region_area;
+        }
+    }
+
+    /// The colour of a finest patch with the shadows of the light candidates that no corner's
+    /// shadow ray met: a shadow ray aimed at each, from the patch point below it, and the
+    /// caster's cross-section as the shadowed share of the patch.
+    fn small_shadows(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        c: &[Corner; 4],
+        ll: (usize, usize),
+        col: Rgba,
+    ) -> Rgba {
+        let tr = self.tr;
+        let l = tr.light;
+        let rays = c.map(|x| Ray::new(tr.shadow_origin(x.point, x.normal), l));
+        let _ = self.compare(s, &rays, ll, 0.0, f64::INFINITY);
+        let unmet: smallvec::SmallVec<[u32; 8]> = (ll.0..ll.1)
+            .filter(|&k| !s.beam.crossed[k - ll.0])
+            .map(|k| s.beam.lists[k])
+            .collect();
+        if unmet.is_empty() {
+            return col;
+        }
+        let p0 = c.iter().map(|x| x.point).sum::<DVec3>() / 4.0;
+        let n0 = c
+            .iter()
+            .map(|x| x.normal)
+            .sum::<DVec3>()
+            .normalize_or_zero();
+        let ln = l.dot(n0);
+        if !(ln > 1e-6) {
+            return col;
+        }
+        // The patch across the light: its rectangle and area.
+        let (u, v) = l.any_orthonormal_pair();
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for x in c {
+            for (i, a) in [u, v].iter().enumerate() {
+                lo[i] = lo[i].min(a.dot(x.point));
+                hi[i] = hi[i].max(a.dot(x.point));
+            }
+        }
+        // The patch's area seen from the light (its corners' quad, projected).
+        let q = c.map(|x| (u.dot(x.point), v.dot(x.point)));
+        let mut area = 0.0;
+        for i in 0..4 {
+            let (a, b) = (q[i], q[(i + 1) % 4]);
+            area += a.0 * b.1 - b.0 * a.1;
+        }
+        let area = (area.abs() * 0.5).max(1e-300);
+        let lb = self.light_beam(
+            c,
+            c[0].key.unwrap_or(Key {
+                prim: 0,
+                face: 0,
+                cut: false,
+            }),
+        );
+        let unlit = mean(c.iter().map(|x| x.unlit));
+        let mut shadowed = 0.0;
+        for p in unmet {
+            let Some((point, r_w, len_w)) = self.core(p, &lb) else {
+                continue;
+            };
+            // The patch point whose shadow ray passes through the caster's core.
+            let mut o = point - l * ((point - p0).dot(n0) / ln);
+            let (a, b) = (u.dot(o), v.dot(o));
+            let (ca, cb) = (a.clamp(lo[0], hi[0]), b.clamp(lo[1], hi[1]));
+            o += u * (ca - a) + v * (cb - b);
+            // Back onto the patch's plane along the light.
+            o -= l * ((o - p0).dot(n0) / ln);
+            ctx.stats.beam.extra_shadow_rays += 1;
+            ctx.stats.shadow_rays += 1;
+            let ray = Ray::new(tr.shadow_origin(o, n0), l);
+            if tr.scene.trace(&ray, 0.0, f64::INFINITY).is_none() {
+                continue;
+            }
+            let side = area.sqrt();
+            shadowed += if 2.0 * r_w >= side {
+                0.2
+            } else {
+                let cover = if len_w > 0.0 {
+                    2.0 * r_w * len_w.min(side * std::f64::consts::SQRT_2)
+                } else {
+                    std::f64::consts::PI * r_w * r_w
+                };
+                (cover / area).clamp(0.0, 1.0)
+            };
+        }
+        // The casters no corner saw shade that share of the patch; the rest is as the
+        // corners say.
+        let w = shadowed.clamp(0.0, 1.0);
+        let mut out = [0.0; 4];
+        for i in 0..4 {
+            out[i] = col[i] * (1.0 - w) + unlit[i] * w;
+        }
+        out
+    }
+
+    /// A point of candidate `p` inside (or near) `beam`, its cross radius and its length in
+    /// the beam (0 for a round or compact one), in world units: what a ray is aimed at and how
+    /// much it covers.
+    fn core(&self, p: u32, beam: &Frustum) -> Option<(DVec3, f64, f64)> {
+        let leaf = self.tr.scene.leaf(p)?;
+        let shape = self.tr.scene.leaf_shape(p)?;
+        let m = &leaf.transform;
+        let cols = [m.matrix3.x_axis, m.matrix3.y_axis, m.matrix3.z_axis].map(|c| c.length());
+        let local = beam.to_local_with(m, &shape.inverse);
+        match &leaf.primitive {
+            Primitive::Sphere { .. } => {
+                let r = (cols[0] * cols[1] * cols[2]).cbrt();
+                Some((m.transform_point3(DVec3::ZERO), r, 0.0))
+            }
+            Primitive::Frustum {
+                r_bottom, r_top, ..
+            } => {
+                let (s0, s1) = clip_segment(&local, DVec3::ZERO, DVec3::Z).unwrap_or((0.0, 1.0));
+                let mid = DVec3::Z * (0.5 * (s0 + s1));
+                let r = r_bottom.max(*r_top) * (cols[0] * cols[1]).sqrt();
+                Some((m.transform_point3(mid), r, (s1 - s0) * cols[2]))
+            }
+            Primitive::Cube => {
+                // Along its longest side, through its middle.
+                let k = (0..3)
+                    .max_by(|&i, &j| cols[i].total_cmp(&cols[j]))
+                    .unwrap_or(0);
+                let mut a = DVec3::splat(0.5);
+                a[k] = 0.0;
+                let mut b = a;
+                b[k] = 1.0;
+                let (s0, s1) = clip_segment(&local, a, b).unwrap_or((0.0, 1.0));
+                let mid = a + (b - a) * (0.5 * (s0 + s1));
+                let mut rest: Vec<f64> = (0..3).filter(|&i| i != k).map(|i| cols[i]).collect();
+                rest.sort_by(f64::total_cmp);
+                Some((m.transform_point3(mid), 0.5 * rest[1], (s1 - s0) * cols[k]))
+            }
+            Primitive::Polyhedron(_) => {
+                let b = leaf.bounds;
+                let e = b.max - b.min;
+                let mut ext = [e.x, e.y, e.z];
+                ext.sort_by(f64::total_cmp);
+                Some(((b.min + b.max) * 0.5, 0.5 * ext[1], 0.0))
+            }
+        }
+    }
+
+    /// Pixels per world unit across the view at `p`.
+    fn pixels_per_unit(&self, p: DVec3) -> f64 {
+        let cam = self.tr.camera;
+        let right = cam
+            .inverse_modelview()
+            .transform_vector3(DVec3::X)
+            .normalize_or_zero();
+        let (ax, ay) = cam.project(p);
+        let (bx, by) = cam.project(p + right);
+        let k = ((bx - ax).powi(2) + (by - ay).powi(2)).sqrt();
+        if k.is_finite() { k } else { 0.0 }
+    }
+}
+
+/// How four rays cross a list.
+enum Crossing {
+    /// In the same order through the same faces, every candidate by all four.
+    Same,
+    /// Differently.
+    Differ,
+    /// Some candidate is missed by some ray (by all of them: a small object).
+    Unmet,
+}
+
+/// Sorts crossings by `t`, crossings closer than a relative `1e-9` in a fixed order (two
+/// leaves sharing a face are crossed there in one order on every ray).
+fn canonical_order(ev: &mut [Event]) {
+    ev.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let mut i = 0;
+    while i < ev.len() {
+        let mut j = i + 1;
+        while j < ev.len() && ev[j].t - ev[j - 1].t <= 1e-9 * (1.0 + ev[j].t.abs()) {
+            j += 1;
+        }
+        if j - i > 1 {
+            ev[i..j].sort_by_key(|e| (e.idx, e.face, e.exit));
+        }
+        i = j;
+    }
+}
+
+/// The part `[s0, s1]` of the segment from `a` to `b` inside the beam's planes, if any.
+fn clip_segment(f: &Frustum, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
+    let (mut s0, mut s1) = (0.0f64, 1.0f64);
+    let ab = b - a;
+    for &(n, d) in &f.planes {
+        let (fa, fd) = (n.dot(a) - d, n.dot(ab));
+        if fd.abs() < 1e-300 {
+            if fa > 0.0 {
+                return None;
+            }
+            continue;
+        }
+        let s = -fa / fd;
+        if fd > 0.0 {
+            s1 = s1.min(s);
+        } else {
+            s0 = s0.max(s);
+        }
+        if s0 > s1 {
+            return None;
+        }
+    }
+    Some((s0, s1))
+}
+
+fn key_of(h: &Hit) -> Key {
+    Key {
+        prim: h.prim,
+        face: h.face,
+        cut: h.cut,
+    }
+}
+
+fn mean(it: impl Iterator<Item = Rgba>) -> Rgba {
+    let mut acc = [0.0; 4];
+    let mut n = 0.0;
+    for c in it {
+        for i in 0..4 {
+            acc[i] += c[i];
+        }
+        n += 1.0;
+    }
+    if n > 0.0 { acc.map(|x| x / n) } else { acc }
+}
+
+/// The children of a region: pixel-aligned halves of each side longer than a pixel, or
+/// halves of each side longer than one lattice unit inside a pixel (up to four, and how many).
+fn children(r: Rect, d: u32) -> ([Rect; 4], usize) {
+    let (w, h) = (r.a1 - r.a0, r.b1 - r.b0);
+    let big = w > d || h > d;
+    let cut = |lo: u32, hi: u32| -> [(u32, u32); 2] {
+        let len = hi - lo;
+        let m = if big {
+            (len > d).then(|| lo + (len / d / 2) * d)
+        } else {
+            (len > 1).then(|| lo + len / 2)
+        };
+        match m {
+            Some(m) => [(lo, m), (m, hi)],
+            None => [(lo, hi), (hi, hi)],
+        }
+    };
+    let (xs, ys) = (cut(r.a0, r.a1), cut(r.b0, r.b1));
+    let mut out = [r; 4];
+    let mut n = 0;
+    for &(b0, b1) in &ys {
+        for &(a0, a1) in &xs {
+            if a1 > a0 && b1 > b0 {
+                out[n] = Rect { a0, b0, a1, b1 };
+                n += 1;
+            }
+        }
+    }
+    (out, n)
+}
+
+/// The picture of `--debug-subdivision`: the image, dimmed and [`DEBUG_SCALE`] times larger,
+/// with every split region outlined in the colour of its reason (edge red, small object green,
+/// shadow blue); finer regions are drawn over coarser ones.
+pub fn draw_subdivision(img: &super::raster::Image, splits: &[Split]) -> super::raster::Image {
+    let k = DEBUG_SCALE;
+    let (w, h) = (img.width * k, img.height * k);
+    let mut px = vec![[0u8; 4]; (w as usize) * (h as usize)];
+    for y in 0..h {
+        for x in 0..w {
+            let p = img.get(x / k, y / k);
+            let dim = |c: u8| (c as u32 * 3 / 5 + 255 * 2 / 5) as u8;
+            px[(y * w + x) as usize] = [dim(p[0]), dim(p[1]), dim(p[2]), 255];
+        }
+    }
+    let mut order: Vec<&Split> = splits.iter().collect();
+    order.sort_by(|a, b| {
+        let area = |s: &Split| (s.rect[2] - s.rect[0]) * (s.rect[3] - s.rect[1]);
+        area(b).total_cmp(&area(a))
+    });
+    for s in order {
+        let color = match s.reason {
+            SplitReason::Edge => [220, 30, 30, 255],
+            SplitReason::SmallObject => [20, 170, 40, 255],
+            SplitReason::Shadow => [40, 70, 230, 255],
+        };
+        let f = k as f64;
+        let x0 = ((s.rect[0] * f).floor() as i64).clamp(0, w as i64 - 1) as u32;
+        let y0 = ((s.rect[1] * f).floor() as i64).clamp(0, h as i64 - 1) as u32;
+        let x1 = (((s.rect[2] * f).ceil() as i64) - 1).clamp(x0 as i64, w as i64 - 1) as u32;
+        let y1 = (((s.rect[3] * f).ceil() as i64) - 1).clamp(y0 as i64, h as i64 - 1) as u32;
+        for x in x0..=x1 {
+            px[(y0 * w + x) as usize] = color;
+            px[(y1 * w + x) as usize] = color;
+        }
+        for y in y0..=y1 {
+            px[(y * w + x0) as usize] = color;
+            px[(y * w + x1) as usize] = color;
+        }
+    }
+    super::raster::Image {
+        width: w,
+        height: h,
+        pixels: px,
+    }
+}
