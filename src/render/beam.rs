@@ -345,7 +345,7 @@ impl Frustum {
                 .distance2(DVec3::ZERO)
                 .is_some_and(|d2| d2 > 1.0 + 1e-9);
         }
-        let mut axes: SmallVec<[DVec3; 4]> = match p {
+        let mut axes: SmallVec<[DVec3; 6]> = match p {
             Primitive::Cube => SmallVec::from_slice(&[DVec3::X, DVec3::Y, DVec3::Z]),
             Primitive::Frustum { .. } => SmallVec::from_slice(&[DVec3::Z]),
             _ => SmallVec::new(),
@@ -359,12 +359,30 @@ impl Frustum {
             // and its generator line (crossed with the beam's edges below).
             let w = DVec3::new(o.x, o.y, 0.0);
             let m = DVec3::new(dir.x, dir.y, 0.0);
-            // The azimuth of the middle ray's closest approach to the axis.
+            // The azimuth of the middle ray's closest approach to the axis (within the ray's
+            // range: a light beam starts at its patch).
+            let (t0, t1) = match self.middle() {
+                Some((_, _, a, b)) => (a, b),
+                None => (f64::NEG_INFINITY, f64::INFINITY),
+            };
             let rho = if m.length_squared() > 1e-300 {
-                (w - m * (w.dot(m) / m.length_squared())).normalize_or_zero()
+                let t = (-w.dot(m) / m.length_squared()).clamp(t0, t1);
+                (w + m * t).normalize_or_zero()
             } else {
                 w.normalize_or_zero()
             };
+            // The silhouette seen along the beam: the side's tangent planes that contain the
+            // beam's direction, n(φ) = (cos φ, sin φ, r_bottom − r_top) with n · dir = 0.
+            let k = r_bottom - r_top;
+            let (a, b, c) = (dir.x, dir.y, -k * dir.z);
+            let r = (a * a + b * b).sqrt();
+            if r > 1e-300 && c.abs() <= r {
+                let base = b.atan2(a);
+                let off = (c / r).acos();
+                for phi in [base + off, base - off] {
+                    axes.push(DVec3::new(phi.cos(), phi.sin(), k));
+                }
+            }
             if rho != DVec3::ZERO {
                 axes.push(DVec3::new(rho.x, rho.y, r_bottom - r_top));
                 axes.push(DVec3::new(
@@ -386,6 +404,29 @@ impl Frustum {
     pub fn misses_polygon(&self, v: &[DVec3]) -> bool {
         if v.len() < 3 {
             return false;
+        }
+        // A vertex inside every plane: keep. The polygon's box outside one plane: drop.
+        if v.iter()
+            .any(|p| self.planes.iter().all(|&(n, d)| n.dot(*p) <= d))
+        {
+            return false;
+        }
+        // The middle ray through the (fan of the) polygon: keep.
+        if let Some((o, dir, t0, t1)) = self.middle() {
+            for i in 1..v.len() - 1 {
+                if let Some(t) = ray_triangle(o, dir, v[0], v[i], v[i + 1])
+                    && t >= t0
+                    && t <= t1
+                {
+                    return false;
+                }
+            }
+        }
+        let bounds = v
+            .iter()
+            .fold(Aabb::EMPTY, |b, p| b.union(Aabb { min: *p, max: *p }));
+        if self.misses(&bounds) {
+            return true;
         }
         let mut axes: SmallVec<[DVec3; 8]> = SmallVec::new();
         let mut n = DVec3::ZERO;
@@ -411,7 +452,7 @@ impl Frustum {
 impl Frustum {
     /// A ray inside the beam: origin, direction and parameter range (the middle of its
     /// generators).
-    fn middle(&self) -> Option<(DVec3, DVec3, f64, f64)> {
+    pub fn middle(&self) -> Option<(DVec3, DVec3, f64, f64)> {
         match self.kind {
             BeamKind::Pyramid { apex, edges } => {
                 Some((apex, edges.iter().sum::<DVec3>() * 0.25, 0.0, f64::INFINITY))
@@ -444,71 +485,113 @@ impl Frustum {
     /// products of the shape's and the beam's edges (the separating axis theorem; exact for the
     /// cube, a sound subset of the axes for a frustum). `range` is the shape's extent along an
     /// axis. `None` for a beam of planes only.
+    #[inline]
     fn separated(&self, axes: &[DVec3], range: impl Fn(DVec3) -> (f64, f64)) -> Option<bool> {
-        // The beam's edge directions and the points its projections are measured from.
-        let (points, edges): (SmallVec<[DVec3; 8]>, SmallVec<[DVec3; 12]>) = match self.kind {
-            BeamKind::Pyramid { apex, edges } => {
-                (SmallVec::from_slice(&[apex]), SmallVec::from_slice(&edges))
+        // The beam's generating points, the rays it sweeps them along, and its edge directions
+        // (fixed arrays: this runs for every candidate of every region).
+        let mut points = [DVec3::ZERO; 8];
+        let mut rays = [DVec3::ZERO; 4];
+        let mut edges = [DVec3::ZERO; 12];
+        let (np, nr, ne, both_ways) = match self.kind {
+            BeamKind::Pyramid { apex, edges: e } => {
+                points[0] = apex;
+                rays = e;
+                edges[..4].copy_from_slice(&e);
+                (1, 4, 4, false)
             }
             BeamKind::Prism { corners, dir } | BeamKind::HalfPrism { corners, dir } => {
-                let mut e: SmallVec<[DVec3; 12]> =
-                    (0..4).map(|i| corners[(i + 1) % 4] - corners[i]).collect();
-                e.push(dir);
-                (SmallVec::from_slice(&corners), e)
+                points[..4].copy_from_slice(&corners);
+                rays[0] = dir;
+                for i in 0..4 {
+                    edges[i] = corners[(i + 1) % 4] - corners[i];
+                }
+                edges[4] = dir;
+                let both = matches!(self.kind, BeamKind::Prism { .. });
+                (4, 1, 5, both)
             }
             BeamKind::Hull {
-                points,
+                points: p,
                 count,
-                edges,
+                edges: e,
                 edge_count,
-            } => (
-                SmallVec::from_slice(&points[..count as usize]),
-                SmallVec::from_slice(&edges[..edge_count as usize]),
-            ),
+            } => {
+                points = p;
+                edges = e;
+                (count as usize, 0, edge_count as usize, false)
+            }
             BeamKind::Planes => return None,
         };
-        let (rays, both_ways): (SmallVec<[DVec3; 4]>, bool) = match self.kind {
-            BeamKind::Pyramid { edges, .. } => (SmallVec::from_slice(&edges), false),
-            BeamKind::Prism { dir, .. } => (SmallVec::from_slice(&[dir]), true),
-            BeamKind::HalfPrism { dir, .. } => (SmallVec::from_slice(&[dir]), false),
-            BeamKind::Hull { .. } => (SmallVec::new(), false),
-            BeamKind::Planes => return None,
-        };
-        // The beam's extent along `a`: its generating points, swept along its rays.
-        let beam_range = |a: DVec3| -> (f64, f64) {
-            let mut lo = f64::INFINITY;
-            let mut hi = f64::NEG_INFINITY;
-            for p in &points {
-                let v = p.dot(a);
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
-            for r in &rays {
-                let v = r.dot(a);
-                if v > 0.0 || (both_ways && v != 0.0) {
-                    hi = f64::INFINITY;
-                }
-                if v < 0.0 || (both_ways && v != 0.0) {
-                    lo = f64::NEG_INFINITY;
-                }
-            }
-            (lo, hi)
-        };
+        let (points, rays, edges) = (&points[..np], &rays[..nr], &edges[..ne]);
         let apart = |a: DVec3| -> bool {
             let len = a.length();
             if !(len > 1e-12) {
                 return false;
             }
-            let ((blo, bhi), (clo, chi)) = (beam_range(a), range(a));
+            // The beam's extent along `a`: its points, swept along its rays.
+            let mut blo = f64::INFINITY;
+            let mut bhi = f64::NEG_INFINITY;
+            for p in points {
+                let v = p.dot(a);
+                blo = blo.min(v);
+                bhi = bhi.max(v);
+            }
+            for r in rays {
+                let v = r.dot(a);
+                if v > 0.0 || (both_ways && v != 0.0) {
+                    bhi = f64::INFINITY;
+                }
+                if v < 0.0 || (both_ways && v != 0.0) {
+                    blo = f64::NEG_INFINITY;
+                }
+            }
+            if blo == f64::NEG_INFINITY && bhi == f64::INFINITY {
+                return false;
+            }
+            let (clo, chi) = range(a);
             let margin = 1e-9 * (len + blo.abs().min(bhi.abs()).min(1e300));
             clo > bhi + margin || chi < blo - margin
         };
-        let sides = self.planes.iter().map(|&(n, _)| n);
-        let crosses = axes
-            .iter()
-            .flat_map(|x| edges.iter().map(move |e| x.cross(*e)));
-        Some(axes.iter().copied().chain(sides).chain(crosses).any(apart))
+        for &a in axes {
+            if apart(a) {
+                return Some(true);
+            }
+        }
+        for &(n, _) in &self.planes {
+            if apart(n) {
+                return Some(true);
+            }
+        }
+        for &x in axes {
+            for &e in edges {
+                if apart(x.cross(e)) {
+                    return Some(true);
+                }
+            }
+        }
+        Some(false)
     }
+}
+
+/// The parameter where the line `o + t·dir` crosses the triangle `a b c`, if it does.
+fn ray_triangle(o: DVec3, dir: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option<f64> {
+    let (e1, e2) = (b - a, c - a);
+    let p = dir.cross(e2);
+    let det = e1.dot(p);
+    if !(det.abs() > 1e-300) {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = o - a;
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let w = dir.dot(q) * inv;
+    if !(w >= 0.0 && u + w <= 1.0) {
+        return None;
+    }
+    Some(e2.dot(q) * inv)
 }
 
 /// Whether the ray `o + t·dir`, `t` in `[t0, t1]`, meets the box `[lo, hi]` (with a small

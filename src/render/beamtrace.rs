@@ -135,6 +135,15 @@ struct Key {
     cut: bool,
 }
 
+impl Key {
+    /// Stands for every surface in a list of inherited light lists (the tile's).
+    const ANY: Key = Key {
+        prim: u32::MAX,
+        face: u32::MAX,
+        cut: false,
+    };
+}
+
 /// A traced corner of the lattice.
 #[derive(Clone, Copy, Debug)]
 struct Corner {
@@ -199,6 +208,7 @@ pub struct BeamScratch {
     events: [Vec<Event>; 4],
     spans: Vec<Span>,
     crossed: Vec<bool>,
+    touched: Vec<u8>,
     unmet: Vec<u32>,
     splits: Vec<Split>,
 }
@@ -263,6 +273,11 @@ pub(super) fn tile(
     if bs.slots.len() < lattice {
         bs.slots.resize(lattice, (0, 0));
     }
+    // Room for every corner of the lattice, once per worker: the vector never grows mid-tile
+    // (growing it copied megabytes into fresh pages).
+    if bs.corners.capacity() < lattice {
+        bs.corners.reserve_exact(lattice - bs.corners.len());
+    }
     bs.stamp = bs.stamp.wrapping_add(1);
     if bs.stamp == 0 {
         bs.slots.fill((0, 0));
@@ -295,7 +310,20 @@ pub(super) fn tile(
     bs.lists.dedup();
     let len = bs.lists.len();
     let bt = BeamTracer { tr };
-    bt.region(&mut ctx, scratch, root, &beam, (0, len), None, 0);
+    // The tile's light list: every surface the tile shows lies in the box of its candidates;
+    // what can shadow any of them meets that box swept towards the light.
+    let tile_light = bt.tile_light_list(scratch, (0, len));
+    bt.region(
+        &mut ctx,
+        scratch,
+        root,
+        &beam,
+        (0, len),
+        None,
+        &tile_light,
+        false,
+        0,
+    );
     let out = scratch.beam.accum.iter().map(|c| tr.finish(*c)).collect();
     let splits = std::mem::take(&mut scratch.beam.splits);
     (out, ctx.stats, splits)
@@ -328,6 +356,8 @@ impl BeamTracer<'_, '_> {
         beam: &Frustum,
         list: (usize, usize),
         light: Option<(usize, usize)>,
+        caches: &[(Key, (usize, usize))],
+        geo_ok: bool,
         level: usize,
     ) {
         let bstats = &mut ctx.stats.beam;
@@ -346,7 +376,7 @@ impl BeamTracer<'_, '_> {
             self.corner(ctx, s, r.a0, r.b1, None),
         ];
         let top = s.beam.lists.len();
-        let verdict = self.test(ctx, s, beam, &c, list, light);
+        let verdict = self.test(ctx, s, beam, &c, list, light, caches, geo_ok);
         match verdict {
             Verdict::Uniform(fill) => {
                 ctx.stats.beam.uniform += 1;
@@ -380,6 +410,13 @@ impl BeamTracer<'_, '_> {
                     } else {
                         None
                     };
+                    // Light lists for the flat faces the corners see, over the whole region,
+                    // for the children on them (after those inherited).
+                    let mut mine: smallvec::SmallVec<[(Key, (usize, usize)); 8]> =
+                        smallvec::SmallVec::from_slice(caches);
+                    if reason != SplitReason::Shadow {
+                        self.face_light_lists(ctx, s, &c, &mut mine);
+                    }
                     let base = s.beam.lists.len();
                     let (kids, count) = children(r, ctx.d);
                     for &child in &kids[..count] {
@@ -389,8 +426,25 @@ impl BeamTracer<'_, '_> {
                             ctx.px(child.a1),
                             ctx.py(child.b1),
                         );
-                        let sub = self.filter(s, list, &cb);
-                        self.region(ctx, s, child, &cb, sub, light, level + 1);
+                        // Inside a region that was uniform but for its shadow every child is
+                        // uniform too: only the light is tested again.
+                        let shadow_only = reason == SplitReason::Shadow;
+                        let sub = if shadow_only {
+                            list
+                        } else {
+                            self.filter(s, list, &cb)
+                        };
+                        self.region(
+                            ctx,
+                            s,
+                            child,
+                            &cb,
+                            sub,
+                            light,
+                            &mine,
+                            shadow_only,
+                            level + 1,
+                        );
                         s.beam.lists.truncate(base);
                     }
                 }
@@ -497,6 +551,8 @@ impl BeamTracer<'_, '_> {
         c: &[Corner; 4],
         list: (usize, usize),
         light: Option<(usize, usize)>,
+        caches: &[(Key, (usize, usize))],
+        geo_ok: bool,
     ) -> Verdict {
         let split = |reason, list| Verdict::Split {
             reason,
@@ -511,7 +567,8 @@ impl BeamTracer<'_, '_> {
         }
         let mut list = list;
         // Occlusion: the candidates behind the opaque flat face all four corners see.
-        if self.tr.settings.beam_occlusion
+        if !geo_ok
+            && self.tr.settings.beam_occlusion
             && c[0].simple
             && let Some(k) = c[0].key
             && self.tr.scene.face_is_planar(k.prim, k.face)
@@ -521,10 +578,12 @@ impl BeamTracer<'_, '_> {
         // Fig. 2 (d)–(f): along each corner ray, the bare candidates' crossings.
         let (t0, t1) = (self.tr.t_near, self.tr.t_far);
         let rays = c.map(|x| x.ray);
-        match self.compare(s, &rays, list, t0, t1) {
-            Crossing::Same => {}
-            Crossing::Differ => return split(SplitReason::Edge, list),
-            Crossing::Unmet => return split(SplitReason::SmallObject, list),
+        if !geo_ok {
+            match self.compare(s, &rays, list, t0, t1, false) {
+                Crossing::Same => {}
+                Crossing::Differ => return split(SplitReason::Edge, list),
+                Crossing::Unmet => return split(SplitReason::SmallObject, list),
+            }
         }
         // §2.2: the light beam from the patch the four corners see.
         let Some(key) = c[0].key else {
@@ -539,7 +598,16 @@ impl BeamTracer<'_, '_> {
                 lit: None,
             });
         }
-        match self.light_test(ctx, s, c, key, light) {
+        // The light list to start from: the parent's (split for a shadow), or the latest one
+        // made for this face over a larger region.
+        let inherited = light.or_else(|| {
+            caches
+                .iter()
+                .rev()
+                .find(|(k, _)| *k == key || *k == Key::ANY)
+                .map(|&(_, r)| r)
+        });
+        match self.light_test(ctx, s, c, key, inherited) {
             Ok(lit) => Verdict::Uniform(Fill::Surface {
                 key: Some(key),
                 lit: Some(lit),
@@ -549,6 +617,113 @@ impl BeamTracer<'_, '_> {
                 list,
                 light: Some(ll),
             },
+        }
+    }
+
+    /// The light list of a whole tile (see [`tile`]), as the inherited list of every face
+    /// (`Key::ANY`); none when shadows are off or the list would be long (then the model's
+    /// tree, with its BVHs, is the faster start).
+    fn tile_light_list(
+        &self,
+        s: &mut Scratch,
+        list: (usize, usize),
+    ) -> smallvec::SmallVec<[(Key, (usize, usize)); 8]> {
+        let tr = self.tr;
+        let mut out = smallvec::SmallVec::new();
+        if !(tr.settings.shadows && tr.settings.look == super::raster::Look::Shaded)
+            || list.0 == list.1
+        {
+            return out;
+        }
+        let mut b = crate::csg::Aabb::EMPTY;
+        for k in list.0..list.1 {
+            if let Some(l) = tr.scene.leaf(s.beam.lists[k]) {
+                b = b.union(l.bounds);
+            }
+        }
+        if b.is_empty() || !(b.min.is_finite() && b.max.is_finite()) {
+            return out;
+        }
+        let l = tr.light;
+        let (u, v) = l.any_orthonormal_pair();
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for i in 0..8 {
+            let p = DVec3::new(
+                if i & 1 == 0 { b.min.x } else { b.max.x },
+                if i & 2 == 0 { b.min.y } else { b.max.y },
+                if i & 4 == 0 { b.min.z } else { b.max.z },
+            );
+            for (j, a) in [u, v, l].iter().enumerate() {
+                lo[j] = lo[j].min(a.dot(p));
+                hi[j] = hi[j].max(a.dot(p));
+            }
+        }
+        let pad = 1e-7 * tr.size;
+        let base = lo[2] - pad;
+        let at = |a: f64, c: f64| u * a + v * c + l * base;
+        let (a0, a1, b0, b1) = (lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad);
+        let lb =
+            Frustum::from_parallel_forward([at(a0, b0), at(a1, b0), at(a1, b1), at(a0, b1)], l);
+        let start = s.beam.lists.len();
+        if let Some(root) = tr.scene.root() {
+            tr.scene.leaves_in(root, &lb, &mut s.beam.lists);
+        }
+        if s.beam.lists.len() - start > 256 {
+            s.beam.lists.truncate(start);
+            return out;
+        }
+        out.push((Key::ANY, (start, s.beam.lists.len())));
+        out
+    }
+
+    /// For each flat face a corner of this region sees (lit side, simple), the light list of
+    /// the face's plane within the region's beam: a patch on that face in any sub-region lies
+    /// in it. Appended to `out` (later entries win).
+    fn face_light_lists(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        c: &[Corner; 4],
+        out: &mut smallvec::SmallVec<[(Key, (usize, usize)); 8]>,
+    ) {
+        let tr = self.tr;
+        if !(tr.settings.shadows && tr.settings.look == super::raster::Look::Shaded) {
+            return;
+        }
+        let mut done: smallvec::SmallVec<[Key; 4]> = smallvec::SmallVec::new();
+        for x in c {
+            let Some(k) = x.key else { continue };
+            if !x.simple
+                || !x.facing
+                || done.contains(&k)
+                || !tr.scene.face_is_planar(k.prim, k.face)
+            {
+                continue;
+            }
+            done.push(k);
+            let (n, d) = (x.normal, x.normal.dot(x.point));
+            let mut pts = [DVec3::ZERO; 4];
+            let mut ok = true;
+            for (i, y) in c.iter().enumerate() {
+                let den = n.dot(y.ray.dir);
+                let t = (d - n.dot(y.ray.origin)) / den;
+                if !(den.abs() > 1e-300 && t > tr.t_near && t.is_finite()) {
+                    ok = false;
+                    break;
+                }
+                pts[i] = y.ray.at(t);
+            }
+            if !ok {
+                continue;
+            }
+            let base = out
+                .iter()
+                .rev()
+                .find(|(kk, _)| *kk == k || *kk == Key::ANY)
+                .map(|&(_, r)| r);
+            let lb = self.light_beam(&pts, k, false);
+            let ll = self.light_list(ctx, s, &lb, k, base);
+            out.push((k, ll));
         }
     }
 
@@ -576,7 +751,9 @@ impl BeamTracer<'_, '_> {
         let margin = 1e-7 * self.tr.size;
         let near = c.map(|x| x.ray.at(self.tr.t_near));
         let far = c.map(|x| x.point);
-        let front = beam.front_part(near, far, (-n, -(d - margin)));
+        // Only what reaches in front of the face by more than the margin is kept: what
+        // touches its plane from behind (a union's member tangent to it) cannot show.
+        let front = beam.front_part(near, far, (-n, -(d + margin)));
         let start = s.beam.lists.len();
         for k in list.0..list.1 {
             let p = s.beam.lists[k];
@@ -595,7 +772,10 @@ impl BeamTracer<'_, '_> {
     }
 
     /// Compares the crossings of the candidates in `list` along the four rays within
-    /// `(t0, t1)`.
+    /// `(t0, t1)`. With `touch` (shadow rays, which start on a surface), a candidate that
+    /// holds a ray's origin (within `t0`) counts as met by that ray, and one that holds all
+    /// four origins as met by all: a convex leaf the patch lies on, which a ray leaving the
+    /// surface leaves at once.
     fn compare(
         &self,
         s: &mut Scratch,
@@ -603,9 +783,12 @@ impl BeamTracer<'_, '_> {
         list: (usize, usize),
         t0: f64,
         t1: f64,
+        touch: bool,
     ) -> Crossing {
         let n = list.1 - list.0;
         let bs = &mut s.beam;
+        bs.touched.clear();
+        bs.touched.resize(n, 0);
         for (k, ray) in rays.iter().enumerate() {
             let mut ev = std::mem::take(&mut bs.events[k]);
             ev.clear();
@@ -615,6 +798,14 @@ impl BeamTracer<'_, '_> {
                 };
                 bs.spans.clear();
                 shape.local_spans_into(ray, &mut bs.spans);
+                if touch
+                    && bs
+                        .spans
+                        .iter()
+                        .any(|sp| sp.enter.t <= t0 && sp.exit.t >= -t0)
+                {
+                    bs.touched[i] += 1;
+                }
                 for sp in &bs.spans {
                     for (b, exit) in [(sp.enter, false), (sp.exit, true)] {
                         if b.t > t0 && b.t < t1 {
@@ -635,7 +826,7 @@ impl BeamTracer<'_, '_> {
             bs.events[k] = ev;
         }
         bs.crossed.clear();
-        bs.crossed.resize(n, false);
+        bs.crossed.extend(bs.touched.iter().map(|&t| t == 4));
         for ev in &bs.events {
             for e in ev {
                 bs.crossed[e.idx as usize] = true;
@@ -654,8 +845,11 @@ impl BeamTracer<'_, '_> {
         if !(1..4).all(|k| same(&ev[0], &ev[k])) {
             return Crossing::Differ;
         }
-        // Every candidate crossed by all four rays: the first ray crosses all of them.
-        bs.crossed.fill(false);
+        // Every candidate crossed by all four rays: the first ray crosses all of them (or all
+        // four hold it).
+        for (c, &t) in bs.crossed.iter_mut().zip(&bs.touched) {
+            *c = t == 4;
+        }
         for e in &ev[0] {
             bs.crossed[e.idx as usize] = true;
         }
@@ -664,6 +858,16 @@ impl BeamTracer<'_, '_> {
         } else {
             Crossing::Same
         }
+    }
+
+    /// The four corners see the outside of a convex leaf, all from the light's side.
+    fn dome(&self, c: &[Corner; 4], key: Key) -> bool {
+        !key.cut && self.tr.scene.leaf_is_convex(key.prim) && c.iter().all(|x| x.facing)
+    }
+
+    /// Shadow-ray crossings this close to the origin are the receiving surface's own.
+    fn origin_eps(&self) -> f64 {
+        1e-6 * self.tr.size
     }
 
     /// The light beam of a patch whose four corners see the same surface (§2.2, Figs. 4–5):
@@ -676,43 +880,40 @@ impl BeamTracer<'_, '_> {
         key: Key,
         parent: Option<(usize, usize)>,
     ) -> Result<bool, (usize, usize)> {
-        let lb = self.light_beam(c, key);
-        ctx.stats.beam.light_beams += 1;
-        let start = s.beam.lists.len();
-        match parent {
-            Some(pl) => {
-                for k in pl.0..pl.1 {
-                    let p = s.beam.lists[k];
-                    if !self.tr.scene.leaf_misses(p, &lb) {
-                        s.beam.lists.push(p);
-                    }
-                }
+        let mut lb = None;
+        let ll = match parent {
+            // Nothing could shadow the larger patch this one lies in.
+            Some(pl) if pl.0 == pl.1 => pl,
+            _ => {
+                let (b, rise) = self.light_beam_rise(&c.map(|x| x.point), key, self.dome(c, key));
+                let ll = self.light_list(ctx, s, &b, key, parent);
+                lb = Some((b, rise));
+                ll
             }
-            None => {
-                if let Some(root) = self.tr.scene.root() {
-                    self.tr.scene.leaves_in(root, &lb, &mut s.beam.lists);
-                }
+        };
+        // Full shadow: a convex leaf wholly in the model that the light beam's four edge rays
+        // all cross above the patch. By convexity every ray of the beam crosses it there, so
+        // the whole patch is shadowed, whatever else lies beyond.
+        if let Some((b, rise)) = &lb
+            && let super::beam::BeamKind::HalfPrism { corners, dir } = b.kind
+            && c.iter().all(|x| !x.facing || !x.lit)
+        {
+            let scene = self.tr.scene;
+            let covered = s.beam.lists[ll.0..ll.1].iter().any(|&p| {
+                scene.leaf_is_solid(p)
+                    && scene.leaf_is_convex(p)
+                    && scene.leaf_shape(p).is_some_and(|sh| {
+                        corners.iter().all(|&o| {
+                            sh.local_spans(&Ray::new(o, dir))
+                                .iter()
+                                .any(|sp| sp.enter.t >= *rise && sp.exit.t > sp.enter.t)
+                        })
+                    })
+            });
+            if covered {
+                return Ok(false);
             }
         }
-        // A convex leaf does not shadow its own outside (a shadow ray leaving it never meets
-        // it again); the inside of a subtracted one (a cut wall) it can bound.
-        if self.tr.scene.leaf_is_convex(key.prim) && !key.cut {
-            let mut w = start;
-            for k in start..s.beam.lists.len() {
-                if s.beam.lists[k] != key.prim {
-                    s.beam.lists[w] = s.beam.lists[k];
-                    w += 1;
-                }
-            }
-            s.beam.lists.truncate(w);
-        }
-        // What is subtracted only from the receiver (or from nothing here) casts no shadow.
-        let receiver = (self.tr.scene.leaf_is_convex(key.prim) && !key.cut).then_some(key.prim);
-        self.tr
-            .scene
-            .prune_subtracted(&mut s.beam.lists, start, receiver);
-        let ll = (start, s.beam.lists.len());
-        ctx.stats.beam.light_candidates += (ll.1 - ll.0) as u64;
         let mut facing = c.iter().filter(|x| x.facing);
         let lit = facing.next().is_some_and(|x| x.lit);
         if facing.any(|x| x.lit != lit) {
@@ -723,10 +924,60 @@ impl BeamTracer<'_, '_> {
             return if lit { Ok(true) } else { Err(ll) };
         }
         let rays = c.map(|x| Ray::new(self.tr.shadow_origin(x.point, x.normal), self.tr.light));
-        match self.compare(s, &rays, ll, 0.0, f64::INFINITY) {
+        match self.compare(s, &rays, ll, self.origin_eps(), f64::INFINITY, true) {
             Crossing::Same => Ok(lit),
             _ => Err(ll),
         }
+    }
+
+    /// The leaves that can shadow a patch on `key`'s surface from the light beam `lb`: those
+    /// of `base` (a larger patch's list) or of the whole model that meet it, without the
+    /// receiver when it is convex and what is subtracted only from it. Pushed as a new list.
+    fn light_list(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        lb: &Frustum,
+        key: Key,
+        base: Option<(usize, usize)>,
+    ) -> (usize, usize) {
+        ctx.stats.beam.light_beams += 1;
+        let start = s.beam.lists.len();
+        match base {
+            Some(pl) => {
+                for k in pl.0..pl.1 {
+                    let p = s.beam.lists[k];
+                    if !self.tr.scene.leaf_misses(p, lb) {
+                        s.beam.lists.push(p);
+                    }
+                }
+            }
+            None => {
+                if let Some(root) = self.tr.scene.root() {
+                    self.tr.scene.leaves_in(root, lb, &mut s.beam.lists);
+                }
+            }
+        }
+        // A convex leaf does not shadow its own outside (a shadow ray leaving it never meets
+        // it again); the inside of a subtracted one (a cut wall) it can bound.
+        let receiver = (self.tr.scene.leaf_is_convex(key.prim) && !key.cut).then_some(key.prim);
+        if let Some(r) = receiver {
+            let mut w = start;
+            for k in start..s.beam.lists.len() {
+                if s.beam.lists[k] != r {
+                    s.beam.lists[w] = s.beam.lists[k];
+                    w += 1;
+                }
+            }
+            s.beam.lists.truncate(w);
+        }
+        // What is subtracted only from the receiver (or from nothing here) casts no shadow.
+        self.tr
+            .scene
+            .prune_subtracted(&mut s.beam.lists, start, receiver);
+        let ll = (start, s.beam.lists.len());
+        ctx.stats.beam.light_candidates += (ll.1 - ll.0) as u64;
+        ll
     }
 
     /// The light beam of the patch the four corners see: parallel rays towards the key light
@@ -734,14 +985,20 @@ impl BeamTracer<'_, '_> {
     /// plane across the light just below the patch. Flat faces get a tight beam; curved ones
     /// a quarter of the patch's size more all round and half its size below, for the patch's
     /// bulge between its corners.
-    fn light_beam(&self, c: &[Corner; 4], key: Key) -> Frustum {
+    fn light_beam(&self, c: &[DVec3; 4], key: Key, dome: bool) -> Frustum {
+        self.light_beam_rise(c, key, dome).0
+    }
+
+    /// [`BeamTracer::light_beam`], and how far above its base (along the light) the patch
+    /// certainly ends.
+    fn light_beam_rise(&self, c: &[DVec3; 4], key: Key, dome: bool) -> (Frustum, f64) {
         let l = self.tr.light;
         let (u, v) = l.any_orthonormal_pair();
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
         for x in c {
             for (i, a) in [u, v, l].iter().enumerate() {
-                let t = a.dot(x.point);
+                let t = a.dot(*x);
                 lo[i] = lo[i].min(t);
                 hi[i] = hi[i].max(t);
             }
@@ -751,13 +1008,22 @@ impl BeamTracer<'_, '_> {
         let tiny = 1e-7 * self.tr.size;
         let (grow, below) = if planar {
             (0.02 * ext + tiny, tiny)
+        } else if dome {
+            // The lit side of a convex leaf bulges towards the light between its corners: its
+            // lowest point (along the light) is a corner's.
+            (0.25 * ext + tiny, tiny)
         } else {
             (0.25 * ext + tiny, 0.5 * ext + tiny)
         };
         let base = lo[2] - below;
         let at = |a: f64, b: f64| u * a + v * b + l * base;
         let (a0, a1, b0, b1) = (lo[0] - grow, hi[0] + grow, lo[1] - grow, hi[1] + grow);
-        Frustum::from_parallel_forward([at(a0, b0), at(a1, b0), at(a1, b1), at(a0, b1)], l)
+        // A dome's middle may rise above its corners: by at most its grown size.
+        let rise = hi[2] - base + if planar { tiny } else { grow };
+        (
+            Frustum::from_parallel_forward([at(a0, b0), at(a1, b0), at(a1, b1), at(a0, b1)], l),
+            rise,
+        )
     }
 
     /// Colours a uniform region.
@@ -823,7 +1089,7 @@ impl BeamTracer<'_, '_> {
             // Which candidates no corner ray crossed (s.beam.crossed still holds it when the
             // first pass found them; recompute to be sure).
             let rays = c.map(|x| x.ray);
-            let _ = self.compare(s, &rays, list, self.tr.t_near, self.tr.t_far);
+            let _ = self.compare(s, &rays, list, self.tr.t_near, self.tr.t_far, false);
             let mut unmet = std::mem::take(&mut s.beam.unmet);
             unmet.clear();
             unmet.extend(
@@ -910,7 +1176,7 @@ impl BeamTracer<'_, '_> {
         let tr = self.tr;
         let l = tr.light;
         let rays = c.map(|x| Ray::new(tr.shadow_origin(x.point, x.normal), l));
-        let _ = self.compare(s, &rays, ll, 0.0, f64::INFINITY);
+        let _ = self.compare(s, &rays, ll, self.origin_eps(), f64::INFINITY, true);
         let unmet: smallvec::SmallVec<[u32; 8]> = (ll.0..ll.1)
             .filter(|&k| !s.beam.crossed[k - ll.0])
             .map(|k| s.beam.lists[k])
@@ -945,14 +1211,12 @@ impl BeamTracer<'_, '_> {
             area += a.0 * b.1 - b.0 * a.1;
         }
         let area = (area.abs() * 0.5).max(1e-300);
-        let lb = self.light_beam(
-            c,
-            c[0].key.unwrap_or(Key {
-                prim: 0,
-                face: 0,
-                cut: false,
-            }),
-        );
+        let key = c[0].key.unwrap_or(Key {
+            prim: 0,
+            face: 0,
+            cut: false,
+        });
+        let lb = self.light_beam(&c.map(|x| x.point), key, self.dome(c, key));
         let unlit = mean(c.iter().map(|x| x.unlit));
         let mut shadowed = 0.0;
         for p in unmet {

@@ -81,6 +81,8 @@ pub struct Prepared {
     /// For a leaf in a subtracted operand: the leaves (a range of indices, as leaves are
     /// numbered depth-first) of the first operand of the innermost difference subtracting it.
     minuend: Vec<Option<(u32, u32)>>,
+    /// Leaves of the model with only unions above them: their whole solid is the model's.
+    solid: Vec<bool>,
 }
 
 /// What a node says about the start of an interval.
@@ -148,10 +150,24 @@ impl Prepared {
             highlight: Vec::new(),
             warnings: Vec::new(),
             minuend: Vec::new(),
+            solid: Vec::new(),
         };
         let mut b = Builder::default();
         if let Some(r) = &scene.root {
             p.root = Some(NodeId(p.add(r, facets, &mut b)));
+        }
+        p.solid = vec![false; p.shapes.len()];
+        if let Some(r) = p.root {
+            // Down through unions only (an explicit stack: trees may be deep).
+            let mut stack = vec![r.0];
+            while let Some(ni) = stack.pop() {
+                let n = &p.nodes[ni as usize];
+                match n.kind {
+                    Kind::Leaf(l) => p.solid[l as usize] = true,
+                    Kind::Union(_) => stack.extend_from_slice(p.kids(n)),
+                    _ => {}
+                }
+            }
         }
         for bg in &scene.background {
             let id = p.add(bg, facets, &mut b);
@@ -504,6 +520,15 @@ impl Prepared {
         if matches!(shape.shape, Shape::Empty) {
             return true;
         }
+        // The beam's middle ray crosses the shape: it meets the beam (exact, one ray test).
+        if let Some((o, dir, t0, t1)) = f.middle() {
+            let ray = Ray::new(o, dir);
+            let mut spans = Spans::new();
+            shape.local_spans_into(&ray, &mut spans);
+            if spans.iter().any(|sp| sp.exit.t >= t0 && sp.enter.t <= t1) {
+                return false;
+            }
+        }
         let local = f.to_local_with(&leaf.transform, &shape.inverse);
         if local.misses_primitive(&leaf.primitive) {
             return true;
@@ -518,7 +543,31 @@ impl Prepared {
         {
             return match &shape.shape {
                 Shape::Mesh(tm) => !tm.meets_beam(&local),
-                Shape::Convex(_) => {
+                Shape::Convex(cv) => {
+                    // The middle ray through the solid: keep.
+                    if let Some((o, dir, t0, t1)) = local.middle() {
+                        let (mut a, mut b) = (t0, t1);
+                        for pl in &cv.planes {
+                            let (num, den) = (pl.d - pl.n.dot(o), pl.n.dot(dir));
+                            if den.abs() < 1e-300 {
+                                if num < 0.0 {
+                                    b = f64::NEG_INFINITY;
+                                }
+                            } else if den > 0.0 {
+                                b = b.min(num / den);
+                            } else {
+                                a = a.max(num / den);
+                            }
+                        }
+                        if a < b {
+                            return false;
+                        }
+                    }
+                    let inside =
+                        |p: &glam::DVec3| local.planes.iter().all(|&(n, d)| n.dot(*p) <= d);
+                    if m.points.iter().any(inside) {
+                        return false;
+                    }
                     let mut pts: smallvec::SmallVec<[glam::DVec3; 16]> = smallvec::SmallVec::new();
                     m.faces.iter().all(|face| {
                         pts.clear();
@@ -584,6 +633,12 @@ impl Prepared {
             Some(Shape::Frustum { .. }) => face != 0,
             _ => false,
         }
+    }
+
+    /// Whether leaf `prim` belongs to the model with only unions above it, so that its whole
+    /// solid is part of the model's (and blocks light).
+    pub fn leaf_is_solid(&self, prim: u32) -> bool {
+        self.solid.get(prim as usize).copied().unwrap_or(false)
     }
 
     /// Whether leaf `prim` is convex (no ray leaving its surface outwards meets it again).

@@ -1,0 +1,193 @@
+//! The beam tracer's efficiency (issue 5), in one run: every model of `examples/` and the
+//! core-only OpenSCAD examples of the corpus (`../shared/corpus/openscad/examples/`, those that
+//! draw something), at 256×256, default look (shadows on), one thread, rendered with `none`,
+//! `ss:2`, `ss:4`, `ss:8` and `beam`, against an `ss:16` reference.
+//!
+//! First a table: per mode, all rays (primary + shadow) per pixel, the mean absolute error
+//! against `ss:16` (colours in 0..1, averaged over pixels, channels and models), and the best of
+//! three wall times for the whole set, with the ratios to `ss:4`. Then criterion times the whole
+//! set once per mode (`beam_efficiency/<mode>`). The claim checked by eye and recorded in
+//! `docs/benchmarks.md`: `beam` has at most `ss:4`'s error, a third of its rays and a third of
+//! its time. `SCADBEAM_BEAM_BENCH_SIZE=N` changes the image side; `SCADBEAM_BEAM_TABLE_ONLY=1`
+//! prints the table and skips criterion.
+
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use scadbeam::csg;
+use scadbeam::eval::{Program, evaluate};
+use scadbeam::render::camera::{Camera, CameraSpec};
+use scadbeam::render::{Antialias, Facets, Image, Prepared, RenderSettings, RenderStats, render};
+
+#[cfg(feature = "mimalloc")]
+#[global_allocator]
+static ALLOCATOR: scadbeam::alloc::Allocator = scadbeam::alloc::Allocator;
+
+struct Model {
+    name: String,
+    prepared: Prepared,
+    camera: Camera,
+    reference: Image,
+}
+
+const MODES: [(&str, Antialias); 5] = [
+    ("none", Antialias::None),
+    ("ss2", Antialias::Supersample(2)),
+    ("ss4", Antialias::Supersample(4)),
+    ("ss8", Antialias::Supersample(8)),
+    ("beam", Antialias::Beam(8)),
+];
+
+fn settings(aa: Antialias) -> RenderSettings {
+    RenderSettings {
+        aa,
+        threads: 1,
+        ..RenderSettings::default()
+    }
+}
+
+fn model_files() -> Vec<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root.join("examples"))
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "scad"))
+                .collect()
+        })
+        .unwrap_or_default();
+    files.sort();
+    let corpus = root.join("../shared/corpus/openscad");
+    match std::fs::read_to_string(corpus.join("core-only-2021.01-ok.txt")) {
+        Ok(list) => files.extend(
+            list.lines()
+                .filter(|l| l.starts_with("examples/"))
+                .map(|l| corpus.join(l.trim())),
+        ),
+        Err(_) => eprintln!(
+            "beam bench: {} is missing; measuring examples/ only",
+            corpus.display()
+        ),
+    }
+    files
+}
+
+fn load(side: u32) -> Vec<Model> {
+    let mut out = Vec::new();
+    for path in model_files() {
+        let Ok(src) = std::fs::read_to_string(&path) else {
+            continue;
+        };
+        let name = path
+            .file_stem()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .to_string();
+        let Ok(prog) = Program::from_text(&path, &name, src) else {
+            continue;
+        };
+        let scene = csg::lower(&evaluate(&prog).top);
+        let prepared = Prepared::new(&scene, Facets::Auto);
+        if prepared.root().is_none() {
+            continue; // draws nothing
+        }
+        let spec = CameraSpec {
+            width: side,
+            height: side,
+            ..CameraSpec::default()
+        };
+        let camera = Camera::resolve(&spec, Some(csg::preview_bounds(&scene)));
+        let (reference, _) = render(&prepared, &camera, &settings(Antialias::Supersample(16)));
+        out.push(Model {
+            name,
+            prepared,
+            camera,
+            reference,
+        });
+    }
+    out
+}
+
+/// Mean absolute difference of the RGB channels, 0..1.
+fn mae(a: &Image, b: &Image) -> f64 {
+    let mut sum = 0u64;
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        for i in 0..3 {
+            sum += u64::from(p[i].abs_diff(q[i]));
+        }
+    }
+    sum as f64 / (a.pixels.len() as f64 * 3.0 * 255.0)
+}
+
+fn render_all(models: &[Model], aa: Antialias) -> (Vec<Image>, RenderStats) {
+    let mut stats = RenderStats::default();
+    let mut images = Vec::new();
+    for m in models {
+        let (img, st) = render(&m.prepared, &m.camera, &settings(aa));
+        stats += st;
+        images.push(img);
+    }
+    (images, stats)
+}
+
+fn efficiency(c: &mut Criterion) {
+    let side = std::env::var("SCADBEAM_BEAM_BENCH_SIZE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(256u32);
+    let models = load(side);
+    let pixels = (side as f64) * (side as f64) * models.len() as f64;
+    eprintln!(
+        "beam bench: {} models at {side}x{side}, one thread, reference ss:16",
+        models.len()
+    );
+    let mut rows = Vec::new();
+    for (name, aa) in MODES {
+        let mut best = f64::INFINITY;
+        let mut out = None;
+        for _ in 0..3 {
+            let t = Instant::now();
+            let r = render_all(&models, aa);
+            best = best.min(t.elapsed().as_secs_f64());
+            out = Some(r);
+        }
+        let (images, stats) = out.expect("three runs");
+        let errs: Vec<f64> = models
+            .iter()
+            .zip(&images)
+            .map(|(m, i)| mae(i, &m.reference))
+            .collect();
+        let err = errs.iter().sum::<f64>() / errs.len().max(1) as f64;
+        let rays = (stats.primary_rays + stats.shadow_rays) as f64 / pixels;
+        rows.push((name, rays, err, best, errs));
+    }
+    let ss4 = rows.iter().find(|r| r.0 == "ss4").map(|r| (r.1, r.2, r.3));
+    eprintln!("mode   rays/px   MAE vs ss:16   time (s)   rays/ss4  MAE/ss4  time/ss4");
+    for (name, rays, err, t, _) in &rows {
+        let (r4, e4, t4) = ss4.unwrap_or((1.0, 1.0, 1.0));
+        eprintln!(
+            "{name:<6} {rays:>8.2}   {err:>12.6}   {t:>8.3}   {:>8.3}  {:>7.3}  {:>8.3}",
+            rays / r4,
+            err / e4,
+            t / t4
+        );
+    }
+    eprintln!("per model MAE (none ss2 ss4 ss8 beam):");
+    for (i, m) in models.iter().enumerate() {
+        let e: Vec<String> = rows.iter().map(|r| format!("{:.5}", r.4[i])).collect();
+        eprintln!("  {:<14} {}", m.name, e.join(" "));
+    }
+    if std::env::var_os("SCADBEAM_BEAM_TABLE_ONLY").is_some() {
+        return;
+    }
+    let mut g = c.benchmark_group("beam_efficiency");
+    g.sample_size(10);
+    for (name, aa) in MODES {
+        g.bench_function(name, |b| b.iter(|| black_box(render_all(&models, aa))));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, efficiency);
+criterion_main!(benches);
