@@ -247,3 +247,142 @@ fn beams_that_miss_are_culled() {
             .misses_primitive(&Primitive::Cube)
     );
 }
+
+/// The kinds of beam the beam tracer builds: vision pyramids, orthogonal prisms (both ways),
+/// light beams (half prisms, forwards from their quad) and the hull of a beam in front of an
+/// occluding face (from a near quad to a far one).
+#[derive(Debug, Clone, Copy)]
+enum Kind {
+    Pyramid,
+    Prism,
+    HalfPrism,
+    Hull,
+}
+
+fn kind() -> impl Strategy<Value = Kind> {
+    prop_oneof![
+        Just(Kind::Pyramid),
+        Just(Kind::Prism),
+        Just(Kind::HalfPrism),
+        Just(Kind::Hull)
+    ]
+}
+
+/// A random leaf as OpenSCAD source (exact shapes, `$fn` high so `auto` keeps them smooth),
+/// including a convex and a non-convex polyhedron.
+fn leaf_source() -> impl Strategy<Value = String> {
+    prop_oneof![
+        Just("sphere(1, $fn = 64);".to_string()),
+        Just("cube(1);".to_string()),
+        (0.0f64..1.0, 0.05f64..1.0)
+            .prop_map(|(r1, r2)| format!("cylinder(r1 = {r1}, r2 = {r2}, h = 1, $fn = 64);")),
+        Just(
+            "polyhedron([[1,0,0],[-1,0,0],[0,1,0],[0,-1,0],[0,0,1],[0,0,-1]], \
+             [[0,2,4],[2,1,4],[1,3,4],[3,0,4],[2,0,5],[1,2,5],[3,1,5],[0,3,5]]);"
+                .to_string()
+        ),
+        // An L-shaped block: not convex, so a mesh with its own BVH.
+        Just(
+            "polyhedron([[0,0,0],[2,0,0],[2,1,0],[1,1,0],[1,2,0],[0,2,0],\
+             [0,0,1],[2,0,1],[2,1,1],[1,1,1],[1,2,1],[0,2,1]], \
+             [[5,4,3,2,1,0],[6,7,8,9,10,11],[0,1,7,6],[1,2,8,7],[2,3,9,8],[3,4,10,9],\
+             [4,5,11,10],[5,0,6,11]]);"
+                .to_string()
+        ),
+    ]
+}
+
+fn scene_of(src: &str) -> scadbeam::render::Prepared {
+    use scadbeam::eval::{Program, evaluate};
+    let prog = Program::from_text(
+        std::path::Path::new("/nonexistent/leaf.scad"),
+        "leaf.scad",
+        src.to_string(),
+    )
+    .expect("parses");
+    let scene = scadbeam::csg::lower(&evaluate(&prog).top);
+    scadbeam::render::Prepared::new(&scene, scadbeam::render::Facets::Auto)
+}
+
+impl BeamSpec {
+    /// The beam of `kind` and the ray (origin, direction, parameter range) at `(s, t)`.
+    fn of_kind(&self, kind: Kind, near: f64, far: f64) -> Frustum {
+        let (u, v) = self.basis();
+        let c = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
+        let quad = c.map(|(x, y)| self.apex + u * (x * self.a * 5.0) + v * (y * self.b * 5.0));
+        let dirs = c.map(|(x, y)| self.axis + u * (x * self.a) + v * (y * self.b));
+        match kind {
+            Kind::Pyramid => Frustum::from_point(self.apex, dirs),
+            Kind::Prism => Frustum::from_parallel(quad, self.axis),
+            Kind::HalfPrism => Frustum::from_parallel_forward(quad, self.axis),
+            Kind::Hull => {
+                let p = Frustum::from_point(self.apex, dirs);
+                let n = dirs.map(|d| self.apex + d * near);
+                let f = dirs.map(|d| self.apex + d * far);
+                p.front_part(n, f, (self.axis, self.axis.dot(self.apex) + far))
+            }
+        }
+    }
+
+    fn ray_of_kind(&self, kind: Kind, s: f64, t: f64, near: f64, far: f64) -> (Ray, f64, f64) {
+        let (u, v) = self.basis();
+        let (x, y) = (2.0 * s - 1.0, 2.0 * t - 1.0);
+        let o = self.apex + u * (x * self.a * 5.0) + v * (y * self.b * 5.0);
+        let d = self.axis + u * (x * self.a) + v * (y * self.b);
+        match kind {
+            Kind::Pyramid => (Ray::new(self.apex, d), 0.0, f64::INFINITY),
+            Kind::Prism => (Ray::new(o, self.axis), f64::NEG_INFINITY, f64::INFINITY),
+            Kind::HalfPrism => (Ray::new(o, self.axis), 0.0, f64::INFINITY),
+            Kind::Hull => (Ray::new(self.apex + d * near, d * (far - near)), 0.0, 1.0),
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(1500))]
+
+    /// The scene-level candidate test the beam tracer uses (`Prepared::leaf_misses` and
+    /// `Prepared::leaves_in`: box, middle-ray accept, exact shape, polyhedra face by face and
+    /// through their BVH) keeps every leaf a ray of the beam crosses, for every kind of beam.
+    #[test]
+    fn a_leaf_any_ray_of_any_beam_crosses_is_in_the_list(
+        src in leaf_source(),
+        tf in transform(),
+        spec in beam(),
+        kind in kind(),
+        near in 0.0f64..3.0,
+        depth in 0.1f64..12.0,
+        aim in v3(),
+        aimed in any::<bool>(),
+        samples in proptest::collection::vec((0.0f64..=1.0, 0.0f64..=1.0), 48),
+    ) {
+        let m = tf.matrix3;
+        let t = tf.translation;
+        let src = format!(
+            "multmatrix([[{}, {}, {}, {}], [{}, {}, {}, {}], [{}, {}, {}, {}], [0, 0, 0, 1]]) {src}",
+            m.x_axis.x, m.y_axis.x, m.z_axis.x, t.x,
+            m.x_axis.y, m.y_axis.y, m.z_axis.y, t.y,
+            m.x_axis.z, m.y_axis.z, m.z_axis.z, t.z,
+        );
+        let p = scene_of(&src);
+        prop_assume!(p.leaf_count() == 1);
+        let mut spec = spec;
+        if aimed {
+            let target = tf.translation + aim * 2.0;
+            if (target - spec.apex).length() > 1e-6 {
+                spec.axis = (target - spec.apex).normalize();
+            }
+        }
+        let far = near + depth;
+        let f = spec.of_kind(kind, near, far);
+        let dropped = p.leaf_misses(0, &f);
+        let mut list = Vec::new();
+        p.leaves_in(p.root().expect("a root"), &f, &mut list);
+        for (s, t) in samples.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.5, 0.5)]) {
+            let (r, t0, t1) = spec.ray_of_kind(kind, s, t, near, far);
+            let hit = p.leaf_spans(0, &r).iter().any(|sp| sp.exit.t >= t0 && sp.enter.t <= t1);
+            prop_assert!(!(hit && dropped), "{kind:?} ray {r:?} crosses `{src}` but leaf_misses dropped it");
+            prop_assert!(!hit || list == [0], "{kind:?} ray {r:?} crosses `{src}` but leaves_in left it out");
+        }
+    }
+}

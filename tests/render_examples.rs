@@ -1,5 +1,5 @@
 //! Reference images of the project's `examples/`: each is rendered as `scadbeam EXAMPLE -o x.png
-//! --imgsize=200,150 --aa ss:2` would (default look with shadows, `--facets auto`) and compared
+//! --imgsize=200,150 --aa beam` would (default look with shadows, `--facets auto`) and compared
 //! with the committed `tests/reference/<name>.png`.
 //!
 //! Tolerance: every channel of every pixel within 2 levels, except that up to 0.5% of the
@@ -42,7 +42,7 @@ fn render_example(path: &Path) -> Image {
     };
     let camera = Camera::resolve(&spec, Some(csg::preview_bounds(&scene)));
     let settings = RenderSettings {
-        aa: Antialias::Supersample(2),
+        aa: Antialias::Beam(8),
         ..RenderSettings::default()
     };
     render(&prepared, &camera, &settings).0

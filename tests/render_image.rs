@@ -31,10 +31,20 @@ fn image_of(src: &str, spec: &CameraSpec, settings: &RenderSettings, facets: Fac
     render(&p, &cam, settings).0
 }
 
+/// OpenSCAD's look, one ray per pixel centre (what these tests measure against).
 fn openscad_settings() -> RenderSettings {
     RenderSettings {
         look: Look::OpenScad,
         shadows: false,
+        aa: Antialias::None,
+        ..RenderSettings::default()
+    }
+}
+
+/// The default look, one ray per pixel centre.
+fn plain() -> RenderSettings {
+    RenderSettings {
+        aa: Antialias::None,
         ..RenderSettings::default()
     }
 }
@@ -152,7 +162,11 @@ fn identical_bits_for_any_thread_count() {
     };
     spec.projection = Projection::Perspective;
     for look in [Look::Shaded, Look::OpenScad] {
-        for aa in [Antialias::None, Antialias::Supersample(3)] {
+        for aa in [
+            Antialias::None,
+            Antialias::Supersample(3),
+            Antialias::Beam(8),
+        ] {
             let settings = |threads| RenderSettings {
                 look,
                 aa,
@@ -226,13 +240,13 @@ fn shadows_darken_and_are_counted() {
     let s = scene(src);
     let p = Prepared::new(&s, Facets::Auto);
     let cam = Camera::resolve(&spec, Some(csg::preview_bounds(&s)));
-    let with = render(&p, &cam, &RenderSettings::default());
+    let with = render(&p, &cam, &plain());
     let without = render(
         &p,
         &cam,
         &RenderSettings {
             shadows: false,
-            ..RenderSettings::default()
+            ..plain()
         },
     );
     assert_eq!(with.1.primary_rays, 120 * 120);
@@ -349,7 +363,10 @@ fn png_command_line() {
     let _ = std::fs::remove_file(&bad);
     for args in [
         vec!["--aa", "ss:0"],
-        vec!["--aa", "beam"],
+        vec!["--aa", "beam:3"],
+        vec!["--aa", "beam:32"],
+        vec!["--debug-subdivision", "x.png", "--aa", "none"],
+        vec!["--beam-occlusion", "sometimes"],
         vec!["--look", "pretty"],
         vec!["--facets", "round"],
         vec!["--colorscheme", "Nope"],
@@ -477,8 +494,12 @@ fn deep_trees_render() {
                 ..CameraSpec::default()
             };
             let cam = Camera::resolve(&spec, Some(csg::preview_bounds(&s)));
-            let (img, stats) = render(&p, &cam, &RenderSettings::default());
+            let (img, stats) = render(&p, &cam, &plain());
             assert_eq!(stats.primary_rays, 24 * 24);
+            // The beam tracer on the same small stack: its region tree is shallow, and its
+            // walks over the CSG tree guard their depth as tracing does.
+            let (beam, _) = render(&p, &cam, &RenderSettings::default());
+            assert_eq!(beam.pixels.len(), img.pixels.len());
             img.pixels
                 .iter()
                 .filter(|p| p[..3] != [0xff, 0xff, 0xe5])

@@ -22,6 +22,9 @@ pub struct Frustum {
 }
 
 /// The generators of a beam.
+// `Hull` is the largest (20 vectors); beams are short-lived stack values built per region, and
+// boxing it would cost an allocation per occlusion test.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum BeamKind {
     /// Rays from `apex` along any mix of the four edge directions (in order around).

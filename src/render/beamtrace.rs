@@ -543,6 +543,7 @@ impl BeamTracer<'_, '_> {
     }
 
     /// The uniform test (Fig. 2), occlusion and the light test.
+    #[allow(clippy::too_many_arguments)]
     fn test(
         &self,
         ctx: &mut TileCtx,
@@ -1085,6 +1086,34 @@ impl BeamTracer<'_, '_> {
         let d = ctx.d;
         let mut col = mean(c.iter().map(|x| x.color));
         let region_area = 1.0 / (d * d) as f64; // in square pixels
+        // Corners that disagree about a small object (under a pixel across): its disc may sit
+        // around one lattice point, seen by one corner of each cell it touches; the cell's
+        // centre is a fifth sample, so that its area is not halved and it cannot vanish.
+        if reason == SplitReason::Edge
+            && c.iter().any(|x| x.key != c[0].key)
+            && c.iter()
+                .any(|x| x.key.is_some_and(|k| self.is_small(k.prim)))
+        {
+            ctx.stats.beam.extra_rays += 1;
+            let (cx, cy) = (
+                0.5 * (ctx.px(r.a0) + ctx.px(r.a1)),
+                0.5 * (ctx.py(r.b0) + ctx.py(r.b1)),
+            );
+            let centre = self.tr.sample(cx, cy, s, &mut ctx.stats);
+            // The colour without the small object: the corners that do not see one.
+            let others: smallvec::SmallVec<[Rgba; 4]> = c
+                .iter()
+                .filter(|x| !x.key.is_some_and(|k| self.is_small(k.prim)))
+                .map(|x| x.color)
+                .collect();
+            for i in 0..4 {
+                col[i] = (col[i] * 4.0 + centre[i]) / 5.0;
+            }
+            if !others.is_empty() {
+                let base = mean(others.into_iter());
+                col = visible(base, col, region_area);
+            }
+        }
         if reason == SplitReason::SmallObject {
             // Which candidates no corner ray crossed (s.beam.crossed still holds it when the
             // first pass found them; recompute to be sure).
@@ -1126,6 +1155,7 @@ impl BeamTracer<'_, '_> {
                 let px_per = self.pixels_per_unit(point);
                 let (rp, lp) = (r_w * px_per, len_w * px_per);
                 let side = 1.0 / d as f64;
+                let seen = self.tr.sample(qx, qy, s, &mut ctx.stats);
                 let w = if 2.0 * rp >= side {
                     0.2
                 } else {
@@ -1134,9 +1164,15 @@ impl BeamTracer<'_, '_> {
                     } else {
                         std::f64::consts::PI * rp * rp
                     };
-                    (cover / region_area).clamp(0.0, 1.0)
+                    // At least enough to move the pixel by one level: a found object shows.
+                    let contrast = (0..3).map(|i| (seen[i] - col[i]).abs()).fold(0.0, f64::max);
+                    let floor = if contrast > 0.0 {
+                        VISIBLE / (region_area * contrast)
+                    } else {
+                        0.0
+                    };
+                    (cover / region_area).max(floor).clamp(0.0, 1.0)
                 };
-                let seen = self.tr.sample(qx, qy, s, &mut ctx.stats);
                 for i in 0..4 {
                     add[i] += seen[i] * w;
                 }
@@ -1305,6 +1341,16 @@ impl BeamTracer<'_, '_> {
         }
     }
 
+    /// Whether leaf `prim` looks smaller than a pixel (its box's half diagonal, at its centre).
+    fn is_small(&self, prim: u32) -> bool {
+        let Some(l) = self.tr.scene.leaf(prim) else {
+            return false;
+        };
+        let b = l.bounds;
+        let r = 0.5 * (b.max - b.min).length();
+        r.is_finite() && r * self.pixels_per_unit((b.min + b.max) * 0.5) < 0.5
+    }
+
     /// Pixels per world unit across the view at `p`.
     fn pixels_per_unit(&self, p: DVec3) -> f64 {
         let cam = self.tr.camera;
@@ -1317,6 +1363,26 @@ impl BeamTracer<'_, '_> {
         let k = ((bx - ax).powi(2) + (by - ay).powi(2)).sqrt();
         if k.is_finite() { k } else { 0.0 }
     }
+}
+
+/// The least change (in 0..1) a sub-pixel object found at the finest level makes to its
+/// pixel: just over one 8-bit level, which rounding cannot undo.
+const VISIBLE: f64 = 1.0 / 255.0 + 1e-6;
+
+/// `col` (a finest region's colour with a small object) moved away from `base` (without it)
+/// until the region changes its pixel by at least [`VISIBLE`] in some channel, if it does not
+/// yet (never past the object's full colour: `col` is scaled about `base`).
+fn visible(base: Rgba, col: Rgba, region_area: f64) -> Rgba {
+    let diff = (0..3).map(|i| (col[i] - base[i]).abs()).fold(0.0, f64::max) * region_area;
+    if !(diff > 0.0) || diff >= VISIBLE {
+        return col;
+    }
+    let k = (VISIBLE / diff).min(1.0 / region_area);
+    let mut out = col;
+    for i in 0..4 {
+        out[i] = (base[i] + (col[i] - base[i]) * k).clamp(0.0, 1.0);
+    }
+    out
 }
 
 /// How four rays cross a list.
