@@ -1,7 +1,8 @@
 //! The beam tracer's efficiency (issue 5), in one run: every model of `examples/` and the
 //! core-only OpenSCAD examples of the corpus (`../shared/corpus/openscad/examples/`, those that
 //! draw something), at 256×256, default look (shadows on), one thread, rendered with `none`,
-//! `ss:2`, `ss:4`, `ss:8` and `beam`, against an `ss:16` reference.
+//! `ss:2`, `ss:4`, `ss:8` and `beam` (and `beam:4`, `beam:2`, coarser finest regions), against
+//! an `ss:16` reference.
 //!
 //! First a table: per mode, all rays (primary + shadow) per pixel, the mean absolute error
 //! against `ss:16` (colours in 0..1, averaged over pixels, channels and models), and the best of
@@ -32,12 +33,14 @@ struct Model {
     reference: Image,
 }
 
-const MODES: [(&str, Antialias); 5] = [
+const MODES: [(&str, Antialias); 7] = [
     ("none", Antialias::None),
     ("ss2", Antialias::Supersample(2)),
     ("ss4", Antialias::Supersample(4)),
     ("ss8", Antialias::Supersample(8)),
     ("beam", Antialias::Beam(8)),
+    ("beam:4", Antialias::Beam(4)),
+    ("beam:2", Antialias::Beam(2)),
 ];
 
 fn settings(aa: Antialias) -> RenderSettings {
@@ -173,7 +176,7 @@ fn efficiency(c: &mut Criterion) {
             t / t4
         );
     }
-    eprintln!("per model MAE (none ss2 ss4 ss8 beam):");
+    eprintln!("per model MAE (none ss2 ss4 ss8 beam beam:4 beam:2):");
     for (i, m) in models.iter().enumerate() {
         let e: Vec<String> = rows.iter().map(|r| format!("{:.5}", r.4[i])).collect();
         eprintln!("  {:<14} {}", m.name, e.join(" "));
