@@ -31,7 +31,7 @@
 use glam::DVec3;
 
 use super::beam::Frustum;
-use super::raster::{RenderStats, Scratch, TILE, Tracer};
+use super::raster::{RenderStats, Scratch, Tracer};
 use super::ray::{Hit, Ray};
 use super::shade::Rgba;
 use super::span::Span;
@@ -247,8 +247,8 @@ pub(super) fn tile(
     y0: u32,
     scratch: &mut Scratch,
 ) -> (Vec<[u8; 4]>, RenderStats, Vec<Split>) {
-    let (w, h) = (tr.camera.width(), tr.camera.height());
-    let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+    // The tile's node mask, for tracing corner rays through the CSG tree (as the other modes).
+    let (x1, y1) = tr.tile_mask(x0, y0, &mut scratch.mask);
     let d = d.clamp(1, MAX_FINEST);
     let mut ctx = TileCtx {
         x0,
@@ -258,15 +258,6 @@ pub(super) fn tile(
         d,
         stats: RenderStats::default(),
     };
-    // The tile's node mask (for tracing corner rays through the CSG tree), with a pixel of
-    // margin, as the other modes use.
-    let margin = tr.camera.frustum(
-        x0 as f64 - 1.0,
-        y0 as f64 - 1.0,
-        x1 as f64 + 1.0,
-        y1 as f64 + 1.0,
-    );
-    tr.scene.cull(&margin, &mut scratch.mask);
     let bs = &mut scratch.beam;
     bs.corners.clear();
     let lattice = ((ctx.tw * d + 1) * (ctx.th * d + 1)) as usize;
@@ -456,22 +447,13 @@ impl BeamTracer<'_, '_> {
     /// The candidates of `list` that can meet `beam`, pushed as a new list (or `list` itself
     /// when nothing was culled).
     fn filter(&self, s: &mut Scratch, list: (usize, usize), beam: &Frustum) -> (usize, usize) {
-        let start = s.beam.lists.len();
-        for k in list.0..list.1 {
-            let p = s.beam.lists[k];
-            if !self.tr.scene.leaf_misses(p, beam) {
-                s.beam.lists.push(p);
-            }
-        }
-        self.tr
-            .scene
-            .prune_subtracted(&mut s.beam.lists, start, None);
-        if s.beam.lists.len() - start == list.1 - list.0 {
-            s.beam.lists.truncate(start);
-            list
-        } else {
-            (start, s.beam.lists.len())
-        }
+        let scene = self.tr.scene;
+        sublist(
+            s,
+            list,
+            |p| !scene.leaf_misses(p, beam),
+            |l, start| scene.prune_subtracted(l, start, None),
+        )
     }
 
     /// The corner at lattice point `(a, b)`, traced once per tile.
@@ -755,21 +737,15 @@ impl BeamTracer<'_, '_> {
         // Only what reaches in front of the face by more than the margin is kept: what
         // touches its plane from behind (a union's member tangent to it) cannot show.
         let front = beam.front_part(near, far, (-n, -(d + margin)));
-        let start = s.beam.lists.len();
-        for k in list.0..list.1 {
-            let p = s.beam.lists[k];
-            if p == keep || !self.tr.scene.leaf_misses(p, &front) {
-                s.beam.lists.push(p);
-            }
-        }
-        let kept = s.beam.lists.len() - start;
-        ctx.stats.beam.occluded += ((list.1 - list.0) - kept) as u64;
-        if kept == list.1 - list.0 {
-            s.beam.lists.truncate(start);
-            list
-        } else {
-            (start, s.beam.lists.len())
-        }
+        let scene = self.tr.scene;
+        let kept = sublist(
+            s,
+            list,
+            |p| p == keep || !scene.leaf_misses(p, &front),
+            |_, _| {},
+        );
+        ctx.stats.beam.occluded += ((list.1 - list.0) - (kept.1 - kept.0)) as u64;
+        kept
     }
 
     /// Compares the crossings of the candidates in `list` along the four rays within
@@ -946,9 +922,10 @@ impl BeamTracer<'_, '_> {
         let start = s.beam.lists.len();
         match base {
             Some(pl) => {
+                let scene = self.tr.scene;
                 for k in pl.0..pl.1 {
                     let p = s.beam.lists[k];
-                    if !self.tr.scene.leaf_misses(p, lb) {
+                    if !scene.leaf_misses(p, lb) {
                         s.beam.lists.push(p);
                     }
                 }
@@ -1393,6 +1370,32 @@ enum Crossing {
     Differ,
     /// Some candidate is missed by some ray (by all of them: a small object).
     Unmet,
+}
+
+/// Pushes the entries of `list` that `keep` accepts as a new list on the stack, lets `then`
+/// edit it (given the stack and its start), and returns it; or `list` itself when it kept
+/// everything (nothing is copied then).
+fn sublist(
+    s: &mut Scratch,
+    list: (usize, usize),
+    mut keep: impl FnMut(u32) -> bool,
+    then: impl FnOnce(&mut Vec<u32>, usize),
+) -> (usize, usize) {
+    let lists = &mut s.beam.lists;
+    let start = lists.len();
+    for k in list.0..list.1 {
+        let p = lists[k];
+        if keep(p) {
+            lists.push(p);
+        }
+    }
+    then(lists, start);
+    if lists.len() - start == list.1 - list.0 {
+        lists.truncate(start);
+        list
+    } else {
+        (start, lists.len())
+    }
 }
 
 /// Sorts crossings by `t`, crossings closer than a relative `1e-9` in a fixed order (two

@@ -417,19 +417,9 @@ impl<'a> Tracer<'a> {
     }
 
     fn tile(&self, x0: u32, y0: u32, scratch: &mut Scratch) -> (Vec<[u8; 4]>, RenderStats) {
-        let (w, h) = (self.camera.width(), self.camera.height());
-        let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+        let (x1, y1) = self.tile_mask(x0, y0, &mut scratch.mask);
         let mut out = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
         let mut stats = RenderStats::default();
-        // The tile's candidate nodes: those whose boxes meet the rays through the tile (one
-        // pixel of margin all round, so every sample position is well inside).
-        let frustum = self.camera.frustum(
-            x0 as f64 - 1.0,
-            y0 as f64 - 1.0,
-            x1 as f64 + 1.0,
-            y1 as f64 + 1.0,
-        );
-        self.scene.cull(&frustum, &mut scratch.mask);
         for y in y0..y1 {
             for x in x0..x1 {
                 let c = self.pixel(x, y, scratch, &mut stats);
@@ -437,6 +427,22 @@ impl<'a> Tracer<'a> {
             }
         }
         (out, stats)
+    }
+
+    /// Marks in `mask` the tile's candidate nodes: those whose boxes meet the rays through the
+    /// tile at `(x0, y0)`, with one pixel of margin all round so that every sample position is
+    /// well inside. Returns the tile's far corner (the last tiles may be smaller).
+    pub(super) fn tile_mask(&self, x0: u32, y0: u32, mask: &mut NodeMask) -> (u32, u32) {
+        let (w, h) = (self.camera.width(), self.camera.height());
+        let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+        let frustum = self.camera.frustum(
+            x0 as f64 - 1.0,
+            y0 as f64 - 1.0,
+            x1 as f64 + 1.0,
+            y1 as f64 + 1.0,
+        );
+        self.scene.cull(&frustum, mask);
+        (x1, y1)
     }
 
     /// The premultiplied colour of pixel `(x, y)`.
