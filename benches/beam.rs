@@ -10,7 +10,7 @@
 //! set once per mode (`beam_efficiency/<mode>`). The claim checked by eye and recorded in
 //! `docs/benchmarks.md`: `beam` has at most `ss:4`'s error, a third of its rays and a third of
 //! its time. `SCADBEAM_BEAM_BENCH_SIZE=N` changes the image side; `SCADBEAM_BEAM_TABLE_ONLY=1`
-//! prints the table and skips criterion.
+//! prints the table and skips criterion; `SCADBEAM_BEAM_MODES=beam,ss4` measures only those modes.
 
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
@@ -145,8 +145,10 @@ fn efficiency(c: &mut Criterion) {
         "beam bench: {} models at {side}x{side}, one thread, reference ss:16",
         models.len()
     );
+    let only = std::env::var("SCADBEAM_BEAM_MODES").ok();
+    let wanted = |name: &str| only.as_deref().is_none_or(|o| o.split(',').any(|m| m == name));
     let mut rows = Vec::new();
-    for (name, aa) in MODES {
+    for (name, aa) in MODES.into_iter().filter(|(n, _)| wanted(n)) {
         let mut best = f64::INFINITY;
         let mut out = None;
         for _ in 0..3 {
@@ -186,7 +188,7 @@ fn efficiency(c: &mut Criterion) {
     }
     let mut g = c.benchmark_group("beam_efficiency");
     g.sample_size(10);
-    for (name, aa) in MODES {
+    for (name, aa) in MODES.into_iter().filter(|(n, _)| wanted(n)) {
         g.bench_function(name, |b| b.iter(|| black_box(render_all(&models, aa))));
     }
     g.finish();
