@@ -146,7 +146,10 @@ fn efficiency(c: &mut Criterion) {
         models.len()
     );
     let only = std::env::var("SCADBEAM_BEAM_MODES").ok();
-    let wanted = |name: &str| only.as_deref().is_none_or(|o| o.split(',').any(|m| m == name));
+    let wanted = |name: &str| {
+        only.as_deref()
+            .is_none_or(|o| o.split(',').any(|m| m == name))
+    };
     let mut rows = Vec::new();
     for (name, aa) in MODES.into_iter().filter(|(n, _)| wanted(n)) {
         let mut best = f64::INFINITY;
