@@ -475,7 +475,16 @@ impl BeamTracer<'_, '_> {
         let stats = &mut ctx.stats;
         stats.primary_rays += 1;
         let ray = tr.camera.ray(px, py);
-        let first = tr.scene.trace_masked(&ray, tr.t_near, tr.t_far, &s.mask);
+        // Inside a uniform region every ray sees the region's surface first: intersect that
+        // convex leaf alone (the full trace only if its face does not come out).
+        let known = match fill {
+            Some(Fill::Surface { key: Some(k), .. }) if !tr.overlays => self.on_leaf(&ray, k),
+            _ => None,
+        };
+        let first = match known {
+            Some(h) => Some(h),
+            None => tr.scene.trace_masked(&ray, tr.t_near, tr.t_far, &s.mask),
+        };
         let mut c = Corner {
             ray,
             color: tr.background,
@@ -524,6 +533,25 @@ impl BeamTracer<'_, '_> {
         c
     }
 
+    /// Where `ray` crosses the surface `k` of its convex leaf: the entry of a positive leaf,
+    /// the exit of a subtracted one (flipped, as the CSG tree reports it); `None` if that
+    /// crossing is not on face `k.face` within the camera's range.
+    fn on_leaf(&self, ray: &Ray, k: Key) -> Option<Hit> {
+        let scene = self.tr.scene;
+        if !scene.leaf_is_convex(k.prim) {
+            return None;
+        }
+        let spans = scene.leaf_shape(k.prim)?.spans(ray);
+        let sp = spans.first()?;
+        let h = if k.cut { sp.exit.flipped() } else { sp.enter };
+        (spans.len() == 1
+            && h.face == k.face
+            && h.cut == k.cut
+            && h.t >= self.tr.t_near
+            && h.t <= self.tr.t_far)
+            .then_some(h)
+    }
+
     /// The uniform test (Fig. 2), occlusion and the light test.
     #[allow(clippy::too_many_arguments)]
     fn test(
@@ -562,7 +590,18 @@ impl BeamTracer<'_, '_> {
         let (t0, t1) = (self.tr.t_near, self.tr.t_far);
         let rays = c.map(|x| x.ray);
         if !geo_ok {
-            match self.compare(s, &rays, list, t0, t1, false) {
+            // The visible leaf's far side (behind the opaque surface all four corners see) is not
+            // compared face by face: a cube's back edges or a cylinder's exit through cap or side
+            // are no edges of the image.
+            let far_side = match c[0].key {
+                Some(k) if c[0].simple && self.tr.scene.leaf_is_convex(k.prim) => s.beam.lists
+                    [list.0..list.1]
+                    .iter()
+                    .position(|&p| p == k.prim)
+                    .map(|i| (i as u32, !k.cut)),
+                _ => None,
+            };
+            match self.compare(s, &rays, list, t0, t1, false, far_side) {
                 Crossing::Same => {}
                 Crossing::Differ => return split(SplitReason::Edge, list),
                 Crossing::Unmet => return split(SplitReason::SmallObject, list),
@@ -753,6 +792,7 @@ impl BeamTracer<'_, '_> {
     /// holds a ray's origin (within `t0`) counts as met by that ray, and one that holds all
     /// four origins as met by all: a convex leaf the patch lies on, which a ray leaving the
     /// surface leaves at once.
+    #[allow(clippy::too_many_arguments)]
     fn compare(
         &self,
         s: &mut Scratch,
@@ -761,6 +801,7 @@ impl BeamTracer<'_, '_> {
         t0: f64,
         t1: f64,
         touch: bool,
+        far_side: Option<(u32, bool)>,
     ) -> Crossing {
         let n = list.1 - list.0;
         let bs = &mut s.beam;
@@ -812,11 +853,15 @@ impl BeamTracer<'_, '_> {
         if bs.crossed.iter().any(|x| !x) {
             return Crossing::Unmet;
         }
+        // `far_side`: the crossings of one leaf on one side (its exit, or its entry) whose face
+        // does not matter (the visible leaf's side behind the visible point); their place in
+        // the order still does.
+        let loose = |e: &Event| far_side.is_some_and(|(p, exit)| e.idx == p && e.exit == exit);
         let same = |a: &[Event], b: &[Event]| {
             a.len() == b.len()
-                && a.iter()
-                    .zip(b)
-                    .all(|(x, y)| x.idx == y.idx && x.face == y.face && x.exit == y.exit)
+                && a.iter().zip(b).all(|(x, y)| {
+                    x.idx == y.idx && x.exit == y.exit && (x.face == y.face || loose(x))
+                })
         };
         let ev = &bs.events;
         if !(1..4).all(|k| same(&ev[0], &ev[k])) {
@@ -901,7 +946,7 @@ impl BeamTracer<'_, '_> {
             return if lit { Ok(true) } else { Err(ll) };
         }
         let rays = c.map(|x| Ray::new(self.tr.shadow_origin(x.point, x.normal), self.tr.light));
-        match self.compare(s, &rays, ll, self.origin_eps(), f64::INFINITY, true) {
+        match self.compare(s, &rays, ll, self.origin_eps(), f64::INFINITY, true, None) {
             Crossing::Same => Ok(lit),
             _ => Err(ll),
         }
@@ -1095,7 +1140,7 @@ impl BeamTracer<'_, '_> {
             // Which candidates no corner ray crossed (s.beam.crossed still holds it when the
             // first pass found them; recompute to be sure).
             let rays = c.map(|x| x.ray);
-            let _ = self.compare(s, &rays, list, self.tr.t_near, self.tr.t_far, false);
+            let _ = self.compare(s, &rays, list, self.tr.t_near, self.tr.t_far, false, None);
             let mut unmet = std::mem::take(&mut s.beam.unmet);
             unmet.clear();
             unmet.extend(
@@ -1189,7 +1234,7 @@ impl BeamTracer<'_, '_> {
         let tr = self.tr;
         let l = tr.light;
         let rays = c.map(|x| Ray::new(tr.shadow_origin(x.point, x.normal), l));
-        let _ = self.compare(s, &rays, ll, self.origin_eps(), f64::INFINITY, true);
+        let _ = self.compare(s, &rays, ll, self.origin_eps(), f64::INFINITY, true, None);
         let unmet: smallvec::SmallVec<[u32; 8]> = (ll.0..ll.1)
             .filter(|&k| !s.beam.crossed[k - ll.0])
             .map(|k| s.beam.lists[k])
