@@ -913,6 +913,21 @@ impl BeamTracer<'_, '_> {
                 ll
             }
         };
+        let mut facing = c.iter().filter(|x| x.facing);
+        let lit = facing.next().is_some_and(|x| x.lit);
+        if facing.any(|x| x.lit != lit) {
+            return Err(ll);
+        }
+        if ll.0 == ll.1 {
+            // Nothing can shadow the patch.
+            return if lit { Ok(true) } else { Err(ll) };
+        }
+        let rays = c.map(|x| Ray::new(self.tr.shadow_origin(x.point, x.normal), self.tr.light));
+        if let Crossing::Same =
+            self.compare(s, &rays, ll, self.origin_eps(), f64::INFINITY, true, None)
+        {
+            return Ok(lit);
+        }
         // Full shadow: a convex leaf wholly in the model that the light beam's four edge rays
         // all cross above the patch. By convexity every ray of the beam crosses it there, so
         // the whole patch is shadowed, whatever else lies beyond.
@@ -936,20 +951,7 @@ impl BeamTracer<'_, '_> {
                 return Ok(false);
             }
         }
-        let mut facing = c.iter().filter(|x| x.facing);
-        let lit = facing.next().is_some_and(|x| x.lit);
-        if facing.any(|x| x.lit != lit) {
-            return Err(ll);
-        }
-        if ll.0 == ll.1 {
-            // Nothing can shadow the patch.
-            return if lit { Ok(true) } else { Err(ll) };
-        }
-        let rays = c.map(|x| Ray::new(self.tr.shadow_origin(x.point, x.normal), self.tr.light));
-        match self.compare(s, &rays, ll, self.origin_eps(), f64::INFINITY, true, None) {
-            Crossing::Same => Ok(lit),
-            _ => Err(ll),
-        }
+        Err(ll)
     }
 
     /// The leaves that can shadow a patch on `key`'s surface from the light beam `lb`: those
@@ -1111,10 +1113,10 @@ impl BeamTracer<'_, '_> {
         // Corners that disagree about a small object (under a pixel across): its disc may sit
         // around one lattice point, seen by one corner of each cell it touches; the cell's
         // centre is a fifth sample, so that its area is not halved and it cannot vanish.
+        let small = c.map(|x| x.key.is_some_and(|k| self.is_small(k.prim)));
         if reason == SplitReason::Edge
             && c.iter().any(|x| x.key != c[0].key)
-            && c.iter()
-                .any(|x| x.key.is_some_and(|k| self.is_small(k.prim)))
+            && small.iter().any(|&b| b)
         {
             ctx.stats.beam.extra_rays += 1;
             let (cx, cy) = (
@@ -1125,8 +1127,9 @@ impl BeamTracer<'_, '_> {
             // The colour without the small object: the corners that do not see one.
             let others: smallvec::SmallVec<[Rgba; 4]> = c
                 .iter()
-                .filter(|x| !x.key.is_some_and(|k| self.is_small(k.prim)))
-                .map(|x| x.color)
+                .zip(small)
+                .filter(|(_, small)| !small)
+                .map(|(x, _)| x.color)
                 .collect();
             for i in 0..4 {
                 col[i] = (col[i] * 4.0 + centre[i]) / 5.0;
@@ -1137,10 +1140,8 @@ impl BeamTracer<'_, '_> {
             }
         }
         if reason == SplitReason::SmallObject {
-            // Which candidates no corner ray crossed (s.beam.crossed still holds it when the
-            // first pass found them; recompute to be sure).
-            let rays = c.map(|x| x.ray);
-            let _ = self.compare(s, &rays, list, self.tr.t_near, self.tr.t_far, false, None);
+            // Which candidates no corner ray crossed: `test` returned right after the
+            // `compare` that found them, on this same list, so `s.beam.crossed` still says.
             let mut unmet = std::mem::take(&mut s.beam.unmet);
             unmet.clear();
             unmet.extend(

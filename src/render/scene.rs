@@ -473,32 +473,23 @@ impl Prepared {
                         |i| self.leaves_rec(kids[i as usize], f, out, depth + 1),
                     );
                 }
-                Kind::Intersection => {
+                kind => {
+                    // The operands whose boxes must meet the beam for anything here to: all of
+                    // an intersection's, a difference's first, none of a plain union's.
                     let kids = self.kids(n);
-                    if kids
+                    let needed = match kind {
+                        Kind::Intersection => kids,
+                        Kind::Difference if kids.is_empty() => return,
+                        Kind::Difference => &kids[..1],
+                        _ => &[],
+                    };
+                    if needed
                         .iter()
                         .any(|&k| f.misses(&self.nodes[k as usize].bounds))
                     {
                         return;
                     }
                     for &k in kids {
-                        self.leaves_rec(k, f, out, depth + 1);
-                    }
-                }
-                Kind::Difference => {
-                    let kids = self.kids(n);
-                    if kids
-                        .first()
-                        .is_none_or(|&k| f.misses(&self.nodes[k as usize].bounds))
-                    {
-                        return;
-                    }
-                    for &k in kids {
-                        self.leaves_rec(k, f, out, depth + 1);
-                    }
-                }
-                Kind::Union(None) => {
-                    for &k in self.kids(n) {
                         self.leaves_rec(k, f, out, depth + 1);
                     }
                 }
