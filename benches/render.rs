@@ -55,13 +55,19 @@ fn grid(k: u32) -> String {
     )
 }
 
-fn rays(c: &mut Criterion) {
+/// The `csg28` scene (`benches/models/render_csg.scad`), lowered and prepared.
+fn csg28() -> (Scene, Prepared) {
     let src = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/models/render_csg.scad"),
     )
     .expect("model");
     let s = scene_of("render_csg.scad", &src);
     let p = Prepared::new(&s, Facets::Auto);
+    (s, p)
+}
+
+fn rays(c: &mut Criterion) {
+    let (s, p) = csg28();
     // The default (fitted) view, where 13% of the rays hit the model, and the same scene
     // filling the frame (97% hit).
     let spec = CameraSpec {
@@ -105,12 +111,7 @@ fn per_ray(c: &mut Criterion) {
 }
 
 fn sweep(c: &mut Criterion) {
-    let src = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/models/render_csg.scad"),
-    )
-    .expect("model");
-    let s = scene_of("render_csg.scad", &src);
-    let p = Prepared::new(&s, Facets::Auto);
+    let (s, p) = csg28();
     let mut g = c.benchmark_group("sweep/csg28_shadows_on");
     g.sample_size(10);
     for side in [256u32, 512, 1024] {

@@ -143,40 +143,25 @@ proptest! {
     }
 }
 
+/// The pyramid from `apex` through the square of half-side 0.1 at `z = ±1` (direction sign `z`)
+/// around the z axis.
+fn square_beam(apex: DVec3, z: f64) -> Frustum {
+    Frustum::from_point(
+        apex,
+        [(-0.1, -0.1), (0.1, -0.1), (0.1, 0.1), (-0.1, 0.1)].map(|(x, y)| DVec3::new(x, y, z)),
+    )
+}
+
 /// The test is not vacuous: most random beams aimed away from a unit sphere at the origin are
 /// culled, and a beam aimed at it never is.
 #[test]
 fn beams_that_miss_are_culled() {
     let p = Primitive::Sphere { fragments: 30 };
-    let away = Frustum::from_point(
-        DVec3::new(0.0, 0.0, 10.0),
-        [
-            DVec3::new(-0.1, -0.1, 1.0),
-            DVec3::new(0.1, -0.1, 1.0),
-            DVec3::new(0.1, 0.1, 1.0),
-            DVec3::new(-0.1, 0.1, 1.0),
-        ],
-    );
+    let away = square_beam(DVec3::new(0.0, 0.0, 10.0), 1.0);
     assert!(away.to_local(&DAffine3::IDENTITY).misses_primitive(&p));
-    let beside = Frustum::from_point(
-        DVec3::new(5.0, 0.0, 10.0),
-        [
-            DVec3::new(-0.1, -0.1, -1.0),
-            DVec3::new(0.1, -0.1, -1.0),
-            DVec3::new(0.1, 0.1, -1.0),
-            DVec3::new(-0.1, 0.1, -1.0),
-        ],
-    );
+    let beside = square_beam(DVec3::new(5.0, 0.0, 10.0), -1.0);
     assert!(beside.to_local(&DAffine3::IDENTITY).misses_primitive(&p));
-    let at = Frustum::from_point(
-        DVec3::new(0.0, 0.0, 10.0),
-        [
-            DVec3::new(-0.1, -0.1, -1.0),
-            DVec3::new(0.1, -0.1, -1.0),
-            DVec3::new(0.1, 0.1, -1.0),
-            DVec3::new(-0.1, 0.1, -1.0),
-        ],
-    );
+    let at = square_beam(DVec3::new(0.0, 0.0, 10.0), -1.0);
     assert!(!at.to_local(&DAffine3::IDENTITY).misses_primitive(&p));
     // Off a corner of the beam (the square [-1, 1]² at z = 0): no single side plane separates a
     // sphere of radius 0.5 at (1.45, 1.45, 0) from the beam (each is 0.45 away), but the beam
