@@ -211,6 +211,20 @@ pub struct BeamScratch {
     touched: Vec<u8>,
     unmet: Vec<u32>,
     splits: Vec<Split>,
+    /// The sub-pixel regime's pixel: its candidate list (bit `i` of a mask is `pix_list[i]`).
+    pix_list: Vec<u32>,
+    /// Per point of the pixel's lattice: the stamp it was crossed in, where its crossings of
+    /// the pixel's candidates start in `pix_ev`, how many, and which candidates they cross.
+    pix_pts: Vec<(u32, u32, u32, u64)>,
+    pix_ev: Vec<Event>,
+    pix_stamp: u32,
+    tmp: Vec<u32>,
+    /// Per leaf: 0 not yet known, 1 smaller than a pixel, 2 not (the render's camera).
+    small: Vec<u8>,
+    /// The nodes holding the sub-pixel regime's pixel's candidates, and whether its corners
+    /// are traced under it.
+    pix_mask: super::scene::NodeMask,
+    pix_masked: bool,
 }
 
 /// The tile being rendered.
@@ -332,6 +346,8 @@ enum Verdict {
     Split {
         reason: SplitReason,
         list: (usize, usize),
+        /// The list the children start from (without what occlusion dropped).
+        kids: (usize, usize),
         light: Option<(usize, usize)>,
     },
 }
@@ -354,6 +370,7 @@ impl BeamTracer<'_, '_> {
         let bstats = &mut ctx.stats.beam;
         bstats.regions_per_depth[level.min(MAX_LEVELS - 1)] += 1;
         bstats.candidates += (list.1 - list.0) as u64;
+        let given = list;
         if list.0 == list.1 {
             // Nothing can meet the beam: the background, without a ray.
             ctx.stats.beam.uniform += 1;
@@ -376,13 +393,14 @@ impl BeamTracer<'_, '_> {
             Verdict::Split {
                 reason,
                 list,
+                kids: kid_list,
                 light,
             } => {
                 ctx.stats.beam.ambiguous += 1;
                 let finest = r.a1 - r.a0 == 1 && r.b1 - r.b0 == 1;
                 if finest {
                     ctx.stats.beam.finest_ambiguous += 1;
-                    self.finest(ctx, s, r, beam, &c, list, light, reason);
+                    self.finest(ctx, s, r, Some(beam), &c, list, light, reason);
                 } else {
                     match reason {
                         SplitReason::Edge => ctx.stats.beam.split_edge += 1,
@@ -410,6 +428,30 @@ impl BeamTracer<'_, '_> {
                     }
                     let base = s.beam.lists.len();
                     let (kids, count) = children(r, ctx.d);
+                    let n = kid_list.1 - kid_list.0;
+                    if r.a1 - r.a0 == ctx.d && r.b1 - r.b0 == ctx.d && n <= 64 {
+                        // Below the pixel: lists as masks over the pixel's, crossings per point.
+                        self.enter_pixel(ctx, s, kid_list, given);
+                        let m = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+                        let shadow_only = reason == SplitReason::Shadow;
+                        for &child in &kids[..count] {
+                            self.sub(
+                                ctx,
+                                s,
+                                (r.a0, r.b0),
+                                child,
+                                m,
+                                light,
+                                &mine,
+                                shadow_only,
+                                level + 1,
+                            );
+                            s.beam.lists.truncate(base);
+                        }
+                        s.beam.pix_masked = false;
+                        s.beam.lists.truncate(top);
+                        return;
+                    }
                     for &child in &kids[..count] {
                         let cb = self.tr.camera.frustum(
                             ctx.px(child.a0),
@@ -423,7 +465,7 @@ impl BeamTracer<'_, '_> {
                         let sub = if shadow_only {
                             list
                         } else {
-                            self.filter(s, list, &cb)
+                            self.filter(s, kid_list, &cb)
                         };
                         self.region(
                             ctx,
@@ -442,6 +484,395 @@ impl BeamTracer<'_, '_> {
             }
         }
         s.beam.lists.truncate(top);
+    }
+
+    /// Makes `list` (a pixel's, at most 64 leaves) the sub-pixel regime's list, with no point
+    /// crossed yet.
+    fn enter_pixel(
+        &self,
+        ctx: &TileCtx,
+        s: &mut Scratch,
+        list: (usize, usize),
+        given: (usize, usize),
+    ) {
+        let bs = &mut s.beam;
+        // Corner rays inside the pixel trace only the nodes that hold its candidates (the list
+        // it was given, before occlusion: what is hidden behind a face may show through a
+        // hole in it).
+        bs.pix_masked = !self.tr.overlays;
+        if bs.pix_masked {
+            self.tr
+                .scene
+                .mask_leaves(&bs.lists[given.0..given.1], &mut bs.pix_mask);
+        }
+        bs.pix_list.clear();
+        bs.pix_list.extend_from_slice(&bs.lists[list.0..list.1]);
+        bs.pix_ev.clear();
+        let side = (ctx.d + 1) as usize;
+        if bs.pix_pts.len() < side * side {
+            bs.pix_pts.resize(side * side, (0, 0, 0, 0));
+        }
+        bs.pix_stamp = bs.pix_stamp.wrapping_add(1);
+        if bs.pix_stamp == 0 {
+            bs.pix_pts.fill((0, 0, 0, 0));
+            bs.pix_stamp = 1;
+        }
+    }
+
+    /// A region inside a pixel (the sub-pixel regime): as [`BeamTracer::region`], with the
+    /// candidate list a mask `m` over the pixel's list and each lattice point's crossings of
+    /// that list found once. A child's mask is its parent's; a candidate no corner crosses is
+    /// tested against the child's beam when the child is tested (one a corner ray crosses
+    /// meets the beam, so the parent's filter could not have dropped it either).
+    #[allow(clippy::too_many_arguments)]
+    fn sub(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        origin: (u32, u32),
+        r: Rect,
+        m: u64,
+        light: Option<(usize, usize)>,
+        caches: &[(Key, (usize, usize))],
+        geo_ok: bool,
+        level: usize,
+    ) {
+        let bstats = &mut ctx.stats.beam;
+        bstats.regions_per_depth[level.min(MAX_LEVELS - 1)] += 1;
+        bstats.candidates += m.count_ones() as u64;
+        if m == 0 {
+            ctx.stats.beam.uniform += 1;
+            self.fill(ctx, s, r, None, Fill::Empty);
+            return;
+        }
+        let c = [
+            self.corner(ctx, s, r.a0, r.b0, None),
+            self.corner(ctx, s, r.a1, r.b0, None),
+            self.corner(ctx, s, r.a1, r.b1, None),
+            self.corner(ctx, s, r.a0, r.b1, None),
+        ];
+        let top = s.beam.lists.len();
+        match self.sub_test(ctx, s, origin, r, &c, m, light, caches, geo_ok) {
+            (Verdict::Uniform(fill), _, _) => {
+                ctx.stats.beam.uniform += 1;
+                self.fill(ctx, s, r, Some(&c), fill);
+            }
+            (Verdict::Split { reason, light, .. }, m, finest_m) => {
+                ctx.stats.beam.ambiguous += 1;
+                if r.a1 - r.a0 == 1 && r.b1 - r.b0 == 1 {
+                    ctx.stats.beam.finest_ambiguous += 1;
+                    // `finest` reads the unmet candidates from a list and `crossed`.
+                    let mut list = (0, 0);
+                    if reason == SplitReason::SmallObject {
+                        let pts = self.pix_corners(ctx, s, origin, r, &c);
+                        let bs = &mut s.beam;
+                        let or = pts.iter().fold(0, |a, &i| a | bs.pix_pts[i].3);
+                        let start = bs.lists.len();
+                        bs.crossed.clear();
+                        for i in bits(finest_m) {
+                            bs.lists.push(bs.pix_list[i as usize]);
+                            bs.crossed.push(or >> i & 1 == 1);
+                        }
+                        list = (start, bs.lists.len());
+                    }
+                    self.finest(ctx, s, r, None, &c, list, light, reason);
+                } else {
+                    match reason {
+                        SplitReason::Edge => ctx.stats.beam.split_edge += 1,
+                        SplitReason::SmallObject => ctx.stats.beam.split_small += 1,
+                        SplitReason::Shadow => ctx.stats.beam.split_shadow += 1,
+                    }
+                    if self.tr.record {
+                        s.beam.splits.push(Split {
+                            rect: [ctx.px(r.a0), ctx.py(r.b0), ctx.px(r.a1), ctx.py(r.b1)],
+                            reason,
+                        });
+                    }
+                    let shadow_only = reason == SplitReason::Shadow;
+                    let light = if shadow_only { light } else { None };
+                    let mine = caches;
+                    let base = s.beam.lists.len();
+                    let (kids, count) = children(r, ctx.d);
+                    for &child in &kids[..count] {
+                        self.sub(
+                            ctx,
+                            s,
+                            origin,
+                            child,
+                            m,
+                            light,
+                            mine,
+                            shadow_only,
+                            level + 1,
+                        );
+                        s.beam.lists.truncate(base);
+                    }
+                }
+            }
+        }
+        s.beam.lists.truncate(top);
+    }
+
+    /// The uniform test of a sub-pixel region ([`BeamTracer::test`] on masks), and the mask
+    /// its children start from.
+    #[allow(clippy::too_many_arguments)]
+    fn sub_test(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        origin: (u32, u32),
+        r: Rect,
+        c: &[Corner; 4],
+        m: u64,
+        light: Option<(usize, usize)>,
+        caches: &[(Key, (usize, usize))],
+        geo_ok: bool,
+    ) -> (Verdict, u64, u64) {
+        let split = |reason, m| {
+            (
+                Verdict::Split {
+                    reason,
+                    list: (0, 0),
+                    kids: (0, 0),
+                    light: None,
+                },
+                m,
+                m,
+            )
+        };
+        if c.iter()
+            .any(|x| x.key != c[0].key || x.simple != c[0].simple)
+        {
+            return split(SplitReason::Edge, m);
+        }
+        let mut m = m;
+        if !geo_ok {
+            let pts = self.pix_corners(ctx, s, origin, r, c);
+            let far_side = match c[0].key {
+                Some(k) if c[0].simple && self.tr.scene.leaf_is_convex(k.prim) => s
+                    .beam
+                    .pix_list
+                    .iter()
+                    .position(|&p| p == k.prim)
+                    .filter(|&i| m >> i & 1 == 1)
+                    .map(|i| (i as u32, !k.cut)),
+                _ => None,
+            };
+            let mut res = self.mask_compare(ctx, s, r, &pts, &mut m, far_side);
+            // Occlusion, as in `test`, but only when it can change the answer: what is
+            // uniform with the hidden candidates is uniform without them.
+            if !matches!(res, Crossing::Same)
+                && self.tr.settings.beam_occlusion
+                && c[0].simple
+                && let Some(k) = c[0].key
+                && self.tr.scene.face_is_planar(k.prim, k.face)
+            {
+                let mut kept = self.mask_occlude(ctx, s, r, c, m, k.prim);
+                if kept != m {
+                    res = self.mask_compare(ctx, s, r, &pts, &mut kept, far_side);
+                    // As in `test`: the children start from what the beam holds, occluded or
+                    // not; the finest level reads the occluded verdict.
+                    if matches!(res, Crossing::Same) {
+                        m = kept;
+                    } else {
+                        let reason = match res {
+                            Crossing::Differ => SplitReason::Edge,
+                            _ => SplitReason::SmallObject,
+                        };
+                        let (v, _, _) = split(reason, m);
+                        return (v, m, kept);
+                    }
+                }
+            }
+            match res {
+                Crossing::Same => {}
+                Crossing::Differ => return split(SplitReason::Edge, m),
+                Crossing::Unmet => return split(SplitReason::SmallObject, m),
+            }
+        }
+        let v = self.light_verdict(ctx, s, c, (0, 0), light, caches);
+        (v, m, m)
+    }
+
+    /// The pixel-lattice points of a region's four corners, each crossed with the pixel's
+    /// list (once per pixel).
+    fn pix_corners(
+        &self,
+        ctx: &TileCtx,
+        s: &mut Scratch,
+        origin: (u32, u32),
+        r: Rect,
+        c: &[Corner; 4],
+    ) -> [usize; 4] {
+        let side = ctx.d + 1;
+        let at = [(r.a0, r.b0), (r.a1, r.b0), (r.a1, r.b1), (r.a0, r.b1)];
+        let mut out = [0; 4];
+        for k in 0..4 {
+            let (a, b) = at[k];
+            let i = ((a - origin.0) + (b - origin.1) * side) as usize;
+            out[k] = i;
+            let bs = &mut s.beam;
+            if bs.pix_pts[i].0 == bs.pix_stamp {
+                continue;
+            }
+            let start = bs.pix_ev.len();
+            let mut mask = 0u64;
+            let ray = &c[k].ray;
+            let (t0, t1) = (self.tr.t_near, self.tr.t_far);
+            for (j, &p) in bs.pix_list.iter().enumerate() {
+                let Some(shape) = self.tr.scene.leaf_shape(p) else {
+                    continue;
+                };
+                bs.spans.clear();
+                shape.local_spans_into(ray, &mut bs.spans);
+                for sp in &bs.spans {
+                    for (h, exit) in [(sp.enter, false), (sp.exit, true)] {
+                        if h.t > t0 && h.t < t1 {
+                            bs.pix_ev.push(Event {
+                                t: h.t,
+                                idx: j as u32,
+                                face: h.face,
+                                exit,
+                            });
+                            mask |= 1 << j;
+                        }
+                        if sp.is_surface() {
+                            break;
+                        }
+                    }
+                }
+            }
+            canonical_order(&mut bs.pix_ev[start..]);
+            bs.pix_pts[i] = (
+                bs.pix_stamp,
+                start as u32,
+                (bs.pix_ev.len() - start) as u32,
+                mask,
+            );
+        }
+        out
+    }
+
+    /// [`BeamTracer::compare`] for the four points `pts` of the pixel lattice and the mask
+    /// `m`; a candidate no ray crosses is first tested against the region's beam (and dropped
+    /// from `m`, with what is subtracted only from dropped leaves, when it misses).
+    fn mask_compare(
+        &self,
+        ctx: &TileCtx,
+        s: &mut Scratch,
+        r: Rect,
+        pts: &[usize; 4],
+        m: &mut u64,
+        far_side: Option<(u32, bool)>,
+    ) -> Crossing {
+        let masks = pts.map(|i| s.beam.pix_pts[i].3);
+        let or = masks.iter().fold(0, |a, &b| a | b);
+        if *m & !or != 0 {
+            let beam =
+                self.tr
+                    .camera
+                    .frustum(ctx.px(r.a0), ctx.py(r.b0), ctx.px(r.a1), ctx.py(r.b1));
+            let scene = self.tr.scene;
+            let mut culled = false;
+            for i in bits(*m & !or) {
+                if scene.leaf_misses(s.beam.pix_list[i as usize], &beam) {
+                    *m &= !(1 << i);
+                    culled = true;
+                }
+            }
+            if culled {
+                self.prune_mask(s, m);
+            }
+            if *m & !or != 0 {
+                return Crossing::Unmet;
+            }
+        }
+        let and = masks.iter().fold(u64::MAX, |a, &b| a & b);
+        if *m & !and != 0 {
+            return Crossing::Differ;
+        }
+        let m = *m;
+        let bs = &s.beam;
+        let seq = |k: usize| {
+            let (_, start, len, _) = bs.pix_pts[pts[k]];
+            bs.pix_ev[start as usize..(start + len) as usize]
+                .iter()
+                .filter(move |e| m >> e.idx & 1 == 1)
+        };
+        let loose = |e: &Event| far_side.is_some_and(|(p, exit)| e.idx == p && e.exit == exit);
+        for k in 1..4 {
+            let (mut a, mut b) = (seq(0), seq(k));
+            loop {
+                match (a.next(), b.next()) {
+                    (None, None) => break,
+                    (Some(x), Some(y))
+                        if x.idx == y.idx && x.exit == y.exit && (x.face == y.face || loose(x)) => {
+                    }
+                    _ => return Crossing::Differ,
+                }
+            }
+        }
+        Crossing::Same
+    }
+
+    /// Drops from `m` the subtracted leaves none of whose minuend's leaves is left in it.
+    fn prune_mask(&self, s: &mut Scratch, m: &mut u64) {
+        let bs = &mut s.beam;
+        let mut tmp = std::mem::take(&mut bs.tmp);
+        tmp.clear();
+        tmp.extend(bits(*m).map(|i| bs.pix_list[i as usize]));
+        let before = tmp.len();
+        self.tr.scene.prune_subtracted(&mut tmp, 0, None);
+        if tmp.len() != before {
+            let mut kept = 0u64;
+            let mut j = 0;
+            for i in bits(*m) {
+                if j < tmp.len() && tmp[j] == bs.pix_list[i as usize] {
+                    kept |= 1 << i;
+                    j += 1;
+                }
+            }
+            *m = kept;
+        }
+        bs.tmp = tmp;
+    }
+
+    /// [`BeamTracer::occlude`] on a mask.
+    fn mask_occlude(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        r: Rect,
+        c: &[Corner; 4],
+        m: u64,
+        keep: u32,
+    ) -> u64 {
+        let n = c[0].normal;
+        if !(n.length_squared() > 0.0) {
+            return m;
+        }
+        let d = c
+            .iter()
+            .map(|x| n.dot(x.point))
+            .fold(f64::INFINITY, f64::min);
+        let margin = 1e-7 * self.tr.size;
+        let near = c.map(|x| x.ray.at(self.tr.t_near));
+        let far = c.map(|x| x.point);
+        let beam = self
+            .tr
+            .camera
+            .frustum(ctx.px(r.a0), ctx.py(r.b0), ctx.px(r.a1), ctx.py(r.b1));
+        let hulls = OcclusionHulls::new(&beam, near, far, n, d, margin);
+        let scene = self.tr.scene;
+        let mut kept = m;
+        for i in bits(m) {
+            let p = s.beam.pix_list[i as usize];
+            if p != keep && hulls.hides(scene, p) {
+                kept &= !(1 << i);
+                ctx.stats.beam.occluded += 1;
+            }
+        }
+        kept
     }
 
     /// The candidates of `list` that can meet `beam`, pushed as a new list (or `list` itself
@@ -481,10 +912,27 @@ impl BeamTracer<'_, '_> {
             Some(Fill::Surface { key: Some(k), .. }) if !tr.overlays => self.on_leaf(&ray, k),
             _ => None,
         };
+        let mask = if s.beam.pix_masked {
+            &s.beam.pix_mask
+        } else {
+            &s.mask
+        };
         let first = match known {
             Some(h) => Some(h),
-            None => tr.scene.trace_masked(&ray, tr.t_near, tr.t_far, &s.mask),
+            None => tr.scene.trace_masked(&ray, tr.t_near, tr.t_far, mask),
         };
+        // The pixel's mask traces what the tile's does (its list is conservative).
+        debug_assert!(
+            !s.beam.pix_masked || known.is_some() || {
+                let full = tr.scene.trace_masked(&ray, tr.t_near, tr.t_far, &s.mask);
+                match (full, first) {
+                    (None, None) => true,
+                    (Some(a), Some(b)) => (a.t - b.t).abs() <= 1e-9 * (1.0 + a.t.abs()),
+                    _ => false,
+                }
+            },
+            "the pixel mask changed what corner ({px}, {py}) sees"
+        );
         let mut c = Corner {
             ray,
             color: tr.background,
@@ -568,6 +1016,7 @@ impl BeamTracer<'_, '_> {
         let split = |reason, list| Verdict::Split {
             reason,
             list,
+            kids: list,
             light: None,
         };
         // Fig. 2 (a)–(c): the four first surfaces differ (different objects, faces or sides).
@@ -576,8 +1025,11 @@ impl BeamTracer<'_, '_> {
         {
             return split(SplitReason::Edge, list);
         }
+        let given = list;
         let mut list = list;
-        // Occlusion: the candidates behind the opaque flat face all four corners see.
+        // Occlusion: the candidates behind the opaque flat face all four corners see. Only
+        // for this region's verdict: when it is split the face may not cover it (a hole in
+        // it shows what lies behind its plane), so the children start from the whole list.
         if !geo_ok
             && self.tr.settings.beam_occlusion
             && c[0].simple
@@ -601,13 +1053,32 @@ impl BeamTracer<'_, '_> {
                     .map(|i| (i as u32, !k.cut)),
                 _ => None,
             };
+            let split = |reason| Verdict::Split {
+                reason,
+                list,
+                kids: given,
+                light: None,
+            };
             match self.compare(s, &rays, list, t0, t1, false, far_side) {
                 Crossing::Same => {}
-                Crossing::Differ => return split(SplitReason::Edge, list),
-                Crossing::Unmet => return split(SplitReason::SmallObject, list),
+                Crossing::Differ => return split(SplitReason::Edge),
+                Crossing::Unmet => return split(SplitReason::SmallObject),
             }
         }
-        // §2.2: the light beam from the patch the four corners see.
+        self.light_verdict(ctx, s, c, list, light, caches)
+    }
+
+    /// The rest of the uniform test once the corners and crossings agree (§2.2): the light beam
+    /// from the patch the four corners see.
+    fn light_verdict(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        c: &[Corner; 4],
+        list: (usize, usize),
+        light: Option<(usize, usize)>,
+        caches: &[(Key, (usize, usize))],
+    ) -> Verdict {
         let Some(key) = c[0].key else {
             return Verdict::Uniform(Fill::Surface {
                 key: None,
@@ -637,6 +1108,7 @@ impl BeamTracer<'_, '_> {
             Err(ll) => Verdict::Split {
                 reason: SplitReason::Shadow,
                 list,
+                kids: list,
                 light: Some(ll),
             },
         }
@@ -773,16 +1245,9 @@ impl BeamTracer<'_, '_> {
         let margin = 1e-7 * self.tr.size;
         let near = c.map(|x| x.ray.at(self.tr.t_near));
         let far = c.map(|x| x.point);
-        // Only what reaches in front of the face by more than the margin is kept: what
-        // touches its plane from behind (a union's member tangent to it) cannot show.
-        let front = beam.front_part(near, far, (-n, -(d + margin)));
         let scene = self.tr.scene;
-        let kept = sublist(
-            s,
-            list,
-            |p| p == keep || !scene.leaf_misses(p, &front),
-            |_, _| {},
-        );
+        let hulls = OcclusionHulls::new(beam, near, far, n, d, margin);
+        let kept = sublist(s, list, |p| p == keep || !hulls.hides(scene, p), |_, _| {});
         ctx.stats.beam.occluded += ((list.1 - list.0) - (kept.1 - kept.0)) as u64;
         kept
     }
@@ -1101,7 +1566,7 @@ impl BeamTracer<'_, '_> {
         ctx: &mut TileCtx,
         s: &mut Scratch,
         r: Rect,
-        beam: &Frustum,
+        beam: Option<&Frustum>,
         c: &[Corner; 4],
         list: (usize, usize),
         light: Option<(usize, usize)>,
@@ -1113,7 +1578,7 @@ impl BeamTracer<'_, '_> {
         // Corners that disagree about a small object (under a pixel across): its disc may sit
         // around one lattice point, seen by one corner of each cell it touches; the cell's
         // centre is a fifth sample, so that its area is not halved and it cannot vanish.
-        let small = c.map(|x| x.key.is_some_and(|k| self.is_small(k.prim)));
+        let small = c.map(|x| x.key.is_some_and(|k| self.is_small_cached(s, k.prim)));
         if reason == SplitReason::Edge
             && c.iter().any(|x| x.key != c[0].key)
             && small.iter().any(|&b| b)
@@ -1149,6 +1614,19 @@ impl BeamTracer<'_, '_> {
                     .filter(|&k| !s.beam.crossed[k - list.0])
                     .map(|k| s.beam.lists[k]),
             );
+            let owned;
+            let beam = match beam {
+                Some(b) => b,
+                None => {
+                    owned = self.tr.camera.frustum(
+                        ctx.px(r.a0),
+                        ctx.py(r.b0),
+                        ctx.px(r.a1),
+                        ctx.py(r.b1),
+                    );
+                    &owned
+                }
+            };
             let mut total = 0.0;
             let mut add = [0.0; 4];
             for &p in &unmet {
@@ -1364,6 +1842,27 @@ impl BeamTracer<'_, '_> {
         }
     }
 
+    /// [`BeamTracer::is_small`], found once per leaf and worker (it depends on the camera and
+    /// the leaf alone).
+    fn is_small_cached(&self, s: &mut Scratch, prim: u32) -> bool {
+        let cache = &mut s.beam.small;
+        let n = self.tr.scene.leaf_count();
+        if cache.len() != n {
+            cache.clear();
+            cache.resize(n, 0);
+        }
+        match cache.get(prim as usize) {
+            Some(1) => true,
+            Some(2) => false,
+            Some(_) => {
+                let small = self.is_small(prim);
+                s.beam.small[prim as usize] = if small { 1 } else { 2 };
+                small
+            }
+            None => self.is_small(prim),
+        }
+    }
+
     /// Whether leaf `prim` looks smaller than a pixel (its box's half diagonal, at its centre).
     fn is_small(&self, prim: u32) -> bool {
         let Some(l) = self.tr.scene.leaf(prim) else {
@@ -1484,6 +1983,62 @@ fn clip_segment(f: &Frustum, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
         }
     }
     Some((s0, s1))
+}
+
+/// The part of a region's beam in front of the opaque flat face all four corners see (the
+/// hull of the corner rays from the near clip to their hits, cut by the face's plane), for
+/// occlusion.
+struct OcclusionHulls {
+    /// What lies in front of the plane by more than the margin. A leaf of the model's solid
+    /// (only unions above it) that misses it is hidden: touching the plane from behind (a
+    /// union's member tangent to it) it cannot show.
+    strict: Frustum,
+    /// What reaches the plane within the margin. A leaf under a difference or an
+    /// intersection is hidden only when it misses this one: a subtracted leaf touching the
+    /// plane from behind carves the face away (adjacent holes of a Menger sponge).
+    touching: Frustum,
+}
+
+impl OcclusionHulls {
+    fn new(
+        beam: &Frustum,
+        near: [DVec3; 4],
+        far: [DVec3; 4],
+        n: DVec3,
+        d: f64,
+        margin: f64,
+    ) -> OcclusionHulls {
+        OcclusionHulls {
+            strict: beam.front_part(near, far, (-n, -(d + margin))),
+            // Its far points pushed behind the plane too (the hull holds the margin's slab).
+            touching: beam.front_part(
+                near,
+                far.map(|p| p - n * (2.0 * margin)),
+                (-n, -(d - margin)),
+            ),
+        }
+    }
+
+    /// Whether leaf `p` lies wholly behind the face.
+    fn hides(&self, scene: &super::scene::Prepared, p: u32) -> bool {
+        if scene.leaf_is_solid(p) {
+            scene.leaf_misses(p, &self.strict)
+        } else {
+            scene.leaf_misses(p, &self.touching)
+        }
+    }
+}
+
+/// The set bits of `m`, lowest first.
+fn bits(m: u64) -> impl Iterator<Item = u32> {
+    let mut m = m;
+    std::iter::from_fn(move || {
+        (m != 0).then(|| {
+            let i = m.trailing_zeros();
+            m &= m - 1;
+            i
+        })
+    })
 }
 
 fn key_of(h: &Hit) -> Key {

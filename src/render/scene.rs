@@ -65,6 +65,8 @@ struct Node {
     bounds: Aabb,
     first: u32,
     count: u32,
+    /// The leaves under it: `leaves.0..leaves.1` (leaves are numbered depth-first).
+    leaves: (u32, u32),
 }
 
 /// The scene as flat, render-ready data.
@@ -198,6 +200,7 @@ impl Prepared {
                     bounds: l.bounds,
                     first: 0,
                     count: 0,
+                    leaves: (prim, prim + 1),
                 });
                 return id;
             }
@@ -222,6 +225,7 @@ impl Prepared {
                 flat.push(k);
             }
         }
+        let leaves_from = self.shapes.len() as u32;
         let mut ranges = Vec::with_capacity(flat.len());
         let mut ids = Vec::with_capacity(flat.len());
         for k in &flat {
@@ -253,6 +257,7 @@ impl Prepared {
             bounds: c.bounds(),
             first,
             count: ids.len() as u32,
+            leaves: (leaves_from, self.shapes.len() as u32),
         });
         id
     }
@@ -365,6 +370,34 @@ impl Prepared {
 
     /// Marks in `mask` the nodes whose boxes meet `frustum` (and whose parents do).
     pub fn cull(&self, frustum: &Frustum, mask: &mut NodeMask) {
+        self.reset_mask(mask);
+        if let Some(r) = self.root {
+            self.cull_node(r.0, frustum, mask, 0);
+        }
+    }
+
+    /// Marks in `mask` the nodes that hold a leaf of `list` (sorted), as [`Prepared::cull`]
+    /// does for the leaves that meet a frustum: for rays that only the leaves of `list` can
+    /// meet (a beam whose conservative candidate list it is), tracing under this mask gives
+    /// what tracing the whole tree gives.
+    pub fn mask_leaves(&self, list: &[u32], mask: &mut NodeMask) {
+        self.reset_mask(mask);
+        if let Some(r) = self.root {
+            let holds = |lo: u32, hi: u32| {
+                let j = list.partition_point(|&q| q < lo);
+                j < list.len() && list[j] < hi
+            };
+            self.mark_node(
+                r.0,
+                &|n: &Node| holds(n.leaves.0, n.leaves.1),
+                &|_| true,
+                mask,
+                0,
+            );
+        }
+    }
+
+    fn reset_mask(&self, mask: &mut NodeMask) {
         if mask.active.len() != self.nodes.len() {
             mask.active = vec![0; self.nodes.len()];
             mask.open = vec![0; self.nodes.len()];
@@ -377,28 +410,53 @@ impl Prepared {
             mask.open.fill(0);
             mask.epoch = 1;
         }
-        if let Some(r) = self.root {
-            self.cull_node(r.0, frustum, mask, 0);
-        }
     }
 
     fn cull_node(&self, ni: u32, f: &Frustum, mask: &mut NodeMask, depth: u32) {
-        deep(depth, || self.cull_node_inner(ni, f, mask, depth))
+        self.mark_node(
+            ni,
+            &|n: &Node| !f.misses(&n.bounds),
+            // The box may meet the beam where the shape does not (a rotated cylinder).
+            &|p| {
+                let leaf = &self.sources[p as usize];
+                !f.to_local(&leaf.transform)
+                    .misses_primitive(&leaf.primitive)
+            },
+            mask,
+            depth,
+        )
     }
 
-    fn cull_node_inner(&self, ni: u32, f: &Frustum, mask: &mut NodeMask, depth: u32) {
+    /// Marks `ni` and what under it `node_ok` and `leaf_ok` keep (see [`NodeMask`]).
+    fn mark_node(
+        &self,
+        ni: u32,
+        node_ok: &dyn Fn(&Node) -> bool,
+        leaf_ok: &dyn Fn(u32) -> bool,
+        mask: &mut NodeMask,
+        depth: u32,
+    ) {
+        deep(depth, || {
+            self.mark_node_inner(ni, node_ok, leaf_ok, mask, depth)
+        })
+    }
+
+    fn mark_node_inner(
+        &self,
+        ni: u32,
+        node_ok: &dyn Fn(&Node) -> bool,
+        leaf_ok: &dyn Fn(u32) -> bool,
+        mask: &mut NodeMask,
+        depth: u32,
+    ) {
         let n = &self.nodes[ni as usize];
-        if f.misses(&n.bounds) {
+        if !node_ok(n) {
             return;
         }
         let mut target = ni;
         match &n.kind {
             Kind::Leaf(p) => {
-                // The box may meet the beam where the shape does not (a rotated cylinder).
-                let leaf = &self.sources[*p as usize];
-                if f.to_local(&leaf.transform)
-                    .misses_primitive(&leaf.primitive)
-                {
+                if !leaf_ok(*p) {
                     return;
                 }
             }
@@ -410,7 +468,7 @@ impl Prepared {
             kind => {
                 let kids = self.kids(n);
                 for &k in kids {
-                    self.cull_node(k, f, mask, depth + 1);
+                    self.mark_node(k, node_ok, leaf_ok, mask, depth + 1);
                 }
                 let live = |k: &&u32| mask.active(**k);
                 match kind {
