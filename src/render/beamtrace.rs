@@ -225,6 +225,9 @@ pub struct BeamScratch {
     /// are traced under it.
     pix_mask: super::scene::NodeMask,
     pix_masked: bool,
+    /// The pixel's light lists per surface (ranges of `pix_ll`), made when first needed.
+    pix_keys: Vec<(Key, usize, usize)>,
+    pix_ll: Vec<u32>,
 }
 
 /// The tile being rendered.
@@ -508,6 +511,8 @@ impl BeamTracer<'_, '_> {
         bs.pix_list.clear();
         bs.pix_list.extend_from_slice(&bs.lists[list.0..list.1]);
         bs.pix_ev.clear();
+        bs.pix_keys.clear();
+        bs.pix_ll.clear();
         let side = (ctx.d + 1) as usize;
         if bs.pix_pts.len() < side * side {
             bs.pix_pts.resize(side * side, (0, 0, 0, 0));
@@ -690,8 +695,125 @@ impl BeamTracer<'_, '_> {
                 Crossing::Unmet => return split(SplitReason::SmallObject, m),
             }
         }
-        let v = self.light_verdict(ctx, s, c, (0, 0), light, caches);
+        let v = self.light_verdict(ctx, s, c, (0, 0), light, caches, Some(origin));
         (v, m, m)
+    }
+
+    /// The light list a patch on `key`'s surface inside the sub-pixel regime's pixel starts
+    /// from, pushed on the stack: one made for that face over the pixel or a larger region,
+    /// or else one made once per pixel and surface for every patch of it the pixel can show
+    /// (the pixel's beam between the depths of the leaf's box), from the inherited one.
+    fn pixel_light(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        origin: (u32, u32),
+        key: Key,
+        caches: &[(Key, (usize, usize))],
+    ) -> Option<(usize, usize)> {
+        let base = caches
+            .iter()
+            .rev()
+            .find(|(k, _)| *k == key || *k == Key::ANY)
+            .copied();
+        if let Some((k, r)) = base
+            && (k == key || r.0 == r.1)
+        {
+            return Some(r);
+        }
+        let base = base.map(|(_, r)| r);
+        let found = s
+            .beam
+            .pix_keys
+            .iter()
+            .find(|e| e.0 == key)
+            .map(|e| (e.1, e.2));
+        let (a, b) = match found {
+            Some(x) => x,
+            None => {
+                let lb = self.pixel_key_beam(ctx, origin, key)?;
+                let mark = s.beam.lists.len();
+                let ll = self.light_list(ctx, s, &lb, key, base);
+                let bs = &mut s.beam;
+                let a = bs.pix_ll.len();
+                let (lists, pix_ll) = (&bs.lists, &mut bs.pix_ll);
+                pix_ll.extend_from_slice(&lists[ll.0..ll.1]);
+                bs.lists.truncate(mark);
+                let b = bs.pix_ll.len();
+                bs.pix_keys.push((key, a, b));
+                (a, b)
+            }
+        };
+        let bs = &mut s.beam;
+        let start = bs.lists.len();
+        let (lists, pix_ll) = (&mut bs.lists, &bs.pix_ll);
+        lists.extend_from_slice(&pix_ll[a..b]);
+        Some((start, bs.lists.len()))
+    }
+
+    /// The light beam of everything of leaf `key.prim` that the sub-pixel regime's pixel can
+    /// show: the pixel's beam between the two planes across the view that hold the leaf's box
+    /// (eight points whose hull holds every such patch), swept towards the light.
+    fn pixel_key_beam(&self, ctx: &TileCtx, origin: (u32, u32), key: Key) -> Option<Frustum> {
+        let tr = self.tr;
+        let b = tr.scene.leaf(key.prim)?.bounds;
+        if b.is_empty() || !(b.min.is_finite() && b.max.is_finite()) {
+            return None;
+        }
+        let (x0, y0) = (ctx.px(origin.0), ctx.py(origin.1));
+        let rays = [
+            (x0, y0),
+            (x0 + 1.0, y0),
+            (x0 + 1.0, y0 + 1.0),
+            (x0, y0 + 1.0),
+        ]
+        .map(|(x, y)| tr.camera.ray(x, y));
+        let f = rays
+            .iter()
+            .map(|r| r.dir.normalize_or_zero())
+            .sum::<DVec3>()
+            .normalize_or_zero();
+        let (mut zmin, mut zmax) = (f64::INFINITY, f64::NEG_INFINITY);
+        for i in 0..8 {
+            let v = DVec3::new(
+                if i & 1 == 0 { b.min.x } else { b.max.x },
+                if i & 2 == 0 { b.min.y } else { b.max.y },
+                if i & 4 == 0 { b.min.z } else { b.max.z },
+            );
+            zmin = zmin.min(f.dot(v));
+            zmax = zmax.max(f.dot(v));
+        }
+        let mut pts = [DVec3::ZERO; 8];
+        for (i, r) in rays.iter().enumerate() {
+            let (fo, fd) = (f.dot(r.origin), f.dot(r.dir));
+            if !(fd > 0.0) {
+                return None;
+            }
+            let ta = ((zmin - fo) / fd).max(0.0);
+            let tb = (zmax - fo) / fd;
+            if !(tb >= ta && tb.is_finite()) {
+                return None;
+            }
+            pts[i] = r.at(ta);
+            pts[4 + i] = r.at(tb);
+        }
+        let l = tr.light;
+        let (u, v) = l.any_orthonormal_pair();
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for p in &pts {
+            for (j, a) in [u, v, l].iter().enumerate() {
+                lo[j] = lo[j].min(a.dot(*p));
+                hi[j] = hi[j].max(a.dot(*p));
+            }
+        }
+        let pad = 1e-7 * tr.size + 0.02 * (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        let base = lo[2] - 1e-7 * tr.size;
+        let at = |a: f64, c: f64| u * a + v * c + l * base;
+        let (a0, a1, b0, b1) = (lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad);
+        Some(Frustum::from_parallel_forward(
+            [at(a0, b0), at(a1, b0), at(a1, b1), at(a0, b1)],
+            l,
+        ))
     }
 
     /// The pixel-lattice points of a region's four corners, each crossed with the pixel's
@@ -1065,7 +1187,7 @@ impl BeamTracer<'_, '_> {
                 Crossing::Unmet => return split(SplitReason::SmallObject),
             }
         }
-        self.light_verdict(ctx, s, c, list, light, caches)
+        self.light_verdict(ctx, s, c, list, light, caches, None)
     }
 
     /// The rest of the uniform test once the corners and crossings agree (§2.2): the light beam
@@ -1078,6 +1200,7 @@ impl BeamTracer<'_, '_> {
         list: (usize, usize),
         light: Option<(usize, usize)>,
         caches: &[(Key, (usize, usize))],
+        pixel: Option<(u32, u32)>,
     ) -> Verdict {
         let Some(key) = c[0].key else {
             return Verdict::Uniform(Fill::Surface {
@@ -1093,12 +1216,13 @@ impl BeamTracer<'_, '_> {
         }
         // The light list to start from: the parent's (split for a shadow), or the latest one
         // made for this face over a larger region.
-        let inherited = light.or_else(|| {
-            caches
+        let inherited = light.or_else(|| match pixel {
+            Some(origin) => self.pixel_light(ctx, s, origin, key, caches),
+            None => caches
                 .iter()
                 .rev()
                 .find(|(k, _)| *k == key || *k == Key::ANY)
-                .map(|&(_, r)| r)
+                .map(|&(_, r)| r),
         });
         match self.light_test(ctx, s, c, key, inherited) {
             Ok(lit) => Verdict::Uniform(Fill::Surface {
