@@ -1192,6 +1192,7 @@ impl BeamTracer<'_, '_> {
 
     /// The rest of the uniform test once the corners and crossings agree (§2.2): the light beam
     /// from the patch the four corners see.
+    #[allow(clippy::too_many_arguments)]
     fn light_verdict(
         &self,
         ctx: &mut TileCtx,
