@@ -752,63 +752,82 @@ impl BeamTracer<'_, '_> {
     }
 
     /// The light beam of everything of leaf `key.prim` that the sub-pixel regime's pixel can
-    /// show: the pixel's beam between the two planes across the view that hold the leaf's box
-    /// (eight points whose hull holds every such patch), swept towards the light.
+    /// show: the parallelepiped holding the leaf ([`Prepared::leaf_hull_box`]) clipped by the
+    /// pixel's beam (a convex polytope holding every such patch), swept towards the light.
+    ///
+    /// [`Prepared::leaf_hull_box`]: super::scene::Prepared::leaf_hull_box
     fn pixel_key_beam(&self, ctx: &TileCtx, origin: (u32, u32), key: Key) -> Option<Frustum> {
         let tr = self.tr;
-        let b = tr.scene.leaf(key.prim)?.bounds;
-        if b.is_empty() || !(b.min.is_finite() && b.max.is_finite()) {
+        let v = tr.scene.leaf_hull_box(key.prim)?;
+        let (x0, y0) = (ctx.px(origin.0), ctx.py(origin.1));
+        let beam = tr.camera.frustum(x0, y0, x0 + 1.0, y0 + 1.0);
+        // The beam's apex (a perspective eye) inside the box would be a vertex of the clipped
+        // solid that no clipped face holds: keep the whole box then.
+        let inside_box = |p: DVec3| {
+            let ax = [v[1] - v[0], v[2] - v[0], v[4] - v[0]];
+            (0..3).all(|i| {
+                let t = (p - v[0]).dot(ax[i]) / ax[i].length_squared();
+                (-1e-9..=1.0 + 1e-9).contains(&t)
+            })
+        };
+        let apex_in =
+            matches!(beam.kind, super::beam::BeamKind::Pyramid { apex, .. } if inside_box(apex));
+        const FACES: [[usize; 4]; 6] = [
+            [0, 1, 3, 2],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 3, 7, 6],
+            [0, 2, 6, 4],
+            [1, 3, 7, 5],
+        ];
+        let mut pts: smallvec::SmallVec<[DVec3; 64]> = smallvec::SmallVec::new();
+        if apex_in {
+            pts.extend_from_slice(&v);
+        } else {
+            let mut poly: smallvec::SmallVec<[DVec3; 12]> = smallvec::SmallVec::new();
+            let mut next: smallvec::SmallVec<[DVec3; 12]> = smallvec::SmallVec::new();
+            for f in FACES {
+                poly.clear();
+                poly.extend(f.iter().map(|&i| v[i]));
+                for &(n, d) in beam.planes.iter() {
+                    next.clear();
+                    for i in 0..poly.len() {
+                        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+                        let (fa, fb) = (n.dot(a) - d, n.dot(b) - d);
+                        if fa <= 0.0 {
+                            next.push(a);
+                        }
+                        if (fa < 0.0) != (fb < 0.0) && fa != fb {
+                            next.push(a + (b - a) * (fa / (fa - fb)));
+                        }
+                    }
+                    std::mem::swap(&mut poly, &mut next);
+                    if poly.is_empty() {
+                        break;
+                    }
+                }
+                pts.extend_from_slice(&poly);
+            }
+        }
+        if pts.is_empty() {
             return None;
         }
-        let (x0, y0) = (ctx.px(origin.0), ctx.py(origin.1));
-        let rays = [
-            (x0, y0),
-            (x0 + 1.0, y0),
-            (x0 + 1.0, y0 + 1.0),
-            (x0, y0 + 1.0),
-        ]
-        .map(|(x, y)| tr.camera.ray(x, y));
-        let f = rays
-            .iter()
-            .map(|r| r.dir.normalize_or_zero())
-            .sum::<DVec3>()
-            .normalize_or_zero();
-        let (mut zmin, mut zmax) = (f64::INFINITY, f64::NEG_INFINITY);
-        for i in 0..8 {
-            let v = DVec3::new(
-                if i & 1 == 0 { b.min.x } else { b.max.x },
-                if i & 2 == 0 { b.min.y } else { b.max.y },
-                if i & 4 == 0 { b.min.z } else { b.max.z },
-            );
-            zmin = zmin.min(f.dot(v));
-            zmax = zmax.max(f.dot(v));
-        }
-        let mut pts = [DVec3::ZERO; 8];
-        for (i, r) in rays.iter().enumerate() {
-            let (fo, fd) = (f.dot(r.origin), f.dot(r.dir));
-            if !(fd > 0.0) {
-                return None;
-            }
-            let ta = ((zmin - fo) / fd).max(0.0);
-            let tb = (zmax - fo) / fd;
-            if !(tb >= ta && tb.is_finite()) {
-                return None;
-            }
-            pts[i] = r.at(ta);
-            pts[4 + i] = r.at(tb);
-        }
         let l = tr.light;
-        let (u, v) = l.any_orthonormal_pair();
+        let (u, w) = l.any_orthonormal_pair();
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
         for p in &pts {
-            for (j, a) in [u, v, l].iter().enumerate() {
+            for (j, a) in [u, w, l].iter().enumerate() {
                 lo[j] = lo[j].min(a.dot(*p));
                 hi[j] = hi[j].max(a.dot(*p));
             }
         }
-        let pad = 1e-7 * tr.size + 0.02 * (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        if !(lo.iter().chain(&hi).all(|x| x.is_finite())) {
+            return None;
+        }
+        // A little room for the clipping's rounding.
+        let pad = 1e-7 * tr.size + 1e-6 * (hi[0] - lo[0]).max(hi[1] - lo[1]);
         let base = lo[2] - 1e-7 * tr.size;
-        let at = |a: f64, c: f64| u * a + v * c + l * base;
+        let at = |a: f64, c: f64| u * a + w * c + l * base;
         let (a0, a1, b0, b1) = (lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad);
         Some(Frustum::from_parallel_forward(
             [at(a0, b0), at(a1, b0), at(a1, b1), at(a0, b1)],

@@ -10,6 +10,8 @@
 //! covers. Every node is skipped when the ray misses its box within the interval.
 
 use std::collections::HashMap;
+
+use glam::DVec3;
 use std::sync::Arc;
 
 use super::bvh::{Bvh, RayInv};
@@ -688,6 +690,31 @@ impl Prepared {
     /// solid is part of the model's (and blocks light).
     pub fn leaf_is_solid(&self, prim: u32) -> bool {
         self.solid.get(prim as usize).copied().unwrap_or(false)
+    }
+
+    /// The eight corners of a parallelepiped holding leaf `prim` (its canonical box under its
+    /// transform, much tighter than the world box for a rotated cylinder; the world box for a
+    /// polyhedron), numbered as bits (x, y, z).
+    pub fn leaf_hull_box(&self, prim: u32) -> Option<[DVec3; 8]> {
+        let l = self.sources.get(prim as usize)?;
+        let (lo, hi, m) = match l.primitive {
+            Primitive::Sphere { .. } => (DVec3::splat(-1.0), DVec3::ONE, Some(&l.transform)),
+            Primitive::Cube => (DVec3::ZERO, DVec3::ONE, Some(&l.transform)),
+            Primitive::Frustum { .. } => {
+                (DVec3::new(-1.0, -1.0, 0.0), DVec3::ONE, Some(&l.transform))
+            }
+            Primitive::Polyhedron(_) => (l.bounds.min, l.bounds.max, None),
+        };
+        let mut out = [DVec3::ZERO; 8];
+        for (i, o) in out.iter_mut().enumerate() {
+            let p = DVec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            *o = m.map_or(p, |m| m.transform_point3(p));
+        }
+        out.iter().all(|p| p.is_finite()).then_some(out)
     }
 
     /// Whether leaf `prim` is convex (no ray leaving its surface outwards meets it again).
