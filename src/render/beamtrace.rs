@@ -343,6 +343,10 @@ struct BeamTracer<'t, 'a> {
     tr: &'t Tracer<'a>,
 }
 
+/// What a corner ray below the pixel needs to find its pixel's light lists: the inherited
+/// lists and the pixel's lattice origin.
+type PixelLight<'c> = (&'c [(Key, (usize, usize))], (u32, u32));
+
 /// The uniform test's answer.
 enum Verdict {
     Uniform(Fill),
@@ -383,10 +387,10 @@ impl BeamTracer<'_, '_> {
             return;
         }
         let c = [
-            self.corner(ctx, s, r.a0, r.b0, None),
-            self.corner(ctx, s, r.a1, r.b0, None),
-            self.corner(ctx, s, r.a1, r.b1, None),
-            self.corner(ctx, s, r.a0, r.b1, None),
+            self.corner(ctx, s, r.a0, r.b0, None, None),
+            self.corner(ctx, s, r.a1, r.b0, None, None),
+            self.corner(ctx, s, r.a1, r.b1, None, None),
+            self.corner(ctx, s, r.a0, r.b1, None, None),
         ];
         let top = s.beam.lists.len();
         let verdict = self.test(ctx, s, beam, &c, list, light, caches, geo_ok);
@@ -555,11 +559,12 @@ impl BeamTracer<'_, '_> {
             self.fill(ctx, s, r, None, Fill::Empty);
             return;
         }
+        let px = Some((caches, origin));
         let c = [
-            self.corner(ctx, s, r.a0, r.b0, None),
-            self.corner(ctx, s, r.a1, r.b0, None),
-            self.corner(ctx, s, r.a1, r.b1, None),
-            self.corner(ctx, s, r.a0, r.b1, None),
+            self.corner(ctx, s, r.a0, r.b0, None, px),
+            self.corner(ctx, s, r.a1, r.b0, None, px),
+            self.corner(ctx, s, r.a1, r.b1, None, px),
+            self.corner(ctx, s, r.a0, r.b1, None, px),
         ];
         let top = s.beam.lists.len();
         match self.sub_test(ctx, s, origin, r, &c, m, light, caches, geo_ok) {
@@ -726,14 +731,58 @@ impl BeamTracer<'_, '_> {
         {
             return Some(r);
         }
-        let base = base.map(|(_, r)| r);
+        let (a, b) = self.pixel_light_cached(ctx, s, origin, key, base.map(|(_, r)| r))?;
+        let bs = &mut s.beam;
+        let start = bs.lists.len();
+        let (lists, pix_ll) = (&mut bs.lists, &bs.pix_ll);
+        lists.extend_from_slice(&pix_ll[a..b]);
+        Some((start, bs.lists.len()))
+    }
+
+    /// Whether the light list [`BeamTracer::pixel_light`] would give is empty (nothing can
+    /// shadow `key`'s surface anywhere in the pixel), without pushing it.
+    fn pixel_light_empty(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        origin: (u32, u32),
+        key: Key,
+        caches: &[(Key, (usize, usize))],
+    ) -> bool {
+        let tr = self.tr;
+        if !(tr.settings.shadows && tr.settings.look == super::raster::Look::Shaded) {
+            return false;
+        }
+        let base = caches
+            .iter()
+            .rev()
+            .find(|(k, _)| *k == key || *k == Key::ANY)
+            .copied();
+        if let Some((k, r)) = base
+            && (k == key || r.0 == r.1)
+        {
+            return r.0 == r.1;
+        }
+        self.pixel_light_cached(ctx, s, origin, key, base.map(|(_, r)| r))
+            .is_some_and(|(a, b)| a == b)
+    }
+
+    /// The pixel's light list for `key` in `pix_ll`, made from `base` when first needed.
+    fn pixel_light_cached(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        origin: (u32, u32),
+        key: Key,
+        base: Option<(usize, usize)>,
+    ) -> Option<(usize, usize)> {
         let found = s
             .beam
             .pix_keys
             .iter()
             .find(|e| e.0 == key)
             .map(|e| (e.1, e.2));
-        let (a, b) = match found {
+        Some(match found {
             Some(x) => x,
             None => {
                 let lb = self.pixel_key_beam(ctx, origin, key)?;
@@ -748,12 +797,7 @@ impl BeamTracer<'_, '_> {
                 bs.pix_keys.push((key, a, b));
                 (a, b)
             }
-        };
-        let bs = &mut s.beam;
-        let start = bs.lists.len();
-        let (lists, pix_ll) = (&mut bs.lists, &bs.pix_ll);
-        lists.extend_from_slice(&pix_ll[a..b]);
-        Some((start, bs.lists.len()))
+        })
     }
 
     /// The light beam of everything of leaf `key.prim` that the sub-pixel regime's pixel can
@@ -1072,6 +1116,7 @@ impl BeamTracer<'_, '_> {
         a: u32,
         b: u32,
         fill: Option<Fill>,
+        pixel: Option<PixelLight<'_>>,
     ) -> Corner {
         let id = ctx.index(a, b) as usize;
         let (stamp, at) = s.beam.slots[id];
@@ -1080,8 +1125,7 @@ impl BeamTracer<'_, '_> {
         }
         let tr = self.tr;
         let (px, py) = (ctx.px(a), ctx.py(b));
-        let stats = &mut ctx.stats;
-        stats.primary_rays += 1;
+        ctx.stats.primary_rays += 1;
         let ray = tr.camera.ray(px, py);
         // Inside a uniform region every ray sees the region's surface first: intersect that
         // convex leaf alone (the full trace only if its face does not come out).
@@ -1130,14 +1174,23 @@ impl BeamTracer<'_, '_> {
             } else {
                 h.normal
             };
-            let hint = match fill {
+            let mut hint = match fill {
                 Some(Fill::Surface {
                     key: Some(k),
                     lit: Some(l),
                 }) if k == key => Some(l),
                 _ => None,
             };
-            let sh = tr.surface_detail(&ray, &h, tr.model_role(&h), stats, hint);
+            // Below the pixel: nothing can shadow this surface anywhere in the pixel when its
+            // light list there is empty (the shadow ray would lie in that list's beam).
+            if hint.is_none()
+                && !tr.overlays
+                && let Some((caches, origin)) = pixel
+                && self.pixel_light_empty(ctx, s, origin, key, caches)
+            {
+                hint = Some(true);
+            }
+            let sh = tr.surface_detail(&ray, &h, tr.model_role(&h), &mut ctx.stats, hint);
             c.facing = sh.facing;
             c.lit = sh.lit;
             if sh.opaque && !tr.overlays {
@@ -1728,7 +1781,7 @@ impl BeamTracer<'_, '_> {
                     Fill::Surface { .. } => {
                         let (a, b) = (px * d, py * d);
                         let k = [(a, b), (a + d, b), (a + d, b + d), (a, b + d)]
-                            .map(|(a, b)| self.corner(ctx, s, a, b, Some(fill)).color);
+                            .map(|(a, b)| self.corner(ctx, s, a, b, Some(fill), None).color);
                         mean(k.into_iter())
                     }
                 };
