@@ -660,6 +660,9 @@ impl BeamTracer<'_, '_> {
         {
             return split(SplitReason::Edge, m);
         }
+        if self.cap_may_show(c) {
+            return split(SplitReason::Edge, m);
+        }
         let mut m = m;
         if !geo_ok {
             let pts = self.pix_corners(ctx, s, origin, r, c);
@@ -680,7 +683,7 @@ impl BeamTracer<'_, '_> {
                 && self.tr.settings.beam_occlusion
                 && c[0].simple
                 && let Some(k) = c[0].key
-                && self.tr.scene.face_is_planar(k.prim, k.face)
+                && self.occludes(k)
             {
                 let mut kept = self.mask_occlude(ctx, s, r, c, m, k.prim);
                 if kept != m {
@@ -1068,17 +1071,11 @@ impl BeamTracer<'_, '_> {
         m: u64,
         keep: u32,
     ) -> u64 {
-        let n = c[0].normal;
-        if !(n.length_squared() > 0.0) {
+        let Some((n, d, far)) = self.occluder(c, keep) else {
             return m;
-        }
-        let d = c
-            .iter()
-            .map(|x| n.dot(x.point))
-            .fold(f64::INFINITY, f64::min);
+        };
         let margin = 1e-7 * self.tr.size;
         let near = c.map(|x| x.ray.at(self.tr.t_near));
-        let far = c.map(|x| x.point);
         let beam = self
             .tr
             .camera
@@ -1094,6 +1091,84 @@ impl BeamTracer<'_, '_> {
             }
         }
         kept
+    }
+
+    /// The four corners see a frustum's side, and one of its caps may show between them
+    /// ([`Prepared::cap_may_show`]): Fig. 2's "same face" at the corners does not hold inside.
+    ///
+    /// [`Prepared::cap_may_show`]: super::scene::Prepared::cap_may_show
+    fn cap_may_show(&self, c: &[Corner; 4]) -> bool {
+        let Some(k) = c[0].key else {
+            return false;
+        };
+        if k.face != 0 {
+            return false;
+        }
+        let cam = self.tr.camera;
+        let eye = (cam.projection() == super::camera::Projection::Perspective).then(|| cam.eye());
+        self.tr
+            .scene
+            .cap_may_show(k.prim, k.cut, &c.map(|x| x.ray), eye)
+    }
+
+    /// Whether the surface `k` can hide candidates (see [`BeamTracer::occluder`]).
+    fn occludes(&self, k: Key) -> bool {
+        let scene = self.tr.scene;
+        scene.face_is_planar(k.prim, k.face) || (!k.cut && scene.leaf_is_convex(k.prim))
+    }
+
+    /// The plane in front of which the opaque surface all four corners see (of leaf `prim`)
+    /// hides the region's beam: `(n, d, far)`, "in front" being `n · x >= d`, and `far` the
+    /// corner rays where they reach the plane.
+    /// - A flat face: its own plane, through the corners' hits.
+    /// - The outside of a convex leaf: the plane across the view at the deepest of the four
+    ///   hits. Every ray of the region meets the leaf (its view from the eye is convex), and
+    ///   the depth of its near side is largest at a corner (under the perspective map, which
+    ///   keeps convexity, the near side's inverse depth is a concave function over the
+    ///   image), so what lies wholly beyond that plane is behind the leaf's near side.
+    fn occluder(&self, c: &[Corner; 4], prim: u32) -> Option<(DVec3, f64, [DVec3; 4])> {
+        let k = c[0].key?;
+        let scene = self.tr.scene;
+        if scene.face_is_planar(k.prim, k.face) {
+            let n = c[0].normal;
+            if !(n.length_squared() > 0.0) {
+                return None;
+            }
+            let d = c
+                .iter()
+                .map(|x| n.dot(x.point))
+                .fold(f64::INFINITY, f64::min);
+            return Some((n, d, c.map(|x| x.point)));
+        }
+        if k.cut || k.prim != prim || !scene.leaf_is_convex(prim) {
+            return None;
+        }
+        let cam = self.tr.camera;
+        let depth = |p: DVec3| -cam.to_eye(p).z;
+        let z0 = depth(DVec3::ZERO);
+        let g = DVec3::new(
+            depth(DVec3::X) - z0,
+            depth(DVec3::Y) - z0,
+            depth(DVec3::Z) - z0,
+        );
+        let len = g.length();
+        if !(len > 0.0 && len.is_finite()) {
+            return None;
+        }
+        let zmax = c
+            .iter()
+            .map(|x| depth(x.point))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let mut far = [DVec3::ZERO; 4];
+        for (i, x) in c.iter().enumerate() {
+            let (a, b) = (depth(x.ray.origin), depth(x.ray.origin + x.ray.dir));
+            if !((b - a) > 0.0) {
+                return None;
+            }
+            far[i] = x.ray.at((zmax - a) / (b - a));
+        }
+        // depth(x) = g·x + z0 <= zmax, as n·x >= d with n = −g/|g|.
+        Some((-g / len, (z0 - zmax) / len, far))
     }
 
     /// The candidates of `list` that can meet `beam`, pushed as a new list (or `list` itself
@@ -1255,6 +1330,9 @@ impl BeamTracer<'_, '_> {
         {
             return split(SplitReason::Edge, list);
         }
+        if self.cap_may_show(c) {
+            return split(SplitReason::Edge, list);
+        }
         let given = list;
         let mut list = list;
         // Occlusion: the candidates behind the opaque flat face all four corners see. Only
@@ -1264,7 +1342,7 @@ impl BeamTracer<'_, '_> {
             && self.tr.settings.beam_occlusion
             && c[0].simple
             && let Some(k) = c[0].key
-            && self.tr.scene.face_is_planar(k.prim, k.face)
+            && self.occludes(k)
         {
             list = self.occlude(ctx, s, beam, c, list, k.prim);
         }
@@ -1465,19 +1543,11 @@ impl BeamTracer<'_, '_> {
         list: (usize, usize),
         keep: u32,
     ) -> (usize, usize) {
-        let n = c[0].normal;
-        if !(n.length_squared() > 0.0) {
+        let Some((n, d, far)) = self.occluder(c, keep) else {
             return list;
-        }
-        // The beam in front of (or on) the face: the hull of the corner rays from the near
-        // clip to their hits, and n · x >= d − margin.
-        let d = c
-            .iter()
-            .map(|x| n.dot(x.point))
-            .fold(f64::INFINITY, f64::min);
+        };
         let margin = 1e-7 * self.tr.size;
         let near = c.map(|x| x.ray.at(self.tr.t_near));
-        let far = c.map(|x| x.point);
         let scene = self.tr.scene;
         let hulls = OcclusionHulls::new(beam, near, far, n, d, margin);
         let kept = sublist(s, list, |p| p == keep || !hulls.hides(scene, p), |_, _| {});
@@ -1611,6 +1681,11 @@ impl BeamTracer<'_, '_> {
                 ll
             }
         };
+        // The terminator (where the light grazes the surface) is the edge of its own shadow:
+        // the shading has a kink there that the corners' mean does not follow.
+        if c.iter().any(|x| x.facing != c[0].facing) {
+            return Err(ll);
+        }
         let mut facing = c.iter().filter(|x| x.facing);
         let lit = facing.next().is_some_and(|x| x.lit);
         if facing.any(|x| x.lit != lit) {

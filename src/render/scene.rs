@@ -686,6 +686,70 @@ impl Prepared {
         }
     }
 
+    /// For four rays that all see the side of frustum leaf `prim` first (its outside, or its
+    /// inside for a subtracted one, `cut`): whether a cap may show between them. The side's
+    /// part of the view is not convex (a cap facing the eye, or for the inside one facing
+    /// away, cuts an ellipse out of it that can poke into a region without reaching its
+    /// corners), so such a region is not uniform when the rays' beam meets a cap's disk that
+    /// faces that way. Conservative: `true` when the beam's section by the cap's plane is not
+    /// a bounded quad. `eye`: the perspective eye, `None` for parallel rays.
+    pub fn cap_may_show(&self, prim: u32, cut: bool, rays: &[Ray; 4], eye: Option<DVec3>) -> bool {
+        let Some(sh) = self.shapes.get(prim as usize) else {
+            return false;
+        };
+        let Shape::Frustum { r_bottom, r_top } = sh.shape else {
+            return false;
+        };
+        let inv = &sh.inverse;
+        let local = rays.map(|r| (inv.transform_point3(r.origin), inv.transform_vector3(r.dir)));
+        let e = eye.map(|e| inv.transform_point3(e));
+        for (z, r, outward) in [(0.0, r_bottom, -1.0), (1.0, r_top, 1.0)] {
+            // The eye on the cap's outer side (it faces the eye): seen from outside; on the
+            // inner side: seen from inside.
+            let faces_eye = match e {
+                Some(e) => (e.z - z) * outward > 0.0,
+                None => local[0].1.z * outward < 0.0,
+            };
+            if faces_eye == cut {
+                continue;
+            }
+            let mut q = [(0.0f64, 0.0f64); 4];
+            for (i, (o, d)) in local.iter().enumerate() {
+                let t = (z - o.z) / d.z;
+                if !t.is_finite() || (eye.is_some() && t < 0.0) {
+                    return true;
+                }
+                q[i] = (o.x + t * d.x, o.y + t * d.y);
+            }
+            // The disk (centre at the origin, radius r) meets the convex quad: the centre is
+            // inside, or an edge comes within r of it.
+            let cross = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
+            let sides: [f64; 4] = std::array::from_fn(|i| {
+                let (a, b) = (q[i], q[(i + 1) % 4]);
+                cross((b.0 - a.0, b.1 - a.1), (-a.0, -a.1))
+            });
+            if sides.iter().all(|&x| x >= 0.0) || sides.iter().all(|&x| x <= 0.0) {
+                return true;
+            }
+            let near = (0..4).any(|i| {
+                let (a, b) = (q[i], q[(i + 1) % 4]);
+                let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+                let len2 = ex * ex + ey * ey;
+                let s = if len2 > 0.0 {
+                    ((-a.0 * ex - a.1 * ey) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let (px, py) = (a.0 + s * ex, a.1 + s * ey);
+                px * px + py * py <= r * r * (1.0 + 1e-9) + 1e-18
+            });
+            if near {
+                return true;
+            }
+        }
+        false
+    }
+
     /// Whether leaf `prim` belongs to the model with only unions above it, so that its whole
     /// solid is part of the model's (and blocks light).
     pub fn leaf_is_solid(&self, prim: u32) -> bool {
