@@ -411,17 +411,7 @@ impl BeamTracer<'_, '_> {
                     ctx.stats.beam.finest_ambiguous += 1;
                     self.finest(ctx, s, r, Some(beam), &c, list, light, reason);
                 } else {
-                    match reason {
-                        SplitReason::Edge => ctx.stats.beam.split_edge += 1,
-                        SplitReason::SmallObject => ctx.stats.beam.split_small += 1,
-                        SplitReason::Shadow => ctx.stats.beam.split_shadow += 1,
-                    }
-                    if self.tr.record {
-                        s.beam.splits.push(Split {
-                            rect: [ctx.px(r.a0), ctx.py(r.b0), ctx.px(r.a1), ctx.py(r.b1)],
-                            reason,
-                        });
-                    }
+                    self.count_split(ctx, s, r, reason);
                     // Children test only the light sub-beams when the light was the reason.
                     let light = if reason == SplitReason::Shadow {
                         light
@@ -493,6 +483,21 @@ impl BeamTracer<'_, '_> {
             }
         }
         s.beam.lists.truncate(top);
+    }
+
+    /// Counts a split of region `r` for `reason`, and records it for `--debug-subdivision`.
+    fn count_split(&self, ctx: &mut TileCtx, s: &mut Scratch, r: Rect, reason: SplitReason) {
+        match reason {
+            SplitReason::Edge => ctx.stats.beam.split_edge += 1,
+            SplitReason::SmallObject => ctx.stats.beam.split_small += 1,
+            SplitReason::Shadow => ctx.stats.beam.split_shadow += 1,
+        }
+        if self.tr.record {
+            s.beam.splits.push(Split {
+                rect: [ctx.px(r.a0), ctx.py(r.b0), ctx.px(r.a1), ctx.py(r.b1)],
+                reason,
+            });
+        }
     }
 
     /// Makes `list` (a pixel's, at most 64 leaves) the sub-pixel regime's list, with no point
@@ -592,17 +597,7 @@ impl BeamTracer<'_, '_> {
                     }
                     self.finest(ctx, s, r, None, &c, list, light, reason);
                 } else {
-                    match reason {
-                        SplitReason::Edge => ctx.stats.beam.split_edge += 1,
-                        SplitReason::SmallObject => ctx.stats.beam.split_small += 1,
-                        SplitReason::Shadow => ctx.stats.beam.split_shadow += 1,
-                    }
-                    if self.tr.record {
-                        s.beam.splits.push(Split {
-                            rect: [ctx.px(r.a0), ctx.py(r.b0), ctx.px(r.a1), ctx.py(r.b1)],
-                            reason,
-                        });
-                    }
+                    self.count_split(ctx, s, r, reason);
                     let shadow_only = reason == SplitReason::Shadow;
                     let light = if shadow_only { light } else { None };
                     let mine = caches;
@@ -655,12 +650,7 @@ impl BeamTracer<'_, '_> {
                 m,
             )
         };
-        if c.iter()
-            .any(|x| x.key != c[0].key || x.simple != c[0].simple)
-        {
-            return split(SplitReason::Edge, m);
-        }
-        if self.cap_may_show(c) {
+        if self.corners_differ(c) {
             return split(SplitReason::Edge, m);
         }
         let mut m = m;
@@ -1071,16 +1061,13 @@ impl BeamTracer<'_, '_> {
         m: u64,
         keep: u32,
     ) -> u64 {
-        let Some((n, d, far)) = self.occluder(c, keep) else {
-            return m;
-        };
-        let margin = 1e-7 * self.tr.size;
-        let near = c.map(|x| x.ray.at(self.tr.t_near));
         let beam = self
             .tr
             .camera
             .frustum(ctx.px(r.a0), ctx.py(r.b0), ctx.px(r.a1), ctx.py(r.b1));
-        let hulls = OcclusionHulls::new(&beam, near, far, n, d, margin);
+        let Some(hulls) = self.occlusion_hulls(&beam, c, keep) else {
+            return m;
+        };
         let scene = self.tr.scene;
         let mut kept = m;
         for i in bits(m) {
@@ -1091,6 +1078,14 @@ impl BeamTracer<'_, '_> {
             }
         }
         kept
+    }
+
+    /// Fig. 2 (a)–(c): the four first surfaces differ (different objects, faces or sides), or
+    /// another face of the one they all see may show between them.
+    fn corners_differ(&self, c: &[Corner; 4]) -> bool {
+        c.iter()
+            .any(|x| x.key != c[0].key || x.simple != c[0].simple)
+            || self.cap_may_show(c)
     }
 
     /// The four corners see a frustum's side, and one of its caps may show between them
@@ -1109,6 +1104,26 @@ impl BeamTracer<'_, '_> {
         self.tr
             .scene
             .cap_may_show(k.prim, k.cut, &c.map(|x| x.ray), eye)
+    }
+
+    /// The part of `beam` in front of what the four corners see (see
+    /// [`BeamTracer::occluder`]), if it can hide anything.
+    fn occlusion_hulls(
+        &self,
+        beam: &Frustum,
+        c: &[Corner; 4],
+        keep: u32,
+    ) -> Option<OcclusionHulls> {
+        let (n, d, far) = self.occluder(c, keep)?;
+        let near = c.map(|x| x.ray.at(self.tr.t_near));
+        Some(OcclusionHulls::new(
+            beam,
+            near,
+            far,
+            n,
+            d,
+            1e-7 * self.tr.size,
+        ))
     }
 
     /// Whether the surface `k` can hide candidates (see [`BeamTracer::occluder`]).
@@ -1324,13 +1339,7 @@ impl BeamTracer<'_, '_> {
             kids: list,
             light: None,
         };
-        // Fig. 2 (a)–(c): the four first surfaces differ (different objects, faces or sides).
-        if c.iter()
-            .any(|x| x.key != c[0].key || x.simple != c[0].simple)
-        {
-            return split(SplitReason::Edge, list);
-        }
-        if self.cap_may_show(c) {
+        if self.corners_differ(c) {
             return split(SplitReason::Edge, list);
         }
         let given = list;
@@ -1543,13 +1552,10 @@ impl BeamTracer<'_, '_> {
         list: (usize, usize),
         keep: u32,
     ) -> (usize, usize) {
-        let Some((n, d, far)) = self.occluder(c, keep) else {
+        let Some(hulls) = self.occlusion_hulls(beam, c, keep) else {
             return list;
         };
-        let margin = 1e-7 * self.tr.size;
-        let near = c.map(|x| x.ray.at(self.tr.t_near));
         let scene = self.tr.scene;
-        let hulls = OcclusionHulls::new(beam, near, far, n, d, margin);
         let kept = sublist(s, list, |p| p == keep || !hulls.hides(scene, p), |_, _| {});
         ctx.stats.beam.occluded += ((list.1 - list.0) - (kept.1 - kept.0)) as u64;
         kept
