@@ -112,12 +112,22 @@ pub struct NodeMask {
     /// with one active child is that child, a difference whose subtracted children are all
     /// inactive is its first child (followed down), so a ray skips the levels in between.
     target: Vec<u32>,
+    /// For an active node with children (not open): its active children, in order, as a
+    /// range of `kid_list` (so that a ray skips the inactive ones without looking at them).
+    kid_at: Vec<(u32, u32)>,
+    kid_list: Vec<u32>,
     epoch: u32,
 }
 
 impl NodeMask {
     fn active(&self, n: u32) -> bool {
         self.active[n as usize] == self.epoch
+    }
+
+    /// The active children of active node `n` (not open), in order.
+    fn live_kids(&self, n: u32) -> &[u32] {
+        let (a, len) = self.kid_at[n as usize];
+        &self.kid_list[a as usize..(a + len) as usize]
     }
 
     /// What to visit for node `n` (active): itself or the descendant with the same solid.
@@ -404,8 +414,10 @@ impl Prepared {
             mask.active = vec![0; self.nodes.len()];
             mask.open = vec![0; self.nodes.len()];
             mask.target = (0..self.nodes.len() as u32).collect();
+            mask.kid_at = vec![(0, 0); self.nodes.len()];
             mask.epoch = 0;
         }
+        mask.kid_list.clear();
         mask.epoch = mask.epoch.wrapping_add(1);
         if mask.epoch == 0 {
             mask.active.fill(0);
@@ -497,6 +509,13 @@ impl Prepared {
                         }
                     }
                 }
+                let a = mask.kid_list.len() as u32;
+                for &k in kids {
+                    if mask.active(k) {
+                        mask.kid_list.push(k);
+                    }
+                }
+                mask.kid_at[ni as usize] = (a, mask.kid_list.len() as u32 - a);
             }
         }
         mask.active[ni as usize] = mask.epoch;
@@ -918,7 +937,7 @@ impl Prepared {
                 first(&s, t_min, t_max)
             }
             Kind::Union(bvh) => {
-                let kids = self.kids(n);
+                let kids = mask.map_or_else(|| self.kids(n), |m| m.live_kids(ni));
                 let mut best: Option<Hit> = None;
                 let mut inside = false;
                 let mut visit = |k: u32, lim: f64| -> f64 {
@@ -1088,7 +1107,9 @@ impl Prepared {
         let keep = |k: u32| mask.is_none_or(|m| m.active(k));
         let to = |k: u32| mask.map_or(k, |m| m.target(k));
         let sub = |k: u32| mask.and_then(|m| m.below(k));
-        let kids = self.kids(n);
+        // Under a mask, only the children it keeps (in order: a difference's first operand
+        // stays first, as the difference is active only when it is).
+        let kids = mask.map_or_else(|| self.kids(n), |m| m.live_kids(ni));
         match &n.kind {
             Kind::Leaf(p) => self.leaf_into(*p, ray, t_min, t_max, buf),
             Kind::Union(bvh) => {
