@@ -340,6 +340,7 @@ proptest! {
         aim in v3(),
         aimed in any::<bool>(),
         samples in proptest::collection::vec((0.0f64..=1.0, 0.0f64..=1.0), 48),
+        hint_shift in v3(),
     ) {
         let m = tf.matrix3;
         let t = tf.translation;
@@ -361,12 +362,20 @@ proptest! {
         let far = near + depth;
         let f = spec.of_kind(kind, near, far);
         let dropped = p.leaf_misses(0, &f);
+        // The same test with a separating-axis hint left by another beam (a neighbour: the
+        // same beam moved a little, or any other), as the beam tracer's siblings use it.
+        let mut hint = None;
+        let mut other = spec.clone();
+        other.apex += hint_shift;
+        let _ = p.leaf_misses_hinted(0, &other.of_kind(kind, near, far), &mut hint);
+        let dropped_hinted = p.leaf_misses_hinted(0, &f, &mut hint);
         let mut list = Vec::new();
         p.leaves_in(p.root().expect("a root"), &f, &mut list);
         for (s, t) in samples.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.5, 0.5)]) {
             let (r, t0, t1) = spec.ray_of_kind(kind, s, t, near, far);
             let hit = p.leaf_spans(0, &r).iter().any(|sp| sp.exit.t >= t0 && sp.enter.t <= t1);
             prop_assert!(!(hit && dropped), "{kind:?} ray {r:?} crosses `{src}` but leaf_misses dropped it");
+            prop_assert!(!(hit && dropped_hinted), "{kind:?} ray {r:?} crosses `{src}` but leaf_misses_hinted dropped it (hint {hint:?})");
             prop_assert!(!hit || list == [0], "{kind:?} ray {r:?} crosses `{src}` but leaves_in left it out");
         }
     }

@@ -278,6 +278,22 @@ impl Frustum {
     /// Planes beyond the generators' (an occluding face, a light beam's base) are honoured by
     /// the plane tests, so a beam with extra planes culls at least as much as without them.
     pub fn misses_primitive(&self, p: &Primitive) -> bool {
+        self.misses_primitive_axis(p, &mut None)
+    }
+
+    /// Whether the axis `a` separates the cube or frustum `p` from the beam (any axis that
+    /// does proves a miss; `false` for other primitives).
+    pub fn separates_along(&self, p: &Primitive, a: DVec3) -> bool {
+        matches!(p, Primitive::Cube | Primitive::Frustum { .. })
+            && self
+                .separating_axis(&[a], false, |a| range_along(p, a))
+                .is_some_and(|x| x.is_some())
+    }
+
+    /// [`Frustum::misses_primitive`], leaving in `found` the axis that separated when one
+    /// did (a plane's normal or a separating axis), for [`Frustum::separates_along`] to try
+    /// first on the next, similar beam.
+    pub fn misses_primitive_axis(&self, p: &Primitive, found: &mut Option<DVec3>) -> bool {
         // 1. A point of the shape inside every plane: keep the shape (keeping is always sound;
         // for a beam its planes describe exactly, the shape does meet it).
         let inner = match p {
@@ -322,7 +338,7 @@ impl Frustum {
                 !m.points.is_empty() && m.points.iter().all(|v| n.dot(*v) - d > margin)
             });
         }
-        let by_plane = self.planes.iter().any(|&(n, d)| {
+        let by_plane = self.planes.iter().find(|&&(n, d)| {
             // The lowest value of n · y over the shape.
             let low = match p {
                 Primitive::Sphere { .. } => -n.length(),
@@ -338,7 +354,8 @@ impl Frustum {
             // A relative margin: rounding never drops a shape a ray grazes.
             low - d > 1e-9 * (d.abs() + n.length())
         });
-        if by_plane {
+        if let Some(&(n, _)) = by_plane {
+            *found = Some(n);
             return true;
         }
         // 3. The exact tests: the sphere's centre distance (the paper's edge-tangent planes),
@@ -395,7 +412,16 @@ impl Frustum {
                 ));
             }
         }
-        !axes.is_empty() && self.separated(&axes, |a| range_along(p, a)) == Some(true)
+        if axes.is_empty() {
+            return false;
+        }
+        match self.separating_axis(&axes, true, |a| range_along(p, a)) {
+            Some(Some(a)) => {
+                *found = Some(a);
+                true
+            }
+            _ => false,
+        }
     }
 }
 
@@ -490,6 +516,17 @@ impl Frustum {
     /// axis. `None` for a beam of planes only.
     #[inline]
     fn separated(&self, axes: &[DVec3], range: impl Fn(DVec3) -> (f64, f64)) -> Option<bool> {
+        self.separating_axis(axes, true, range).map(|a| a.is_some())
+    }
+
+    /// [`Frustum::separated`], saying which axis separated; with `full` false only `axes` are
+    /// tried (not the beam's planes nor the crosses of edges).
+    fn separating_axis(
+        &self,
+        axes: &[DVec3],
+        full: bool,
+        range: impl Fn(DVec3) -> (f64, f64),
+    ) -> Option<Option<DVec3>> {
         // The beam's generating points, the rays it sweeps them along, and its edge directions
         // (fixed arrays: this runs for every candidate of every region).
         let mut points = [DVec3::ZERO; 8];
@@ -556,22 +593,26 @@ impl Frustum {
         };
         for &a in axes {
             if apart(a) {
-                return Some(true);
+                return Some(Some(a));
             }
+        }
+        if !full {
+            return Some(None);
         }
         for &(n, _) in &self.planes {
             if apart(n) {
-                return Some(true);
+                return Some(Some(n));
             }
         }
         for &x in axes {
             for &e in edges {
-                if apart(x.cross(e)) {
-                    return Some(true);
+                let a = x.cross(e);
+                if apart(a) {
+                    return Some(Some(a));
                 }
             }
         }
-        Some(false)
+        Some(None)
     }
 }
 

@@ -221,6 +221,10 @@ pub struct BeamScratch {
     tmp: Vec<u32>,
     /// Per leaf: 0 not yet known, 1 smaller than a pixel, 2 not (the render's camera).
     small: Vec<u8>,
+    /// Per leaf: the axis (in its own frame) that last separated it from a beam, tried first
+    /// on the next one (sibling regions' beams are alike). A hint only: a stale one costs a
+    /// test, never a wrong answer.
+    axis_hints: Vec<Option<DVec3>>,
     /// The nodes holding the sub-pixel regime's pixel's candidates, and whether its corners
     /// are traced under it.
     pix_mask: super::scene::NodeMask,
@@ -961,7 +965,9 @@ impl BeamTracer<'_, '_> {
                     Some(h) if h.misses_rect(x0, y0, x1, y1) => true,
                     _ => {
                         let b = beam.get_or_insert_with(|| self.tr.camera.frustum(x0, y0, x1, y1));
-                        scene.leaf_misses(s.beam.pix_list[i as usize], b)
+                        self.size_hints(s);
+                        let p = s.beam.pix_list[i as usize];
+                        scene.leaf_misses_hinted(p, b, &mut s.beam.axis_hints[p as usize])
                     }
                 };
                 if misses {
@@ -1749,10 +1755,12 @@ impl BeamTracer<'_, '_> {
         match base {
             Some(pl) => {
                 let scene = self.tr.scene;
+                self.size_hints(s);
                 for k in pl.0..pl.1 {
                     let p = s.beam.lists[k];
-                    if !scene.leaf_misses(p, lb) {
-                        s.beam.lists.push(p);
+                    let bs = &mut s.beam;
+                    if !scene.leaf_misses_hinted(p, lb, &mut bs.axis_hints[p as usize]) {
+                        bs.lists.push(p);
                     }
                 }
             }
@@ -2153,6 +2161,15 @@ impl BeamTracer<'_, '_> {
                 ext.sort_by(f64::total_cmp);
                 Some(((b.min + b.max) * 0.5, 0.5 * ext[1], 0.0))
             }
+        }
+    }
+
+    /// Makes room for a separating-axis hint per leaf (`axis_hints`).
+    fn size_hints(&self, s: &mut Scratch) {
+        let n = self.tr.scene.leaf_count();
+        if s.beam.axis_hints.len() != n {
+            s.beam.axis_hints.clear();
+            s.beam.axis_hints.resize(n, None);
         }
     }
 

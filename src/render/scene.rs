@@ -585,6 +585,41 @@ impl Prepared {
         }
     }
 
+    /// [`Prepared::leaf_misses`] for a cube or frustum leaf, trying the separating axis
+    /// `hint` (in the leaf's frame) first and leaving in it the axis that separated: beams
+    /// tested one after another against the same leaf (sibling regions) are alike. Other
+    /// leaves are tested as by `leaf_misses`.
+    pub fn leaf_misses_hinted(&self, prim: u32, f: &Frustum, hint: &mut Option<DVec3>) -> bool {
+        let Some(leaf) = self.sources.get(prim as usize) else {
+            return true;
+        };
+        if !matches!(leaf.primitive, Primitive::Cube | Primitive::Frustum { .. })
+            || matches!(self.shapes[prim as usize].shape, Shape::Empty)
+        {
+            return self.leaf_misses(prim, f);
+        }
+        if f.misses(&leaf.bounds) {
+            return true;
+        }
+        let shape = &self.shapes[prim as usize];
+        let local = f.to_local_with(&leaf.transform, &shape.inverse);
+        if let Some(a) = *hint
+            && local.separates_along(&leaf.primitive, a)
+        {
+            return true;
+        }
+        // The beam's middle ray crosses the shape: it meets the beam.
+        if let Some((o, dir, t0, t1)) = f.middle() {
+            let ray = Ray::new(o, dir);
+            let mut spans = Spans::new();
+            shape.local_spans_into(&ray, &mut spans);
+            if spans.iter().any(|sp| sp.exit.t >= t0 && sp.enter.t <= t1) {
+                return false;
+            }
+        }
+        local.misses_primitive_axis(&leaf.primitive, hint)
+    }
+
     fn leaf_misses_shape(&self, prim: u32, f: &Frustum) -> bool {
         let (leaf, shape) = (&self.sources[prim as usize], &self.shapes[prim as usize]);
         if matches!(shape.shape, Shape::Empty) {
