@@ -608,14 +608,8 @@ impl Prepared {
         {
             return true;
         }
-        // The beam's middle ray crosses the shape: it meets the beam.
-        if let Some((o, dir, t0, t1)) = f.middle() {
-            let ray = Ray::new(o, dir);
-            let mut spans = Spans::new();
-            shape.local_spans_into(&ray, &mut spans);
-            if spans.iter().any(|sp| sp.exit.t >= t0 && sp.enter.t <= t1) {
-                return false;
-            }
+        if middle_ray_meets(shape, f) {
+            return false;
         }
         local.misses_primitive_axis(&leaf.primitive, hint)
     }
@@ -625,14 +619,8 @@ impl Prepared {
         if matches!(shape.shape, Shape::Empty) {
             return true;
         }
-        // The beam's middle ray crosses the shape: it meets the beam (exact, one ray test).
-        if let Some((o, dir, t0, t1)) = f.middle() {
-            let ray = Ray::new(o, dir);
-            let mut spans = Spans::new();
-            shape.local_spans_into(&ray, &mut spans);
-            if spans.iter().any(|sp| sp.exit.t >= t0 && sp.enter.t <= t1) {
-                return false;
-            }
+        if middle_ray_meets(shape, f) {
+            return false;
         }
         let local = f.to_local_with(&leaf.transform, &shape.inverse);
         if local.misses_primitive(&leaf.primitive) {
@@ -1228,6 +1216,16 @@ impl Prepared {
             }
         }
     }
+}
+
+/// The beam's middle ray crosses the shape: it meets the beam (exact, one ray test).
+fn middle_ray_meets(shape: &LeafShape, f: &Frustum) -> bool {
+    let Some((o, dir, t0, t1)) = f.middle() else {
+        return false;
+    };
+    let mut spans = Spans::new();
+    shape.local_spans_into(&Ray::new(o, dir), &mut spans);
+    spans.iter().any(|sp| sp.exit.t >= t0 && sp.enter.t <= t1)
 }
 
 thread_local! {
