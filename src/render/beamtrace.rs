@@ -380,22 +380,10 @@ impl BeamTracer<'_, '_> {
         geo_ok: bool,
         level: usize,
     ) {
-        let bstats = &mut ctx.stats.beam;
-        bstats.regions_per_depth[level.min(MAX_LEVELS - 1)] += 1;
-        bstats.candidates += (list.1 - list.0) as u64;
         let given = list;
-        if list.0 == list.1 {
-            // Nothing can meet the beam: the background, without a ray.
-            ctx.stats.beam.uniform += 1;
-            self.fill(ctx, s, r, None, Fill::Empty);
+        let Some(c) = self.open_region(ctx, s, r, level, (list.1 - list.0) as u64, None) else {
             return;
-        }
-        let c = [
-            self.corner(ctx, s, r.a0, r.b0, None, None),
-            self.corner(ctx, s, r.a1, r.b0, None, None),
-            self.corner(ctx, s, r.a1, r.b1, None, None),
-            self.corner(ctx, s, r.a0, r.b1, None, None),
-        ];
+        };
         let top = s.beam.lists.len();
         let verdict = self.test(ctx, s, beam, &c, list, light, caches, geo_ok);
         match verdict {
@@ -489,6 +477,32 @@ impl BeamTracer<'_, '_> {
         s.beam.lists.truncate(top);
     }
 
+    /// Counts region `r` (at `level`, with `candidates` in its list) and traces its four
+    /// corners; `None` when the list is empty: nothing can meet the beam, so the region is
+    /// filled with the background without a ray.
+    fn open_region(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        r: Rect,
+        level: usize,
+        candidates: u64,
+        pixel: Option<PixelLight<'_>>,
+    ) -> Option<[Corner; 4]> {
+        let bstats = &mut ctx.stats.beam;
+        bstats.regions_per_depth[level.min(MAX_LEVELS - 1)] += 1;
+        bstats.candidates += candidates;
+        if candidates == 0 {
+            bstats.uniform += 1;
+            self.fill(ctx, s, r, None, Fill::Empty);
+            return None;
+        }
+        Some(
+            [(r.a0, r.b0), (r.a1, r.b0), (r.a1, r.b1), (r.a0, r.b1)]
+                .map(|(a, b)| self.corner(ctx, s, a, b, None, pixel)),
+        )
+    }
+
     /// Counts a split of region `r` for `reason`, and records it for `--debug-subdivision`.
     fn count_split(&self, ctx: &mut TileCtx, s: &mut Scratch, r: Rect, reason: SplitReason) {
         match reason {
@@ -560,21 +574,10 @@ impl BeamTracer<'_, '_> {
         geo_ok: bool,
         level: usize,
     ) {
-        let bstats = &mut ctx.stats.beam;
-        bstats.regions_per_depth[level.min(MAX_LEVELS - 1)] += 1;
-        bstats.candidates += m.count_ones() as u64;
-        if m == 0 {
-            ctx.stats.beam.uniform += 1;
-            self.fill(ctx, s, r, None, Fill::Empty);
-            return;
-        }
         let px = Some((caches, origin));
-        let c = [
-            self.corner(ctx, s, r.a0, r.b0, None, px),
-            self.corner(ctx, s, r.a1, r.b0, None, px),
-            self.corner(ctx, s, r.a1, r.b1, None, px),
-            self.corner(ctx, s, r.a0, r.b1, None, px),
-        ];
+        let Some(c) = self.open_region(ctx, s, r, level, m.count_ones() as u64, px) else {
+            return;
+        };
         let top = s.beam.lists.len();
         match self.sub_test(ctx, s, origin, r, &c, m, light, caches, geo_ok) {
             (Verdict::Uniform(fill), _, _) => {
@@ -709,7 +712,8 @@ impl BeamTracer<'_, '_> {
     /// The light list a patch on `key`'s surface inside the sub-pixel regime's pixel starts
     /// from, pushed on the stack: one made for that face over the pixel or a larger region,
     /// or else one made once per pixel and surface for every patch of it the pixel can show
-    /// (the pixel's beam between the depths of the leaf's box), from the inherited one.
+    /// (the leaf's box clipped by the pixel's beam, [`BeamTracer::pixel_key_beam`]), from the
+    /// inherited one.
     fn pixel_light(
         &self,
         ctx: &mut TileCtx,
@@ -718,22 +722,37 @@ impl BeamTracer<'_, '_> {
         key: Key,
         caches: &[(Key, (usize, usize))],
     ) -> Option<(usize, usize)> {
-        let base = caches
-            .iter()
-            .rev()
-            .find(|(k, _)| *k == key || *k == Key::ANY)
-            .copied();
+        match self.pixel_light_source(ctx, s, origin, key, caches)? {
+            LightSource::Stack(r) => Some(r),
+            LightSource::Pixel(a, b) => {
+                let bs = &mut s.beam;
+                let start = bs.lists.len();
+                let (lists, pix_ll) = (&mut bs.lists, &bs.pix_ll);
+                lists.extend_from_slice(&pix_ll[a..b]);
+                Some((start, bs.lists.len()))
+            }
+        }
+    }
+
+    /// Where [`BeamTracer::pixel_light`]'s list is: an inherited one on the stack (made for
+    /// this face over the pixel or a larger region, or an empty one), or the pixel's own for
+    /// this surface in `pix_ll`, made from the inherited one when first needed.
+    fn pixel_light_source(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        origin: (u32, u32),
+        key: Key,
+        caches: &[(Key, (usize, usize))],
+    ) -> Option<LightSource> {
+        let base = inherited_light(caches, key);
         if let Some((k, r)) = base
             && (k == key || r.0 == r.1)
         {
-            return Some(r);
+            return Some(LightSource::Stack(r));
         }
-        let (a, b) = self.pixel_light_cached(ctx, s, origin, key, base.map(|(_, r)| r))?;
-        let bs = &mut s.beam;
-        let start = bs.lists.len();
-        let (lists, pix_ll) = (&mut bs.lists, &bs.pix_ll);
-        lists.extend_from_slice(&pix_ll[a..b]);
-        Some((start, bs.lists.len()))
+        self.pixel_light_cached(ctx, s, origin, key, base.map(|(_, r)| r))
+            .map(|(a, b)| LightSource::Pixel(a, b))
     }
 
     /// Whether the light list [`BeamTracer::pixel_light`] would give is empty (nothing can
@@ -750,18 +769,11 @@ impl BeamTracer<'_, '_> {
         if !(tr.settings.shadows && tr.settings.look == super::raster::Look::Shaded) {
             return false;
         }
-        let base = caches
-            .iter()
-            .rev()
-            .find(|(k, _)| *k == key || *k == Key::ANY)
-            .copied();
-        if let Some((k, r)) = base
-            && (k == key || r.0 == r.1)
-        {
-            return r.0 == r.1;
+        match self.pixel_light_source(ctx, s, origin, key, caches) {
+            Some(LightSource::Stack(r)) => r.0 == r.1,
+            Some(LightSource::Pixel(a, b)) => a == b,
+            None => false,
         }
-        self.pixel_light_cached(ctx, s, origin, key, base.map(|(_, r)| r))
-            .is_some_and(|(a, b)| a == b)
     }
 
     /// The pixel's light list for `key` in `pix_ll`, made from `base` when first needed.
@@ -1420,11 +1432,7 @@ impl BeamTracer<'_, '_> {
         // made for this face over a larger region.
         let inherited = light.or_else(|| match pixel {
             Some(origin) => self.pixel_light(ctx, s, origin, key, caches),
-            None => caches
-                .iter()
-                .rev()
-                .find(|(k, _)| *k == key || *k == Key::ANY)
-                .map(|&(_, r)| r),
+            None => inherited_light(caches, key).map(|(_, r)| r),
         });
         match self.light_test(ctx, s, c, key, inherited) {
             Ok(lit) => Verdict::Uniform(Fill::Surface {
@@ -1536,11 +1544,7 @@ impl BeamTracer<'_, '_> {
             if !ok {
                 continue;
             }
-            let base = out
-                .iter()
-                .rev()
-                .find(|(kk, _)| *kk == k || *kk == Key::ANY)
-                .map(|&(_, r)| r);
+            let base = inherited_light(out, k).map(|(_, r)| r);
             let lb = self.light_beam(&pts, k, false);
             let ll = self.light_list(ctx, s, &lb, k, base);
             out.push((k, ll));
@@ -2452,6 +2456,24 @@ impl Hull2 {
                 .all(|c| ex * (c.1 - a.1) - ey * (c.0 - a.0) < -eps * len)
         })
     }
+}
+
+/// The latest light list in `caches` that a patch on surface `key` may start from: one made
+/// for that surface, or a tile's (`Key::ANY`); with the key it was made for.
+fn inherited_light(caches: &[(Key, (usize, usize))], key: Key) -> Option<(Key, (usize, usize))> {
+    caches
+        .iter()
+        .rev()
+        .find(|(k, _)| *k == key || *k == Key::ANY)
+        .copied()
+}
+
+/// Where a pixel's light list for a surface lives (see [`BeamTracer::pixel_light_source`]).
+enum LightSource {
+    /// A range of the list stack.
+    Stack((usize, usize)),
+    /// A range of `pix_ll`.
+    Pixel(usize, usize),
 }
 
 /// The set bits of `m`, lowest first.

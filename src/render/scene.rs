@@ -602,16 +602,21 @@ impl Prepared {
             return true;
         }
         let shape = &self.shapes[prim as usize];
-        let local = f.to_local_with(&leaf.transform, &shape.inverse);
-        if let Some(a) = *hint
-            && local.separates_along(&leaf.primitive, a)
-        {
-            return true;
+        let local = || f.to_local_with(&leaf.transform, &shape.inverse);
+        // The hint first (it needs the beam in the leaf's frame, which the full test reuses).
+        let mut framed = None;
+        if let Some(a) = *hint {
+            let l = framed.insert(local());
+            if l.separates_along(&leaf.primitive, a) {
+                return true;
+            }
         }
         if middle_ray_meets(shape, f) {
             return false;
         }
-        local.misses_primitive_axis(&leaf.primitive, hint)
+        framed
+            .unwrap_or_else(local)
+            .misses_primitive_axis(&leaf.primitive, hint)
     }
 
     fn leaf_misses_shape(&self, prim: u32, f: &Frustum) -> bool {
