@@ -381,9 +381,10 @@ impl BeamTracer<'_, '_> {
         level: usize,
     ) {
         let given = list;
-        let Some(c) = self.open_region(ctx, s, r, level, (list.1 - list.0) as u64, None) else {
+        if !self.open_region(ctx, s, r, level, (list.1 - list.0) as u64) {
             return;
-        };
+        }
+        let c = self.corners_of(ctx, s, r, None);
         let top = s.beam.lists.len();
         let verdict = self.test(ctx, s, beam, &c, list, light, caches, geo_ok);
         match verdict {
@@ -477,9 +478,9 @@ impl BeamTracer<'_, '_> {
         s.beam.lists.truncate(top);
     }
 
-    /// Counts region `r` (at `level`, with `candidates` in its list) and traces its four
-    /// corners; `None` when the list is empty: nothing can meet the beam, so the region is
-    /// filled with the background without a ray.
+    /// Counts region `r` (at `level`, with `candidates` in its list); `false` when the list is
+    /// empty: nothing can meet the beam, so the region is filled with the background without a
+    /// ray.
     fn open_region(
         &self,
         ctx: &mut TileCtx,
@@ -487,20 +488,34 @@ impl BeamTracer<'_, '_> {
         r: Rect,
         level: usize,
         candidates: u64,
-        pixel: Option<PixelLight<'_>>,
-    ) -> Option<[Corner; 4]> {
+    ) -> bool {
         let bstats = &mut ctx.stats.beam;
         bstats.regions_per_depth[level.min(MAX_LEVELS - 1)] += 1;
         bstats.candidates += candidates;
         if candidates == 0 {
             bstats.uniform += 1;
             self.fill(ctx, s, r, None, Fill::Empty);
-            return None;
+            return false;
         }
-        Some(
-            [(r.a0, r.b0), (r.a1, r.b0), (r.a1, r.b1), (r.a0, r.b1)]
-                .map(|(a, b)| self.corner(ctx, s, a, b, None, pixel)),
-        )
+        true
+    }
+
+    /// The four corners of region `r`, traced once per tile. An array literal returned as it
+    /// is: each corner is written in place (`map`, or an `Option` around the array, copied
+    /// every corner several times through temporaries, a tenth of the render).
+    fn corners_of(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        r: Rect,
+        pixel: Option<PixelLight<'_>>,
+    ) -> [Corner; 4] {
+        [
+            self.corner(ctx, s, r.a0, r.b0, None, pixel),
+            self.corner(ctx, s, r.a1, r.b0, None, pixel),
+            self.corner(ctx, s, r.a1, r.b1, None, pixel),
+            self.corner(ctx, s, r.a0, r.b1, None, pixel),
+        ]
     }
 
     /// Counts a split of region `r` for `reason`, and records it for `--debug-subdivision`.
@@ -575,9 +590,10 @@ impl BeamTracer<'_, '_> {
         level: usize,
     ) {
         let px = Some((caches, origin));
-        let Some(c) = self.open_region(ctx, s, r, level, m.count_ones() as u64, px) else {
+        if !self.open_region(ctx, s, r, level, m.count_ones() as u64) {
             return;
-        };
+        }
+        let c = self.corners_of(ctx, s, r, px);
         let top = s.beam.lists.len();
         match self.sub_test(ctx, s, origin, r, &c, m, light, caches, geo_ok) {
             (Verdict::Uniform(fill), _, _) => {
