@@ -11,6 +11,9 @@
 //! `docs/benchmarks.md`: `beam` has at most `ss:4`'s error, a third of its rays and a third of
 //! its time. `SCADBEAM_BEAM_BENCH_SIZE=N` changes the image side; `SCADBEAM_BEAM_TABLE_ONLY=1`
 //! prints the table and skips criterion; `SCADBEAM_BEAM_MODES=beam,ss4` measures only those modes.
+//! With `--features replay-floor` it also prints, for each beam mode, the time its sub-pixel
+//! corner rays take when traced again as plain samples: a floor under any beam tracer that
+//! traces a ray per lattice point (the beam modes' own times then include the replay).
 
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
@@ -151,14 +154,27 @@ fn efficiency(c: &mut Criterion) {
             .is_none_or(|o| o.split(',').any(|m| m == name))
     };
     let mut rows = Vec::new();
+    let mut floors: Vec<(&str, (f64, u64))> = Vec::new();
     for (name, aa) in MODES.into_iter().filter(|(n, _)| wanted(n)) {
         let mut best = f64::INFINITY;
         let mut out = None;
+        #[cfg_attr(not(feature = "replay-floor"), allow(unused_mut))]
+        let mut floor = (f64::INFINITY, 0u64);
         for _ in 0..3 {
             let t = Instant::now();
             let r = render_all(&models, aa);
             best = best.min(t.elapsed().as_secs_f64());
             out = Some(r);
+            #[cfg(feature = "replay-floor")]
+            {
+                let f = scadbeam::render::beamtrace::replay::take();
+                if f.1 > 0 && f.0 < floor.0 {
+                    floor = f;
+                }
+            }
+        }
+        if floor.1 > 0 {
+            floors.push((name, floor));
         }
         let (images, stats) = out.expect("three runs");
         let errs: Vec<f64> = models
@@ -179,6 +195,14 @@ fn efficiency(c: &mut Criterion) {
             rays / r4,
             err / e4,
             t / t4
+        );
+    }
+    for (name, (secs, points)) in &floors {
+        let t4 = ss4.map_or(1.0, |r| r.2);
+        eprintln!(
+            "floor  {name}: its {points} sub-pixel corner rays traced again as samples take \
+             {secs:.3} s = {:.3} of ss4's time (the times above include this replay)",
+            secs / t4
         );
     }
     eprintln!("per model MAE (none ss2 ss4 ss8 beam beam:4 beam:2):");
