@@ -380,3 +380,67 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(600))]
+
+    /// `Prepared::leaf_min_width`, which lets the finest level skip the light test when every
+    /// possible caster is wide, never claims more than the leaf's width in any direction: no
+    /// chord of the leaf along a direction (through its middle, where a symmetric leaf's is
+    /// longest, or off it) is shorter than the claim while the width there is. Random leaves
+    /// under random rotations, scales and (sometimes) shears.
+    #[test]
+    fn a_leafs_least_width_is_at_most_its_width_across_any_direction(
+        src in leaf_source(),
+        tf in transform(),
+        shear in -1.5f64..1.5,
+        sheared in any::<bool>(),
+        dirs in proptest::collection::vec(v3(), 24),
+        offsets in proptest::collection::vec(v3(), 6),
+    ) {
+        let tf = if sheared {
+            tf * DAffine3::from_mat3(glam::DMat3::from_cols(
+                DVec3::X,
+                DVec3::new(shear, 1.0, 0.0),
+                DVec3::Z,
+            ))
+        } else {
+            tf
+        };
+        let (m, t) = (tf.matrix3, tf.translation);
+        let src = format!(
+            "multmatrix([[{}, {}, {}, {}], [{}, {}, {}, {}], [{}, {}, {}, {}], [0, 0, 0, 1]]) {src}",
+            m.x_axis.x, m.y_axis.x, m.z_axis.x, t.x,
+            m.x_axis.y, m.y_axis.y, m.z_axis.y, t.y,
+            m.x_axis.z, m.y_axis.z, m.z_axis.z, t.z,
+        );
+        let p = scene_of(&src);
+        prop_assume!(p.leaf_count() == 1);
+        let claim = p.leaf_min_width(0);
+        prop_assert!(claim >= 0.0 && claim.is_finite());
+        if claim == 0.0 {
+            return Ok(());
+        }
+        let v = p.leaf_hull_box(0).expect("a hull box");
+        let mid = (v[0] + v[7]) * 0.5;
+        let mut points = vec![mid];
+        points.extend(offsets.iter().map(|o| mid + (v[7] - v[0]) * (*o * 0.2)));
+        for d in dirs.iter().filter(|d| d.length() > 1e-3) {
+            let u = d.normalize();
+            let chord = points
+                .iter()
+                .map(|&q| {
+                    let ray = Ray::new(q - u * 1e3, u);
+                    p.leaf_spans(0, &ray)
+                        .iter()
+                        .map(|s| s.exit.t - s.enter.t)
+                        .fold(0.0, f64::max)
+                })
+                .fold(0.0, f64::max);
+            prop_assert!(
+                claim <= chord * (1.0 + 1e-6) + 1e-9,
+                "claimed {claim} but the chord along {u:?} is {chord}"
+            );
+        }
+    }
+}

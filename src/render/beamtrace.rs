@@ -221,6 +221,8 @@ pub struct BeamScratch {
     tmp: Vec<u32>,
     /// Per leaf: 0 not yet known, 1 smaller than a pixel, 2 not (the render's camera).
     small: Vec<u8>,
+    /// Per leaf: a lower bound on its thinnest width (world units), NaN until needed.
+    widths: Vec<f64>,
     /// Per leaf: the axis (in its own frame) that last separated it from a beam, tried first
     /// on the next one (sibling regions' beams are alike). A hint only: a stale one costs a
     /// test, never a wrong answer.
@@ -298,6 +300,10 @@ pub(super) fn tile(
         bs.stamp = 1;
     }
     bs.lists.clear();
+    // Separating-axis hints start afresh in every tile: a hint can decide a test the full one
+    // would not (for a curved leaf), so hints left by another tile would make the image depend
+    // on which tiles a worker rendered before.
+    bs.axis_hints.clear();
     bs.splits.clear();
     bs.accum.clear();
     bs.accum.resize((ctx.tw * ctx.th) as usize, [0.0; 4]);
@@ -723,8 +729,105 @@ impl BeamTracer<'_, '_> {
                 Crossing::Unmet => return split(SplitReason::SmallObject, m),
             }
         }
+        if r.a1 - r.a0 == 1
+            && r.b1 - r.b0 == 1
+            && let Some(lit) = self.wide_shadows_only(ctx, s, c, light, caches, origin)
+        {
+            let key = c[0].key;
+            return (
+                Verdict::Uniform(Fill::Surface {
+                    key,
+                    lit: Some(lit),
+                }),
+                m,
+                m,
+            );
+        }
         let v = self.light_verdict(ctx, s, c, (0, 0), light, caches, Some(origin));
         (v, m, m)
+    }
+
+    /// A finest region whose four corners agree on the light needs no light test when nothing
+    /// that can shadow it is thin: a solid convex leaf at least two finest regions across
+    /// (seen on this surface) cannot cast a shadow that slips between the corners, only cut a
+    /// sliver off one side, which the finest level colours from its corners (§2.4). Then the
+    /// corners' verdict (`Some(lit)`).
+    fn wide_shadows_only(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut Scratch,
+        c: &[Corner; 4],
+        light: Option<(usize, usize)>,
+        caches: &[(Key, (usize, usize))],
+        origin: (u32, u32),
+    ) -> Option<bool> {
+        let key = c[0].key?;
+        if !c[0].simple || !c.iter().all(|x| x.facing == c[0].facing) || !c[0].facing {
+            return None;
+        }
+        let lit = c[0].lit;
+        if c.iter().any(|x| x.lit != lit) {
+            return None;
+        }
+        let range = match light {
+            Some(r) => r,
+            None => match self.pixel_light_source(ctx, s, origin, key, caches)? {
+                LightSource::Stack(r) => r,
+                LightSource::Pixel(a, b) => {
+                    // Read from `pix_ll` below.
+                    return self
+                        .all_wide(s, c, ctx.d, None, Some((a, b)))
+                        .then_some(lit);
+                }
+            },
+        };
+        self.all_wide(s, c, ctx.d, Some(range), None).then_some(lit)
+    }
+
+    /// Whether every leaf of the list (on the stack, or in `pix_ll`) is solid, convex and at
+    /// least two finest regions across on the surface the corners see.
+    fn all_wide(
+        &self,
+        s: &mut Scratch,
+        c: &[Corner; 4],
+        d: u32,
+        stack: Option<(usize, usize)>,
+        pix: Option<(usize, usize)>,
+    ) -> bool {
+        let scene = self.tr.scene;
+        let n = scene.leaf_count();
+        if s.beam.widths.len() != n {
+            s.beam.widths.clear();
+            s.beam.widths.resize(n, f64::NAN);
+        }
+        // World units per pixel on the surface, at its steepest: across the view, stretched by
+        // the surface's slant.
+        let slant = c[0].normal.dot(c[0].ray.dir).abs();
+        let ppu = self.pixels_per_unit(c[0].point) * slant;
+        if !(ppu > 0.0 && ppu.is_finite()) {
+            return false;
+        }
+        // Two finest regions, in world units.
+        let need = 2.0 / (d as f64 * ppu);
+        let bs = &mut s.beam;
+        let items = match (stack, pix) {
+            (Some(r), _) => &bs.lists[r.0..r.1],
+            (_, Some(r)) => &bs.pix_ll[r.0..r.1],
+            _ => return false,
+        };
+        for &p in items {
+            if !(scene.leaf_is_solid(p) && scene.leaf_is_convex(p)) {
+                return false;
+            }
+            let w = &mut bs.widths[p as usize];
+            if w.is_nan() {
+                *w = scene.leaf_min_width(p);
+            }
+            if !(*w >= need) {
+                return false;
+            }
+        }
+        true
     }
 
     /// The light list a patch on `key`'s surface inside the sub-pixel regime's pixel starts

@@ -828,6 +828,39 @@ impl Prepared {
         out.iter().all(|p| p.is_finite()).then_some(out)
     }
 
+    /// A lower bound on leaf `prim`'s thinnest width (world units: the least distance between
+    /// two parallel planes holding it); 0 when none is known. Exact for a cube (a
+    /// parallelepiped, whose thinnest width is across a pair of faces) and for a sphere under
+    /// a transform without shear; half the holding box's for a cylinder or cone without shear
+    /// (a slanted cone is a little thinner across a side line than its box, and a faceted one
+    /// than the round one); 0 for a polyhedron or a sheared sphere, cylinder or cone.
+    pub fn leaf_min_width(&self, prim: u32) -> f64 {
+        let Some(l) = self.sources.get(prim as usize) else {
+            return 0.0;
+        };
+        let m = &l.transform.matrix3;
+        let cols = [m.x_axis, m.y_axis, m.z_axis];
+        let square = (0..3).all(|i| {
+            let (a, b) = (cols[i], cols[(i + 1) % 3]);
+            a.dot(b).abs() <= 1e-9 * a.length() * b.length()
+        });
+        let factor = match l.primitive {
+            Primitive::Cube => 1.0,
+            Primitive::Sphere { .. } if square => 1.0,
+            Primitive::Frustum { .. } if square => 0.5,
+            _ => return 0.0,
+        };
+        let Some(v) = self.leaf_hull_box(prim) else {
+            return 0.0;
+        };
+        let e = [v[1] - v[0], v[2] - v[0], v[4] - v[0]];
+        let vol = e[0].dot(e[1].cross(e[2])).abs();
+        let w = (0..3)
+            .map(|i| vol / e[(i + 1) % 3].cross(e[(i + 2) % 3]).length())
+            .fold(f64::INFINITY, f64::min);
+        if w.is_finite() { factor * w } else { 0.0 }
+    }
+
     /// Whether leaf `prim` is convex (no ray leaving its surface outwards meets it again).
     pub fn leaf_is_convex(&self, prim: u32) -> bool {
         matches!(
