@@ -223,6 +223,9 @@ pub struct BeamScratch {
     small: Vec<u8>,
     /// Per leaf: a lower bound on its thinnest width (world units), NaN until needed.
     widths: Vec<f64>,
+    /// Per leaf: a lower bound on its thinnest width in the image (pixels; 0 for a leaf that
+    /// is not solid and convex), NaN until needed.
+    view_widths: Vec<f64>,
     /// Per leaf: the axis (in its own frame) that last separated it from a beam, tried first
     /// on the next one (sibling regions' beams are alike). A hint only: a stale one costs a
     /// test, never a wrong answer.
@@ -697,7 +700,8 @@ impl BeamTracer<'_, '_> {
                     .map(|i| (i as u32, !k.cut)),
                 _ => None,
             };
-            let mut res = self.mask_compare(ctx, s, r, &pts, &mut m, far_side);
+            let finest = r.a1 - r.a0 == 1 && r.b1 - r.b0 == 1;
+            let mut res = self.mask_compare(ctx, s, r, &pts, &mut m, far_side, finest);
             // Occlusion, as in `test`, but only when it can change the answer: what is
             // uniform with the hidden candidates is uniform without them.
             if !matches!(res, Crossing::Same)
@@ -708,7 +712,7 @@ impl BeamTracer<'_, '_> {
             {
                 let mut kept = self.mask_occlude(ctx, s, r, c, m, k.prim);
                 if kept != m {
-                    res = self.mask_compare(ctx, s, r, &pts, &mut kept, far_side);
+                    res = self.mask_compare(ctx, s, r, &pts, &mut kept, far_side, finest);
                     // As in `test`: the children start from what the beam holds, occluded or
                     // not; the finest level reads the occluded verdict.
                     if matches!(res, Crossing::Same) {
@@ -782,6 +786,37 @@ impl BeamTracer<'_, '_> {
             },
         };
         self.all_wide(s, c, ctx.d, Some(range), None).then_some(lit)
+    }
+
+    /// A lower bound on leaf `p`'s thinnest width in the image, in pixels (its least width
+    /// times the fewest pixels per unit at any corner of its box); 0 unless it is solid and
+    /// convex. Once per leaf and worker.
+    fn view_width(&self, s: &mut Scratch, p: u32) -> f64 {
+        let scene = self.tr.scene;
+        let n = scene.leaf_count();
+        if s.beam.view_widths.len() != n {
+            s.beam.view_widths.clear();
+            s.beam.view_widths.resize(n, f64::NAN);
+        }
+        let Some(&w) = s.beam.view_widths.get(p as usize) else {
+            return 0.0;
+        };
+        if !w.is_nan() {
+            return w;
+        }
+        let w = if scene.leaf_is_solid(p) && scene.leaf_is_convex(p) {
+            let ppu = scene.leaf_hull_box(p).map_or(0.0, |v| {
+                v.iter()
+                    .map(|&q| self.pixels_per_unit(q))
+                    .fold(f64::INFINITY, f64::min)
+            });
+            let w = scene.leaf_min_width(p) * ppu;
+            if w.is_finite() { w } else { 0.0 }
+        } else {
+            0.0
+        };
+        s.beam.view_widths[p as usize] = w;
+        w
     }
 
     /// Whether every leaf of the list (on the stack, or in `pix_ll`) is solid, convex and at
@@ -1084,6 +1119,7 @@ impl BeamTracer<'_, '_> {
         pts: &[usize; 4],
         m: &mut u64,
         far_side: Option<(u32, bool)>,
+        finest: bool,
     ) -> Crossing {
         let masks = pts.map(|i| s.beam.pix_pts[i].3);
         let or = masks.iter().fold(0, |a, &b| a | b);
@@ -1093,16 +1129,25 @@ impl BeamTracer<'_, '_> {
             let scene = self.tr.scene;
             let mut culled = false;
             for i in bits(*m & !or) {
-                // First in the image: the candidate's projected box misses the region.
-                let misses = match self.pix_hull(s, i) {
-                    Some(h) if h.misses_rect(x0, y0, x1, y1) => true,
-                    _ => {
-                        let b = beam.get_or_insert_with(|| self.tr.camera.frustum(x0, y0, x1, y1));
-                        self.size_hints(s);
-                        let p = s.beam.pix_list[i as usize];
-                        scene.leaf_misses_hinted(p, b, &mut s.beam.axis_hints[p as usize])
-                    }
+                // At the finest level a solid convex candidate at least two regions across in
+                // the image that no corner crosses can only cut a sliver off one side: the
+                // corners colour the region (§2.4), as for wide casters' shadows.
+                let wide = finest && {
+                    let need = 2.0 / ctx.d as f64;
+                    self.view_width(s, s.beam.pix_list[i as usize]) >= need
                 };
+                // First in the image: the candidate's projected box misses the region.
+                let misses = wide
+                    || match self.pix_hull(s, i) {
+                        Some(h) if h.misses_rect(x0, y0, x1, y1) => true,
+                        _ => {
+                            let b =
+                                beam.get_or_insert_with(|| self.tr.camera.frustum(x0, y0, x1, y1));
+                            self.size_hints(s);
+                            let p = s.beam.pix_list[i as usize];
+                            scene.leaf_misses_hinted(p, b, &mut s.beam.axis_hints[p as usize])
+                        }
+                    };
                 if misses {
                     *m &= !(1 << i);
                     culled = true;
