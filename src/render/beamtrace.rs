@@ -700,8 +700,7 @@ impl BeamTracer<'_, '_> {
                     .map(|i| (i as u32, !k.cut)),
                 _ => None,
             };
-            let finest = r.a1 - r.a0 == 1 && r.b1 - r.b0 == 1;
-            let mut res = self.mask_compare(ctx, s, r, &pts, &mut m, far_side, finest);
+            let mut res = self.mask_compare(ctx, s, r, &pts, &mut m, far_side);
             // Occlusion, as in `test`, but only when it can change the answer: what is
             // uniform with the hidden candidates is uniform without them.
             if !matches!(res, Crossing::Same)
@@ -712,7 +711,7 @@ impl BeamTracer<'_, '_> {
             {
                 let mut kept = self.mask_occlude(ctx, s, r, c, m, k.prim);
                 if kept != m {
-                    res = self.mask_compare(ctx, s, r, &pts, &mut kept, far_side, finest);
+                    res = self.mask_compare(ctx, s, r, &pts, &mut kept, far_side);
                     // As in `test`: the children start from what the beam holds, occluded or
                     // not; the finest level reads the occluded verdict.
                     if matches!(res, Crossing::Same) {
@@ -1119,8 +1118,8 @@ impl BeamTracer<'_, '_> {
         pts: &[usize; 4],
         m: &mut u64,
         far_side: Option<(u32, bool)>,
-        finest: bool,
     ) -> Crossing {
+        let finest = r.a1 - r.a0 == 1 && r.b1 - r.b0 == 1;
         let masks = pts.map(|i| s.beam.pix_pts[i].3);
         let or = masks.iter().fold(0, |a, &b| a | b);
         if *m & !or != 0 {
