@@ -37,6 +37,9 @@ use super::shade::Rgba;
 use super::span::Span;
 use crate::csg::Primitive;
 
+/// Below the pixel, a corner's shadow ray is traced through the nodes of its surface's light
+/// list when the list has at most this many leaves (else through the whole model).
+const PIXEL_SHADOW_LIST_MAX: usize = 64;
 /// The default finest region: 1/8 pixel (`--aa beam` is `--aa beam:8`).
 pub const DEFAULT_FINEST: u32 = 8;
 /// The finest region `--aa beam:D` accepts: 1/16 pixel.
@@ -239,6 +242,10 @@ pub struct BeamScratch {
     pix_ll: Vec<u32>,
     /// Per candidate of the pixel's list: the stamp its projected box was made in, and it.
     pix_hulls: Vec<(u32, Option<Hull2>)>,
+    /// The nodes holding the pixel's light list, per surface: the first `pix_lmask_n` of
+    /// `pix_lmasks` are the current pixel's (the rest keep their room for later pixels).
+    pix_lmasks: Vec<(Key, super::scene::NodeMask)>,
+    pix_lmask_n: usize,
 }
 
 /// The tile being rendered.
@@ -567,6 +574,7 @@ impl BeamTracer<'_, '_> {
         bs.pix_list.extend_from_slice(&bs.lists[list.0..list.1]);
         bs.pix_ev.clear();
         bs.pix_keys.clear();
+        bs.pix_lmask_n = 0;
         bs.pix_ll.clear();
         if bs.pix_hulls.len() < 64 {
             bs.pix_hulls.resize(64, (0, None));
@@ -910,25 +918,79 @@ impl BeamTracer<'_, '_> {
             .map(|(a, b)| LightSource::Pixel(a, b))
     }
 
-    /// Whether the light list [`BeamTracer::pixel_light`] would give is empty (nothing can
-    /// shadow `key`'s surface anywhere in the pixel), without pushing it.
-    fn pixel_light_empty(
+    /// Whether the light reaches `point` (with `normal` towards the viewer) on surface `key`
+    /// below the pixel: lit without a ray when the pixel's light list for the surface is
+    /// empty, else by a shadow ray traced through the nodes that hold that list alone (what
+    /// can shadow the surface anywhere in the pixel). `None` (the shading decides, with a ray
+    /// through the whole model) when shadows are not drawn, the light is behind the surface,
+    /// or the list is long.
+    #[allow(clippy::too_many_arguments)]
+    fn pixel_shadow(
         &self,
         ctx: &mut TileCtx,
         s: &mut Scratch,
         origin: (u32, u32),
         key: Key,
         caches: &[(Key, (usize, usize))],
-    ) -> bool {
+        point: DVec3,
+        normal: DVec3,
+    ) -> Option<bool> {
         let tr = self.tr;
-        if !(tr.settings.shadows && tr.settings.look == super::raster::Look::Shaded) {
-            return false;
+        let drawn = tr.settings.shadows && tr.settings.look == super::raster::Look::Shaded;
+        // The light on this side (NaN-safe: a normal that is not finite says no).
+        if !(drawn && normal.dot(tr.light) > 0.0) {
+            return None;
         }
-        match self.pixel_light_source(ctx, s, origin, key, caches) {
-            Some(LightSource::Stack(r)) => r.0 == r.1,
-            Some(LightSource::Pixel(a, b)) => a == b,
-            None => false,
+        let (a, b, stack) = match self.pixel_light_source(ctx, s, origin, key, caches)? {
+            LightSource::Stack(r) => (r.0, r.1, true),
+            LightSource::Pixel(a, b) => (a, b, false),
+        };
+        if a == b {
+            return Some(true);
         }
+        if b - a > PIXEL_SHADOW_LIST_MAX {
+            return None;
+        }
+        let bs = &mut s.beam;
+        let slot = match bs.pix_lmasks[..bs.pix_lmask_n]
+            .iter()
+            .position(|(k, _)| *k == key)
+        {
+            Some(i) => i,
+            None => {
+                let i = bs.pix_lmask_n;
+                if bs.pix_lmasks.len() <= i {
+                    bs.pix_lmasks.push((key, Default::default()));
+                }
+                // `mask_leaves` reads a sorted list (a list made from the tree is in its order).
+                let mut sorted = std::mem::take(&mut bs.tmp);
+                sorted.clear();
+                sorted.extend_from_slice(if stack {
+                    &bs.lists[a..b]
+                } else {
+                    &bs.pix_ll[a..b]
+                });
+                sorted.sort_unstable();
+                bs.pix_lmasks[i].0 = key;
+                tr.scene.mask_leaves(&sorted, &mut bs.pix_lmasks[i].1);
+                bs.tmp = sorted;
+                bs.pix_lmask_n += 1;
+                i
+            }
+        };
+        ctx.stats.shadow_rays += 1;
+        let shadow = Ray::new(tr.shadow_origin(point, normal), tr.light);
+        let mask = &s.beam.pix_lmasks[slot].1;
+        let lit = tr
+            .scene
+            .trace_masked(&shadow, 0.0, f64::INFINITY, mask)
+            .is_none();
+        debug_assert_eq!(
+            lit,
+            tr.scene.trace(&shadow, 0.0, f64::INFINITY).is_none(),
+            "the pixel's light list changed what the shadow ray from {point} meets"
+        );
+        Some(lit)
     }
 
     /// The pixel's light list for `key` in `pix_ll`, made from `base` when first needed.
@@ -1454,14 +1516,13 @@ impl BeamTracer<'_, '_> {
                 }) if k == key => Some(l),
                 _ => None,
             };
-            // Below the pixel: nothing can shadow this surface anywhere in the pixel when its
-            // light list there is empty (the shadow ray would lie in that list's beam).
+            // Below the pixel: the shadow ray meets only what the pixel's light list for this
+            // surface holds (nothing else can shadow it anywhere in the pixel).
             if hint.is_none()
                 && !tr.overlays
                 && let Some((caches, origin)) = pixel
-                && self.pixel_light_empty(ctx, s, origin, key, caches)
             {
-                hint = Some(true);
+                hint = self.pixel_shadow(ctx, s, origin, key, caches, c.point, c.normal);
             }
             let sh = tr.surface_detail(&ray, &h, tr.model_role(&h), &mut ctx.stats, hint);
             c.facing = sh.facing;

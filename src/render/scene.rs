@@ -526,10 +526,14 @@ impl Prepared {
     /// only when its box or its exact shape misses the beam, when an ancestor's box does, when
     /// an intersection it is under has an operand whose box misses, or when the difference it
     /// is under has a first operand whose box misses (the beam tracer's candidate lists, §2.1).
-    /// Conservative: every leaf a ray inside the beam can cross a surface of is kept.
+    /// Conservative: every leaf a ray inside the beam can cross a surface of is kept. What it
+    /// appends is sorted (a BVH visits leaves out of order), as lists that
+    /// [`Prepared::prune_subtracted`] and [`Prepared::mask_leaves`] read must be.
     pub fn leaves_in(&self, node: NodeId, frustum: &Frustum, out: &mut Vec<u32>) {
         if (node.0 as usize) < self.nodes.len() {
+            let start = out.len();
             self.leaves_rec(node.0, frustum, out, 0);
+            out[start..].sort_unstable();
         }
     }
 
