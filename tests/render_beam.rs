@@ -289,6 +289,26 @@ fn scene_of(src: &str) -> scadbeam::render::Prepared {
     scadbeam::render::Prepared::new(&scene, scadbeam::render::Facets::Auto)
 }
 
+/// The scene of `src` (one leaf) under the `multmatrix` of `tf`.
+fn scene_under(tf: &DAffine3, src: &str) -> scadbeam::render::Prepared {
+    let (m, t) = (tf.matrix3, tf.translation);
+    scene_of(&format!(
+        "multmatrix([[{}, {}, {}, {}], [{}, {}, {}, {}], [{}, {}, {}, {}], [0, 0, 0, 1]]) {src}",
+        m.x_axis.x,
+        m.y_axis.x,
+        m.z_axis.x,
+        t.x,
+        m.x_axis.y,
+        m.y_axis.y,
+        m.z_axis.y,
+        t.y,
+        m.x_axis.z,
+        m.y_axis.z,
+        m.z_axis.z,
+        t.z,
+    ))
+}
+
 impl BeamSpec {
     /// The beam of `kind` and the ray (origin, direction, parameter range) at `(s, t)`.
     fn of_kind(&self, kind: Kind, near: f64, far: f64) -> Frustum {
@@ -342,15 +362,7 @@ proptest! {
         samples in proptest::collection::vec((0.0f64..=1.0, 0.0f64..=1.0), 48),
         hint_shift in v3(),
     ) {
-        let m = tf.matrix3;
-        let t = tf.translation;
-        let src = format!(
-            "multmatrix([[{}, {}, {}, {}], [{}, {}, {}, {}], [{}, {}, {}, {}], [0, 0, 0, 1]]) {src}",
-            m.x_axis.x, m.y_axis.x, m.z_axis.x, t.x,
-            m.x_axis.y, m.y_axis.y, m.z_axis.y, t.y,
-            m.x_axis.z, m.y_axis.z, m.z_axis.z, t.z,
-        );
-        let p = scene_of(&src);
+        let p = scene_under(&tf, &src);
         prop_assume!(p.leaf_count() == 1);
         let mut spec = spec;
         if aimed {
@@ -407,14 +419,7 @@ proptest! {
         } else {
             tf
         };
-        let (m, t) = (tf.matrix3, tf.translation);
-        let src = format!(
-            "multmatrix([[{}, {}, {}, {}], [{}, {}, {}, {}], [{}, {}, {}, {}], [0, 0, 0, 1]]) {src}",
-            m.x_axis.x, m.y_axis.x, m.z_axis.x, t.x,
-            m.x_axis.y, m.y_axis.y, m.z_axis.y, t.y,
-            m.x_axis.z, m.y_axis.z, m.z_axis.z, t.z,
-        );
-        let p = scene_of(&src);
+        let p = scene_under(&tf, &src);
         prop_assume!(p.leaf_count() == 1);
         let claim = p.leaf_min_width(0);
         prop_assert!(claim >= 0.0 && claim.is_finite());
