@@ -780,19 +780,11 @@ impl BeamTracer<'_, '_> {
         if c.iter().any(|x| x.lit != lit) {
             return None;
         }
-        let range = match light {
-            Some(r) => r,
-            None => match self.pixel_light_source(ctx, s, origin, key, caches)? {
-                LightSource::Stack(r) => r,
-                LightSource::Pixel(a, b) => {
-                    // Read from `pix_ll` below.
-                    return self
-                        .all_wide(s, c, ctx.d, None, Some((a, b)))
-                        .then_some(lit);
-                }
-            },
+        let list = match light {
+            Some(r) => LightSource::Stack(r),
+            None => self.pixel_light_source(ctx, s, origin, key, caches)?,
         };
-        self.all_wide(s, c, ctx.d, Some(range), None).then_some(lit)
+        self.all_wide(s, c, ctx.d, list).then_some(lit)
     }
 
     /// A lower bound on leaf `p`'s thinnest width in the image, in pixels (its least width
@@ -826,16 +818,9 @@ impl BeamTracer<'_, '_> {
         w
     }
 
-    /// Whether every leaf of the list (on the stack, or in `pix_ll`) is solid, convex and at
-    /// least two finest regions across on the surface the corners see.
-    fn all_wide(
-        &self,
-        s: &mut Scratch,
-        c: &[Corner; 4],
-        d: u32,
-        stack: Option<(usize, usize)>,
-        pix: Option<(usize, usize)>,
-    ) -> bool {
+    /// Whether every leaf of `list` is solid, convex and at least two finest regions across on
+    /// the surface the corners see.
+    fn all_wide(&self, s: &mut Scratch, c: &[Corner; 4], d: u32, list: LightSource) -> bool {
         let scene = self.tr.scene;
         let n = scene.leaf_count();
         if s.beam.widths.len() != n {
@@ -852,12 +837,7 @@ impl BeamTracer<'_, '_> {
         // Two finest regions, in world units.
         let need = 2.0 / (d as f64 * ppu);
         let bs = &mut s.beam;
-        let items = match (stack, pix) {
-            (Some(r), _) => &bs.lists[r.0..r.1],
-            (_, Some(r)) => &bs.pix_ll[r.0..r.1],
-            _ => return false,
-        };
-        for &p in items {
+        list.of(&bs.lists, &bs.pix_ll).iter().all(|&p| {
             if !(scene.leaf_is_solid(p) && scene.leaf_is_convex(p)) {
                 return false;
             }
@@ -865,11 +845,8 @@ impl BeamTracer<'_, '_> {
             if w.is_nan() {
                 *w = scene.leaf_min_width(p);
             }
-            if !(*w >= need) {
-                return false;
-            }
-        }
-        true
+            *w >= need
+        })
     }
 
     /// The light list a patch on `key`'s surface inside the sub-pixel regime's pixel starts
@@ -941,14 +918,12 @@ impl BeamTracer<'_, '_> {
         if !(drawn && normal.dot(tr.light) > 0.0) {
             return None;
         }
-        let (a, b, stack) = match self.pixel_light_source(ctx, s, origin, key, caches)? {
-            LightSource::Stack(r) => (r.0, r.1, true),
-            LightSource::Pixel(a, b) => (a, b, false),
-        };
-        if a == b {
+        let list = self.pixel_light_source(ctx, s, origin, key, caches)?;
+        let len = list.of(&s.beam.lists, &s.beam.pix_ll).len();
+        if len == 0 {
             return Some(true);
         }
-        if b - a > PIXEL_SHADOW_LIST_MAX {
+        if len > PIXEL_SHADOW_LIST_MAX {
             return None;
         }
         let bs = &mut s.beam;
@@ -965,11 +940,7 @@ impl BeamTracer<'_, '_> {
                 // `mask_leaves` reads a sorted list (a list made from the tree is in its order).
                 let mut sorted = std::mem::take(&mut bs.tmp);
                 sorted.clear();
-                sorted.extend_from_slice(if stack {
-                    &bs.lists[a..b]
-                } else {
-                    &bs.pix_ll[a..b]
-                });
+                sorted.extend_from_slice(list.of(&bs.lists, &bs.pix_ll));
                 sorted.sort_unstable();
                 bs.pix_lmasks[i].0 = key;
                 tr.scene.mask_leaves(&sorted, &mut bs.pix_lmasks[i].1);
@@ -2695,11 +2666,22 @@ fn inherited_light(caches: &[(Key, (usize, usize))], key: Key) -> Option<(Key, (
 }
 
 /// Where a pixel's light list for a surface lives (see [`BeamTracer::pixel_light_source`]).
+#[derive(Clone, Copy)]
 enum LightSource {
     /// A range of the list stack.
     Stack((usize, usize)),
     /// A range of `pix_ll`.
     Pixel(usize, usize),
+}
+
+impl LightSource {
+    /// The list itself, from the stack (`lists`) or `pix_ll`.
+    fn of<'a>(self, lists: &'a [u32], pix_ll: &'a [u32]) -> &'a [u32] {
+        match self {
+            LightSource::Stack((a, b)) => &lists[a..b],
+            LightSource::Pixel(a, b) => &pix_ll[a..b],
+        }
+    }
 }
 
 /// The set bits of `m`, lowest first.
