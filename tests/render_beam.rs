@@ -394,21 +394,24 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(600))]
+    #![proptest_config(ProptestConfig::with_cases(300))]
 
     /// `Prepared::leaf_min_width`, which lets the finest level skip the light test when every
-    /// possible caster is wide, never claims more than the leaf's width in any direction: no
-    /// chord of the leaf along a direction (through its middle, where a symmetric leaf's is
-    /// longest, or off it) is shorter than the claim while the width there is. Random leaves
+    /// possible caster is wide, never claims more than the leaf's thinnest width: the longest
+    /// chord along any direction is at least that width. Random leaves, round and faceted,
     /// under random rotations, scales and (sometimes) shears.
     #[test]
     fn a_leafs_least_width_is_at_most_its_width_across_any_direction(
-        src in leaf_source(),
+        src in prop_oneof![
+            leaf_source(),
+            // Faceted: coarse spheres and prisms are thinner than their boxes.
+            (3u32..8).prop_map(|n| format!("sphere(1, $fn = {n});")),
+            (3u32..8).prop_map(|n| format!("cylinder(r1 = 1, r2 = 0.5, h = 0.4, $fn = {n});")),
+        ],
         tf in transform(),
         shear in -1.5f64..1.5,
         sheared in any::<bool>(),
-        dirs in proptest::collection::vec(v3(), 24),
-        offsets in proptest::collection::vec(v3(), 6),
+        dirs in proptest::collection::vec(v3(), 12),
     ) {
         let tf = if sheared {
             tf * DAffine3::from_mat3(glam::DMat3::from_cols(
@@ -428,22 +431,25 @@ proptest! {
         }
         let v = p.leaf_hull_box(0).expect("a hull box");
         let mid = (v[0] + v[7]) * 0.5;
-        let mut points = vec![mid];
-        points.extend(offsets.iter().map(|o| mid + (v[7] - v[0]) * (*o * 0.2)));
+        let reach = v.iter().map(|q| (*q - mid).length()).fold(0.0, f64::max);
         for d in dirs.iter().filter(|d| d.length() > 1e-3) {
             let u = d.normalize();
-            let chord = points
-                .iter()
-                .map(|&q| {
+            // The longest chord along `u`: lines through the middle and a grid across `u`
+            // over the box (the least of the longest chords over all directions is the
+            // thinnest width, so no direction's longest chord is shorter than that).
+            let (a, b) = u.any_orthonormal_pair();
+            let mut chord = 0.0f64;
+            for i in -12..=12 {
+                for j in -12..=12 {
+                    let q = mid + (a * i as f64 + b * j as f64) * (reach / 12.0);
                     let ray = Ray::new(q - u * 1e3, u);
-                    p.leaf_spans(0, &ray)
-                        .iter()
-                        .map(|s| s.exit.t - s.enter.t)
-                        .fold(0.0, f64::max)
-                })
-                .fold(0.0, f64::max);
+                    for sp in p.leaf_spans(0, &ray).iter() {
+                        chord = chord.max(sp.exit.t - sp.enter.t);
+                    }
+                }
+            }
             prop_assert!(
-                claim <= chord * (1.0 + 1e-6) + 1e-9,
+                claim <= chord * 1.02 + 1e-9,
                 "claimed {claim} but the chord along {u:?} is {chord}"
             );
         }

@@ -834,10 +834,11 @@ impl Prepared {
 
     /// A lower bound on leaf `prim`'s thinnest width (world units: the least distance between
     /// two parallel planes holding it); 0 when none is known. Exact for a cube (a
-    /// parallelepiped, whose thinnest width is across a pair of faces) and for a sphere under
-    /// a transform without shear; half the holding box's for a cylinder or cone without shear
-    /// (a slanted cone is a little thinner across a side line than its box, and a faceted one
-    /// than the round one); 0 for a polyhedron or a sheared sphere, cylinder or cone.
+    /// parallelepiped, whose thinnest width is across a pair of faces) and for a round sphere
+    /// under a transform without shear; half the holding box's for a faceted sphere and for a
+    /// cylinder or cone without shear (a slanted cone is a little thinner across a side line
+    /// than its box, and a faceted one than the round one); 0 for a polyhedron or a sheared
+    /// sphere, cylinder or cone.
     pub fn leaf_min_width(&self, prim: u32) -> f64 {
         let Some(l) = self.sources.get(prim as usize) else {
             return 0.0;
@@ -848,10 +849,13 @@ impl Prepared {
             let (a, b) = (cols[i], cols[(i + 1) % 3]);
             a.dot(b).abs() <= 1e-9 * a.length() * b.length()
         });
+        // A faceted sphere is thinner than its box: a polygon inscribed in a circle is at
+        // least three quarters of its width across, OpenSCAD's coarsest sphere about half.
+        let round = matches!(self.shapes[prim as usize].shape, Shape::Sphere);
         let factor = match l.primitive {
             Primitive::Cube => 1.0,
-            Primitive::Sphere { .. } if square => 1.0,
-            Primitive::Frustum { .. } if square => 0.5,
+            Primitive::Sphere { .. } if square && round => 1.0,
+            Primitive::Sphere { .. } | Primitive::Frustum { .. } if square => 0.5,
             _ => return 0.0,
         };
         let Some(v) = self.leaf_hull_box(prim) else {
