@@ -9,6 +9,9 @@
 //! - **Small shadows**: thin poles and small spheres over a floor, their shadows under a pixel
 //!   wide: every floor pixel that the `ss:16` reference shows darker than the bare floor is
 //!   darker with the beam tracer too.
+//! - **Thin things carved by CSG**: walls 0.1–0.3 px thick and pillars 0.06–0.12 px across left
+//!   by differences of wide boxes (no leaf is thin): every pixel a wall's top crosses changes,
+//!   and every floor pixel `ss:16` shows in a pillar's shadow is darker with the beam tracer.
 //!
 //! On failure the images go to `target/tmp/beam-aa/`.
 
@@ -218,26 +221,15 @@ fn beam_finds_every_small_object() {
     assert!(ns > 250, "none misses only {ns} spheres");
 }
 
-#[test]
-fn beam_finds_every_small_shadow() {
-    let floor = "color([0.9, 0.9, 0.85]) translate([-100, -100, -1]) cube([200, 200, 1]);\n";
-    let mut src = String::from(floor);
-    // Thin poles and small raised spheres: shadows 0.2 to 0.6 px wide.
-    for i in 0..12u64 {
-        let x = -50.0 + 9.0 * i as f64 + hash(7000 + i);
-        let y = 30.0 + 10.0 * hash(7100 + i);
-        let d = 0.2 + 0.3 * hash(7200 + i);
-        src += &format!("translate([{x}, {y}, 0]) cylinder(d = {d}, h = 6, $fn = 8);\n");
-        let y = -20.0 - 10.0 * hash(7300 + i);
-        let d = 0.25 + 0.3 * hash(7400 + i);
-        src += &format!("translate([{x}, {y}, 3]) sphere(d = {d}, $fn = 12);\n");
-    }
+/// The floor pixels that `ss:16` shows darker than the bare floor (not counting the casters'
+/// own pixels), and those of them the beam tracer leaves as light as the bare floor.
+fn shadow_losses(src: &str, floor: &str, name: &str) -> (usize, Vec<(u32, u32)>) {
     let look = Look::Shaded;
-    let reference = draw(&src, &settings(look, Antialias::Supersample(16), true));
-    let beam = draw(&src, &settings(look, Antialias::Beam(8), true));
+    let reference = draw(src, &settings(look, Antialias::Supersample(16), true));
+    let beam = draw(src, &settings(look, Antialias::Beam(8), true));
     let bare = draw(floor, &settings(look, Antialias::Beam(8), true));
     // The casters themselves: where the scene without shadows differs from the bare floor.
-    let unshadowed = draw(&src, &settings(look, Antialias::Supersample(16), false));
+    let unshadowed = draw(src, &settings(look, Antialias::Supersample(16), false));
     let bare_unshadowed = draw(floor, &settings(look, Antialias::Supersample(16), false));
     let darker = |a: [u8; 4], b: [u8; 4]| (0..3).any(|i| a[i] < b[i]);
     let mut shadow = 0;
@@ -255,15 +247,113 @@ fn beam_finds_every_small_shadow() {
             }
         }
     }
+    if !lost.is_empty() {
+        save(&beam, &format!("{name}-beam.png"));
+        save(&reference, &format!("{name}-ss16.png"));
+    }
+    (shadow, lost)
+}
+
+#[test]
+fn beam_finds_every_small_shadow() {
+    let floor = "color([0.9, 0.9, 0.85]) translate([-100, -100, -1]) cube([200, 200, 1]);\n";
+    let mut src = String::from(floor);
+    // Thin poles and small raised spheres: shadows 0.2 to 0.6 px wide.
+    for i in 0..12u64 {
+        let x = -50.0 + 9.0 * i as f64 + hash(7000 + i);
+        let y = 30.0 + 10.0 * hash(7100 + i);
+        let d = 0.2 + 0.3 * hash(7200 + i);
+        src += &format!("translate([{x}, {y}, 0]) cylinder(d = {d}, h = 6, $fn = 8);\n");
+        let y = -20.0 - 10.0 * hash(7300 + i);
+        let d = 0.25 + 0.3 * hash(7400 + i);
+        src += &format!("translate([{x}, {y}, 3]) sphere(d = {d}, $fn = 12);\n");
+    }
+    let (shadow, lost) = shadow_losses(&src, floor, "shadow");
     eprintln!(
         "small shadows: {shadow} darkened floor pixels in ss:16, beam misses {}",
         lost.len()
     );
-    if !lost.is_empty() {
-        save(&beam, "shadow-beam.png");
-        save(&reference, "shadow-ss16.png");
-    }
     assert!(shadow > 100, "the scene casts shadows ({shadow} pixels)");
+    assert!(
+        lost.is_empty(),
+        "the beam tracer lost shadow pixels {lost:?}"
+    );
+}
+
+/// Walls 0.1–0.3 px thick left by a difference of two wide boxes: thinner than a pixel although
+/// no leaf is.
+fn carved_walls() -> (String, Vec<(DVec3, DVec3)>) {
+    let mut src = String::new();
+    let mut tops = Vec::new();
+    for i in 0..12u64 {
+        let c = DVec3::new(-54.0 + 9.5 * i as f64, -30.0 + 40.0 * hash(8000 + i), 0.0);
+        let a = 180.0 * hash(8100 + i);
+        let t = 0.1 + 0.2 * hash(8200 + i);
+        src += &format!(
+            "color([1, 0.9, 0.6]) translate([{}, {}, 0]) rotate([0, 0, {a}]) difference() {{ \
+             cube([6, 8, 5]); translate([{t}, -1, -1]) cube([6, 10, 7]); }}\n",
+            c.x, c.y
+        );
+        // The wall's top, along its middle, a little in from its ends.
+        let (ca, sa) = (a.to_radians().cos(), a.to_radians().sin());
+        let at = |x: f64, y: f64| c + DVec3::new(x * ca - y * sa, x * sa + y * ca, 5.0);
+        tops.push((at(t / 2.0, 0.5), at(t / 2.0, 7.5)));
+    }
+    (src, tops)
+}
+
+#[test]
+fn beam_finds_thin_carved_walls_and_carved_shadows() {
+    let (walls, tops) = carved_walls();
+    let cam = top_camera();
+    // The walls' tops before a dark backdrop: every pixel a top crosses changes.
+    let backdrop = "color([0.1, 0.1, 0.12]) translate([-100, -100, -20]) cube([200, 200, 1]);\n";
+    let look = Look::OpenScad;
+    let beam = draw(
+        &format!("{backdrop}{walls}"),
+        &settings(look, Antialias::Beam(8), false),
+    );
+    let bare = draw(backdrop, &settings(look, Antialias::Beam(8), false));
+    let mut pixels = 0;
+    let mut unchanged = Vec::new();
+    for &(a, b) in &tops {
+        for (x, y) in crossed_pixels(&cam, a, b) {
+            pixels += 1;
+            if !differs(beam.get(x, y), bare.get(x, y)) {
+                unchanged.push((x, y));
+            }
+        }
+    }
+    if !unchanged.is_empty() {
+        save(&beam, "walls-beam.png");
+    }
+    // Thin pillars carved out of wide boxes, over a floor: their shadows are thinner than a
+    // finest region, though every leaf that casts them is wide.
+    let floor = "color([0.9, 0.9, 0.85]) translate([-100, -100, -1]) cube([200, 200, 1]);\n";
+    let mut pillars = String::new();
+    for i in 0..12u64 {
+        let (x, y) = (-54.0 + 9.5 * i as f64, 20.0 + 20.0 * hash(8300 + i));
+        let t = 0.06 + 0.06 * hash(8400 + i);
+        let (lo, hi) = (2.0 - t / 2.0, 2.0 + t / 2.0);
+        pillars += &format!(
+            "translate([{x}, {y}, 0]) difference() {{ cube([4, 4, 6]); \
+             translate([-1, -1, -1]) cube([1 + {lo}, 6, 8]); translate([{hi}, -1, -1]) cube([3, 6, 8]); \
+             translate([-1, -1, -1]) cube([6, 1 + {lo}, 8]); translate([-1, {hi}, -1]) cube([6, 3, 8]); }}\n"
+        );
+    }
+    let (shadow, lost) = shadow_losses(&format!("{floor}{pillars}"), floor, "pillars-shadow");
+    eprintln!(
+        "carved walls: 12 walls 0.1-0.3 px thick crossing {pixels} pixels, beam leaves {} \
+         unchanged; carved pillars: {shadow} darkened floor pixels in ss:16, beam misses {}",
+        unchanged.len(),
+        lost.len()
+    );
+    assert!(pixels > 60, "the walls cross pixels ({pixels})");
+    assert!(
+        unchanged.is_empty(),
+        "the beam tracer lost wall pixels {unchanged:?}"
+    );
+    assert!(shadow > 30, "the pillars cast shadows ({shadow} pixels)");
     assert!(
         lost.is_empty(),
         "the beam tracer lost shadow pixels {lost:?}"
