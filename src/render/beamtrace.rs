@@ -224,8 +224,6 @@ pub struct BeamScratch {
     tmp: Vec<u32>,
     /// Per leaf: 0 not yet known, 1 smaller than a pixel, 2 not (the render's camera).
     small: Vec<u8>,
-    /// Per leaf: a lower bound on its thinnest width (world units), NaN until needed.
-    widths: Vec<f64>,
     /// Per leaf: a lower bound on its thinnest width in the image (pixels; 0 for a leaf that
     /// is not solid and convex), NaN until needed.
     view_widths: Vec<f64>,
@@ -820,13 +818,8 @@ impl BeamTracer<'_, '_> {
 
     /// Whether every leaf of `list` is solid, convex and at least two finest regions across on
     /// the surface the corners see.
-    fn all_wide(&self, s: &mut Scratch, c: &[Corner; 4], d: u32, list: LightSource) -> bool {
+    fn all_wide(&self, s: &Scratch, c: &[Corner; 4], d: u32, list: LightSource) -> bool {
         let scene = self.tr.scene;
-        let n = scene.leaf_count();
-        if s.beam.widths.len() != n {
-            s.beam.widths.clear();
-            s.beam.widths.resize(n, f64::NAN);
-        }
         // World units per pixel on the surface, at its steepest: across the view, stretched by
         // the surface's slant.
         let slant = c[0].normal.dot(c[0].ray.dir).abs();
@@ -836,16 +829,8 @@ impl BeamTracer<'_, '_> {
         }
         // Two finest regions, in world units.
         let need = 2.0 / (d as f64 * ppu);
-        let bs = &mut s.beam;
-        list.of(&bs.lists, &bs.pix_ll).iter().all(|&p| {
-            if !(scene.leaf_is_solid(p) && scene.leaf_is_convex(p)) {
-                return false;
-            }
-            let w = &mut bs.widths[p as usize];
-            if w.is_nan() {
-                *w = scene.leaf_min_width(p);
-            }
-            *w >= need
+        list.of(&s.beam.lists, &s.beam.pix_ll).iter().all(|&p| {
+            scene.leaf_is_solid(p) && scene.leaf_is_convex(p) && scene.leaf_min_width(p) >= need
         })
     }
 
@@ -937,14 +922,12 @@ impl BeamTracer<'_, '_> {
                 if bs.pix_lmasks.len() <= i {
                     bs.pix_lmasks.push((key, Default::default()));
                 }
-                // `mask_leaves` reads a sorted list (a list made from the tree is in its order).
-                let mut sorted = std::mem::take(&mut bs.tmp);
-                sorted.clear();
-                sorted.extend_from_slice(list.of(&bs.lists, &bs.pix_ll));
-                sorted.sort_unstable();
+                // Light lists are sorted, as `mask_leaves` needs (`Prepared::leaves_in` sorts
+                // what it finds; every list after it is filtered from one, in order).
+                let l = list.of(&bs.lists, &bs.pix_ll);
+                debug_assert!(l.is_sorted(), "light lists are sorted");
                 bs.pix_lmasks[i].0 = key;
-                tr.scene.mask_leaves(&sorted, &mut bs.pix_lmasks[i].1);
-                bs.tmp = sorted;
+                tr.scene.mask_leaves(l, &mut bs.pix_lmasks[i].1);
                 bs.pix_lmask_n += 1;
                 i
             }

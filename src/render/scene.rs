@@ -87,6 +87,8 @@ pub struct Prepared {
     minuend: Vec<Option<(u32, u32)>>,
     /// Leaves of the model with only unions above them: their whole solid is the model's.
     solid: Vec<bool>,
+    /// Per leaf: [`Prepared::leaf_min_width`].
+    min_widths: Vec<f64>,
 }
 
 /// What a node says about the start of an interval.
@@ -165,6 +167,7 @@ impl Prepared {
             warnings: Vec::new(),
             minuend: Vec::new(),
             solid: Vec::new(),
+            min_widths: Vec::new(),
         };
         let mut b = Builder::default();
         if let Some(r) = &scene.root {
@@ -191,6 +194,9 @@ impl Prepared {
             let id = p.add(h, facets, &mut b);
             p.highlight.push(NodeId(id));
         }
+        p.min_widths = (0..p.sources.len() as u32)
+            .map(|l| p.min_width_of(l))
+            .collect();
         p
     }
 
@@ -840,6 +846,11 @@ impl Prepared {
     /// than its box, and a faceted one than the round one); 0 for a polyhedron or a sheared
     /// sphere, cylinder or cone.
     pub fn leaf_min_width(&self, prim: u32) -> f64 {
+        self.min_widths.get(prim as usize).copied().unwrap_or(0.0)
+    }
+
+    /// [`Prepared::leaf_min_width`], worked out (once per leaf, when the scene is prepared).
+    fn min_width_of(&self, prim: u32) -> f64 {
         let Some(l) = self.sources.get(prim as usize) else {
             return 0.0;
         };
