@@ -151,10 +151,10 @@ fn run(cli: &Cli) -> ExitCode {
     match format.as_str() {
         "ast" => {}
         "csg" | "echo" => return run_eval(cli, &format),
-        "png" => return run_png(cli),
+        "png" | "pov" | "json" => return run_png(cli, &format),
         _ => {
             return usage_error(format!(
-                "output format `{format}` is not supported yet (supported: ast, csg, echo, png)"
+                "output format `{format}` is not supported yet (supported: ast, csg, echo, json, png, pov)"
             ));
         }
     }
@@ -341,8 +341,9 @@ fn png_options(cli: &Cli) -> Result<PngOptions, String> {
     })
 }
 
-/// `-o x.png`: evaluate, lower, prepare, render, encode, write.
-fn run_png(cli: &Cli) -> ExitCode {
+/// `-o x.png`: evaluate, lower, prepare, render, encode, write. `-o x.pov` and `-o x.json`
+/// stop after the camera (POV-Ray scene) or after lowering (the tree as JSON).
+fn run_png(cli: &Cli, format: &str) -> ExitCode {
     use scadbeam::eval::evaluate;
     use scadbeam::render::Prepared;
     use scadbeam::render::camera::{Camera, ViewportVars};
@@ -365,6 +366,22 @@ fn run_png(cli: &Cli) -> ExitCode {
     }
     let scene = scadbeam::csg::lower(&result.top);
     let t_eval = t.elapsed().as_secs_f64();
+    let exit = || {
+        if result.aborted {
+            ExitCode::from(EXIT_MODEL_ERROR)
+        } else {
+            ExitCode::SUCCESS
+        }
+    };
+    if format == "json" {
+        if !cli.quiet {
+            for w in &scene.warnings {
+                eprintln!("WARNING: {w}");
+            }
+        }
+        let text = scadbeam::output::tree_json::to_json(&scene);
+        return write(cli, &text).unwrap_or_else(exit);
+    }
     let t = Instant::now();
     let prepared = Prepared::new(&scene, opts.facets);
     if !cli.quiet {
@@ -383,6 +400,12 @@ fn run_png(cli: &Cli) -> ExitCode {
     let bbox = scadbeam::csg::preview_bounds(&scene);
     let camera = Camera::resolve(&spec, Some(bbox));
     let t_prepare = t.elapsed().as_secs_f64();
+    if format == "pov" {
+        let title = cli.model.display().to_string();
+        let text =
+            scadbeam::output::pov::to_pov(&scene, &camera, &opts.settings, opts.facets, &title);
+        return write(cli, &text).unwrap_or_else(exit);
+    }
     let t = Instant::now();
     let (image, stats, debug) = if cli.debug_subdivision.is_some() {
         render_with_subdivision(&prepared, &camera, &opts.settings)
@@ -470,11 +493,7 @@ fn run_png(cli: &Cli) -> ExitCode {
             return ExitCode::from(EXIT_USAGE);
         }
     }
-    let code = if result.aborted {
-        ExitCode::from(EXIT_MODEL_ERROR)
-    } else {
-        ExitCode::SUCCESS
-    };
+    let code = exit();
     std::mem::forget(prepared);
     std::mem::forget(scene);
     std::mem::forget(result);

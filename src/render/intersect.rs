@@ -678,9 +678,52 @@ fn prepare(mesh: &Mesh, allow_convex: bool) -> PolyInfo {
             };
         }
     }
-    // General mesh: triangulate every face (ear clipping in the face's plane, so concave
-    // faces stay inside their outline, as OpenSCAD's tessellator keeps them).
+    // General mesh: every face triangulated (ear clipping in its plane).
     let mut tris = Vec::new();
+    for (fi, [a, b, c]) in triangulate(mesh) {
+        let [a, b, c] = [a, b, c].map(|k| pts[k as usize]);
+        let (b, c) = if flip { (c, b) } else { (b, c) };
+        let (e1, e2) = (b - a, c - a);
+        if e1.cross(e2) == DVec3::ZERO {
+            continue;
+        }
+        tris.push(Tri {
+            v0: a,
+            e1,
+            e2,
+            face: fi as u32,
+        });
+    }
+    let boxes: Vec<Aabb> = tris
+        .iter()
+        .map(|t| {
+            let (a, b, c) = (t.v0, t.v0 + t.e1, t.v0 + t.e2);
+            Aabb {
+                min: a.min(b).min(c),
+                max: a.max(b).max(c),
+            }
+        })
+        .collect();
+    let bvh = Bvh::build(&boxes);
+    PolyInfo {
+        shape: Shape::Mesh(Arc::new(TriMesh {
+            tris,
+            bvh,
+            closed,
+            merge_len: 1e-10 * diag,
+        })),
+        warning,
+    }
+}
+
+/// Every face of `mesh` as triangles of its point indices, each with the index of its face:
+/// ear clipping in the face's plane, so concave faces stay inside their outline (as OpenSCAD's
+/// tessellator keeps them), and a fan where ear clipping cannot split a face. Each triangle
+/// keeps its face's winding (its normal along the face's Newell normal). Faces with fewer
+/// than three points or with indices out of range are skipped.
+pub fn triangulate(mesh: &Mesh) -> Vec<(usize, [u32; 3])> {
+    let pts = &mesh.points;
+    let mut out = Vec::new();
     let mut ear = earcut::Earcut::new();
     let mut flat: Vec<[f64; 2]> = Vec::new();
     let mut idx: Vec<u32> = Vec::new();
@@ -714,46 +757,18 @@ fn prepare(mesh: &Mesh, allow_convex: bool) -> PolyInfo {
             }
         }
         for t in idx.chunks_exact(3) {
-            let [a, b, c] = [t[0], t[1], t[2]].map(|k| pts[f[k as usize] as usize]);
+            let [a, b, c] = [t[0], t[1], t[2]].map(|k| f[k as usize]);
+            let [pa, pb, pc] = [a, b, c].map(|k| pts[k as usize]);
             // Keep the face's winding (earcut's own order is not the face's).
-            let (b, c) = if (b - a).cross(c - a).dot(n) < 0.0 {
-                (c, b)
+            let tri = if (pb - pa).cross(pc - pa).dot(n) < 0.0 {
+                [a, c, b]
             } else {
-                (b, c)
+                [a, b, c]
             };
-            let (b, c) = if flip { (c, b) } else { (b, c) };
-            let (e1, e2) = (b - a, c - a);
-            if e1.cross(e2) == DVec3::ZERO {
-                continue;
-            }
-            tris.push(Tri {
-                v0: a,
-                e1,
-                e2,
-                face: fi as u32,
-            });
+            out.push((fi, tri));
         }
     }
-    let boxes: Vec<Aabb> = tris
-        .iter()
-        .map(|t| {
-            let (a, b, c) = (t.v0, t.v0 + t.e1, t.v0 + t.e2);
-            Aabb {
-                min: a.min(b).min(c),
-                max: a.max(b).max(c),
-            }
-        })
-        .collect();
-    let bvh = Bvh::build(&boxes);
-    PolyInfo {
-        shape: Shape::Mesh(Arc::new(TriMesh {
-            tris,
-            bvh,
-            closed,
-            merge_len: 1e-10 * diag,
-        })),
-        warning,
-    }
+    out
 }
 
 fn sin_cos_deg(a: f64) -> (f64, f64) {
