@@ -46,6 +46,9 @@
 //! files have the same colour type; unlike it, an RGB file and an opaque RGBA file with the
 //! same pixels match. (Palette images are compared by colour, not by palette index.)
 //!
+//! The rule is `compare` in `tests/common/compare.rs` (shared with other image tests), and its
+//! tests are in `tests/compare_helper.rs`.
+//!
 //! OpenSCAD 2021.01's own suite used another rule (ImageMagick: `-compose difference -composite
 //! -threshold 10% -morphology Erode Square`, fewer than 32 pixels left); the rule above is the
 //! one OpenSCAD uses now, and the stricter of the two in the usual case.
@@ -74,6 +77,7 @@
 
 mod common;
 
+use common::compare::{compare, diff_image};
 use common::oracle::{Exit, env_is, oracle_program, run_generator, run_model, say};
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -85,13 +89,11 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use image::{Rgba, RgbaImage};
+use image::RgbaImage;
 
 /// The image size, for both programs.
 const WIDTH: u32 = 320;
 const HEIGHT: u32 = 240;
-/// OpenSCAD's `PIXEL_TOLERANCE`: per-channel differences below it are ignored.
-const TOLERANCE: i16 = 8;
 /// The least share of the files with geometry that must match.
 const MIN_PASS_RATE: f64 = 0.90;
 /// How long one run of ours may take before it is killed and counted as a difference.
@@ -104,104 +106,7 @@ const KNOWN: &str = "tests/oracle/png-known-differences.tsv";
 const OUR_OPTIONS: [&str; 6] = ["--look", "openscad", "--aa", "none", "--facets", "exact"];
 
 // ---------------------------------------------------------------------------------------------
-// The comparison rule
-
-/// What OpenSCAD's rule says about two images of the same size.
-#[derive(Debug, PartialEq)]
-struct Comparison {
-    /// 3x3 blocks (by top-left corner, overlapping) in which some channel differs by at least
-    /// `TOLERANCE` in the same direction in all nine pixels. The images match when it is 0.
-    failing_blocks: usize,
-    /// Pixels in which some channel differs by at least `TOLERANCE`.
-    differing_pixels: usize,
-    /// Per pixel (row-major): 0 equal within tolerance, 1 differs, 2 lies in a failing block.
-    marks: Vec<u8>,
-    /// Whether there is at least one 3x3 block (OpenSCAD fails images smaller than 3x3).
-    has_blocks: bool,
-}
-
-impl Comparison {
-    fn matches(&self) -> bool {
-        self.has_blocks && self.failing_blocks == 0
-    }
-}
-
-/// OpenSCAD's `Compare3x3` (see the module documentation) on two RGBA images; `Err` when their
-/// sizes differ (a failure for OpenSCAD too).
-fn compare(ours: &RgbaImage, theirs: &RgbaImage) -> Result<Comparison, String> {
-    if ours.dimensions() != theirs.dimensions() {
-        return Err(format!(
-            "size: ours {}x{}, theirs {}x{}",
-            ours.width(),
-            ours.height(),
-            theirs.width(),
-            theirs.height()
-        ));
-    }
-    let (w, h) = (ours.width() as usize, ours.height() as usize);
-    // The sign of each channel's difference after the tolerance cut: -1, 0 or 1.
-    let sign: Vec<[i8; 4]> = theirs
-        .pixels()
-        .zip(ours.pixels())
-        .map(|(t, o)| {
-            std::array::from_fn(|c| {
-                let d = i16::from(t.0[c]) - i16::from(o.0[c]);
-                if d.abs() >= TOLERANCE {
-                    d.signum() as i8
-                } else {
-                    0
-                }
-            })
-        })
-        .collect();
-    let mut marks: Vec<u8> = sign.iter().map(|s| u8::from(s != &[0; 4])).collect();
-    let differing_pixels = marks.iter().filter(|&&m| m != 0).count();
-    let mut failing_blocks = 0;
-    for y in 0..h.saturating_sub(2) {
-        for x in 0..w.saturating_sub(2) {
-            let fails = (0..4).any(|c| {
-                let sum: i32 = (0..3)
-                    .flat_map(|dy| (0..3).map(move |dx| (y + dy) * w + x + dx))
-                    .map(|i| i32::from(sign[i][c]))
-                    .sum();
-                sum.abs() == 9
-            });
-            if fails {
-                failing_blocks += 1;
-                for dy in 0..3 {
-                    for dx in 0..3 {
-                        marks[(y + dy) * w + x + dx] = 2;
-                    }
-                }
-            }
-        }
-    }
-    Ok(Comparison {
-        failing_blocks,
-        differing_pixels,
-        marks,
-        has_blocks: w >= 3 && h >= 3,
-    })
-}
-
-/// The difference image: pixels of failing blocks red (OpenSCAD's mask colour), other pixels
-/// that differ by at least the tolerance yellow, the rest theirs in light grey.
-fn diff_image(theirs: &RgbaImage, cmp: &Comparison) -> RgbaImage {
-    let mut out = RgbaImage::new(theirs.width(), theirs.height());
-    for ((o, t), &m) in out.pixels_mut().zip(theirs.pixels()).zip(&cmp.marks) {
-        *o = match m {
-            2 => Rgba([255, 40, 40, 255]),
-            1 => Rgba([255, 220, 0, 255]),
-            _ => {
-                let [r, g, b, _] = t.0.map(u32::from);
-                let luma = (299 * r + 587 * g + 114 * b) / 1000;
-                let v = (150 + luma * 90 / 255) as u8;
-                Rgba([v, v, v, 255])
-            }
-        };
-    }
-    out
-}
+// The comparison rule: `common::compare::{compare, diff_image}`
 
 /// Whether an image is one colour throughout (OpenSCAD drew only the background).
 fn is_uniform(img: &RgbaImage) -> bool {
@@ -663,10 +568,13 @@ fn core_only_files_render_like_openscad() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The rule itself, on small synthetic images
+// This test's own helpers, on small synthetic inputs (the rule's tests are in
+// `tests/compare_helper.rs`)
 
 mod rule {
     use super::*;
+    use common::compare::Comparison;
+    use image::Rgba;
 
     const GREY: Rgba<u8> = Rgba([100, 100, 100, 255]);
 
@@ -684,138 +592,8 @@ mod rule {
         img
     }
 
-    fn block(x0: u32, y0: u32) -> Vec<(u32, u32)> {
-        (0..3)
-            .flat_map(|dy| (0..3).map(move |dx| (x0 + dx, y0 + dy)))
-            .collect()
-    }
-
     fn cmp(a: &RgbaImage, b: &RgbaImage) -> Comparison {
         compare(a, b).unwrap()
-    }
-
-    #[test]
-    fn identical_images_match() {
-        let a = plain(10, 8);
-        let c = cmp(&a, &a);
-        assert!(c.matches());
-        assert_eq!((c.failing_blocks, c.differing_pixels), (0, 0));
-    }
-
-    #[test]
-    fn a_single_differing_pixel_matches() {
-        let a = plain(10, 8);
-        let b = changed(&a, &[(4, 4)], 0, 155);
-        let c = cmp(&b, &a);
-        assert!(c.matches());
-        assert_eq!((c.failing_blocks, c.differing_pixels), (0, 1));
-    }
-
-    #[test]
-    fn a_brighter_3x3_block_fails() {
-        let a = plain(10, 8);
-        let b = changed(&a, &block(3, 2), 1, 20);
-        let c = cmp(&b, &a);
-        assert!(!c.matches());
-        assert_eq!((c.failing_blocks, c.differing_pixels), (1, 9));
-        // Its nine pixels are marked as a failing block, the others not at all.
-        assert_eq!(c.marks.iter().filter(|&&m| m == 2).count(), 9);
-        assert_eq!(c.marks[(3 * 10 + 4) as usize], 2);
-        // Darker fails just the same, and the direction of the comparison does not matter.
-        let d = changed(&a, &block(3, 2), 1, -20);
-        assert_eq!(cmp(&d, &a).failing_blocks, 1);
-        assert_eq!(cmp(&a, &d).failing_blocks, 1);
-    }
-
-    #[test]
-    fn a_block_with_mixed_directions_matches() {
-        let a = plain(10, 8);
-        let mut b = changed(&a, &block(3, 2), 2, 20);
-        b.get_pixel_mut(4, 3).0[2] = 80; // the centre darker, the eight others brighter
-        let c = cmp(&b, &a);
-        assert!(c.matches());
-        assert_eq!(c.differing_pixels, 9);
-    }
-
-    #[test]
-    fn directions_count_per_channel() {
-        // Every pixel of the block differs in some channel, but no channel in all nine pixels.
-        let a = plain(10, 8);
-        let pts = block(3, 2);
-        let b = changed(&a, &pts[..5], 0, 30);
-        let b = changed(&b, &pts[5..], 1, 30);
-        assert!(cmp(&b, &a).matches());
-        // One channel brighter and another darker in all nine pixels: fails (per channel).
-        let b = changed(&a, &pts, 0, 30);
-        let b = changed(&b, &pts, 1, -30);
-        assert_eq!(cmp(&b, &a).failing_blocks, 1);
-    }
-
-    #[test]
-    fn the_tolerance_is_8_inclusive() {
-        let a = plain(10, 8);
-        // |d| = 7 < 8 is cut to 0: a whole block 7 brighter matches.
-        let b = changed(&a, &block(3, 2), 0, 7);
-        let c = cmp(&b, &a);
-        assert!(c.matches());
-        assert_eq!(c.differing_pixels, 0);
-        // |d| = 8 is kept (`d[abs(d) < 8] = 0`): a whole block 8 brighter or darker fails.
-        assert_eq!(cmp(&changed(&a, &block(3, 2), 0, 8), &a).failing_blocks, 1);
-        assert_eq!(cmp(&changed(&a, &block(3, 2), 0, -8), &a).failing_blocks, 1);
-        // One pixel of the block within tolerance saves the block.
-        let mut b = changed(&a, &block(3, 2), 0, 8);
-        b.get_pixel_mut(5, 4).0[0] = 107;
-        assert!(cmp(&b, &a).matches());
-    }
-
-    #[test]
-    fn blocks_overlap() {
-        // A 4x3 region: two overlapping blocks (corners (3,2) and (4,2)).
-        let a = plain(10, 8);
-        let mut pts = block(3, 2);
-        pts.extend([(6, 2), (6, 3), (6, 4)]);
-        assert_eq!(cmp(&changed(&a, &pts, 0, 50), &a).failing_blocks, 2);
-        // Blocks at the image's corners count too.
-        let b = changed(&a, &block(0, 0), 0, 50);
-        let b = changed(&b, &block(7, 5), 0, 50);
-        assert_eq!(cmp(&b, &a).failing_blocks, 2);
-        // A 3x2 strip is no block.
-        let strip = [(0, 0), (1, 0), (2, 0), (0, 1), (1, 1), (2, 1)];
-        assert!(cmp(&changed(&a, &strip, 0, 50), &a).matches());
-    }
-
-    #[test]
-    fn alpha_is_a_channel() {
-        let a = plain(5, 5);
-        let b = changed(&a, &block(1, 1), 3, -100);
-        assert_eq!(cmp(&b, &a).failing_blocks, 1);
-    }
-
-    #[test]
-    fn sizes_must_agree() {
-        let e = compare(&plain(10, 8), &plain(8, 10)).unwrap_err();
-        assert_eq!(e, "size: ours 10x8, theirs 8x10");
-    }
-
-    #[test]
-    fn images_smaller_than_3x3_fail() {
-        // OpenSCAD's script divides by the number of blocks, 0: NaN is not 0%, a failure.
-        assert!(!cmp(&plain(2, 5), &plain(2, 5)).matches());
-        assert!(cmp(&plain(3, 3), &plain(3, 3)).matches());
-    }
-
-    #[test]
-    fn the_diff_image_marks_blocks_and_pixels() {
-        let a = plain(10, 8);
-        let b = changed(&a, &block(3, 2), 0, 50);
-        let b = changed(&b, &[(8, 7)], 0, 50);
-        let b = changed(&b, &[(0, 7)], 0, 3);
-        let d = diff_image(&a, &cmp(&b, &a));
-        assert_eq!(*d.get_pixel(4, 3), Rgba([255, 40, 40, 255]));
-        assert_eq!(*d.get_pixel(8, 7), Rgba([255, 220, 0, 255]));
-        let grey = *d.get_pixel(0, 0);
-        assert_eq!(grey.0[0], grey.0[1]);
-        assert_eq!(*d.get_pixel(0, 7), grey); // within tolerance: as equal
     }
 
     #[test]

@@ -6,6 +6,7 @@
 
 #![allow(dead_code)]
 
+pub mod compare;
 pub mod oracle;
 
 use std::path::{Path, PathBuf};
