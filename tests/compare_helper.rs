@@ -7,26 +7,10 @@ mod common;
 use std::path::Path;
 
 use common::compare::{
-    Background, Comparison, compare, compare_images, diff_image, iou, silhouette, three_panel,
-    write_failure,
+    Background, Comparison, GREY, changed, compare, compare_images, diff_image, iou, plain,
+    silhouette, three_panel, write_failure,
 };
 use image::{Rgba, RgbaImage};
-
-const GREY: Rgba<u8> = Rgba([100, 100, 100, 255]);
-
-fn plain(w: u32, h: u32) -> RgbaImage {
-    RgbaImage::from_pixel(w, h, GREY)
-}
-
-/// `base` with `delta` added to the channel `c` of the pixels at `points`.
-fn changed(base: &RgbaImage, points: &[(u32, u32)], c: usize, delta: i16) -> RgbaImage {
-    let mut img = base.clone();
-    for &(x, y) in points {
-        let p = img.get_pixel_mut(x, y);
-        p.0[c] = (i16::from(p.0[c]) + delta) as u8;
-    }
-    img
-}
 
 /// The nine pixels of the 3x3 block with top-left corner (x0, y0).
 fn block(x0: u32, y0: u32) -> Vec<(u32, u32)> {

@@ -573,24 +573,7 @@ fn core_only_files_render_like_openscad() {
 
 mod rule {
     use super::*;
-    use common::compare::Comparison;
-    use image::Rgba;
-
-    const GREY: Rgba<u8> = Rgba([100, 100, 100, 255]);
-
-    fn plain(w: u32, h: u32) -> RgbaImage {
-        RgbaImage::from_pixel(w, h, GREY)
-    }
-
-    /// `base` with `delta` added to the channel `c` of the pixels at `points`.
-    fn changed(base: &RgbaImage, points: &[(u32, u32)], c: usize, delta: i16) -> RgbaImage {
-        let mut img = base.clone();
-        for &(x, y) in points {
-            let p = img.get_pixel_mut(x, y);
-            p.0[c] = (i16::from(p.0[c]) + delta) as u8;
-        }
-        img
-    }
+    use common::compare::{Comparison, changed, plain};
 
     fn cmp(a: &RgbaImage, b: &RgbaImage) -> Comparison {
         compare(a, b).unwrap()

@@ -316,3 +316,24 @@ pub fn write_failure(dir: &Path, name: &str, ours: &RgbaImage, theirs: &RgbaImag
         .unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
     path
 }
+
+// ---------------------------------------------------------------------------------------------
+// Synthetic inputs for the tests of comparisons
+
+/// The grey of [`plain`] images.
+pub const GREY: Rgba<u8> = Rgba([100, 100, 100, 255]);
+
+/// A `w`×`h` image of opaque [`GREY`].
+pub fn plain(w: u32, h: u32) -> RgbaImage {
+    RgbaImage::from_pixel(w, h, GREY)
+}
+
+/// `base` with `delta` added to the channel `c` of the pixels at `points`.
+pub fn changed(base: &RgbaImage, points: &[(u32, u32)], c: usize, delta: i16) -> RgbaImage {
+    let mut img = base.clone();
+    for &(x, y) in points {
+        let p = img.get_pixel_mut(x, y);
+        p.0[c] = (i16::from(p.0[c]) + delta) as u8;
+    }
+    img
+}
