@@ -8,6 +8,7 @@
 
 pub mod compare;
 pub mod oracle;
+pub mod scenes;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
