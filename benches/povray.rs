@@ -16,7 +16,8 @@
 //! `wall` column adds POV-Ray's whole process (start-up, parsing, writing the PNG).
 //! Misses: spheres and cylinder pixels of the small-objects scene left as the backdrop, and
 //! shadow pixels of the small-shadows scene (those POV-Ray's `+R5` shows darkened) left as
-//! light as the bare floor.
+//! light as the bare floor, and shadows (8-connected groups of those pixels) of which no pixel
+//! is darkened.
 //!
 //! Every picture stays in `target/tmp/povbench/` to look at. It prints the table and writes a plot of error against rays per pixel (SVG, plotters) to
 //! `target/tmp/povbench/error-vs-rays.svg`, or to the file `SCADBEAM_POV_BENCH_PLOT` names.
@@ -250,6 +251,8 @@ struct Row {
     seconds: f64,
     wall: f64,
     misses: Option<(usize, usize)>,
+    /// Small-shadows scene: shadows missed whole, of how many.
+    shadows: Option<(usize, usize)>,
 }
 
 /// What a picture misses: (objects or pixels missed, of how many).
@@ -270,6 +273,20 @@ fn missed(c: &Case, t: &Truth, img: &Image) -> Option<(usize, usize)> {
             t.shadow.len(),
         )),
     }
+}
+
+/// Shadows (8-connected groups of the truth's shadow pixels) of which `img` darkens no pixel,
+/// and how many shadows there are.
+fn lost_shadows(c: &Case, t: &Truth, img: &Image) -> Option<(usize, usize)> {
+    if !matches!(c.kind, Kind::Shadows) {
+        return None;
+    }
+    let groups = scenes::groups(&t.shadow);
+    let lost = groups
+        .iter()
+        .filter(|g| scenes::lost_shadow(img, &t.bare, g).len() == g.len())
+        .count();
+    Some((lost, groups.len()))
 }
 
 fn truth(c: &Case) -> Truth {
@@ -325,6 +342,7 @@ fn main() {
                 seconds: r.seconds,
                 wall: r.wall,
                 misses: missed(c, &t, &r.image),
+                shadows: lost_shadows(c, &t, &r.image),
             });
         }
         for (mode, aa) in OUR_MODES {
@@ -359,6 +377,7 @@ fn main() {
                 seconds: best,
                 wall: best,
                 misses: missed(c, &t, &img),
+                shadows: lost_shadows(c, &t, &img),
             });
         }
         eprintln!(
@@ -366,9 +385,12 @@ fn main() {
             "mode", "rays/px", "shadow/px", "MAE", "time (s)", "wall (s)", "missed"
         );
         for r in &rows {
-            let m = r
+            let mut m = r
                 .misses
                 .map_or(String::new(), |(m, of)| format!("{m} of {of}"));
+            if let Some((l, of)) = r.shadows {
+                m += &format!(" px, {l} of {of} shadows");
+            }
             eprintln!(
                 "  {:<20} {:>8.2} {:>9.2} {:>10.6} {:>9.4} {:>9.4} {:>12}",
                 r.mode, r.rays, r.shadow_rays, r.err, r.seconds, r.wall, m

@@ -199,3 +199,32 @@ pub fn lost_shadow(img: &Image, bare: &Image, pixels: &[(u32, u32)]) -> Vec<(u32
         .filter(|&(x, y)| !darker(img.get(x, y), bare.get(x, y)))
         .collect()
 }
+
+/// The 8-connected groups of `pixels` (each group one shadow, where shadows do not touch).
+pub fn groups(pixels: &[(u32, u32)]) -> Vec<Vec<(u32, u32)>> {
+    let mut left: std::collections::BTreeSet<(u32, u32)> = pixels.iter().copied().collect();
+    let mut out = Vec::new();
+    while let Some(&start) = left.iter().next() {
+        left.remove(&start);
+        let mut group = vec![start];
+        let mut i = 0;
+        while i < group.len() {
+            let (x, y) = group[i];
+            i += 1;
+            for dy in -1i64..=1 {
+                for dx in -1i64..=1 {
+                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                    if nx < 0 || ny < 0 {
+                        continue;
+                    }
+                    let n = (nx as u32, ny as u32);
+                    if left.remove(&n) {
+                        group.push(n);
+                    }
+                }
+            }
+        }
+        out.push(group);
+    }
+    out
+}
