@@ -7,10 +7,10 @@
 //! - Geometry: `--facets exact --aa none` against POV-Ray's renders (no antialiasing) of
 //!   OpenSCAD 2021.01's `-o x.stl` mesh and of manifold3d's mesh of our `-o x.json`, with our
 //!   camera: silhouette IoU (pixel centres, object = alpha above 0) at least [`GEOMETRY_IOU`].
-//! - The analytic scene: `--facets smooth --aa beam` against POV-Ray's render of our `-o x.pov`
-//!   at full antialiasing (`+A0.0 +AM2 +R5`): silhouette IoU (object = more than half covered)
-//!   at least [`ANALYTIC_IOU`], and the mean absolute colour error over the scheme's background
-//!   at most [`ANALYTIC_MAE`].
+//! - The analytic scene: `--facets smooth --aa beam:16` ([`ANALYTIC_AA`]) against POV-Ray's
+//!   render of our `-o x.pov` at full antialiasing (`+A0.0 +AM2 +R5`): silhouette IoU (object =
+//!   more than half covered) at least [`ANALYTIC_IOU`], and the mean absolute colour error over
+//!   the scheme's background at most [`ANALYTIC_MAE`].
 //!
 //! A failure writes the three panels (ours, theirs, difference) to
 //! `target/tmp/crosscheck/<name>.<oracle>.diff.png`. Exceptions, each with its reason, are in
@@ -37,16 +37,14 @@ const GEOMETRY_IOU: f64 = 0.995;
 const ANALYTIC_IOU: f64 = 0.998;
 /// Mean absolute colour error (0..1) against POV-Ray's render of our scene.
 const ANALYTIC_MAE: f64 = 2.0 / 255.0;
+/// Our antialiasing for the analytic check: the beam tracer down to 1/16 pixel, whose corner
+/// lattice is POV-Ray's `+R5` grid (17 × 17 points a pixel, shared along its edges), so that
+/// the two pictures sample alike and their difference is the renderers', not the sampling's.
+const ANALYTIC_AA: Antialias = Antialias::Beam(16);
 
-/// Models and checks that are known not to meet a threshold, with the reason.
-const EXCEPTIONS: &[(&str, &str, &str)] = &[(
-    "functions",
-    "analytic-iou",
-    "hundreds of cubes a pixel or less across: nearly every pixel of the silhouette is partly \
-     covered, so which side of one half a pixel falls on is decided by the two renderers' \
-     sampling (ours 1/8 pixel, POV-Ray's 17 x 17 grid), not by the geometry; at pixel centres \
-     without antialiasing the silhouettes are the same",
-)];
+/// Models and checks that are known not to meet a threshold, with the reason: (model, check,
+/// why), the check being `geometry-iou` or `analytic-iou`. None at present.
+const EXCEPTIONS: &[(&str, &str, &str)] = &[];
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -259,7 +257,7 @@ fn povray_agrees_with_our_analytic_render() {
     let Some(models) = models() else { return };
     let mut failures = Vec::new();
     for m in &models {
-        let our = ours(m, Facets::Smooth, Antialias::default());
+        let our = ours(m, Facets::Smooth, ANALYTIC_AA);
         let theirs = load(&reference_dir().join(format!("{}.povray.png", m.name)));
         let (iou, mae) = analytic(&our, &theirs);
         say(&format!(
