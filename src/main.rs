@@ -16,7 +16,7 @@ const EXIT_MODEL_ERROR: u8 = 1;
 /// Exit code for a usage error (bad flags, unreadable input, unknown format).
 const EXIT_USAGE: u8 = 2;
 
-#[derive(Parser, Debug)]
+#[derive(Parser, Debug, Clone)]
 #[command(
     name = "scadbeam",
     version,
@@ -34,6 +34,30 @@ struct Cli {
     /// Print nothing but errors.
     #[arg(short = 'q', long = "quiet")]
     quiet: bool,
+    /// Set a top-level variable, as OpenSCAD's `-D name=value`: the value is an OpenSCAD
+    /// expression, and the assignment is appended to the model, so it overrides the model's own
+    /// (silently). May be repeated.
+    #[arg(short = 'D', value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    defines: Vec<String>,
+    /// Accepted as OpenSCAD's `--preview[=MODE]` is: a preview is what scadbeam always draws.
+    #[arg(long, num_args = 0..=1, default_missing_value = "opencsg", value_name = "MODE")]
+    preview: Option<String>,
+    /// As OpenSCAD's `--render[=MODE]`: `$preview` is false. (The picture is still drawn from the
+    /// CSG tree, in the preview's colours.)
+    #[arg(long, num_args = 0..=1, default_missing_value = "cgal", value_name = "MODE")]
+    render: Option<String>,
+    /// Fail on warnings: a run that warns writes nothing and exits 1. (OpenSCAD 2021.01 stops
+    /// evaluating at the first warning, writes what it has and exits 0.)
+    #[arg(long)]
+    hardwarnings: bool,
+    /// Write N frames with `$t` = 0, 1/N, ... (N-1)/N, named as OpenSCAD names them:
+    /// `-o x.png` gives `x00000.png`, `x00001.png`, ... (`.echo` is one file, as in OpenSCAD:
+    /// each frame replaces it).
+    #[arg(long, value_name = "N")]
+    animate: Option<u32>,
+    /// `$t` of this run (set by `--animate`).
+    #[arg(skip)]
+    time: f64,
     /// PNG: the camera, as OpenSCAD's: `tx,ty,tz,rx,ry,rz,dist` (gimbal) or
     /// `ex,ey,ez,cx,cy,cz` (eye and centre). Without it the view is fitted to the model.
     #[arg(long, allow_hyphen_values = true, value_name = "NUMBERS")]
@@ -102,7 +126,50 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    run(&cli)
+    match cli.animate {
+        Some(n) => run_frames(&cli, n),
+        None => run(&cli),
+    }
+}
+
+/// The most frames `--animate` writes.
+const MAX_FRAMES: u32 = 100_000;
+
+/// `--animate N`: every frame in turn; the first that fails ends the run with its code.
+fn run_frames(cli: &Cli, n: u32) -> ExitCode {
+    if n == 0 || n > MAX_FRAMES {
+        return usage_error(format!("--animate takes 1 to {MAX_FRAMES} frames, not {n}"));
+    }
+    let format = match format_of(cli) {
+        Ok(f) => f,
+        Err(e) => return usage_error(e),
+    };
+    for i in 0..n {
+        let mut frame = cli.clone();
+        frame.time = f64::from(i) / f64::from(n);
+        frame.export_format = Some(format.clone());
+        if format != "echo" && cli.output.as_os_str() != "-" {
+            frame.output = frame_path(&cli.output, i);
+        }
+        let code = run(&frame);
+        if code != ExitCode::SUCCESS {
+            return code;
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+/// OpenSCAD's frame file name: `dir/x.png` → `dir/x00003.png`.
+fn frame_path(out: &Path, i: u32) -> PathBuf {
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = match out.extension() {
+        Some(e) => format!("{stem}{i:05}.{}", e.to_string_lossy()),
+        None => format!("{stem}{i:05}"),
+    };
+    out.with_file_name(name)
 }
 
 fn usage_error(msg: impl std::fmt::Display) -> ExitCode {
@@ -158,10 +225,13 @@ fn run(cli: &Cli) -> ExitCode {
             ));
         }
     }
-    let text = match read_model(&cli.model, cli.quiet) {
+    let mut text = match read_model(&cli.model, cli.quiet) {
         Ok(t) => t,
         Err(e) => return usage_error(e),
     };
+    if !cli.defines.is_empty() {
+        scadbeam::eval::append_defines(&mut text, &cli.defines);
+    }
     let mut sources = SourceMap::new();
     let file = sources.add(cli.model.clone(), text);
     let opts = stderr_options();
@@ -184,8 +254,10 @@ fn run(cli: &Cli) -> ExitCode {
 fn load_program(cli: &Cli) -> Result<scadbeam::eval::Program, ExitCode> {
     use scadbeam::eval::{LoadError, Program};
     let opts = stderr_options();
-    match Program::load(&cli.model) {
-        Ok(prog) => {
+    match Program::load_with_defines(&cli.model, &cli.defines) {
+        Ok(mut prog) => {
+            prog.specials.t = cli.time;
+            prog.specials.preview = cli.render.is_none();
             if !cli.quiet && !prog.warnings.is_empty() {
                 eprint!("{}", diag::render(&prog.warnings, &prog.sources, opts));
             }
@@ -218,6 +290,35 @@ fn print_log(result: &scadbeam::eval::Evaluated, prog: &scadbeam::eval::Program)
     }
 }
 
+/// `--hardwarnings`: whether the run warned (parser, loader or evaluation); then says so and
+/// the run stops before writing anything.
+fn hard_warned(
+    cli: &Cli,
+    prog: &scadbeam::eval::Program,
+    result: &scadbeam::eval::Evaluated,
+    more: &[String],
+) -> bool {
+    if !cli.hardwarnings {
+        return false;
+    }
+    let warned = !prog.warnings.is_empty()
+        || prog
+            .log
+            .iter()
+            .chain(&result.log)
+            .any(|l| l.starts_with("WARNING:") || l.starts_with("DEPRECATED:"))
+        || !more.is_empty();
+    if warned {
+        if !cli.quiet {
+            for w in more {
+                eprintln!("WARNING: {w}");
+            }
+        }
+        eprintln!("scadbeam: stopping on warnings (--hardwarnings); nothing written");
+    }
+    warned
+}
+
 /// `-o x.csg` / `-o x.echo`: evaluate the model.
 fn run_eval(cli: &Cli, format: &str) -> ExitCode {
     use scadbeam::eval::{evaluate, node::dump_csg};
@@ -233,6 +334,9 @@ fn run_eval(cli: &Cli, format: &str) -> ExitCode {
     }
     if !cli.quiet {
         print_log(&result, &prog);
+    }
+    if hard_warned(cli, &prog, &result, &[]) {
+        return ExitCode::from(EXIT_MODEL_ERROR);
     }
     // Like OpenSCAD, a model whose evaluation stopped (failed assertion, recursion) still has a
     // complete `.csg` (the empty tree) and `.echo` (ending with the error); the exit code says
@@ -373,6 +477,9 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
             ExitCode::SUCCESS
         }
     };
+    if hard_warned(cli, &prog, &result, &scene.warnings) {
+        return ExitCode::from(EXIT_MODEL_ERROR);
+    }
     if format == "json" {
         if !cli.quiet {
             for w in &scene.warnings {
@@ -384,6 +491,10 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
     }
     let t = Instant::now();
     let prepared = Prepared::new(&scene, opts.facets);
+    let prepare_warnings = prepared.warnings().to_vec();
+    if hard_warned(cli, &prog, &result, &prepare_warnings) {
+        return ExitCode::from(EXIT_MODEL_ERROR);
+    }
     if !cli.quiet {
         for w in scene.warnings.iter().chain(prepared.warnings()) {
             eprintln!("WARNING: {w}");

@@ -693,8 +693,8 @@ impl<'p> Interp<'p> {
             ("$fn", Value::Number(0.0)),
             ("$fs", Value::Number(2.0)),
             ("$fa", Value::Number(12.0)),
-            ("$t", Value::Number(0.0)),
-            ("$preview", Value::Bool(true)),
+            ("$t", Value::Number(self.prog.specials.t)),
+            ("$preview", Value::Bool(self.prog.specials.preview)),
             (
                 "$vpt",
                 Value::vector(vec![
@@ -802,7 +802,15 @@ impl<'p> Interp<'p> {
                         match seen.iter_mut().find(|(n, ..)| *n == a.name.name) {
                             Some(slot) => {
                                 let (prev_file, prev_line) = (slot.1, slot.2);
-                                let msg = if prev_file == file && slot.3 == s.span.start {
+                                let defined = file == 0
+                                    && it
+                                        .prog
+                                        .defines_at
+                                        .is_some_and(|at| s.span.start as usize >= at);
+                                let msg = if defined {
+                                    // A `-D` assignment overrides silently.
+                                    None
+                                } else if prev_file == file && slot.3 == s.span.start {
                                     // The same statement again (a file included twice).
                                     None
                                 } else if prev_file == 0 && file == 0 {

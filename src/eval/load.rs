@@ -36,6 +36,29 @@ pub struct Program {
     pub log: Vec<String>,
     /// Warnings of the parser, as diagnostics.
     pub warnings: Vec<Diagnostic>,
+    /// Where, in the main file's text, the command line's `-D` assignments begin (they are
+    /// appended to it, as OpenSCAD appends them, and override without a warning).
+    pub defines_at: Option<usize>,
+    /// What the model sees: `$t` (`--animate`) and `$preview` (`false` with `--render`).
+    pub specials: Specials,
+}
+
+/// The values of the special variables the command line sets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Specials {
+    /// `$t`, the animation time in `[0, 1)`.
+    pub t: f64,
+    /// `$preview`: `true` for a preview (the default), `false` for a render.
+    pub preview: bool,
+}
+
+impl Default for Specials {
+    fn default() -> Specials {
+        Specials {
+            t: 0.0,
+            preview: true,
+        }
+    }
 }
 
 /// Why loading failed: the main file could not be read, or a file has a syntax error.
@@ -109,6 +132,24 @@ impl Program {
         let (text, _) = syntax::decode_source(&bytes);
         let canon = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
         Program::from_text(&canon, &path.display().to_string(), text)
+    }
+
+    /// [`Program::load`] with the command line's `-D name=value` assignments appended to the
+    /// main file, as OpenSCAD appends them (after an empty line and a line of its own, so that a
+    /// syntax error in one is reported at the line OpenSCAD reports): they override the file's
+    /// own assignments of those names, without the "was overwritten" warning.
+    pub fn load_with_defines(path: &Path, defines: &[String]) -> Result<Program, LoadError> {
+        if defines.is_empty() {
+            return Program::load(path);
+        }
+        let bytes = std::fs::read(path)
+            .map_err(|e| LoadError::Io(format!("cannot read `{}`: {e}", path.display())))?;
+        let (mut text, _) = syntax::decode_source(&bytes);
+        let at = append_defines(&mut text, defines);
+        let canon = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        let mut prog = Program::from_text(&canon, &path.display().to_string(), text)?;
+        prog.defines_at = Some(at);
+        Ok(prog)
     }
 
     /// Loads a model given as text, as if it were the file `path` (which need not exist;
@@ -239,6 +280,19 @@ impl Program {
             )),
         }
     }
+}
+
+/// Appends the command line's `-D` assignments to a main file's text as OpenSCAD 2021.01 does
+/// (`text + "\n\x03\n" + "a=1;\n" + ...`, with an empty line standing in for its end-of-text
+/// marker, so that the lines are numbered alike); returns where they begin.
+pub fn append_defines(text: &mut String, defines: &[String]) -> usize {
+    text.push_str("\n\n");
+    let at = text.len();
+    for d in defines {
+        text.push_str(d);
+        text.push_str(";\n");
+    }
+    at
 }
 
 /// Every `include`/`use` path written anywhere in `stmts`, in source order.

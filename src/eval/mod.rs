@@ -14,4 +14,4 @@ mod stdmap;
 pub mod value;
 
 pub use interp::{Evaluated, Limits, Viewport, evaluate, evaluate_interpreted, evaluate_with};
-pub use load::{LoadError, Program};
+pub use load::{LoadError, Program, Specials, append_defines};
