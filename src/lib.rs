@@ -2,6 +2,29 @@
 //!
 //! The pipeline is a straight line, one module per stage: [`syntax`] (source text to AST) →
 //! evaluation → CSG tree → rendering → [`output`]. Diagnostics of every stage are data ([`diag`]).
+//!
+//! For snapshot tests of models, [`snapshot`] loads a model from a string or a path and gives
+//! what suits `insta::assert_snapshot!`, and a PNG comparison with a tolerance:
+//!
+//! ```
+//! use scadbeam::snapshot::{Model, View};
+//!
+//! let model = Model::from_source("difference() { cube(8, center = true); cylinder(h = 9, r = 2, center = true); }")
+//!     .expect("parses");
+//! insta::assert_snapshot!(model.ascii_mask(&View::top(10, 10)), @r"
+//! ..........
+//! ..........
+//! ..######..
+//! ..######..
+//! ..##..##..
+//! ..##..##..
+//! ..######..
+//! ..######..
+//! ..........
+//! ..........
+//! ");
+//! assert!(model.csg_tree().starts_with("difference"));
+//! ```
 
 #![warn(missing_docs)]
 
@@ -12,4 +35,5 @@ pub mod diag;
 pub mod eval;
 pub mod output;
 pub mod render;
+pub mod snapshot;
 pub mod syntax;
