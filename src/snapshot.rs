@@ -141,7 +141,7 @@ impl Model {
     }
 
     fn camera(&self, view: &View) -> Camera {
-        let mut spec = view.spec.clone();
+        let mut spec = view.spec;
         let vp = self.viewport;
         spec.vars = ViewportVars {
             vpt: vp.vpt.map(glam::DVec3::from_array),
