@@ -25,9 +25,10 @@ const EXIT_USAGE: u8 = 2;
 struct Cli {
     /// The model to read (`.scad`).
     model: PathBuf,
-    /// The output file; the format comes from its extension. `-` writes to stdout.
+    /// The output file; the format comes from its extension. `-` writes to stdout. Optional
+    /// with `--term`.
     #[arg(short = 'o', long = "output")]
-    output: PathBuf,
+    output: Option<PathBuf>,
     /// The output format, overriding the extension (needed with `-o -`): ast.
     #[arg(long = "export-format")]
     export_format: Option<String>,
@@ -69,9 +70,15 @@ struct Cli {
     /// together with viewall, as in OpenSCAD 2021.01).
     #[arg(long)]
     autocenter: bool,
-    /// PNG: the image size in pixels.
-    #[arg(long, value_name = "W,H", default_value = "512,512")]
-    imgsize: String,
+    /// PNG: the image size in pixels (default 512,512; with `--term` alone, the terminal's
+    /// width).
+    #[arg(long, value_name = "W,H")]
+    imgsize: Option<String>,
+    /// Show the picture in the terminal: `auto` (the default: kitty graphics, iTerm2 images or
+    /// sixel where the terminal has them, truecolor half-blocks otherwise and under tmux),
+    /// `kitty`, `iterm`, `sixel` or `blocks`.
+    #[arg(long, num_args = 0..=1, default_missing_value = "auto", value_name = "PROTOCOL")]
+    term: Option<String>,
     /// PNG: `p` (perspective, the default) or `o` (orthogonal).
     #[arg(long, value_name = "o|p", default_value = "p")]
     projection: String,
@@ -148,8 +155,11 @@ fn run_frames(cli: &Cli, n: u32) -> ExitCode {
         let mut frame = cli.clone();
         frame.time = f64::from(i) / f64::from(n);
         frame.export_format = Some(format.clone());
-        if format != "echo" && cli.output.as_os_str() != "-" {
-            frame.output = frame_path(&cli.output, i);
+        if let Some(out) = &cli.output
+            && format != "echo"
+            && out.as_os_str() != "-"
+        {
+            frame.output = Some(frame_path(out, i));
         }
         let code = run(&frame);
         if code != ExitCode::SUCCESS {
@@ -181,14 +191,21 @@ fn format_of(cli: &Cli) -> Result<String, String> {
     if let Some(f) = &cli.export_format {
         return Ok(f.to_ascii_lowercase());
     }
-    if cli.output.as_os_str() == "-" {
+    let Some(out) = &cli.output else {
+        return if cli.term.is_some() {
+            Ok("png".into())
+        } else {
+            Err("nothing to write: give `-o FILE` (or `--term` to show the picture)".into())
+        };
+    };
+    if out.as_os_str() == "-" {
         return Err("`-o -` needs `--export-format FORMAT`".into());
     }
-    match cli.output.extension() {
+    match out.extension() {
         Some(ext) => Ok(ext.to_string_lossy().to_ascii_lowercase()),
         None => Err(format!(
             "cannot tell the output format of `{}`: give it an extension or use --export-format",
-            cli.output.display()
+            out.display()
         )),
     }
 }
@@ -205,8 +222,14 @@ fn stderr_options() -> RenderOptions {
 /// Writes an output text; its raw bytes (see `syntax::decode_source`) go out as the bytes they are.
 fn write(cli: &Cli, text: &str) -> Option<ExitCode> {
     let bytes = scadbeam::syntax::encode_raw(text);
-    let e = scadbeam::output::write_output(&cli.output, &bytes).err()?;
-    eprintln!("scadbeam: cannot write `{}`: {e}", cli.output.display());
+    write_bytes(cli, &bytes)
+}
+
+/// Writes `bytes` to the output, if there is one; `Some(exit code)` if that failed.
+fn write_bytes(cli: &Cli, bytes: &[u8]) -> Option<ExitCode> {
+    let out = cli.output.as_ref()?;
+    let e = scadbeam::output::write_output(out, bytes).err()?;
+    eprintln!("scadbeam: cannot write `{}`: {e}", out.display());
     Some(ExitCode::from(EXIT_USAGE))
 }
 
@@ -215,6 +238,16 @@ fn run(cli: &Cli) -> ExitCode {
         Ok(f) => f,
         Err(e) => return usage_error(e),
     };
+    if cli.term.is_some() {
+        if format != "png" {
+            return usage_error(format!(
+                "--term shows a picture; it cannot go with `{format}`"
+            ));
+        }
+        if cli.output.as_ref().is_some_and(|o| o.as_os_str() == "-") {
+            return usage_error("--term and `-o -` would both write to stdout");
+        }
+    }
     match format.as_str() {
         "ast" => {}
         "csg" | "echo" => return run_eval(cli, &format),
@@ -376,7 +409,14 @@ fn png_options(cli: &Cli) -> Result<PngOptions, String> {
     };
     spec.viewall = cli.viewall;
     spec.autocenter = cli.autocenter;
-    let (w, h) = camera::parse_imgsize(&cli.imgsize)?;
+    let (w, h) = match (&cli.imgsize, &cli.term, &cli.output) {
+        (Some(s), _, _) => camera::parse_imgsize(s)?,
+        (None, Some(t), None) => {
+            let (cols, rows) = terminal_cells();
+            scadbeam::output::term::picture_size(term_protocol(t)?, cols, rows)
+        }
+        _ => (512, 512),
+    };
     if w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
         return Err(format!(
             "image size {w}x{h} is too large (at most {MAX_IMAGE_SIDE} pixels a side)"
@@ -534,9 +574,19 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
         }
     };
     let t_encode = t.elapsed().as_secs_f64();
-    if let Err(e) = scadbeam::output::write_output(&cli.output, &png) {
-        eprintln!("scadbeam: cannot write `{}`: {e}", cli.output.display());
-        return ExitCode::from(EXIT_USAGE);
+    if let Some(code) = write_bytes(cli, &png) {
+        return code;
+    }
+    if let Some(t) = &cli.term {
+        let bg = opts
+            .settings
+            .scheme
+            .background
+            .map(scadbeam::render::shade::unit_to_u8);
+        if let Err(e) = show_in_terminal(&image, t, [bg[0], bg[1], bg[2]]) {
+            eprintln!("scadbeam: cannot show the picture: {e}");
+            return ExitCode::from(EXIT_USAGE);
+        }
     }
     if let (Some(path), Some(img)) = (&cli.debug_subdivision, &debug) {
         let written = img
@@ -610,6 +660,70 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
     std::mem::forget(result);
     std::mem::forget(prog);
     code
+}
+
+/// The terminal's size in cells: stdout's, else `COLUMNS`/`LINES`, else 80 × 24.
+fn terminal_cells() -> (u32, u32) {
+    if let Some((w, h)) = terminal_size::terminal_size() {
+        return (u32::from(w.0), u32::from(h.0));
+    }
+    let env = |k: &str, d: u32| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    (env("COLUMNS", 80), env("LINES", 24))
+}
+
+/// `--term`'s protocol: the one named, or the one the environment says the terminal has.
+fn term_protocol(name: &str) -> Result<scadbeam::output::term::Protocol, String> {
+    use scadbeam::output::term::{Protocol, detect};
+    Ok(Protocol::parse(name)?.unwrap_or_else(|| detect(|k| std::env::var(k).ok())))
+}
+
+/// `--term`: the picture on stdout, scaled down to the terminal's width if it is wider.
+fn show_in_terminal(
+    image: &scadbeam::render::Image,
+    name: &str,
+    background: [u8; 3],
+) -> Result<(), String> {
+    use scadbeam::output::term;
+    use std::io::Write;
+    let protocol = term_protocol(name)?;
+    let (cols, rows) = terminal_cells();
+    let (mw, mh) = term::picture_size(protocol, cols, rows);
+    let scale = (f64::from(mw) / f64::from(image.width))
+        .min(f64::from(mh) / f64::from(image.height))
+        .min(1.0);
+    let shown = if scale < 1.0 {
+        let w = ((f64::from(image.width) * scale).round() as u32).max(1);
+        let h = ((f64::from(image.height) * scale).round() as u32).max(1);
+        let src = image::RgbaImage::from_raw(
+            image.width,
+            image.height,
+            image.pixels.iter().flatten().copied().collect(),
+        )
+        .ok_or("bad image")?;
+        let small = image::imageops::resize(&src, w, h, image::imageops::FilterType::Triangle);
+        scadbeam::render::Image {
+            width: w,
+            height: h,
+            pixels: small.pixels().map(|p| p.0).collect(),
+        }
+    } else {
+        image.clone()
+    };
+    let columns = if protocol.has_pixels() {
+        shown.width.div_ceil(8).min(cols).max(1)
+    } else {
+        shown.width
+    };
+    let text = term::encode(&shown, protocol, columns, background)?;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|_| out.flush())
+        .map_err(|e| e.to_string())
 }
 
 fn read_model(path: &Path, quiet: bool) -> Result<String, String> {

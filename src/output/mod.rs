@@ -1,11 +1,12 @@
 //! Writing outputs: atomically to a file (temporary file + rename), or to stdout for `-o -`;
 //! and the output formats of the tree besides PNG: [`pov`] (a POV-Ray scene) and
-//! [`tree_json`] (the tree as JSON, for mesh engines).
+//! [`tree_json`] (the tree as JSON, for mesh engines); and [`term`], pictures in the terminal.
 //!
 //! A failed run never leaves a half-written output file, and an existing file is replaced only
 //! once the new content is complete.
 
 pub mod pov;
+pub mod term;
 pub mod tree_json;
 
 use std::io::Write;
