@@ -56,6 +56,11 @@ struct Cli {
     /// each frame replaces it).
     #[arg(long, value_name = "N")]
     animate: Option<u32>,
+    /// Render again whenever the model or a file it includes or uses changes (until Ctrl-C):
+    /// diagnostics and the time of each run on stderr; a model with errors leaves the last
+    /// good output in place. With `--term`, a live preview.
+    #[arg(long)]
+    watch: bool,
     /// `$t` of this run (set by `--animate`).
     #[arg(skip)]
     time: f64,
@@ -133,10 +138,130 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    if cli.watch {
+        return run_watch(&cli);
+    }
     match cli.animate {
         Some(n) => run_frames(&cli, n),
         None => run(&cli),
     }
+}
+
+/// What wakes the watch loop.
+enum Wake {
+    /// Something changed in a watched folder.
+    Changed(Vec<PathBuf>),
+    /// Ctrl-C or SIGTERM.
+    Stop,
+}
+
+/// The files a run of the model reads (canonical paths): the model and what it includes or
+/// uses; just the model when it does not load.
+fn model_files(cli: &Cli) -> Vec<PathBuf> {
+    let canon = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let mut files = vec![canon(&cli.model)];
+    if let Ok(prog) = scadbeam::eval::Program::load(&cli.model) {
+        for f in &prog.files {
+            let p = canon(&f.path);
+            if !files.contains(&p) {
+                files.push(p);
+            }
+        }
+    }
+    files
+}
+
+/// `--watch`: a run now, and again after every change to the files it read, until stopped.
+fn run_watch(cli: &Cli) -> ExitCode {
+    use notify::{RecursiveMode, Watcher};
+    use std::sync::mpsc;
+    use std::time::{Duration, Instant};
+    if cli.animate.is_some() {
+        return usage_error("--watch and --animate do not go together");
+    }
+    if let Err(e) = format_of(cli) {
+        return usage_error(e);
+    }
+    let (tx, rx) = mpsc::channel::<Wake>();
+    let stop = tx.clone();
+    if let Err(e) = ctrlc::set_handler(move || {
+        let _ = stop.send(Wake::Stop);
+    }) {
+        return usage_error(format!("--watch cannot catch Ctrl-C: {e}"));
+    }
+    let mut watcher = match notify::recommended_watcher(move |ev: notify::Result<notify::Event>| {
+        if let Ok(ev) = ev
+            && !ev.kind.is_access()
+        {
+            let _ = tx.send(Wake::Changed(ev.paths));
+        }
+    }) {
+        Ok(w) => w,
+        Err(e) => return usage_error(format!("--watch cannot watch files: {e}")),
+    };
+    let mut dirs: Vec<PathBuf> = Vec::new();
+    let once = |dirs: &mut Vec<PathBuf>, watcher: &mut notify::RecommendedWatcher| {
+        let start = Instant::now();
+        let code = run(cli);
+        let secs = start.elapsed().as_secs_f64();
+        let what = cli
+            .output
+            .as_ref()
+            .map_or("the preview".to_string(), |o| format!("`{}`", o.display()));
+        if code == ExitCode::SUCCESS {
+            eprintln!("scadbeam: {what} done in {secs:.2} s; watching for changes (Ctrl-C stops)");
+        } else {
+            eprintln!(
+                "scadbeam: the model has errors; {what} is left as it was; watching for changes"
+            );
+        }
+        // Folders, not files: editors save by writing a new file over the old one.
+        let files = model_files(cli);
+        let want: Vec<PathBuf> = files
+            .iter()
+            .filter_map(|f| f.parent().map(Path::to_path_buf))
+            .collect();
+        for d in &want {
+            if !dirs.contains(d) && watcher.watch(d, RecursiveMode::NonRecursive).is_ok() {
+                dirs.push(d.clone());
+            }
+        }
+        files
+    };
+    let mut files = once(&mut dirs, &mut watcher);
+    let is_ours = |paths: &[PathBuf], files: &[PathBuf]| {
+        paths.iter().any(|p| {
+            let c = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+            files.contains(&c) || files.contains(p)
+        })
+    };
+    loop {
+        match rx.recv() {
+            Err(_) | Ok(Wake::Stop) => break,
+            Ok(Wake::Changed(paths)) => {
+                if !is_ours(&paths, &files) {
+                    continue;
+                }
+                // Debounce: an editor's save is several events; wait until they stop.
+                let mut stopped = false;
+                while let Ok(w) = rx.recv_timeout(Duration::from_millis(150)) {
+                    if matches!(w, Wake::Stop) {
+                        stopped = true;
+                        break;
+                    }
+                }
+                if stopped {
+                    break;
+                }
+                if cli.term.is_some() && std::io::stdout().is_terminal() {
+                    print!("\x1b[2J\x1b[H");
+                }
+                files = once(&mut dirs, &mut watcher);
+            }
+        }
+    }
+    eprintln!("scadbeam: stopped watching");
+    ExitCode::SUCCESS
 }
 
 /// The most frames `--animate` writes.
@@ -561,7 +686,7 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
     let (image, stats, debug) = if cli.debug_subdivision.is_some() {
         render_with_subdivision(&prepared, &camera, &opts.settings)
     } else {
-        let (i, s) = scadbeam::render::render(&prepared, &camera, &opts.settings);
+        let (i, s) = render_with_bar(cli, &prepared, &camera, &opts.settings);
         (i, s, None)
     };
     let t_render = t.elapsed().as_secs_f64();
@@ -660,6 +785,41 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
     std::mem::forget(result);
     std::mem::forget(prog);
     code
+}
+
+/// How long a render runs before the progress bar shows.
+const BAR_AFTER: std::time::Duration = std::time::Duration::from_millis(500);
+
+/// Renders, with a progress bar (indicatif) on stderr once the render has taken
+/// [`BAR_AFTER`], if stderr is a terminal and `-q` is not given; nothing otherwise.
+fn render_with_bar(
+    cli: &Cli,
+    prepared: &scadbeam::render::Prepared,
+    camera: &scadbeam::render::camera::Camera,
+    settings: &scadbeam::render::RenderSettings,
+) -> (scadbeam::render::Image, scadbeam::render::RenderStats) {
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    if cli.quiet || !std::io::stderr().is_terminal() {
+        return scadbeam::render::render(prepared, camera, settings);
+    }
+    let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
+    if let Ok(style) =
+        ProgressStyle::with_template("rendering {bar:40} {pos}/{len} tiles, {elapsed}")
+    {
+        bar.set_style(style);
+    }
+    let start = std::time::Instant::now();
+    let shown = std::sync::atomic::AtomicBool::new(false);
+    let progress = |done: usize, total: usize| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        if start.elapsed() >= BAR_AFTER && !shown.swap(true, std::sync::atomic::Ordering::Relaxed) {
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+    };
+    let out = scadbeam::render::render_with_progress(prepared, camera, settings, &progress);
+    bar.finish_and_clear();
+    out
 }
 
 /// The terminal's size in cells: stdout's, else `COLUMNS`/`LINES`, else 80 × 24.

@@ -21,7 +21,9 @@ pub mod shade;
 pub mod span;
 
 pub use intersect::Facets;
-pub use raster::{Antialias, Image, Look, RenderSettings, RenderStats, render};
+pub use raster::{
+    Antialias, Image, Look, RenderSettings, RenderStats, render, render_with_progress,
+};
 pub use ray::{Hit, Ray};
 pub use scene::{NodeId, Prepared};
 pub use span::{Span, Spans};

@@ -251,7 +251,19 @@ pub fn render(
     camera: &Camera,
     settings: &RenderSettings,
 ) -> (Image, RenderStats) {
-    let (img, stats, _) = render_tiles(scene, camera, settings, false);
+    let (img, stats, _) = render_tiles(scene, camera, settings, false, None);
+    (img, stats)
+}
+
+/// [`render`], calling `progress(done, total)` (in tiles) after each tile, from any worker.
+/// The picture is the same.
+pub fn render_with_progress(
+    scene: &Prepared,
+    camera: &Camera,
+    settings: &RenderSettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> (Image, RenderStats) {
+    let (img, stats, _) = render_tiles(scene, camera, settings, false, Some(progress));
     (img, stats)
 }
 
@@ -263,7 +275,7 @@ pub fn render_with_subdivision(
     camera: &Camera,
     settings: &RenderSettings,
 ) -> (Image, RenderStats, Option<Image>) {
-    let (img, stats, splits) = render_tiles(scene, camera, settings, true);
+    let (img, stats, splits) = render_tiles(scene, camera, settings, true, None);
     let debug = matches!(settings.aa, Antialias::Beam(_))
         .then(|| super::beamtrace::draw_subdivision(&img, &splits));
     (img, stats, debug)
@@ -274,6 +286,7 @@ fn render_tiles(
     camera: &Camera,
     settings: &RenderSettings,
     record: bool,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
 ) -> (Image, RenderStats, Vec<super::beamtrace::Split>) {
     let (w, h) = (camera.width(), camera.height());
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
@@ -282,12 +295,21 @@ fn render_tiles(
     let mut tracer = Tracer::new(scene, camera, settings);
     tracer.record = record;
     let tracer = tracer;
-    let one = |scratch: &mut Scratch, x0: u32, y0: u32| match settings.aa {
-        Antialias::Beam(d) => super::beamtrace::tile(&tracer, d, x0, y0, scratch),
-        _ => {
-            let (px, st) = tracer.tile(x0, y0, scratch);
-            (px, st, Vec::new())
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let total = tiles.len();
+    let one = |scratch: &mut Scratch, x0: u32, y0: u32| {
+        let out = match settings.aa {
+            Antialias::Beam(d) => super::beamtrace::tile(&tracer, d, x0, y0, scratch),
+            _ => {
+                let (px, st) = tracer.tile(x0, y0, scratch);
+                (px, st, Vec::new())
+            }
+        };
+        if let Some(p) = progress {
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            p(n, total);
         }
+        out
     };
     type TileOut = (Vec<[u8; 4]>, RenderStats, Vec<super::beamtrace::Split>);
     let run = |tiles: &[(u32, u32)]| -> Vec<TileOut> {
