@@ -534,6 +534,9 @@ fn png_options(cli: &Cli) -> Result<PngOptions, String> {
     };
     spec.viewall = cli.viewall;
     spec.autocenter = cli.autocenter;
+    if let Some(t) = &cli.term {
+        term_protocol(t)?;
+    }
     let (w, h) = match (&cli.imgsize, &cli.term, &cli.output) {
         (Some(s), _, _) => camera::parse_imgsize(s)?,
         (None, Some(t), None) => {
@@ -632,6 +635,12 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
     let result = evaluate(&prog);
     if !cli.quiet {
         print_log(&result, &prog);
+    }
+    if result.aborted {
+        // A picture (or scene) of a half-evaluated model is not the model: nothing is written,
+        // and an existing output stays as it was.
+        eprintln!("scadbeam: evaluation stopped at an error; nothing written");
+        return ExitCode::from(EXIT_MODEL_ERROR);
     }
     let scene = scadbeam::csg::lower(&result.top);
     let t_eval = t.elapsed().as_secs_f64();

@@ -208,3 +208,74 @@ fn the_preview_draws_in_tmux() {
         .any(|(r, g, b)| r > 150 && g > 120 && b < 80);
     assert!(yellow, "no model colour in the pane");
 }
+
+/// A render that takes more than half a second shows a progress bar on a terminal (a tmux
+/// pane), and none when stderr is not a terminal.
+#[test]
+fn a_long_render_shows_a_progress_bar_only_on_a_terminal() {
+    let have = Command::new("tmux")
+        .arg("-V")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !have {
+        if common::oracle::env_is("SCADBEAM_REQUIRE_ORACLE", "1") {
+            panic!("SCADBEAM_REQUIRE_ORACLE=1 but tmux cannot be run");
+        }
+        eprintln!("SKIPPED: tmux is not installed");
+        return;
+    }
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/csg.scad");
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let out = dir.join(format!("bar-{}.png", std::process::id()));
+    let slow = ["--imgsize", "800,800", "--aa", "ss:6", "--threads", "1"];
+    // Not a terminal: nothing but the picture.
+    let o = Command::new(env!("CARGO_BIN_EXE_scadbeam"))
+        .arg(&model)
+        .arg("-o")
+        .arg(&out)
+        .args(slow)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(
+        !String::from_utf8_lossy(&o.stderr).contains("rendering"),
+        "a progress bar on a pipe"
+    );
+    // A terminal: the bar.
+    let socket = format!("scadbeam-bar-{}", std::process::id());
+    let tmux = |args: &[&str]| {
+        Command::new("tmux")
+            .args(["-L", &socket, "-f", "/dev/null"])
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let cmd = format!(
+        "{} {} -o {} {}; sleep 30",
+        env!("CARGO_BIN_EXE_scadbeam"),
+        model.display(),
+        out.display(),
+        slow.join(" ")
+    );
+    let st = tmux(&[
+        "new-session",
+        "-d",
+        "-s",
+        "b",
+        "-x",
+        "100",
+        "-y",
+        "10",
+        &cmd,
+    ]);
+    assert!(st.status.success());
+    let start = Instant::now();
+    let mut seen = false;
+    while start.elapsed() < Duration::from_secs(60) && !seen {
+        let pane = tmux(&["capture-pane", "-p", "-t", "b"]);
+        seen = String::from_utf8_lossy(&pane.stdout).contains("tiles");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    tmux(&["kill-server"]);
+    assert!(seen, "no progress bar in the pane");
+}
