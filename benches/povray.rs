@@ -98,12 +98,7 @@ fn file_case(name: &'static str, path: &Path) -> Case {
     let spec = CameraSpec {
         width: 320,
         height: 240,
-        vars: ViewportVars {
-            vpt: vp.vpt.map(glam::DVec3::from_array),
-            vpr: vp.vpr.map(glam::DVec3::from_array),
-            vpd: vp.vpd,
-            vpf: vp.vpf,
-        },
+        vars: ViewportVars::of(&vp),
         ..CameraSpec::default()
     };
     let camera = Camera::resolve(&spec, Some(csg::preview_bounds(&scene)));

@@ -676,12 +676,7 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
     }
     let mut spec = opts.spec;
     let vp = result.viewport;
-    spec.vars = ViewportVars {
-        vpt: vp.vpt.map(glam::DVec3::from_array),
-        vpr: vp.vpr.map(glam::DVec3::from_array),
-        vpd: vp.vpd,
-        vpf: vp.vpf,
-    };
+    spec.vars = ViewportVars::of(&vp);
     let bbox = scadbeam::csg::preview_bounds(&scene);
     let camera = Camera::resolve(&spec, Some(bbox));
     let t_prepare = t.elapsed().as_secs_f64();

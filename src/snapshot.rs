@@ -143,12 +143,7 @@ impl Model {
     fn camera(&self, view: &View) -> Camera {
         let mut spec = view.spec;
         let vp = self.viewport;
-        spec.vars = ViewportVars {
-            vpt: vp.vpt.map(glam::DVec3::from_array),
-            vpr: vp.vpr.map(glam::DVec3::from_array),
-            vpd: vp.vpd,
-            vpf: vp.vpf,
-        };
+        spec.vars = ViewportVars::of(&vp);
         Camera::resolve(&spec, Some(csg::preview_bounds(&self.scene)))
     }
 

@@ -121,12 +121,7 @@ fn render_model(m: &Model, facets: Facets, aa: Antialias, model_only: bool) -> R
         width: W,
         height: H,
         projection: m.projection,
-        vars: ViewportVars {
-            vpt: vp.vpt.map(glam::DVec3::from_array),
-            vpr: vp.vpr.map(glam::DVec3::from_array),
-            vpd: vp.vpd,
-            vpf: vp.vpf,
-        },
+        vars: ViewportVars::of(&vp),
         ..CameraSpec::default()
     };
     let camera = Camera::resolve(&spec, Some(bounds));

@@ -140,28 +140,70 @@ fn pictures_fit_the_terminal() {
     assert_eq!(picture_size(Protocol::Sixel, 100, 20), (800, 288));
 }
 
+/// A private tmux server (its own socket), killed when dropped; `None` (after saying so) when
+/// tmux cannot run, which fails instead with `SCADBEAM_REQUIRE_ORACLE=1`.
+struct Tmux {
+    socket: String,
+}
+
+impl Tmux {
+    fn start(name: &str) -> Option<Tmux> {
+        let have = Command::new("tmux")
+            .arg("-V")
+            .output()
+            .is_ok_and(|o| o.status.success());
+        if !have {
+            if common::oracle::env_is("SCADBEAM_REQUIRE_ORACLE", "1") {
+                panic!("SCADBEAM_REQUIRE_ORACLE=1 but tmux cannot be run");
+            }
+            eprintln!("SKIPPED: tmux is not installed");
+            return None;
+        }
+        Some(Tmux {
+            socket: format!("scadbeam-{name}-{}", std::process::id()),
+        })
+    }
+
+    fn run(&self, args: &[&str]) -> std::process::Output {
+        Command::new("tmux")
+            .args(["-L", &self.socket, "-f", "/dev/null"])
+            .args(args)
+            .output()
+            .unwrap()
+    }
+
+    /// The pane's text (`-e`: with its colour escapes) once `done` says it is complete, or
+    /// after 60 s.
+    fn capture_until(&self, escapes: bool, done: impl Fn(&str) -> bool) -> String {
+        let start = Instant::now();
+        let flags: &[&str] = if escapes { &["-p", "-e"] } else { &["-p"] };
+        let mut pane = String::new();
+        while start.elapsed() < Duration::from_secs(60) {
+            let mut args = vec!["capture-pane"];
+            args.extend_from_slice(flags);
+            args.extend(["-t", "t"]);
+            pane = String::from_utf8_lossy(&self.run(&args).stdout).into_owned();
+            if done(&pane) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        pane
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        let _ = self.run(&["kill-server"]);
+    }
+}
+
 /// The preview drawn by `scadbeam --term` inside a tmux session: the pane shows half-blocks in
 /// the model's colours. Needs tmux; skipped without it, unless `SCADBEAM_REQUIRE_ORACLE=1`.
 #[test]
 fn the_preview_draws_in_tmux() {
-    let have = Command::new("tmux")
-        .arg("-V")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !have {
-        if common::oracle::env_is("SCADBEAM_REQUIRE_ORACLE", "1") {
-            panic!("SCADBEAM_REQUIRE_ORACLE=1 but tmux cannot be run");
-        }
-        eprintln!("SKIPPED: tmux is not installed");
+    let Some(tmux) = Tmux::start("preview") else {
         return;
-    }
-    let socket = format!("scadbeam-test-{}", std::process::id());
-    let tmux = |args: &[&str]| {
-        Command::new("tmux")
-            .args(["-L", &socket, "-f", "/dev/null"])
-            .args(args)
-            .output()
-            .unwrap()
     };
     let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/csg.scad");
     let cmd = format!(
@@ -169,23 +211,13 @@ fn the_preview_draws_in_tmux() {
         env!("CARGO_BIN_EXE_scadbeam"),
         model.display()
     );
-    let st = tmux(&["new-session", "-d", "-s", "t", "-x", "60", "-y", "24", &cmd]);
+    let st = tmux.run(&["new-session", "-d", "-s", "t", "-x", "60", "-y", "24", &cmd]);
     assert!(
         st.status.success(),
         "{}",
         String::from_utf8_lossy(&st.stderr)
     );
-    let start = Instant::now();
-    let mut pane = String::new();
-    while start.elapsed() < Duration::from_secs(20) {
-        let out = tmux(&["capture-pane", "-p", "-e", "-t", "t"]);
-        pane = String::from_utf8_lossy(&out.stdout).into_owned();
-        if pane.matches('▀').count() > 500 {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    tmux(&["kill-server"]);
+    let pane = tmux.capture_until(true, |p| p.matches('▀').count() > 500);
     let cells = pane.matches('▀').count();
     assert!(cells > 500, "the pane shows {cells} half-blocks:\n{pane}");
     // The scheme's background and the model's yellow (Cornfield's face colour, lit) are there,
@@ -213,17 +245,9 @@ fn the_preview_draws_in_tmux() {
 /// pane), and none when stderr is not a terminal.
 #[test]
 fn a_long_render_shows_a_progress_bar_only_on_a_terminal() {
-    let have = Command::new("tmux")
-        .arg("-V")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !have {
-        if common::oracle::env_is("SCADBEAM_REQUIRE_ORACLE", "1") {
-            panic!("SCADBEAM_REQUIRE_ORACLE=1 but tmux cannot be run");
-        }
-        eprintln!("SKIPPED: tmux is not installed");
+    let Some(tmux) = Tmux::start("bar") else {
         return;
-    }
+    };
     let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/csg.scad");
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
     let out = dir.join(format!("bar-{}.png", std::process::id()));
@@ -242,14 +266,6 @@ fn a_long_render_shows_a_progress_bar_only_on_a_terminal() {
         "a progress bar on a pipe"
     );
     // A terminal: the bar.
-    let socket = format!("scadbeam-bar-{}", std::process::id());
-    let tmux = |args: &[&str]| {
-        Command::new("tmux")
-            .args(["-L", &socket, "-f", "/dev/null"])
-            .args(args)
-            .output()
-            .unwrap()
-    };
     let cmd = format!(
         "{} {} -o {} {}; sleep 30",
         env!("CARGO_BIN_EXE_scadbeam"),
@@ -257,11 +273,11 @@ fn a_long_render_shows_a_progress_bar_only_on_a_terminal() {
         out.display(),
         slow.join(" ")
     );
-    let st = tmux(&[
+    let st = tmux.run(&[
         "new-session",
         "-d",
         "-s",
-        "b",
+        "t",
         "-x",
         "100",
         "-y",
@@ -269,13 +285,9 @@ fn a_long_render_shows_a_progress_bar_only_on_a_terminal() {
         &cmd,
     ]);
     assert!(st.status.success());
-    let start = Instant::now();
-    let mut seen = false;
-    while start.elapsed() < Duration::from_secs(60) && !seen {
-        let pane = tmux(&["capture-pane", "-p", "-t", "b"]);
-        seen = String::from_utf8_lossy(&pane.stdout).contains("tiles");
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    tmux(&["kill-server"]);
-    assert!(seen, "no progress bar in the pane");
+    let pane = tmux.capture_until(false, |p| p.contains("tiles"));
+    assert!(
+        pane.contains("tiles"),
+        "no progress bar in the pane:\n{pane}"
+    );
 }

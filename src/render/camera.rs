@@ -113,6 +113,16 @@ pub struct ViewportVars {
 }
 
 impl ViewportVars {
+    /// The `$vp*` values an evaluation found ([`crate::eval::Viewport`]).
+    pub fn of(vp: &crate::eval::Viewport) -> ViewportVars {
+        ViewportVars {
+            vpt: vp.vpt.map(DVec3::from_array),
+            vpr: vp.vpr.map(DVec3::from_array),
+            vpd: vp.vpd,
+            vpf: vp.vpf,
+        }
+    }
+
     /// Whether any of them is set.
     pub fn any(&self) -> bool {
         self.vpt.is_some() || self.vpr.is_some() || self.vpd.is_some() || self.vpf.is_some()
