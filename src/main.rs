@@ -209,7 +209,11 @@ fn run_watch(cli: &Cli) -> ExitCode {
             .as_ref()
             .map_or("the preview".to_string(), |o| format!("`{}`", o.display()));
         if code == ExitCode::SUCCESS {
-            eprintln!("scadbeam: {what} done in {secs:.2} s; watching for changes (Ctrl-C stops)");
+            if !cli.quiet {
+                eprintln!(
+                    "scadbeam: {what} done in {secs:.2} s; watching for changes (Ctrl-C stops)"
+                );
+            }
         } else {
             eprintln!(
                 "scadbeam: the model has errors; {what} is left as it was; watching for changes"
@@ -260,7 +264,9 @@ fn run_watch(cli: &Cli) -> ExitCode {
             }
         }
     }
-    eprintln!("scadbeam: stopped watching");
+    if !cli.quiet {
+        eprintln!("scadbeam: stopped watching");
+    }
     ExitCode::SUCCESS
 }
 
