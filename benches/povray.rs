@@ -80,16 +80,6 @@ fn work_dir() -> PathBuf {
     d
 }
 
-fn scene_of(src: &str) -> Scene {
-    let prog = Program::from_text(
-        Path::new("/nonexistent/bench.scad"),
-        "bench.scad",
-        src.into(),
-    )
-    .expect("parses");
-    csg::lower(&evaluate(&prog).top)
-}
-
 fn file_case(name: &'static str, path: &Path) -> Case {
     let prog = Program::load(path).unwrap_or_else(|_| panic!("{} loads", path.display()));
     let result = evaluate(&prog);
@@ -123,14 +113,14 @@ fn cases() -> Vec<Case> {
         file_case("paper scene", &root().join("examples/small-things.scad")),
         Case {
             name: "small objects",
-            scene: scene_of(&objects.src),
+            scene: common::scene(&objects.src),
             camera: scenes::top_camera(),
             settings: openscad_look,
             kind: Kind::Objects(objects),
         },
         Case {
             name: "small shadows",
-            scene: scene_of(&scenes::small_shadows()),
+            scene: common::scene(&scenes::small_shadows()),
             camera: scenes::top_camera(),
             settings: RenderSettings::default(),
             kind: Kind::Shadows,
@@ -284,7 +274,7 @@ fn lost_shadows(c: &Case, t: &Truth, img: &Image) -> Option<(usize, usize)> {
     Some((lost, groups.len()))
 }
 
-fn truth(c: &Case) -> Truth {
+fn truth(c: &Case, reference: &Image) -> Truth {
     match c.kind {
         Kind::Plain => Truth {
             bare: Image {
@@ -295,7 +285,15 @@ fn truth(c: &Case) -> Truth {
             shadow: vec![],
         },
         Kind::Objects(_) => Truth {
-            bare: pov_of(c, &scene_of(BACKDROP), &c.settings, ".bare", REFERENCE, 1).image,
+            bare: pov_of(
+                c,
+                &common::scene(BACKDROP),
+                &c.settings,
+                ".bare",
+                REFERENCE,
+                1,
+            )
+            .image,
             shadow: vec![],
         },
         Kind::Shadows => {
@@ -303,12 +301,18 @@ fn truth(c: &Case) -> Truth {
                 shadows: false,
                 ..c.settings
             };
-            let reference = pov_of(c, &c.scene, &c.settings, "", REFERENCE, 1).image;
-            let bare = pov_of(c, &scene_of(FLOOR), &c.settings, ".bare", REFERENCE, 1).image;
+            let bare = pov_of(c, &common::scene(FLOOR), &c.settings, ".bare", REFERENCE, 1).image;
             let unshadowed = pov_of(c, &c.scene, &off, ".unshadowed", REFERENCE, 1).image;
-            let bare_off =
-                pov_of(c, &scene_of(FLOOR), &off, ".bare-unshadowed", REFERENCE, 1).image;
-            let shadow = scenes::shadow_pixels(&reference, &bare, &unshadowed, &bare_off);
+            let bare_off = pov_of(
+                c,
+                &common::scene(FLOOR),
+                &off,
+                ".bare-unshadowed",
+                REFERENCE,
+                1,
+            )
+            .image;
+            let shadow = scenes::shadow_pixels(reference, &bare, &unshadowed, &bare_off);
             Truth { bare, shadow }
         }
     }
@@ -325,7 +329,7 @@ fn main() {
         let pixels = f64::from(w) * f64::from(h);
         eprintln!("== {} ({w}x{h})", c.name);
         let reference = pov_of(c, &c.scene, &c.settings, "", REFERENCE, 1);
-        let t = truth(c);
+        let t = truth(c, &reference.image);
         let mut rows = Vec::new();
         for (mode, flags) in POV_MODES {
             let r = pov_of(c, &c.scene, &c.settings, "", flags, 3);

@@ -64,6 +64,10 @@ struct Cli {
     /// `$t` of this run (set by `--animate`).
     #[arg(skip)]
     time: f64,
+    /// Whether this is the process's only run (not a frame of `--animate` nor a run of
+    /// `--watch`): then its large values are left for the process's exit to free.
+    #[arg(skip)]
+    only_run: bool,
     /// PNG: the camera, as OpenSCAD's: `tx,ty,tz,rx,ry,rz,dist` (gimbal) or
     /// `ex,ey,ez,cx,cy,cz` (eye and centre). Without it the view is fitted to the model.
     #[arg(long, allow_hyphen_values = true, value_name = "NUMBERS")]
@@ -143,7 +147,21 @@ fn main() -> ExitCode {
     }
     match cli.animate {
         Some(n) => run_frames(&cli, n),
-        None => run(&cli),
+        None => run(&Cli {
+            only_run: true,
+            ..cli
+        }),
+    }
+}
+
+/// Frees `v`, or, on the process's only run, leaves it to the process's exit: the memory goes
+/// back to the system at exit, which is faster than freeing a large tree node by node (4 ms of
+/// 38 for the 300,000 nodes of benches/models/loop.scad).
+fn release<T>(cli: &Cli, v: T) {
+    if cli.only_run {
+        std::mem::forget(v);
+    } else {
+        drop(v);
     }
 }
 
@@ -155,36 +173,64 @@ enum Wake {
     Stop,
 }
 
-/// The files a run of the model reads (canonical paths): the model and what it includes or
-/// uses; just the model when it does not load.
-fn model_files(cli: &Cli) -> Vec<PathBuf> {
-    let canon = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
-    let mut files = vec![canon(&cli.model)];
-    if let Ok(prog) = scadbeam::eval::Program::load(&cli.model) {
-        for f in &prog.files {
-            let p = canon(&f.path);
-            if !files.contains(&p) {
-                files.push(p);
-            }
+/// The files the last successful load read (canonical paths: the model and what it includes
+/// or uses), for `--watch`.
+static LOADED_FILES: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn canonical(p: &Path) -> PathBuf {
+    std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf())
+}
+
+/// The usage checks a run makes before any work, so that `--watch` can refuse bad flags at
+/// once instead of reporting them on every change.
+fn check_usage(cli: &Cli) -> Result<(), String> {
+    let format = format_of(cli)?;
+    if cli.term.is_some() {
+        if format != "png" {
+            return Err(format!(
+                "--term shows a picture; it cannot go with `{format}`"
+            ));
+        }
+        if cli.output.as_ref().is_some_and(|o| o.as_os_str() == "-") {
+            return Err("--term and `-o -` would both write to stdout".into());
         }
     }
-    files
+    if matches!(format.as_str(), "png" | "pov" | "json") {
+        png_options(cli)?;
+    }
+    Ok(())
+}
+
+/// Watches the folders of `files` not watched yet.
+fn watch_dirs(files: &[PathBuf], dirs: &mut Vec<PathBuf>, w: &mut notify::RecommendedWatcher) {
+    use notify::{RecursiveMode, Watcher};
+    for d in files.iter().filter_map(|f| f.parent()) {
+        if !dirs.iter().any(|x| x == d) && w.watch(d, RecursiveMode::NonRecursive).is_ok() {
+            dirs.push(d.to_path_buf());
+        }
+    }
 }
 
 /// `--watch`: a run now, and again after every change to the files it read, until stopped.
 fn run_watch(cli: &Cli) -> ExitCode {
-    use notify::{RecursiveMode, Watcher};
+    use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::mpsc;
     use std::time::{Duration, Instant};
     if cli.animate.is_some() {
         return usage_error("--watch and --animate do not go together");
     }
-    if let Err(e) = format_of(cli) {
+    if let Err(e) = check_usage(cli) {
         return usage_error(e);
     }
     let (tx, rx) = mpsc::channel::<Wake>();
     let stop = tx.clone();
+    let signals = AtomicUsize::new(0);
+    // The first Ctrl-C stops after the run in progress (outputs are written whole or not at
+    // all); a second one stops at once.
     if let Err(e) = ctrlc::set_handler(move || {
+        if signals.fetch_add(1, Ordering::Relaxed) > 0 {
+            std::process::exit(130);
+        }
         let _ = stop.send(Wake::Stop);
     }) {
         return usage_error(format!("--watch cannot catch Ctrl-C: {e}"));
@@ -199,69 +245,72 @@ fn run_watch(cli: &Cli) -> ExitCode {
         Ok(w) => w,
         Err(e) => return usage_error(format!("--watch cannot watch files: {e}")),
     };
+    // Folders, not files: editors save by writing a new file over the old one. A file that
+    // stops loading (a syntax error in an included file) stays watched, so fixing it counts.
+    // The model's folder is watched before the first run, so a save during it is seen.
+    let mut files = vec![canonical(&cli.model)];
     let mut dirs: Vec<PathBuf> = Vec::new();
-    let once = |dirs: &mut Vec<PathBuf>, watcher: &mut notify::RecommendedWatcher| {
+    watch_dirs(&files, &mut dirs, &mut watcher);
+    let what = cli
+        .output
+        .as_ref()
+        .map_or("the preview".to_string(), |o| format!("`{}`", o.display()));
+    let once = |files: &mut Vec<PathBuf>| {
         let start = Instant::now();
         let code = run(cli);
         let secs = start.elapsed().as_secs_f64();
-        let what = cli
-            .output
-            .as_ref()
-            .map_or("the preview".to_string(), |o| format!("`{}`", o.display()));
         if code == ExitCode::SUCCESS {
             if !cli.quiet {
                 eprintln!(
                     "scadbeam: {what} done in {secs:.2} s; watching for changes (Ctrl-C stops)"
                 );
             }
+        } else if code == ExitCode::from(EXIT_USAGE) {
+            eprintln!("scadbeam: the run failed; {what} is left as it was; watching for changes");
         } else {
             eprintln!(
                 "scadbeam: the model has errors; {what} is left as it was; watching for changes"
             );
         }
-        // Folders, not files: editors save by writing a new file over the old one.
-        let files = model_files(cli);
-        let want: Vec<PathBuf> = files
-            .iter()
-            .filter_map(|f| f.parent().map(Path::to_path_buf))
-            .collect();
-        for d in &want {
-            if !dirs.contains(d) && watcher.watch(d, RecursiveMode::NonRecursive).is_ok() {
-                dirs.push(d.clone());
+        let loaded = std::mem::take(&mut *LOADED_FILES.lock().unwrap_or_else(|e| e.into_inner()));
+        for f in loaded {
+            if !files.contains(&f) {
+                files.push(f);
             }
         }
-        files
     };
-    let mut files = once(&mut dirs, &mut watcher);
+    once(&mut files);
+    watch_dirs(&files, &mut dirs, &mut watcher);
     let is_ours = |paths: &[PathBuf], files: &[PathBuf]| {
-        paths.iter().any(|p| {
-            let c = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
-            files.contains(&c) || files.contains(p)
-        })
+        paths
+            .iter()
+            .any(|p| files.contains(p) || files.contains(&canonical(p)))
     };
-    loop {
+    let debounce = Duration::from_millis(150);
+    'watch: loop {
         match rx.recv() {
             Err(_) | Ok(Wake::Stop) => break,
-            Ok(Wake::Changed(paths)) => {
-                if !is_ours(&paths, &files) {
-                    continue;
-                }
-                // Debounce: an editor's save is several events; wait until they stop.
-                let mut stopped = false;
-                while let Ok(w) = rx.recv_timeout(Duration::from_millis(150)) {
-                    if matches!(w, Wake::Stop) {
-                        stopped = true;
-                        break;
+            Ok(Wake::Changed(paths)) if is_ours(&paths, &files) => {
+                // Debounce: an editor's save is several events; wait until ours stop.
+                let mut until = Instant::now() + debounce;
+                loop {
+                    let left = until.saturating_duration_since(Instant::now());
+                    match rx.recv_timeout(left) {
+                        Ok(Wake::Stop) => break 'watch,
+                        Ok(Wake::Changed(p)) if is_ours(&p, &files) => {
+                            until = Instant::now() + debounce;
+                        }
+                        Ok(Wake::Changed(_)) => {}
+                        Err(_) => break,
                     }
-                }
-                if stopped {
-                    break;
                 }
                 if cli.term.is_some() && std::io::stdout().is_terminal() {
                     print!("\x1b[2J\x1b[H");
                 }
-                files = once(&mut dirs, &mut watcher);
+                once(&mut files);
+                watch_dirs(&files, &mut dirs, &mut watcher);
             }
+            Ok(Wake::Changed(_)) => {}
         }
     }
     if !cli.quiet {
@@ -369,15 +418,10 @@ fn run(cli: &Cli) -> ExitCode {
         Ok(f) => f,
         Err(e) => return usage_error(e),
     };
-    if cli.term.is_some() {
-        if format != "png" {
-            return usage_error(format!(
-                "--term shows a picture; it cannot go with `{format}`"
-            ));
-        }
-        if cli.output.as_ref().is_some_and(|o| o.as_os_str() == "-") {
-            return usage_error("--term and `-o -` would both write to stdout");
-        }
+    if cli.term.is_some()
+        && let Err(e) = check_usage(cli)
+    {
+        return usage_error(e);
     }
     match format.as_str() {
         "ast" => {}
@@ -409,6 +453,10 @@ fn run(cli: &Cli) -> ExitCode {
     if !cli.quiet && !parsed.warnings.is_empty() {
         eprint!("{}", diag::render(&parsed.warnings, &sources, opts));
     }
+    if cli.hardwarnings && !parsed.warnings.is_empty() {
+        eprintln!("scadbeam: stopping on warnings (--hardwarnings); nothing written");
+        return ExitCode::from(EXIT_MODEL_ERROR);
+    }
     let out = scadbeam::syntax::dump::dump(&parsed.ast, sources.text(file));
     write(cli, &out).unwrap_or(ExitCode::SUCCESS)
 }
@@ -422,6 +470,10 @@ fn load_program(cli: &Cli) -> Result<scadbeam::eval::Program, ExitCode> {
         Ok(mut prog) => {
             prog.specials.t = cli.time;
             prog.specials.preview = cli.render.is_none();
+            if cli.watch {
+                let mut loaded = LOADED_FILES.lock().unwrap_or_else(|e| e.into_inner());
+                *loaded = prog.files.iter().map(|f| canonical(&f.path)).collect();
+            }
             if !cli.quiet && !prog.warnings.is_empty() {
                 eprint!("{}", diag::render(&prog.warnings, &prog.sources, opts));
             }
@@ -514,11 +566,8 @@ fn run_eval(cli: &Cli, format: &str) -> ExitCode {
         None if result.aborted => ExitCode::from(EXIT_MODEL_ERROR),
         None => ExitCode::SUCCESS,
     };
-    // The process ends here (this runs once per process): its memory goes back to the system
-    // at exit, which is faster than freeing a large tree node by node (4 ms of 38 for the
-    // 300,000 nodes of benches/models/loop.scad).
-    std::mem::forget(result);
-    std::mem::forget(prog);
+    release(cli, result);
+    release(cli, prog);
     code
 }
 
@@ -650,13 +699,6 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
     }
     let scene = scadbeam::csg::lower(&result.top);
     let t_eval = t.elapsed().as_secs_f64();
-    let exit = || {
-        if result.aborted {
-            ExitCode::from(EXIT_MODEL_ERROR)
-        } else {
-            ExitCode::SUCCESS
-        }
-    };
     if hard_warned(cli, &prog, &result, &scene.warnings) {
         return ExitCode::from(EXIT_MODEL_ERROR);
     }
@@ -667,9 +709,25 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
             }
         }
         let text = scadbeam::output::tree_json::to_json(&scene);
-        return write(cli, &text).unwrap_or_else(exit);
+        return write(cli, &text).unwrap_or(ExitCode::SUCCESS);
     }
     let t = Instant::now();
+    let mut spec = opts.spec;
+    spec.vars = ViewportVars::of(&result.viewport);
+    let bbox = scadbeam::csg::preview_bounds(&scene);
+    let camera = Camera::resolve(&spec, Some(bbox));
+    if format == "pov" {
+        // The scene is written from the tree; nothing needs preparing for tracing.
+        if !cli.quiet {
+            for w in &scene.warnings {
+                eprintln!("WARNING: {w}");
+            }
+        }
+        let title = cli.model.display().to_string();
+        let text =
+            scadbeam::output::pov::to_pov(&scene, &camera, &opts.settings, opts.facets, &title);
+        return write(cli, &text).unwrap_or(ExitCode::SUCCESS);
+    }
     let prepared = Prepared::new(&scene, opts.facets);
     let prepare_warnings = prepared.warnings().to_vec();
     if hard_warned(cli, &prog, &result, &prepare_warnings) {
@@ -680,18 +738,7 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
             eprintln!("WARNING: {w}");
         }
     }
-    let mut spec = opts.spec;
-    let vp = result.viewport;
-    spec.vars = ViewportVars::of(&vp);
-    let bbox = scadbeam::csg::preview_bounds(&scene);
-    let camera = Camera::resolve(&spec, Some(bbox));
     let t_prepare = t.elapsed().as_secs_f64();
-    if format == "pov" {
-        let title = cli.model.display().to_string();
-        let text =
-            scadbeam::output::pov::to_pov(&scene, &camera, &opts.settings, opts.facets, &title);
-        return write(cli, &text).unwrap_or_else(exit);
-    }
     let t = Instant::now();
     let (image, stats, debug) = if cli.debug_subdivision.is_some() {
         render_with_subdivision(&prepared, &camera, &opts.settings)
@@ -789,12 +836,11 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
             return ExitCode::from(EXIT_USAGE);
         }
     }
-    let code = exit();
-    std::mem::forget(prepared);
-    std::mem::forget(scene);
-    std::mem::forget(result);
-    std::mem::forget(prog);
-    code
+    release(cli, prepared);
+    release(cli, scene);
+    release(cli, result);
+    release(cli, prog);
+    ExitCode::SUCCESS
 }
 
 /// How long a render runs before the progress bar shows.

@@ -103,8 +103,15 @@ fn dash_d_overrides_the_models_assignment_silently() {
         String::from_utf8_lossy(&o.stderr)
     );
     // A new variable, and one that only a -D value refers to.
-    let o = run(&m, &["-o", "-", "--export-format", "csg", "-D", "$fn=6"]);
+    let m2 = d.join("ball.scad");
+    std::fs::write(&m2, "sphere(1);\n").unwrap();
+    let o = run(&m2, &["-o", "-", "--export-format", "csg", "-D", "$fn=6"]);
     assert!(o.status.success());
+    let csg = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        csg.contains("sphere($fn = 6, $fa = 12, $fs = 2, r = 1);"),
+        "{csg}"
+    );
     // A bad value is a syntax error at the line OpenSCAD 2021.01 reports (the file's 3 lines,
     // an empty one, its end-of-text marker's, then the assignments).
     let o = run(&m, &["-o", "-", "--export-format", "echo", "-D", "a="]);

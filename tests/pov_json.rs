@@ -211,3 +211,37 @@ fn the_json_tree_holds_every_leaf() {
     assert_eq!(js[1]["mesh"]["points"].as_array().unwrap().len(), 12);
     assert_eq!(js[1]["mesh"]["triangles"].as_array().unwrap().len(), 20);
 }
+
+/// A tree thousands of levels deep is written whole, without overflowing the stack, in time
+/// linear in its size (bad input never crashes an output writer).
+#[test]
+fn deep_trees_are_written_whole() {
+    let n = 3000;
+    let src = format!(
+        "module m(n) {{ if (n > 0) intersection() {{ cube(100, center = true); \
+         union() {{ m(n - 1); translate([0.001 * n, 0, 0]) sphere(1); }} }} \
+         else color([1, 0, 0, 0.5]) sphere(2); }}\nm({n});\n"
+    );
+    let scene = common::scene(&src);
+    let json = tree_json::to_json(&scene);
+    assert_eq!(json.matches("{\"intersection\":[").count(), n);
+    assert!(
+        json.ends_with("]}\n") || json.ends_with("[]}\n"),
+        "{}",
+        &json[json.len() - 40..]
+    );
+    let cam = camera(&scene, Projection::Perspective);
+    let pov = pov::to_pov(
+        &scene,
+        &cam,
+        &RenderSettings::default(),
+        Facets::Smooth,
+        "deep",
+    );
+    assert_eq!(pov.matches("intersection {").count(), n);
+    // The leaf at the bottom is translucent: every union is a merge.
+    assert_eq!(pov.matches("merge {").count(), n);
+    assert_eq!(pov.matches("union {").count(), 0);
+    // Indentation stops growing: no line starts with more than 40 spaces.
+    assert!(pov.lines().all(|l| l.len() - l.trim_start().len() <= 40));
+}

@@ -1,6 +1,7 @@
 //! `--watch`: start it, change the model and see the new image appear; change a file the model
-//! includes and see it again; break the model and see the diagnostic with the old image kept;
-//! then stop it with SIGTERM and see it end cleanly (exit 0, no temporary file left).
+//! includes and see it again; break the model and see the diagnostic with the old image kept,
+//! then fix it and see a new one; break and fix the included file likewise; then stop it with
+//! SIGTERM and see it end cleanly (exit 0, no temporary file left).
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -102,7 +103,31 @@ fn watch_renders_again_and_keeps_the_last_good_image() {
         "the last good image was replaced"
     );
 
-    // 5. SIGTERM: a clean stop.
+    // 5. The model fixed: a new picture again.
+    save(&model, "include <part.scad>\npart();\nsphere(2);\n");
+    wait_for("the image after the fix", limit, || {
+        read(&out).is_some_and(|b| b != third)
+    });
+    wait_for("the fixed run's message", limit, || runs(&log) >= 5);
+    let fourth = read(&out).unwrap();
+
+    // 6. The included file broken, then fixed: it stays watched while it does not load.
+    save(&part, "module part() { cube(; }\n");
+    wait_for("the include's diagnostic", limit, || {
+        log.lock().unwrap().contains("part.scad:1:22")
+    });
+    wait_for("the failed run's message", limit, || runs(&log) >= 6);
+    assert_eq!(
+        read(&out).unwrap(),
+        fourth,
+        "the last good image was replaced"
+    );
+    save(&part, "module part() { cube([8, 2, 2]); }\n");
+    wait_for("the image after fixing the include", limit, || {
+        read(&out).is_some_and(|b| b != fourth)
+    });
+
+    // 7. SIGTERM: a clean stop.
     let st = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()

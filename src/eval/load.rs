@@ -127,11 +127,7 @@ pub const MAX_INCLUDE_EXPANSIONS: usize = 100_000;
 impl Program {
     /// Loads `path` and, recursively, every file it includes or uses.
     pub fn load(path: &Path) -> Result<Program, LoadError> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| LoadError::Io(format!("cannot read `{}`: {e}", path.display())))?;
-        let (text, _) = syntax::decode_source(&bytes);
-        let canon = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
-        Program::from_text(&canon, &path.display().to_string(), text)
+        Program::load_with_defines(path, &[])
     }
 
     /// [`Program::load`] with the command line's `-D name=value` assignments appended to the
@@ -139,16 +135,13 @@ impl Program {
     /// syntax error in one is reported at the line OpenSCAD reports): they override the file's
     /// own assignments of those names, without the "was overwritten" warning.
     pub fn load_with_defines(path: &Path, defines: &[String]) -> Result<Program, LoadError> {
-        if defines.is_empty() {
-            return Program::load(path);
-        }
         let bytes = std::fs::read(path)
             .map_err(|e| LoadError::Io(format!("cannot read `{}`: {e}", path.display())))?;
         let (mut text, _) = syntax::decode_source(&bytes);
-        let at = append_defines(&mut text, defines);
+        let at = (!defines.is_empty()).then(|| append_defines(&mut text, defines));
         let canon = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
         let mut prog = Program::from_text(&canon, &path.display().to_string(), text)?;
-        prog.defines_at = Some(at);
+        prog.defines_at = at;
         Ok(prog)
     }
 

@@ -5,7 +5,7 @@
 //! - every leaf as POV-Ray's own primitive in its canonical frame (`sphere`, `cylinder`/`cone`,
 //!   `box`), or as a `mesh2` with an `inside_vector` (polyhedra, and round primitives that the
 //!   `--facets` mode draws as OpenSCAD's polygons), then its `matrix` (local → world);
-//! - unions (`merge` where a translucent leaf is below, so inner walls do not show), n-ary
+//! - unions (`merge` when the scene has a translucent leaf, so inner walls do not show), n-ary
 //!   differences and intersections;
 //! - each leaf's colour as the renderer picks it ([`preview_color`]: material, cutout for
 //!   surfaces of subtracted leaves, the `#` and `%` colours), alpha below 1 as `transmit`;
@@ -50,10 +50,19 @@ pub fn to_pov(
     facets: Facets,
     title: &str,
 ) -> String {
+    // `merge` (no inner walls) where translucency could show them: decided once for the
+    // scene, so that the cost stays linear in the tree's size.
+    let translucent = scene
+        .root
+        .iter()
+        .chain(&scene.background)
+        .chain(&scene.highlight)
+        .any(any_translucent);
     let mut w = Writer {
         out: String::new(),
         facets,
         settings,
+        translucent,
     };
     w.header(scene, camera, title);
     w.line(MODEL_BEGIN);
@@ -81,7 +90,12 @@ struct Writer<'a> {
     out: String,
     facets: Facets,
     settings: &'a RenderSettings,
+    /// Some leaf is translucent: unions are written as `merge`.
+    translucent: bool,
 }
+
+/// Indentation stops growing past this depth (deep trees would otherwise be mostly spaces).
+const MAX_INDENT: usize = 16;
 
 /// A number as POV-Ray reads it: the shortest text that reads back as the same `f64`.
 fn num(x: f64) -> String {
@@ -233,7 +247,7 @@ impl Writer<'_> {
     }
 
     fn indent(&mut self, depth: usize) {
-        for _ in 0..depth {
+        for _ in 0..depth.min(MAX_INDENT) {
             self.out.push_str("  ");
         }
     }
@@ -248,7 +262,7 @@ impl Writer<'_> {
     fn node_inner(&mut self, node: &Csg, role: Role, cut: bool, depth: usize) {
         let (kw, kids) = match node {
             Csg::Leaf(l) => return self.leaf(l, role, cut, depth),
-            Csg::Union(k, _) if any_translucent(node) => ("merge", k),
+            Csg::Union(k, _) if self.translucent => ("merge", k),
             Csg::Union(k, _) => ("union", k),
             Csg::Difference(k, _) => ("difference", k),
             Csg::Intersection(k, _) => ("intersection", k),
@@ -359,7 +373,7 @@ fn texture(c: Rgba) -> String {
     }
 }
 
-/// Whether a leaf below `node` is translucent (its own colour's alpha below 1).
+/// Whether a leaf of `node` is translucent (its own colour's alpha below 1).
 fn any_translucent(node: &Csg) -> bool {
     stacker::maybe_grow(64 * 1024, 1024 * 1024, || match node {
         Csg::Leaf(l) => l.color.is_some_and(|c| c[3] < 1.0),

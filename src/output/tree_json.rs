@@ -19,35 +19,51 @@ use crate::render::intersect::{
     MAX_FACET_FRAGMENTS, faceted_frustum_mesh, faceted_sphere_mesh, triangulate,
 };
 
-/// The JSON text of `scene`'s tree.
+/// The JSON text of `scene`'s tree. Written node by node (with the stack guard the tree's
+/// other walks use), so that a tree of any depth is written; each leaf's object is small.
 pub fn to_json(scene: &Scene) -> String {
-    let trees = |v: &[Csg]| Value::Array(v.iter().map(|t| node(t, false)).collect());
-    let doc = json!({
-        "format": "scadbeam-csg-tree",
-        "version": 1,
-        "root": scene.root.as_ref().map(|r| node(r, false)),
-        "background": trees(&scene.background),
-        "highlight": trees(&scene.highlight),
-    });
-    let mut s = serde_json::to_string(&doc).unwrap_or_default();
-    s.push('\n');
-    s
+    let mut out = String::from("{\"format\":\"scadbeam-csg-tree\",\"version\":1,\"root\":");
+    match &scene.root {
+        Some(r) => node(r, false, &mut out),
+        None => out.push_str("null"),
+    }
+    for (key, trees) in [
+        ("background", &scene.background),
+        ("highlight", &scene.highlight),
+    ] {
+        out.push_str(&format!(",\"{key}\":["));
+        for (i, t) in trees.iter().enumerate() {
+            if i > 0 {
+                out.push(',');
+            }
+            node(t, false, &mut out);
+        }
+        out.push(']');
+    }
+    out.push_str("}\n");
+    out
 }
 
-fn node(n: &Csg, cut: bool) -> Value {
-    stacker::maybe_grow(64 * 1024, 1024 * 1024, || match n {
-        Csg::Leaf(l) => leaf(l, cut),
-        Csg::Union(k, _) => json!({ "union": k.iter().map(|c| node(c, cut)).collect::<Vec<_>>() }),
-        Csg::Intersection(k, _) => {
-            json!({ "intersection": k.iter().map(|c| node(c, cut)).collect::<Vec<_>>() })
+fn node(n: &Csg, cut: bool, out: &mut String) {
+    stacker::maybe_grow(64 * 1024, 1024 * 1024, || {
+        let (key, kids) = match n {
+            Csg::Leaf(l) => {
+                out.push_str(&leaf(l, cut).to_string());
+                return;
+            }
+            Csg::Union(k, _) => ("union", k),
+            Csg::Intersection(k, _) => ("intersection", k),
+            Csg::Difference(k, _) => ("difference", k),
+        };
+        out.push_str(&format!("{{\"{key}\":["));
+        for (i, c) in kids.iter().enumerate() {
+            if i > 0 {
+                out.push(',');
+            }
+            let sub = matches!(n, Csg::Difference(..)) && i > 0;
+            node(c, cut ^ sub, out);
         }
-        Csg::Difference(k, _) => json!({
-            "difference": k
-                .iter()
-                .enumerate()
-                .map(|(i, c)| node(c, cut ^ (i > 0)))
-                .collect::<Vec<_>>()
-        }),
+        out.push_str("]}");
     })
 }
 
@@ -99,10 +115,19 @@ fn unit_cube() -> Mesh {
 }
 
 /// Points and triangles; a closed mesh that is inside out (negative volume) is flipped, as the
-/// renderer flips it.
+/// renderer flips it (an open mesh has no inside, and is left as it is).
 fn mesh_json(m: &Mesh) -> Value {
     let mut tris: Vec<[u32; 3]> = triangulate(m).into_iter().map(|(_, t)| t).collect();
     let p = &m.points;
+    let mut edges: std::collections::HashMap<(u32, u32), i32> = std::collections::HashMap::new();
+    for t in &tris {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let (key, s) = if a < b { ((a, b), 1) } else { ((b, a), -1) };
+            *edges.entry(key).or_insert(0) += s;
+        }
+    }
+    let closed = edges.values().all(|&c| c == 0);
     let volume: f64 = tris
         .iter()
         .map(|&[a, b, c]| {
@@ -110,7 +135,7 @@ fn mesh_json(m: &Mesh) -> Value {
             a.dot(b.cross(c))
         })
         .sum();
-    if volume < 0.0 {
+    if closed && volume < 0.0 {
         for t in &mut tris {
             t.swap(1, 2);
         }
