@@ -1,7 +1,7 @@
 //! The cross-check against an independent renderer and two mesh boolean engines
 //! (docs/crosscheck.md): every model of `tests/reference/crosscheck/models.tsv` is rendered here
 //! and compared with the committed images that `tests/reference/regenerate` made with the
-//! oracles, so these tests run anywhere; with `SCADBEAM_REQUIRE_ORACLE=1` (CI) a few of those
+//! oracles, so these tests need no oracle (only the corpus, for its models); with `SCADBEAM_REQUIRE_ORACLE=1` (CI) a few of those
 //! images are also regenerated live and compared with the committed ones, to catch drift.
 //!
 //! - Geometry: `--facets exact --aa none` against POV-Ray's renders (no antialiasing) of
