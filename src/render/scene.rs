@@ -860,15 +860,42 @@ impl Prepared {
             let (a, b) = (cols[i], cols[(i + 1) % 3]);
             a.dot(b).abs() <= 1e-9 * a.length() * b.length()
         });
-        // A faceted sphere is thinner than its box: a polygon inscribed in a circle is at
-        // least three quarters of its width across, OpenSCAD's coarsest sphere about half.
-        let round = matches!(self.shapes[prim as usize].shape, Shape::Sphere);
-        let factor = match l.primitive {
-            Primitive::Cube => 1.0,
-            Primitive::Sphere { .. } if square && round => 1.0,
-            Primitive::Sphere { .. } | Primitive::Frustum { .. } if square => 0.5,
+        // Round and faceted spheres and frusta are thinner than their boxes. With orthogonal
+        // columns the map is a rotation of a scaling by s_i, so a ball of radius r inside the
+        // canonical shape becomes an ellipsoid at least 2·r·min(s_i) across, while the box is
+        // 2·h_i·s_i across along axis i (h_i its half-widths): r / max(h_i) times the box's
+        // least width is never more than the shape's. The box half-widths are (1, 1, 1) for
+        // spheres and (1, 1, 1/2) for frusta.
+        let factor = match (&l.primitive, &self.shapes[prim as usize].shape) {
+            (Primitive::Cube, _) => 1.0,
+            (Primitive::Sphere { .. }, Shape::Sphere) if square => 1.0,
+            // A faceted sphere: the ball about the centre touching its nearest face.
+            (Primitive::Sphere { .. }, Shape::Convex(c)) if square => c
+                .planes
+                .iter()
+                .map(|p| p.d)
+                .fold(f64::INFINITY, f64::min)
+                .max(0.0),
+            (
+                Primitive::Frustum {
+                    r_bottom,
+                    r_top,
+                    fragments,
+                },
+                shape,
+            ) if square => {
+                // A polygon's sides are cos(π/n) of its corner radius from the axis.
+                let k = match shape {
+                    Shape::Frustum { .. } => 1.0,
+                    _ => (std::f64::consts::PI / f64::from((*fragments).max(3))).cos(),
+                };
+                frustum_inball(r_bottom * k, r_top * k)
+            }
             _ => return 0.0,
         };
+        if !(factor > 0.0) {
+            return 0.0;
+        }
         let Some(v) = self.leaf_hull_box(prim) else {
             return 0.0;
         };
@@ -1276,6 +1303,20 @@ impl Prepared {
 }
 
 /// The beam's middle ray crosses the shape: it meets the beam (exact, one ray test).
+/// The radius of a ball inside the frustum from radius `rb` at z = 0 to `rt` at z = 1 (radii
+/// as seen from the axis, so a polygon's are its sides'), centred on the axis: the best of
+/// 65 heights, each a ball that fits (so the result never exceeds the true inscribed radius).
+fn frustum_inball(rb: f64, rt: f64) -> f64 {
+    let slope = (rt - rb).hypot(1.0);
+    (0..=64)
+        .map(|i| {
+            let z = f64::from(i) / 64.0;
+            // Below the top, above the bottom, and inside the side at every height.
+            z.min(1.0 - z).min((rb + (rt - rb) * z) / slope)
+        })
+        .fold(0.0, f64::max)
+}
+
 fn middle_ray_meets(shape: &LeafShape, f: &Frustum) -> bool {
     let Some((o, dir, t0, t1)) = f.middle() else {
         return false;
