@@ -31,11 +31,11 @@ use std::process::Command;
 use std::time::Instant;
 
 use common::scenes::{self, BACKDROP, FLOOR, SmallScene};
-use scadbeam::csg::{self, Scene};
-use scadbeam::eval::{Program, evaluate};
+use scadbeam::csg::Scene;
 use scadbeam::output::pov::to_pov;
-use scadbeam::render::camera::{Camera, CameraSpec, ViewportVars};
+use scadbeam::render::camera::Camera;
 use scadbeam::render::{Antialias, Facets, Image, Look, Prepared, RenderSettings, render};
+use scadbeam::snapshot::{Model, View};
 
 #[cfg(feature = "mimalloc")]
 #[global_allocator]
@@ -81,21 +81,11 @@ fn work_dir() -> PathBuf {
 }
 
 fn file_case(name: &'static str, path: &Path) -> Case {
-    let prog = Program::load(path).unwrap_or_else(|_| panic!("{} loads", path.display()));
-    let result = evaluate(&prog);
-    let scene = csg::lower(&result.top);
-    let vp = result.viewport;
-    let spec = CameraSpec {
-        width: 320,
-        height: 240,
-        vars: ViewportVars::of(&vp),
-        ..CameraSpec::default()
-    };
-    let camera = Camera::resolve(&spec, Some(csg::preview_bounds(&scene)));
+    let model = Model::from_path(path).unwrap_or_else(|e| panic!("{} loads: {e}", path.display()));
     Case {
         name,
-        scene,
-        camera,
+        camera: model.camera(&View::default_view(320, 240)),
+        scene: model.scene().clone(),
         settings: RenderSettings::default(),
         kind: Kind::Plain,
     }

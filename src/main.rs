@@ -748,17 +748,20 @@ fn run_png(cli: &Cli, format: &str) -> ExitCode {
     };
     let t_render = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let png = match image.to_png(opts.settings.transparent) {
-        Ok(b) => b,
-        Err(e) => {
-            eprintln!("scadbeam: cannot encode the PNG: {e}");
-            return ExitCode::from(EXIT_USAGE);
+    // The PNG is encoded only for a file to write (`--term` alone encodes what it shows).
+    if cli.output.is_some() {
+        let png = match image.to_png(opts.settings.transparent) {
+            Ok(b) => b,
+            Err(e) => {
+                eprintln!("scadbeam: cannot encode the PNG: {e}");
+                return ExitCode::from(EXIT_USAGE);
+            }
+        };
+        if let Some(code) = write_bytes(cli, &png) {
+            return code;
         }
-    };
-    let t_encode = t.elapsed().as_secs_f64();
-    if let Some(code) = write_bytes(cli, &png) {
-        return code;
     }
+    let t_encode = t.elapsed().as_secs_f64();
     if let Some(t) = &cli.term {
         let bg = opts
             .settings
@@ -922,13 +925,13 @@ fn show_in_terminal(
         )
         .ok_or("bad image")?;
         let small = image::imageops::resize(&src, w, h, image::imageops::FilterType::Triangle);
-        scadbeam::render::Image {
+        std::borrow::Cow::Owned(scadbeam::render::Image {
             width: w,
             height: h,
             pixels: small.pixels().map(|p| p.0).collect(),
-        }
+        })
     } else {
-        image.clone()
+        std::borrow::Cow::Borrowed(image)
     };
     let columns = if protocol.has_pixels() {
         shown.width.div_ceil(8).min(cols).max(1)

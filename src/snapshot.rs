@@ -42,6 +42,8 @@ pub enum ModelError {
 /// A loaded, evaluated model and its normalised CSG tree.
 pub struct Model {
     scene: Scene,
+    /// What the camera frames: the preview's box of the whole scene, overlays included.
+    bounds: crate::csg::Aabb,
     log: Vec<String>,
     aborted: bool,
     viewport: eval::Viewport,
@@ -112,8 +114,10 @@ impl Model {
             }
         };
         let result = eval::evaluate(&prog);
+        let scene = csg::lower(&result.top);
         Ok(Model {
-            scene: csg::lower(&result.top),
+            bounds: csg::preview_bounds(&scene),
+            scene,
             log: result.log,
             aborted: result.aborted,
             viewport: result.viewport,
@@ -140,11 +144,21 @@ impl Model {
         csg::dump(&self.scene)
     }
 
-    fn camera(&self, view: &View) -> Camera {
+    /// The model without its `%` and `#` overlays, as a mesh export holds it (a `#` subtree
+    /// stays in the model; only its translucent second drawing goes). The camera still frames
+    /// what the preview frames, overlays included.
+    pub fn without_overlays(mut self) -> Model {
+        self.scene.background.clear();
+        self.scene.highlight.clear();
+        self
+    }
+
+    /// The camera of `view` for this model, as the command line resolves it: the file's
+    /// `$vp*` values, framing the preview's box.
+    pub fn camera(&self, view: &View) -> Camera {
         let mut spec = view.spec;
-        let vp = self.viewport;
-        spec.vars = ViewportVars::of(&vp);
-        Camera::resolve(&spec, Some(csg::preview_bounds(&self.scene)))
+        spec.vars = ViewportVars::of(&self.viewport);
+        Camera::resolve(&spec, Some(self.bounds))
     }
 
     /// The picture, as `scadbeam -o x.png` draws it with this view and these settings.

@@ -24,10 +24,9 @@ use std::process::Command;
 use common::compare::{self, Background};
 use common::oracle::say;
 use image::RgbaImage;
-use scadbeam::csg;
-use scadbeam::eval::{Program, evaluate};
-use scadbeam::render::camera::{Camera, CameraSpec, Projection, ViewportVars};
-use scadbeam::render::{Antialias, Facets, Prepared, RenderSettings, render};
+use scadbeam::render::camera::Projection;
+use scadbeam::render::{Antialias, Facets, RenderSettings};
+use scadbeam::snapshot::View;
 
 const W: u32 = 320;
 const H: u32 = 240;
@@ -106,31 +105,21 @@ fn ours_model_only(m: &Model, facets: Facets, aa: Antialias) -> RgbaImage {
 }
 
 fn render_model(m: &Model, facets: Facets, aa: Antialias, model_only: bool) -> RgbaImage {
-    let prog = Program::load(&m.path).unwrap_or_else(|_| panic!("{} loads", m.path.display()));
-    let result = evaluate(&prog);
-    let mut scene = csg::lower(&result.top);
-    // The camera frames what the preview frames, overlays included, as `-o x.pov` does.
-    let bounds = csg::preview_bounds(&scene);
-    if model_only {
-        scene.background.clear();
-        scene.highlight.clear();
-    }
-    let prepared = Prepared::new(&scene, facets);
-    let vp = result.viewport;
-    let spec = CameraSpec {
-        width: W,
-        height: H,
-        projection: m.projection,
-        vars: ViewportVars::of(&vp),
-        ..CameraSpec::default()
+    let model = scadbeam::snapshot::Model::from_path(&m.path)
+        .unwrap_or_else(|e| panic!("{} loads: {e}", m.path.display()));
+    let model = if model_only {
+        model.without_overlays()
+    } else {
+        model
     };
-    let camera = Camera::resolve(&spec, Some(bounds));
+    let mut view = View::default_view(W, H);
+    view.spec.projection = m.projection;
     let settings = RenderSettings {
         aa,
         transparent: true,
         ..RenderSettings::default()
     };
-    let img = render(&prepared, &camera, &settings).0;
+    let img = model.render(&view, &settings, facets);
     RgbaImage::from_raw(W, H, img.pixels.into_iter().flatten().collect()).unwrap()
 }
 
