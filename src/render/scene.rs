@@ -841,9 +841,9 @@ impl Prepared {
     /// A lower bound on leaf `prim`'s thinnest width (world units: the least distance between
     /// two parallel planes holding it); 0 when none is known. Exact for a cube (a
     /// parallelepiped, whose thinnest width is across a pair of faces) and for a round sphere
-    /// under a transform without shear; half the holding box's for a faceted sphere and for a
-    /// cylinder or cone without shear (a slanted cone is a little thinner across a side line
-    /// than its box, and a faceted one than the round one); 0 for a polyhedron or a sheared
+    /// under a transform without shear; for a faceted sphere and for a cylinder or cone
+    /// without shear, the holding box's times the radius of a ball inside the canonical shape
+    /// over the box's largest half-width (see `min_width_of`); 0 for a polyhedron or a sheared
     /// sphere, cylinder or cone.
     pub fn leaf_min_width(&self, prim: u32) -> f64 {
         self.min_widths.get(prim as usize).copied().unwrap_or(0.0)
