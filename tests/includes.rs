@@ -146,3 +146,39 @@ fn a_used_library_reports_its_own_overwritten_assignments() {
         ]
     );
 }
+
+/// `use <file.ttf>` registers a font, as 2021.01's `FileModule::registerUse` does: the file is
+/// not read as a model (a font is no OpenSCAD source), it is remembered in `Program::fonts`; a
+/// missing one gives the library warning and then the font error (`openscad -o x.echo` of the
+/// same files).
+#[test]
+fn a_used_font_file_is_registered_not_loaded() {
+    let dir: PathBuf =
+        std::env::temp_dir().join(format!("scadbeam-includes-font-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Bytes no parser accepts, as a real font's are.
+    std::fs::write(dir.join("F.TTF"), b"\0\x01\0\0\x7f{{{ not a model").unwrap();
+    let main = dir.join("main.scad");
+    std::fs::write(
+        &main,
+        "use <sub/missing.otf>\nuse <F.TTF>\nuse <F.TTF>\nuse <nothere.scad>\necho(1);\n",
+    )
+    .unwrap();
+    let prog = Program::load(&main).expect("a used font is not parsed");
+    assert_eq!(prog.files.len(), 1, "only the model is loaded");
+    assert_eq!(
+        prog.fonts,
+        [std::fs::canonicalize(dir.join("F.TTF")).unwrap()]
+    );
+    let log = evaluate(&prog).log;
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(
+        log,
+        [
+            "WARNING: Can't open library 'sub/missing.otf'.",
+            "ERROR: Can't read font with path 'sub/missing.otf'",
+            "WARNING: Can't open library 'nothere.scad'.",
+            "ECHO: 1"
+        ]
+    );
+}

@@ -41,6 +41,10 @@ pub struct Program {
     pub defines_at: Option<usize>,
     /// What the model sees: `$t` (`--animate`) and `$preview` (`false` with `--render`).
     pub specials: Specials,
+    /// Font files registered by `use <file.ttf>` / `use <file.otf>` (canonical paths, each once,
+    /// in the order first used), as OpenSCAD registers them with its font cache instead of
+    /// reading them as models.
+    pub fonts: Vec<PathBuf>,
 }
 
 /// The values of the special variables the command line sets.
@@ -169,6 +173,14 @@ impl Program {
                 if prog.resolved.contains_key(&(next, written.clone())) {
                     continue;
                 }
+                if is_use && is_font_path(&written) {
+                    match find(&dir, &written) {
+                        Some(p) if !prog.fonts.contains(&p) => prog.fonts.push(p),
+                        Some(_) => {}
+                        None => uses_missing.push(written),
+                    }
+                    continue;
+                }
                 match find(&dir, &written) {
                     Some(p) => {
                         let idx = match prog.files.iter().position(|f| f.path == p) {
@@ -196,6 +208,10 @@ impl Program {
         for written in uses_missing {
             prog.log
                 .push(format!("WARNING: Can't open library '{written}'."));
+            if is_font_path(&written) {
+                prog.log
+                    .push(format!("ERROR: Can't read font with path '{written}'"));
+            }
         }
         Ok(prog)
     }
@@ -286,6 +302,14 @@ pub fn append_defines(text: &mut String, defines: &[String]) -> usize {
         text.push_str(";\n");
     }
     at
+}
+
+/// Whether a `use`d path names a font file (`.ttf` or `.otf`, in any case), which OpenSCAD
+/// registers as a font instead of reading it as a model (2021.01's `FileModule::registerUse`).
+fn is_font_path(written: &str) -> bool {
+    Path::new(written).extension().is_some_and(|e| {
+        e.eq_ignore_ascii_case("ttf") || e.eq_ignore_ascii_case("otf")
+    })
 }
 
 /// Every `include`/`use` path written anywhere in `stmts`, in source order.
