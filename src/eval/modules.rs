@@ -996,13 +996,30 @@ impl<'p> Interp<'p> {
         Ok(group(r?, span))
     }
 
-    /// A path written in the code of `span`'s file, as OpenSCAD prints it: relative to the main
-    /// file's folder.
-    fn relative_to_main(&self, file: &str, span: Span) -> String {
+    /// The folder a file named in the code of `span`'s file is read from, as 2021.01's
+    /// `lookup_file` finds it: that file's own folder, or, when the file is not there but is in
+    /// the main file's folder ("the document root"), the main folder, with a deprecation.
+    fn lookup_dir(&mut self, file: &str, span: Span) -> std::path::PathBuf {
+        let dir = self.source_dir(span);
+        if file.is_empty() || Path::new(file).is_absolute() {
+            return dir;
+        }
+        let main = self.main_dir();
+        if !dir.join(file).exists() && main.join(file).exists() {
+            self.log.push(format!(
+                "DEPRECATED: Imported file ({file}) found in document root instead of relative to the importing module. This behavior is deprecated"
+            ));
+            return main;
+        }
+        dir
+    }
+
+    /// A path written in the code, found in `dir` ([`Self::lookup_dir`]), as OpenSCAD prints
+    /// it: relative to the main file's folder.
+    fn relative_to_main(&self, file: &str, dir: &Path) -> String {
         if file.is_empty() || Path::new(file).is_absolute() {
             return file.to_string();
         }
-        let dir = self.source_dir(span);
         let main = self.main_dir();
         if dir == main {
             return file.to_string();
@@ -1010,9 +1027,8 @@ impl<'p> Interp<'p> {
         super::load::display_name(&main, &dir.join(file))
     }
 
-    /// The modification time (seconds) of a file named relative to the code's file, or 0.
-    fn timestamp(&self, file: &str, span: Span) -> u64 {
-        let dir = self.source_dir(span);
+    /// The modification time (seconds) of a file found in `dir` ([`Self::lookup_dir`]), or 0.
+    fn timestamp(&self, file: &str, dir: &Path) -> u64 {
         if file.is_empty() {
             return 0;
         }
@@ -1292,9 +1308,9 @@ impl<'p> Interp<'p> {
     }
 
     /// `file = "F", layer = "L", origin = [x, y]` of an extrusion of a file.
-    fn file_fields(&self, out: &mut String, file: &str, b: &Bound, origin: [f64; 2], span: Span) {
+    fn file_fields(&self, out: &mut String, file: &str, b: &Bound, origin: [f64; 2], dir: &Path) {
         out.push_str("file = ");
-        quoted(out, &self.relative_to_main(file, span));
+        quoted(out, &self.relative_to_main(file, dir));
         out.push_str(", layer = ");
         let layer = b.get("layer");
         quoted(
@@ -1811,8 +1827,9 @@ impl<'p> Interp<'p> {
                 let slices = int_of(finite(&b.get("slices")).unwrap_or(0.0));
                 let twist = finite(&b.get("twist")).unwrap_or(0.0);
                 if !file.is_empty() {
-                    self.file_fields(&mut out, &file, &b, origin, span);
-                    out.push_str(&format!(", timestamp = {}, ", self.timestamp(&file, span)));
+                    let dir = self.lookup_dir(&file, span);
+                    self.file_fields(&mut out, &file, &b, origin, &dir);
+                    out.push_str(&format!(", timestamp = {}, ", self.timestamp(&file, &dir)));
                 }
                 out.push_str("height = ");
                 num(&mut out, height);
@@ -1861,10 +1878,11 @@ impl<'p> Interp<'p> {
                     angle = 360.0;
                 }
                 if !file.is_empty() {
-                    self.file_fields(&mut out, &file, &b, origin, span);
+                    let dir = self.lookup_dir(&file, span);
+                    self.file_fields(&mut out, &file, &b, origin, &dir);
                     out.push_str(", scale = ");
                     num(&mut out, scale);
-                    out.push_str(&format!(", timestamp = {}, ", self.timestamp(&file, span)));
+                    out.push_str(&format!(", timestamp = {}, ", self.timestamp(&file, &dir)));
                 }
                 out.push_str("angle = ");
                 num(&mut out, angle);
@@ -1984,8 +2002,9 @@ impl<'p> Interp<'p> {
                 if scale <= 0.0 {
                     scale = 1.0;
                 }
+                let dir = self.lookup_dir(&file, span);
                 out.push_str("file = ");
-                quoted(&mut out, &self.relative_to_main(&file, span));
+                quoted(&mut out, &self.relative_to_main(&file, &dir));
                 out.push_str(", layer = ");
                 quoted(&mut out, &layer);
                 out.push_str(", origin = [");
@@ -2010,7 +2029,7 @@ impl<'p> Interp<'p> {
                 num(&mut out, scale);
                 out.push_str(&format!(", convexity = {convexity}, "));
                 frag(self, &mut out);
-                out.push_str(&format!(", timestamp = {}", self.timestamp(&file, span)));
+                out.push_str(&format!(", timestamp = {}", self.timestamp(&file, &dir)));
                 "import"
             }
             "surface" => {
@@ -2021,13 +2040,14 @@ impl<'p> Interp<'p> {
                 } else {
                     fv.to_str()
                 };
+                let dir = self.lookup_dir(&file, span);
                 out.push_str("file = ");
-                quoted(&mut out, &self.relative_to_main(&file, span));
+                quoted(&mut out, &self.relative_to_main(&file, &dir));
                 out.push_str(&format!(
                     ", center = {}, invert = {}, timestamp = {}",
                     b.bool_or("center", false),
                     b.bool_or("invert", false),
-                    self.timestamp(&file, span)
+                    self.timestamp(&file, &dir)
                 ));
                 "surface"
             }
