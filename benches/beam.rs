@@ -20,8 +20,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use scadbeam::csg;
-use scadbeam::eval::{Program, evaluate};
+use scadbeam::pipeline::Job;
 use scadbeam::render::camera::{Camera, CameraSpec};
 use scadbeam::render::{Antialias, Facets, Image, Prepared, RenderSettings, RenderStats, render};
 
@@ -90,20 +89,20 @@ fn load(side: u32) -> Vec<Model> {
             .unwrap_or_default()
             .to_string_lossy()
             .to_string();
-        let Ok(prog) = Program::from_text(&path, &name, src) else {
+        let Ok(loaded) = Job::from_text(&path, &name, src).load() else {
             continue;
         };
-        let scene = csg::lower(&evaluate(&prog).top);
-        let prepared = Prepared::new(&scene, Facets::Auto);
-        if prepared.root().is_none() {
-            continue; // draws nothing
-        }
+        let lowered = loaded.evaluate().lower();
         let spec = CameraSpec {
             width: side,
             height: side,
             ..CameraSpec::default()
         };
-        let camera = Camera::resolve(&spec, Some(csg::preview_bounds(&scene)));
+        let camera = lowered.camera(&spec);
+        let prepared = lowered.prepared(Facets::Auto);
+        if prepared.root().is_none() {
+            continue; // draws nothing
+        }
         let (reference, _) = render(&prepared, &camera, &settings(Antialias::Supersample(16)));
         out.push(Model {
             name,

@@ -17,7 +17,8 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
-use scadbeam::eval::{Program, evaluate, node::dump_csg};
+use scadbeam::eval::node::dump_csg;
+use scadbeam::pipeline::Job;
 
 #[cfg(feature = "mimalloc")]
 #[global_allocator]
@@ -84,19 +85,15 @@ fn bench_eval(c: &mut Criterion) {
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
                     let t = Instant::now();
-                    let prog = Program::load(&path).expect("loads");
-                    let ev = evaluate(&prog);
+                    let ev = Job::from_path(&path).load().expect("loads").evaluate();
                     total += t.elapsed();
-                    drop(black_box((ev, prog)));
+                    drop(black_box(ev));
                 }
                 total
             })
         });
         g.bench_function(format!("{name}/scadbeam_with_drop"), |b| {
-            b.iter(|| {
-                let prog = Program::load(&path).expect("loads");
-                black_box(evaluate(&prog))
-            })
+            b.iter(|| black_box(Job::from_path(&path).load().expect("loads").evaluate()))
         });
         // The binary as a process, as OpenSCAD is timed: start-up, writing and exit included.
         g.bench_function(format!("{name}/scadbeam_process"), |b| {
@@ -119,8 +116,11 @@ fn bench_eval(c: &mut Criterion) {
 }
 
 fn bench_dump(c: &mut Criterion) {
-    let prog = Program::load(&models().join("loop.scad")).expect("loads");
-    let ev = evaluate(&prog);
+    let evaluated = Job::from_path(models().join("loop.scad"))
+        .load()
+        .expect("loads")
+        .evaluate();
+    let ev = evaluated.result();
     let bytes = dump_csg(&ev.top).len();
     let mut g = c.benchmark_group("csg_dump");
     g.throughput(Throughput::Bytes(bytes as u64))

@@ -13,7 +13,7 @@ use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use scadbeam::csg::{self, Scene};
-use scadbeam::eval::{Program, evaluate};
+use scadbeam::pipeline::Job;
 use scadbeam::render::camera::{Camera, CameraSpec};
 use scadbeam::render::{Antialias, Facets, Look, Prepared, RenderSettings, render};
 
@@ -22,9 +22,12 @@ use scadbeam::render::{Antialias, Facets, Look, Prepared, RenderSettings, render
 static ALLOCATOR: scadbeam::alloc::Allocator = scadbeam::alloc::Allocator;
 
 fn scene_of(name: &str, src: &str) -> Scene {
-    let prog = Program::from_text(&Path::new("/nonexistent").join(name), name, src.to_string())
-        .expect("parses");
-    csg::lower(&evaluate(&prog).top)
+    Job::from_text(Path::new("/nonexistent").join(name), name, src)
+        .load()
+        .expect("parses")
+        .evaluate()
+        .lower()
+        .into_scene()
 }
 
 /// The default (fitted) camera at `w`×`h`.

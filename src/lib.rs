@@ -34,6 +34,13 @@ pub mod csg;
 pub mod diag;
 pub mod eval;
 pub mod output;
+pub mod pipeline;
 pub mod render;
 pub mod snapshot;
 pub mod syntax;
+
+/// The README's Rust examples, compiled and run as doc tests (`cargo test --doc`), so that
+/// what a new user copies works from their own crate.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -24,9 +24,10 @@ use std::path::{Path, PathBuf};
 
 use crate::csg::{self, Scene};
 use crate::diag::{self, RenderOptions};
-use crate::eval::{self, Program};
-use crate::render::camera::{Camera, CameraSpec, CameraView, Projection, ViewportVars};
-use crate::render::{Antialias, Facets, Image, Look, Prepared, RenderSettings};
+use crate::eval;
+use crate::pipeline::{Job, Lowered};
+use crate::render::camera::{Camera, CameraSpec, CameraView, Projection};
+use crate::render::{Antialias, Facets, Image, Look, RenderSettings};
 
 /// Why a model could not be loaded.
 #[derive(Debug, thiserror::Error)]
@@ -41,12 +42,9 @@ pub enum ModelError {
 
 /// A loaded, evaluated model and its normalised CSG tree.
 pub struct Model {
-    scene: Scene,
-    /// What the camera frames: the preview's box of the whole scene, overlays included.
-    bounds: crate::csg::Aabb,
-    log: Vec<String>,
-    aborted: bool,
-    viewport: eval::Viewport,
+    /// The pipeline run up to the CSG tree (its bounds are what the camera frames: the
+    /// preview's box of the whole scene, overlays included).
+    lowered: Lowered,
 }
 
 /// How to look at a model: the camera and the picture's size.
@@ -92,18 +90,17 @@ impl Model {
     /// The model of a source text (as a file `model.scad` in a folder that does not exist, so
     /// `include` and `use` find nothing).
     pub fn from_source(src: &str) -> Result<Model, ModelError> {
-        let path = Path::new("/nonexistent/model.scad");
-        Self::from_program(Program::from_text(path, "model.scad", src.to_string()))
+        Self::from_job(Job::from_source(src))
     }
 
     /// The model of a file and what it includes or uses.
     pub fn from_path(path: impl AsRef<Path>) -> Result<Model, ModelError> {
-        Self::from_program(Program::load(path.as_ref()))
+        Self::from_job(Job::from_path(path))
     }
 
-    fn from_program(p: Result<Program, eval::LoadError>) -> Result<Model, ModelError> {
-        let prog = match p {
-            Ok(p) => p,
+    fn from_job(job: Job) -> Result<Model, ModelError> {
+        let loaded = match job.load() {
+            Ok(l) => l,
             Err(eval::LoadError::Io(e)) => return Err(ModelError::Io(e)),
             Err(eval::LoadError::Syntax(d, sources)) => {
                 let opts = RenderOptions {
@@ -113,57 +110,49 @@ impl Model {
                 return Err(ModelError::Syntax(diag::render(&d, &sources, opts)));
             }
         };
-        let result = eval::evaluate(&prog);
-        let scene = csg::lower(&result.top);
         Ok(Model {
-            bounds: csg::preview_bounds(&scene),
-            scene,
-            log: result.log,
-            aborted: result.aborted,
-            viewport: result.viewport,
+            lowered: loaded.evaluate().lower(),
         })
     }
 
     /// What `-o x.echo` writes: the `ECHO:`, `WARNING:` and `ERROR:` lines.
     pub fn echo(&self) -> String {
-        self.log.iter().map(|l| format!("{l}\n")).collect()
+        self.lowered.evaluated().echo()
     }
 
     /// Whether evaluation stopped at an error (a failed assertion, runaway recursion).
     pub fn aborted(&self) -> bool {
-        self.aborted
+        self.lowered.evaluated().aborted()
     }
 
     /// The normalised CSG tree.
     pub fn scene(&self) -> &Scene {
-        &self.scene
+        self.lowered.scene()
     }
 
     /// A compact dump of the normalised CSG tree, one node a line ([`csg::dump`]).
     pub fn csg_tree(&self) -> String {
-        csg::dump(&self.scene)
+        csg::dump(self.lowered.scene())
     }
 
     /// The model without its `%` and `#` overlays, as a mesh export holds it (a `#` subtree
     /// stays in the model; only its translucent second drawing goes). The camera still frames
     /// what the preview frames, overlays included.
-    pub fn without_overlays(mut self) -> Model {
-        self.scene.background.clear();
-        self.scene.highlight.clear();
-        self
+    pub fn without_overlays(self) -> Model {
+        Model {
+            lowered: self.lowered.without_overlays(),
+        }
     }
 
     /// The camera of `view` for this model, as the command line resolves it: the file's
     /// `$vp*` values, framing the preview's box.
     pub fn camera(&self, view: &View) -> Camera {
-        let mut spec = view.spec;
-        spec.vars = ViewportVars::of(&self.viewport);
-        Camera::resolve(&spec, Some(self.bounds))
+        self.lowered.camera(&view.spec)
     }
 
     /// The picture, as `scadbeam -o x.png` draws it with this view and these settings.
     pub fn render(&self, view: &View, settings: &RenderSettings, facets: Facets) -> Image {
-        let prepared = Prepared::new(&self.scene, facets);
+        let prepared = self.lowered.prepared(facets);
         crate::render::render(&prepared, &self.camera(view), settings).0
     }
 

@@ -397,7 +397,7 @@ fn builtin_modules_read_arguments_as_openscad() {
 #[test]
 fn oracle_agrees_with_the_table() {
     if !common::have_openscad() {
-        eprintln!("SKIPPED: openscad not found");
+        common::oracle::say("SKIPPED: openscad not found (oracle_agrees_with_the_table)");
         return;
     }
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("builtin-modules-oracle");

@@ -888,7 +888,7 @@ fn strip_location(line: &str) -> &str {
 #[test]
 fn oracle_agrees_with_the_table() {
     if !common::have_openscad() {
-        eprintln!("SKIPPED: openscad not found");
+        common::oracle::say("SKIPPED: openscad not found (oracle_agrees_with_the_table)");
         return;
     }
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("builtins-oracle");

@@ -95,6 +95,39 @@ fn usage_errors_exit_2() {
     assert_eq!(missing.status.code(), Some(2));
     let bad_flag = bin().arg("--no-such-flag").output().unwrap();
     assert_eq!(bad_flag.status.code(), Some(2));
+    // The usage line is the program's, not one built around the flag clap suggests.
+    let err = String::from_utf8_lossy(&bad_flag.stderr);
+    assert!(
+        err.contains("Usage: scadbeam [OPTIONS] <MODEL> [-o <OUTPUT>]"),
+        "{err}"
+    );
+    for misspelt in ["--lok", "--foo", "--camra"] {
+        let out = bin().args([misspelt, "x"]).arg(&model).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{misspelt}: {err}");
+        let usage = err.lines().find(|l| l.starts_with("Usage:")).unwrap_or("");
+        assert_eq!(
+            usage, "Usage: scadbeam [OPTIONS] <MODEL> [-o <OUTPUT>]",
+            "{misspelt}"
+        );
+    }
+    // An unknown format lists the supported ones, as `--help` does.
+    let err = String::from_utf8_lossy(&unknown.stderr);
+    assert!(err.contains("ast, csg, echo, json, png, pov"), "{err}");
+}
+
+#[test]
+fn help_lists_every_output_format() {
+    let out = bin().arg("--help").output().unwrap();
+    assert!(out.status.success());
+    let help = String::from_utf8_lossy(&out.stdout);
+    let line = help
+        .lines()
+        .find(|l| l.contains("--export-format"))
+        .expect("--export-format is documented");
+    for format in ["ast", "csg", "echo", "json", "png", "pov"] {
+        assert!(line.contains(format), "{format} missing from: {line}");
+    }
 }
 
 #[test]

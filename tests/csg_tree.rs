@@ -5,7 +5,7 @@ mod common;
 
 use common::scene;
 use scadbeam::csg::{self, Csg, Primitive};
-use scadbeam::eval::{Program, evaluate};
+use scadbeam::pipeline::Job;
 
 fn only_leaf(s: &csg::Scene) -> &csg::Leaf {
     match s.root.as_ref().expect("a model") {
@@ -183,11 +183,14 @@ fn examples_tree_snapshots() {
     names.sort();
     assert!(names.len() >= 3);
     for p in names {
-        let prog = Program::load(&p).expect("example loads");
-        let ev = evaluate(&prog);
-        assert!(!ev.aborted);
-        let s = csg::lower(&ev.top);
+        let lowered = Job::from_path(&p)
+            .load()
+            .expect("example loads")
+            .evaluate()
+            .lower();
+        assert!(!lowered.evaluated().aborted());
+        let s = lowered.scene();
         let name = p.file_stem().unwrap().to_string_lossy().into_owned();
-        insta::assert_snapshot!(format!("example_{name}"), csg::dump(&s));
+        insta::assert_snapshot!(format!("example_{name}"), csg::dump(s));
     }
 }

@@ -242,7 +242,7 @@ fn expressions_match_openscad_2021_ast_dump() {
         return;
     };
     if !common::have_openscad() {
-        eprintln!("SKIPPED: openscad not found");
+        common::oracle::say("SKIPPED: openscad not found (openscad_ast)");
         return;
     }
     let cache = Path::new(env!("CARGO_TARGET_TMPDIR")).join("oracle-ast");

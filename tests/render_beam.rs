@@ -278,15 +278,12 @@ fn leaf_source() -> impl Strategy<Value = String> {
 }
 
 fn scene_of(src: &str) -> scadbeam::render::Prepared {
-    use scadbeam::eval::{Program, evaluate};
-    let prog = Program::from_text(
-        std::path::Path::new("/nonexistent/leaf.scad"),
-        "leaf.scad",
-        src.to_string(),
-    )
-    .expect("parses");
-    let scene = scadbeam::csg::lower(&evaluate(&prog).top);
-    scadbeam::render::Prepared::new(&scene, scadbeam::render::Facets::Auto)
+    scadbeam::pipeline::Job::from_text("/nonexistent/leaf.scad", "leaf.scad", src)
+        .load()
+        .expect("parses")
+        .evaluate()
+        .lower()
+        .prepared(scadbeam::render::Facets::Auto)
 }
 
 /// The scene of `src` (one leaf) under the `multmatrix` of `tf`.

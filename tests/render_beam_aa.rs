@@ -24,14 +24,16 @@ use common::scenes::{
     small_objects, small_shadows, top_camera,
 };
 use glam::DVec3;
-use scadbeam::csg::{self, Scene};
-use scadbeam::eval::{Program, evaluate};
+use scadbeam::csg::Scene;
 use scadbeam::render::{Antialias, Facets, Image, Look, Prepared, RenderSettings, render};
 
 fn scene(src: &str) -> Scene {
-    let prog = Program::from_text(Path::new("/nonexistent/beam.scad"), "beam.scad", src.into())
-        .expect("parses");
-    csg::lower(&evaluate(&prog).top)
+    scadbeam::pipeline::Job::from_text("/nonexistent/beam.scad", "beam.scad", src)
+        .load()
+        .expect("parses")
+        .evaluate()
+        .lower()
+        .into_scene()
 }
 
 fn draw(src: &str, settings: &RenderSettings) -> Image {

@@ -13,10 +13,9 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use scadbeam::csg;
-use scadbeam::eval::{Program, evaluate};
-use scadbeam::render::camera::{Camera, CameraSpec};
-use scadbeam::render::{Antialias, Facets, Image, Prepared, RenderSettings, render};
+use scadbeam::pipeline::Job;
+use scadbeam::render::camera::CameraSpec;
+use scadbeam::render::{Antialias, Facets, Image, RenderSettings, render};
 
 const W: u32 = 200;
 const H: u32 = 150;
@@ -30,17 +29,23 @@ fn root() -> &'static Path {
 }
 
 fn render_example(path: &Path) -> Image {
-    let prog = Program::load(path).unwrap_or_else(|_| panic!("{} loads", path.display()));
-    let result = evaluate(&prog);
-    assert!(!result.aborted, "{} evaluates", path.display());
-    let scene = csg::lower(&result.top);
-    let prepared = Prepared::new(&scene, Facets::Auto);
+    let lowered = Job::from_path(path)
+        .load()
+        .unwrap_or_else(|_| panic!("{} loads", path.display()))
+        .evaluate()
+        .lower();
+    assert!(
+        !lowered.evaluated().aborted(),
+        "{} evaluates",
+        path.display()
+    );
     let spec = CameraSpec {
         width: W,
         height: H,
         ..CameraSpec::default()
     };
-    let camera = Camera::resolve(&spec, Some(csg::preview_bounds(&scene)));
+    let camera = lowered.camera(&spec);
+    let prepared = lowered.prepared(Facets::Auto);
     let settings = RenderSettings {
         aa: Antialias::Beam(8),
         ..RenderSettings::default()

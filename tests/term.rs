@@ -156,7 +156,7 @@ impl Tmux {
             if common::oracle::env_is("SCADBEAM_REQUIRE_ORACLE", "1") {
                 panic!("SCADBEAM_REQUIRE_ORACLE=1 but tmux cannot be run");
             }
-            eprintln!("SKIPPED: tmux is not installed");
+            common::oracle::say("SKIPPED: tmux is not installed (the terminal preview tests)");
             return None;
         }
         Some(Tmux {

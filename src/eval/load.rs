@@ -307,9 +307,9 @@ pub fn append_defines(text: &mut String, defines: &[String]) -> usize {
 /// Whether a `use`d path names a font file (`.ttf` or `.otf`, in any case), which OpenSCAD
 /// registers as a font instead of reading it as a model (2021.01's `FileModule::registerUse`).
 fn is_font_path(written: &str) -> bool {
-    Path::new(written).extension().is_some_and(|e| {
-        e.eq_ignore_ascii_case("ttf") || e.eq_ignore_ascii_case("otf")
-    })
+    Path::new(written)
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("ttf") || e.eq_ignore_ascii_case("otf"))
 }
 
 /// Every `include`/`use` path written anywhere in `stmts`, in source order.

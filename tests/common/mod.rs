@@ -22,7 +22,7 @@ pub fn corpus_dir() -> Option<PathBuf> {
     if std::env::var("SCADBEAM_REQUIRE_CORPUS").as_deref() == Ok("1") {
         panic!("SCADBEAM_REQUIRE_CORPUS=1 but {} is missing", dir.display());
     }
-    eprintln!("SKIPPED: corpus not found at {}", dir.display());
+    oracle::say(&format!("SKIPPED: corpus not found at {}", dir.display()));
     None
 }
 
@@ -77,7 +77,12 @@ pub fn program(name: &str, src: &str) -> scadbeam::eval::Program {
 
 /// The normalised CSG tree of `src` (as `test.scad`).
 pub fn scene(src: &str) -> scadbeam::csg::Scene {
-    scadbeam::csg::lower(&scadbeam::eval::evaluate(&program("test.scad", src)).top)
+    scadbeam::pipeline::Job::from_text("/nonexistent/test.scad", "test.scad", src)
+        .load()
+        .unwrap_or_else(|_| panic!("parses: {src}"))
+        .evaluate()
+        .lower()
+        .into_scene()
 }
 
 /// splitmix64: deterministic random numbers without a dependency.

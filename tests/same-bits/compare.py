@@ -130,6 +130,9 @@ def main():
         n = produce(os.path.abspath(a.old), old, a.jobs, a.only)
     n = produce(os.path.abspath(a.new), new, a.jobs, a.only)
     to, tn = tree(old), tree(new)
+    if a.only:
+        to = {k: v for k, v in to.items() if k.parts[0] == a.only}
+        tn = {k: v for k, v in tn.items() if k.parts[0] == a.only}
     bad = sorted(set(to) ^ set(tn))
     for k in sorted(set(to) & set(tn)):
         if to[k].read_bytes() != tn[k].read_bytes():
