@@ -6,7 +6,7 @@ use glam::{DAffine3, DQuat, DVec3};
 use proptest::prelude::*;
 use scadbeam::csg::Primitive;
 use scadbeam::render::Ray;
-use scadbeam::render::beam::Frustum;
+use scadbeam::render::beam::Beam;
 use scadbeam::render::intersect::{LeafShape, Shape};
 
 fn v3() -> impl Strategy<Value = DVec3> {
@@ -82,15 +82,15 @@ impl BeamSpec {
         (u, self.axis.cross(u))
     }
 
-    fn frustum(&self) -> Frustum {
+    fn frustum(&self) -> Beam {
         let (u, v) = self.basis();
         let c = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
         if self.parallel {
             let o = c.map(|(x, y)| self.apex + u * (x * self.a * 5.0) + v * (y * self.b * 5.0));
-            Frustum::from_parallel(o, self.axis)
+            Beam::from_parallel(o, self.axis)
         } else {
             let d = c.map(|(x, y)| self.axis + u * (x * self.a) + v * (y * self.b));
-            Frustum::from_point(self.apex, d)
+            Beam::from_point(self.apex, d)
         }
     }
 
@@ -145,8 +145,8 @@ proptest! {
 
 /// The pyramid from `apex` through the square of half-side 0.1 at `z = ±1` (direction sign `z`)
 /// around the z axis.
-fn square_beam(apex: DVec3, z: f64) -> Frustum {
-    Frustum::from_point(
+fn square_beam(apex: DVec3, z: f64) -> Beam {
+    Beam::from_point(
         apex,
         [(-0.1, -0.1), (0.1, -0.1), (0.1, 0.1), (-0.1, 0.1)].map(|(x, y)| DVec3::new(x, y, z)),
     )
@@ -175,7 +175,7 @@ fn beams_that_miss_are_culled() {
     };
     assert!(at.to_local(&off(1.45)).misses_primitive(&p));
     assert!(!at.to_local(&off(1.3)).misses_primitive(&p));
-    let planes_only = Frustum {
+    let planes_only = Beam {
         kind: scadbeam::render::beam::BeamKind::Planes,
         ..at.to_local(&off(1.45))
     };
@@ -186,7 +186,7 @@ fn beams_that_miss_are_culled() {
     // A diamond beam (|x| + |y| <= 1.4 at z = 0) and a box just past its tip: no side plane
     // separates them (x + y over the box goes down to 1.25), the box's own face normal does
     // (the box starts at x = 1.45, the beam ends at 1.4): the separating-axis test drops it.
-    let diamond = Frustum::from_point(
+    let diamond = Beam::from_point(
         DVec3::new(0.0, 0.0, 10.0),
         [
             DVec3::new(0.14, 0.0, -1.0),
@@ -212,7 +212,7 @@ fn beams_that_miss_are_culled() {
             .to_local(&box_at(1.3))
             .misses_primitive(&Primitive::Cube)
     );
-    let planes_only = Frustum {
+    let planes_only = Beam {
         kind: scadbeam::render::beam::BeamKind::Planes,
         ..diamond.to_local(&box_at(1.45))
     };
@@ -311,17 +311,17 @@ fn scene_under(tf: &DAffine3, src: &str) -> scadbeam::render::Prepared {
 
 impl BeamSpec {
     /// The beam of `kind` and the ray (origin, direction, parameter range) at `(s, t)`.
-    fn of_kind(&self, kind: Kind, near: f64, far: f64) -> Frustum {
+    fn of_kind(&self, kind: Kind, near: f64, far: f64) -> Beam {
         let (u, v) = self.basis();
         let c = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
         let quad = c.map(|(x, y)| self.apex + u * (x * self.a * 5.0) + v * (y * self.b * 5.0));
         let dirs = c.map(|(x, y)| self.axis + u * (x * self.a) + v * (y * self.b));
         match kind {
-            Kind::Pyramid => Frustum::from_point(self.apex, dirs),
-            Kind::Prism => Frustum::from_parallel(quad, self.axis),
-            Kind::HalfPrism => Frustum::from_parallel_forward(quad, self.axis),
+            Kind::Pyramid => Beam::from_point(self.apex, dirs),
+            Kind::Prism => Beam::from_parallel(quad, self.axis),
+            Kind::HalfPrism => Beam::from_parallel_forward(quad, self.axis),
             Kind::Hull => {
-                let p = Frustum::from_point(self.apex, dirs);
+                let p = Beam::from_point(self.apex, dirs);
                 let n = dirs.map(|d| self.apex + d * near);
                 let f = dirs.map(|d| self.apex + d * far);
                 p.front_part(n, f, (self.axis, self.axis.dot(self.apex) + far))

@@ -27,10 +27,10 @@ use glam::{DAffine3, DVec3};
 use crate::csg::{Csg, Leaf, Mesh, Primitive, Scene};
 use crate::render::camera::{Camera, Projection};
 use crate::render::intersect::{Facets, faceted_frustum_mesh, faceted_sphere_mesh, triangulate};
-use crate::render::raster::{
-    AMBIENT_STRENGTH, KEY_LIGHT, KEY_STRENGTH, Look, RenderSettings, SKY_STRENGTH,
+use crate::render::settings::{Look, RenderSettings};
+use crate::render::shade::{
+    self, AMBIENT_STRENGTH, KEY_LIGHT, KEY_STRENGTH, Rgba, Role, SKY_STRENGTH, preview_color,
 };
-use crate::render::shade::{self, Rgba, Role, preview_color};
 
 /// The line before the model in a written scene.
 pub const MODEL_BEGIN: &str = "// scadbeam:model-begin";

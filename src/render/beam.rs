@@ -1,4 +1,4 @@
-//! Beams: the region of space the rays through an image region sweep ([`Frustum`], the paper's
+//! Beams: the region of space the rays through an image region sweep ([`Beam`], the paper's
 //! vision pyramids, §2), and the conservative test of whether a primitive can meet one
 //! (§2.1, §2.3): a primitive is dropped only when one of the beam's planes separates it from
 //! the beam. The test runs in the primitive's canonical local frame, where an affine map has
@@ -10,10 +10,12 @@ use smallvec::SmallVec;
 
 use crate::csg::{Aabb, Primitive};
 
-/// A region of space bounded by planes `n · x <= d`: the rays through an image region (a
-/// vision pyramid, or a parallel beam for an orthogonal view).
+/// A beam: a convex region of space bounded by planes `n · x <= d`, with the generators it
+/// was made from ([`BeamKind`]): the rays through an image region (a vision pyramid, or a
+/// prism of parallel rays for an orthogonal view), a light beam (a half prism towards the
+/// light), or the part of a beam in front of an occluding face (a hull).
 #[derive(Clone, Debug, Default)]
-pub struct Frustum {
+pub struct Beam {
     /// How the beam was made: its apex and edge directions, or its start quad and direction.
     pub kind: BeamKind,
     /// The bounding planes, outward normal and offset: four sides, and for a pyramid the
@@ -62,15 +64,15 @@ pub enum BeamKind {
         /// How many of `edges` are used.
         edge_count: u8,
     },
-    /// A frustum of planes only (tests that need generators keep everything).
+    /// A beam of planes only (tests that need generators keep everything).
     #[default]
     Planes,
 }
 
-impl Frustum {
+impl Beam {
     /// The region between rays from one point `origin` along `corners` (given in order around
     /// the region; a perspective tile).
-    pub fn from_point(origin: DVec3, corners: [DVec3; 4]) -> Frustum {
+    pub fn from_point(origin: DVec3, corners: [DVec3; 4]) -> Beam {
         let centre = corners.iter().sum::<DVec3>() / 4.0;
         let mut planes: SmallVec<[(DVec3, f64); 5]> = (0..4)
             .map(|i| {
@@ -82,7 +84,7 @@ impl Frustum {
         // The rays start at the apex: nothing behind it (the plane through the apex across the
         // beam's middle direction) can be met.
         planes.push((-centre, -centre.dot(origin)));
-        Frustum {
+        Beam {
             kind: BeamKind::Pyramid {
                 apex: origin,
                 edges: corners,
@@ -93,7 +95,7 @@ impl Frustum {
 
     /// The region swept by parallel rays along `dir` from the quadrilateral `origins` (given
     /// in order around it; an orthogonal tile).
-    pub fn from_parallel(origins: [DVec3; 4], dir: DVec3) -> Frustum {
+    pub fn from_parallel(origins: [DVec3; 4], dir: DVec3) -> Beam {
         let centre = origins.iter().sum::<DVec3>() / 4.0;
         let planes = (0..4)
             .map(|i| {
@@ -106,7 +108,7 @@ impl Frustum {
                 (n, n.dot(origins[i]))
             })
             .collect();
-        Frustum {
+        Beam {
             kind: BeamKind::Prism {
                 corners: origins,
                 dir,
@@ -117,8 +119,8 @@ impl Frustum {
 
     /// A light beam: parallel rays along `dir` from the quadrilateral `corners` (in order
     /// around, in a plane across `dir`), forwards only.
-    pub fn from_parallel_forward(corners: [DVec3; 4], dir: DVec3) -> Frustum {
-        let mut f = Frustum::from_parallel(corners, dir);
+    pub fn from_parallel_forward(corners: [DVec3; 4], dir: DVec3) -> Beam {
+        let mut f = Beam::from_parallel(corners, dir);
         f.kind = BeamKind::HalfPrism { corners, dir };
         f.planes.push((-dir, -dir.dot(corners[0])));
         f
@@ -127,7 +129,7 @@ impl Frustum {
     /// The part of the beam of four corner rays between their points `near` and `far` (in
     /// order around; `far` on an occluding face): the hull of the eight points, bounded by
     /// this beam's side planes and by `cap`, the face's plane (`n · x <= d` in front of it).
-    pub fn front_part(&self, near: [DVec3; 4], far: [DVec3; 4], cap: (DVec3, f64)) -> Frustum {
+    pub fn front_part(&self, near: [DVec3; 4], far: [DVec3; 4], cap: (DVec3, f64)) -> Beam {
         let mut points = [DVec3::ZERO; 8];
         points[..4].copy_from_slice(&near);
         points[4..].copy_from_slice(&far);
@@ -139,7 +141,7 @@ impl Frustum {
         }
         let mut planes: SmallVec<[(DVec3, f64); 5]> = self.planes.iter().take(4).copied().collect();
         planes.push(cap);
-        Frustum {
+        Beam {
             kind: BeamKind::Hull {
                 points,
                 count: 8,
@@ -169,15 +171,15 @@ impl Frustum {
     }
 }
 
-impl Frustum {
+impl Beam {
     /// The planes in a leaf's local frame, given its local → world map: `n · (A y + b) <= d`
     /// is `(Aᵀ n) · y <= d − n · b`.
-    pub fn to_local(&self, transform: &DAffine3) -> Frustum {
+    pub fn to_local(&self, transform: &DAffine3) -> Beam {
         self.to_local_with(transform, &transform.inverse())
     }
 
-    /// [`Frustum::to_local`] with the inverse map already known (world → local).
-    pub fn to_local_with(&self, transform: &DAffine3, inv: &DAffine3) -> Frustum {
+    /// [`Beam::to_local`] with the inverse map already known (world → local).
+    pub fn to_local_with(&self, transform: &DAffine3, inv: &DAffine3) -> Beam {
         let at = transform.matrix3.transpose();
         let kind = match self.kind {
             BeamKind::Pyramid { apex, edges } => BeamKind::Pyramid {
@@ -205,7 +207,7 @@ impl Frustum {
             },
             BeamKind::Planes => BeamKind::Planes,
         };
-        Frustum {
+        Beam {
             kind,
             planes: self
                 .planes
@@ -290,8 +292,8 @@ impl Frustum {
                 .is_some_and(|x| x.is_some())
     }
 
-    /// [`Frustum::misses_primitive`], leaving in `found` the axis that separated when one
-    /// did (a plane's normal or a separating axis), for [`Frustum::separates_along`] to try
+    /// [`Beam::misses_primitive`], leaving in `found` the axis that separated when one
+    /// did (a plane's normal or a separating axis), for [`Beam::separates_along`] to try
     /// first on the next, similar beam.
     pub fn misses_primitive_axis(&self, p: &Primitive, found: &mut Option<DVec3>) -> bool {
         // 1. A point of the shape inside every plane: keep the shape (keeping is always sound;
@@ -425,7 +427,7 @@ impl Frustum {
     }
 }
 
-impl Frustum {
+impl Beam {
     /// Whether the flat convex polygon with these vertices (in order) misses the beam, by
     /// separating axes: its normal, its edges crossed with the beam's, the beam's planes.
     /// Conservative (a non-convex polygon is tested as its hull). `false` for a beam of planes
@@ -478,7 +480,7 @@ impl Frustum {
     }
 }
 
-impl Frustum {
+impl Beam {
     /// A ray inside the beam: origin, direction and parameter range (the middle of its
     /// generators).
     pub fn middle(&self) -> Option<(DVec3, DVec3, f64, f64)> {
@@ -519,7 +521,7 @@ impl Frustum {
         self.separating_axis(axes, true, range).map(|a| a.is_some())
     }
 
-    /// [`Frustum::separated`], saying which axis separated; with `full` false only `axes` are
+    /// [`Beam::separated`], saying which axis separated; with `full` false only `axes` are
     /// tried (not the beam's planes nor the crosses of edges).
     fn separating_axis(
         &self,

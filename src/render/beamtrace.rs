@@ -2,7 +2,7 @@
 //! general antialiasing* (CSG 96), §2, on top of the exact ray tracer.
 //!
 //! Every root tile ([`super::raster::TILE`] pixels square) is a region with a vision beam
-//! ([`super::beam::Frustum`]) and a conservative list of the leaves that can meet it. A region
+//! ([`super::beam::Beam`]) and a conservative list of the leaves that can meet it. A region
 //! is split in four (pixel-aligned while it is larger than a pixel, in halves below) until it
 //! is *uniform* or `1/D` pixel wide. Each child's list is its parent's, filtered by the child's
 //! beam (the same list when nothing was culled). A region is uniform when its list is empty, or
@@ -30,8 +30,14 @@
 
 use glam::DVec3;
 
-use super::beam::Frustum;
-use super::raster::{RenderStats, Scratch, Tracer};
+use super::beam::Beam;
+use super::image::Image;
+use super::sampler::{SampleScratch, Tracer};
+use super::settings::Look;
+use super::stats::{MAX_LEVELS, RenderStats};
+
+pub use super::settings::{DEFAULT_FINEST, MAX_FINEST};
+pub use super::stats::BeamStats;
 use super::ray::{Hit, Ray};
 use super::shade::Rgba;
 use super::span::Span;
@@ -40,75 +46,8 @@ use crate::csg::Primitive;
 /// Below the pixel, a corner's shadow ray is traced through the nodes of its surface's light
 /// list when the list has at most this many leaves (else through the whole model).
 const PIXEL_SHADOW_LIST_MAX: usize = 64;
-/// The default finest region: 1/8 pixel (`--aa beam` is `--aa beam:8`).
-pub const DEFAULT_FINEST: u32 = 8;
-/// The finest region `--aa beam:D` accepts: 1/16 pixel.
-pub const MAX_FINEST: u32 = 16;
-/// Levels of the region tree counted in [`BeamStats::regions_per_depth`] (a 32-pixel tile
-/// split to 1/16 pixel has 10; deeper levels, which edge tiles of odd sizes may reach, are
-/// counted in the last).
-pub const MAX_LEVELS: usize = 12;
 /// `--debug-subdivision` draws its picture this many times larger than the image.
 pub const DEBUG_SCALE: u32 = 4;
-
-/// What the beam tracer counted.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct BeamStats {
-    /// Regions visited at each level of the region tree (0 = root tiles).
-    pub regions_per_depth: [u64; MAX_LEVELS],
-    /// Regions found uniform.
-    pub uniform: u64,
-    /// Regions found ambiguous (split, or finished at the finest level).
-    pub ambiguous: u64,
-    /// Ambiguous regions at the finest level.
-    pub finest_ambiguous: u64,
-    /// Splits because the corners see different surfaces or cross candidates differently.
-    pub split_edge: u64,
-    /// Splits because a candidate in the beam is crossed by some corner rays and not others,
-    /// or by none (a small object).
-    pub split_small: u64,
-    /// Splits because the light beam was not uniform (a shadow edge or a small shadow).
-    pub split_shadow: u64,
-    /// Sum over regions of their candidate list's length.
-    pub candidates: u64,
-    /// Light beams built (one per light test).
-    pub light_beams: u64,
-    /// Sum over light beams of their candidate list's length.
-    pub light_candidates: u64,
-    /// Rays aimed at candidates no corner ray met (finest level).
-    pub extra_rays: u64,
-    /// Shadow rays aimed at light candidates no corner's shadow ray met (finest level).
-    pub extra_shadow_rays: u64,
-    /// Candidates dropped as wholly behind an opaque face (occlusion).
-    pub occluded: u64,
-}
-
-impl std::ops::AddAssign for BeamStats {
-    fn add_assign(&mut self, o: BeamStats) {
-        for (a, b) in self.regions_per_depth.iter_mut().zip(o.regions_per_depth) {
-            *a += b;
-        }
-        self.uniform += o.uniform;
-        self.ambiguous += o.ambiguous;
-        self.finest_ambiguous += o.finest_ambiguous;
-        self.split_edge += o.split_edge;
-        self.split_small += o.split_small;
-        self.split_shadow += o.split_shadow;
-        self.candidates += o.candidates;
-        self.light_beams += o.light_beams;
-        self.light_candidates += o.light_candidates;
-        self.extra_rays += o.extra_rays;
-        self.extra_shadow_rays += o.extra_shadow_rays;
-        self.occluded += o.occluded;
-    }
-}
-
-impl BeamStats {
-    /// All regions visited.
-    pub fn regions(&self) -> u64 {
-        self.regions_per_depth.iter().sum()
-    }
-}
 
 /// Why a region was split (the colours of `--debug-subdivision`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -195,9 +134,19 @@ struct Rect {
     b1: u32,
 }
 
-/// Per-worker state of the beam tracer (reset for every tile).
+/// The beam tracer's worker scratch: the point sampler's and the tracer's own.
 #[derive(Default)]
 pub struct BeamScratch {
+    /// The point sampler's (corner rays are shaded by it).
+    pub(super) sample: SampleScratch,
+    beam: TileState,
+}
+
+type Scratch = BeamScratch;
+
+/// Per-worker state of the beam tracer (reset for every tile).
+#[derive(Default)]
+struct TileState {
     /// For each lattice index: the tile stamp it was traced in and where in `corners`.
     slots: Vec<(u32, u32)>,
     /// The current tile's stamp.
@@ -276,12 +225,9 @@ impl TileCtx {
 pub(super) fn tile(
     tr: &Tracer<'_>,
     d: u32,
-    x0: u32,
-    y0: u32,
+    (x0, y0, x1, y1): (u32, u32, u32, u32),
     scratch: &mut Scratch,
 ) -> (Vec<[u8; 4]>, RenderStats, Vec<Split>) {
-    // The tile's node mask, for tracing corner rays through the CSG tree (as the other modes).
-    let (x1, y1) = tr.tile_mask(x0, y0, &mut scratch.mask);
     let d = d.clamp(1, MAX_FINEST);
     let mut ctx = TileCtx {
         x0,
@@ -389,7 +335,7 @@ impl BeamTracer<'_, '_> {
         ctx: &mut TileCtx,
         s: &mut Scratch,
         r: Rect,
-        beam: &Frustum,
+        beam: &Beam,
         list: (usize, usize),
         light: Option<(usize, usize)>,
         caches: &[(Key, (usize, usize))],
@@ -898,7 +844,7 @@ impl BeamTracer<'_, '_> {
         normal: DVec3,
     ) -> Option<bool> {
         let tr = self.tr;
-        let drawn = tr.settings.shadows && tr.settings.look == super::raster::Look::Shaded;
+        let drawn = tr.settings.shadows && tr.settings.look == Look::Shaded;
         // The light on this side (NaN-safe: a normal that is not finite says no).
         if !(drawn && normal.dot(tr.light) > 0.0) {
             return None;
@@ -985,7 +931,7 @@ impl BeamTracer<'_, '_> {
     /// pixel's beam (a convex polytope holding every such patch), swept towards the light.
     ///
     /// [`Prepared::leaf_hull_box`]: super::scene::Prepared::leaf_hull_box
-    fn pixel_key_beam(&self, ctx: &TileCtx, origin: (u32, u32), key: Key) -> Option<Frustum> {
+    fn pixel_key_beam(&self, ctx: &TileCtx, origin: (u32, u32), key: Key) -> Option<Beam> {
         let tr = self.tr;
         let v = tr.scene.leaf_hull_box(key.prim)?;
         let (x0, y0) = (ctx.px(origin.0), ctx.py(origin.1));
@@ -1058,7 +1004,7 @@ impl BeamTracer<'_, '_> {
         let base = lo[2] - 1e-7 * tr.size;
         let at = |a: f64, c: f64| u * a + w * c + l * base;
         let (a0, a1, b0, b1) = (lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad);
-        Some(Frustum::from_parallel_forward(
+        Some(Beam::from_parallel_forward(
             [at(a0, b0), at(a1, b0), at(a1, b1), at(a0, b1)],
             l,
         ))
@@ -1309,7 +1255,7 @@ impl BeamTracer<'_, '_> {
     /// [`BeamTracer::occluder`]), if it can hide anything.
     fn occlusion_hulls(
         &self,
-        beam: &Frustum,
+        beam: &Beam,
         c: &[Corner; 4],
         keep: u32,
     ) -> Option<OcclusionHulls> {
@@ -1387,7 +1333,7 @@ impl BeamTracer<'_, '_> {
 
     /// The candidates of `list` that can meet `beam`, pushed as a new list (or `list` itself
     /// when nothing was culled).
-    fn filter(&self, s: &mut Scratch, list: (usize, usize), beam: &Frustum) -> (usize, usize) {
+    fn filter(&self, s: &mut Scratch, list: (usize, usize), beam: &Beam) -> (usize, usize) {
         let scene = self.tr.scene;
         sublist(
             s,
@@ -1425,7 +1371,7 @@ impl BeamTracer<'_, '_> {
         let mask = if s.beam.pix_masked {
             &s.beam.pix_mask
         } else {
-            &s.mask
+            &s.sample.mask
         };
         let first = match known {
             Some(h) => Some(h),
@@ -1434,7 +1380,7 @@ impl BeamTracer<'_, '_> {
         // The pixel's mask traces what the tile's does (its list is conservative).
         debug_assert!(
             !s.beam.pix_masked || known.is_some() || {
-                let full = tr.scene.trace_masked(&ray, tr.t_near, tr.t_far, &s.mask);
+                let full = tr.scene.trace_masked(&ray, tr.t_near, tr.t_far, &s.sample.mask);
                 match (full, first) {
                     (None, None) => true,
                     (Some(a), Some(b)) => (a.t - b.t).abs() <= 1e-9 * (1.0 + a.t.abs()),
@@ -1491,7 +1437,7 @@ impl BeamTracer<'_, '_> {
             c.simple = false;
         }
         if !c.simple {
-            c.color = tr.compose(&ray, first, s, &mut ctx.stats);
+            c.color = tr.compose(&ray, first, &mut s.sample, &mut ctx.stats);
             c.unlit = c.color;
         }
         s.beam.slots[id] = (s.beam.stamp, s.beam.corners.len() as u32);
@@ -1524,7 +1470,7 @@ impl BeamTracer<'_, '_> {
         &self,
         ctx: &mut TileCtx,
         s: &mut Scratch,
-        beam: &Frustum,
+        beam: &Beam,
         c: &[Corner; 4],
         list: (usize, usize),
         light: Option<(usize, usize)>,
@@ -1638,7 +1584,7 @@ impl BeamTracer<'_, '_> {
     ) -> smallvec::SmallVec<[(Key, (usize, usize)); 8]> {
         let tr = self.tr;
         let mut out = smallvec::SmallVec::new();
-        if !(tr.settings.shadows && tr.settings.look == super::raster::Look::Shaded)
+        if !(tr.settings.shadows && tr.settings.look == Look::Shaded)
             || list.0 == list.1
         {
             return out;
@@ -1671,7 +1617,7 @@ impl BeamTracer<'_, '_> {
         let at = |a: f64, c: f64| u * a + v * c + l * base;
         let (a0, a1, b0, b1) = (lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad);
         let lb =
-            Frustum::from_parallel_forward([at(a0, b0), at(a1, b0), at(a1, b1), at(a0, b1)], l);
+            Beam::from_parallel_forward([at(a0, b0), at(a1, b0), at(a1, b1), at(a0, b1)], l);
         let start = s.beam.lists.len();
         if let Some(root) = tr.scene.root() {
             tr.scene.leaves_in(root, &lb, &mut s.beam.lists);
@@ -1695,7 +1641,7 @@ impl BeamTracer<'_, '_> {
         out: &mut smallvec::SmallVec<[(Key, (usize, usize)); 8]>,
     ) {
         let tr = self.tr;
-        if !(tr.settings.shadows && tr.settings.look == super::raster::Look::Shaded) {
+        if !(tr.settings.shadows && tr.settings.look == Look::Shaded) {
             return;
         }
         let mut done: smallvec::SmallVec<[Key; 4]> = smallvec::SmallVec::new();
@@ -1737,7 +1683,7 @@ impl BeamTracer<'_, '_> {
         &self,
         ctx: &mut TileCtx,
         s: &mut Scratch,
-        beam: &Frustum,
+        beam: &Beam,
         c: &[Corner; 4],
         list: (usize, usize),
         keep: u32,
@@ -1930,7 +1876,7 @@ impl BeamTracer<'_, '_> {
         &self,
         ctx: &mut TileCtx,
         s: &mut Scratch,
-        lb: &Frustum,
+        lb: &Beam,
         key: Key,
         base: Option<(usize, usize)>,
     ) -> (usize, usize) {
@@ -1981,13 +1927,13 @@ impl BeamTracer<'_, '_> {
     /// plane across the light just below the patch. Flat faces get a tight beam; curved ones
     /// a quarter of the patch's size more all round and half its size below, for the patch's
     /// bulge between its corners.
-    fn light_beam(&self, c: &[DVec3; 4], key: Key, dome: bool) -> Frustum {
+    fn light_beam(&self, c: &[DVec3; 4], key: Key, dome: bool) -> Beam {
         self.light_beam_rise(c, key, dome).0
     }
 
     /// [`BeamTracer::light_beam`], and how far above its base (along the light) the patch
     /// certainly ends.
-    fn light_beam_rise(&self, c: &[DVec3; 4], key: Key, dome: bool) -> (Frustum, f64) {
+    fn light_beam_rise(&self, c: &[DVec3; 4], key: Key, dome: bool) -> (Beam, f64) {
         let l = self.tr.light;
         let (u, v) = l.any_orthonormal_pair();
         let mut lo = [f64::INFINITY; 3];
@@ -2017,7 +1963,7 @@ impl BeamTracer<'_, '_> {
         // A dome's middle may rise above its corners: by at most its grown size.
         let rise = hi[2] - base + if planar { tiny } else { grow };
         (
-            Frustum::from_parallel_forward([at(a0, b0), at(a1, b0), at(a1, b1), at(a0, b1)], l),
+            Beam::from_parallel_forward([at(a0, b0), at(a1, b0), at(a1, b1), at(a0, b1)], l),
             rise,
         )
     }
@@ -2072,7 +2018,7 @@ impl BeamTracer<'_, '_> {
         ctx: &mut TileCtx,
         s: &mut Scratch,
         r: Rect,
-        beam: Option<&Frustum>,
+        beam: Option<&Beam>,
         c: &[Corner; 4],
         list: (usize, usize),
         light: Option<(usize, usize)>,
@@ -2094,7 +2040,7 @@ impl BeamTracer<'_, '_> {
                 0.5 * (ctx.px(r.a0) + ctx.px(r.a1)),
                 0.5 * (ctx.py(r.b0) + ctx.py(r.b1)),
             );
-            let centre = self.tr.sample(cx, cy, s, &mut ctx.stats);
+            let centre = self.tr.sample(cx, cy, &mut s.sample, &mut ctx.stats);
             // The colour without the small object: the corners that do not see one.
             let others: smallvec::SmallVec<[Rgba; 4]> = c
                 .iter()
@@ -2162,7 +2108,7 @@ impl BeamTracer<'_, '_> {
                 let px_per = self.pixels_per_unit(point);
                 let (rp, lp) = (r_w * px_per, len_w * px_per);
                 let side = 1.0 / d as f64;
-                let seen = self.tr.sample(qx, qy, s, &mut ctx.stats);
+                let seen = self.tr.sample(qx, qy, &mut s.sample, &mut ctx.stats);
                 let w = if 2.0 * rp >= side {
                     0.2
                 } else {
@@ -2304,7 +2250,7 @@ impl BeamTracer<'_, '_> {
     /// A point of candidate `p` inside (or near) `beam`, its cross radius and its length in
     /// the beam (0 for a round or compact one), in world units: what a ray is aimed at and how
     /// much it covers.
-    fn core(&self, p: u32, beam: &Frustum) -> Option<(DVec3, f64, f64)> {
+    fn core(&self, p: u32, beam: &Beam) -> Option<(DVec3, f64, f64)> {
         let leaf = self.tr.scene.leaf(p)?;
         let shape = self.tr.scene.leaf_shape(p)?;
         let m = &leaf.transform;
@@ -2476,7 +2422,7 @@ fn canonical_order(ev: &mut [Event]) {
 }
 
 /// The part `[s0, s1]` of the segment from `a` to `b` inside the beam's planes, if any.
-fn clip_segment(f: &Frustum, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
+fn clip_segment(f: &Beam, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
     let (mut s0, mut s1) = (0.0f64, 1.0f64);
     let ab = b - a;
     for &(n, d) in &f.planes {
@@ -2507,16 +2453,16 @@ struct OcclusionHulls {
     /// What lies in front of the plane by more than the margin. A leaf of the model's solid
     /// (only unions above it) that misses it is hidden: touching the plane from behind (a
     /// union's member tangent to it) it cannot show.
-    strict: Frustum,
+    strict: Beam,
     /// What reaches the plane within the margin. A leaf under a difference or an
     /// intersection is hidden only when it misses this one: a subtracted leaf touching the
     /// plane from behind carves the face away (adjacent holes of a Menger sponge).
-    touching: Frustum,
+    touching: Beam,
 }
 
 impl OcclusionHulls {
     fn new(
-        beam: &Frustum,
+        beam: &Beam,
         near: [DVec3; 4],
         far: [DVec3; 4],
         n: DVec3,
@@ -2733,7 +2679,7 @@ fn children(r: Rect, d: u32) -> ([Rect; 4], usize) {
 /// The picture of `--debug-subdivision`: the image, dimmed and [`DEBUG_SCALE`] times larger,
 /// with every split region outlined in the colour of its reason (edge red, small object green,
 /// shadow blue); finer regions are drawn over coarser ones.
-pub fn draw_subdivision(img: &super::raster::Image, splits: &[Split]) -> super::raster::Image {
+pub fn draw_subdivision(img: &Image, splits: &[Split]) -> Image {
     let k = DEBUG_SCALE;
     let (w, h) = (img.width * k, img.height * k);
     let mut px = vec![[0u8; 4]; (w as usize) * (h as usize)];
@@ -2769,7 +2715,7 @@ pub fn draw_subdivision(img: &super::raster::Image, splits: &[Split]) -> super::
             px[(y * w + x1) as usize] = color;
         }
     }
-    super::raster::Image {
+    Image {
         width: w,
         height: h,
         pixels: px,
@@ -2810,7 +2756,7 @@ pub mod replay {
         let t = std::time::Instant::now();
         let mut acc = 0.0;
         for &(x, y) in &pts {
-            acc += tr.sample(x, y, scratch, &mut stats)[0];
+            acc += tr.sample(x, y, &mut scratch.sample, &mut stats)[0];
         }
         std::hint::black_box(acc);
         NANOS.fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);

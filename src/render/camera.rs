@@ -510,15 +510,15 @@ impl Camera {
 
     /// The region the rays through the pixel-coordinate rectangle `[x0, x1] × [y0, y1]` sweep
     /// (for culling per tile).
-    pub fn frustum(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> super::scene::Frustum {
-        use super::scene::Frustum;
+    pub fn frustum(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> super::beam::Beam {
+        use super::beam::Beam;
         let corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)].map(|(x, y)| self.ray(x, y));
         match self.projection {
             Projection::Perspective => {
-                Frustum::from_point(corners[0].origin, corners.map(|r| r.dir))
+                Beam::from_point(corners[0].origin, corners.map(|r| r.dir))
             }
             Projection::Orthogonal => {
-                Frustum::from_parallel(corners.map(|r| r.origin), corners[0].dir)
+                Beam::from_parallel(corners.map(|r| r.origin), corners[0].dir)
             }
         }
     }

@@ -437,8 +437,8 @@ fn convex(planes: &[Plane], o: DVec3, d: DVec3, prim: u32) -> Option<Span> {
 impl TriMesh {
     /// Whether some triangle may meet `beam` (in this mesh's frame): the mesh's BVH nodes
     /// against the beam's planes, then each triangle by separating axes
-    /// ([`super::beam::Frustum::misses_polygon`]). Conservative.
-    pub fn meets_beam(&self, beam: &super::beam::Frustum) -> bool {
+    /// ([`super::beam::Beam::misses_polygon`]). Conservative.
+    pub fn meets_beam(&self, beam: &super::beam::Beam) -> bool {
         let found = std::cell::Cell::new(false);
         self.bvh.visit_boxes(
             |b| !found.get() && !beam.misses(b),

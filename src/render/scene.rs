@@ -101,9 +101,9 @@ enum Probe {
     Inside,
 }
 
-pub use super::beam::Frustum;
+use super::beam::Beam;
 
-/// Which nodes of a [`Prepared`] tree can matter to the rays of one [`Frustum`] (from
+/// Which nodes of a [`Prepared`] tree can matter to the rays of one [`Beam`] (from
 /// [`Prepared::cull`]): per-tile candidate lists. Below a union of more than
 /// [`MASK_CHILDREN_MAX`] children nothing is culled (its BVH does it per ray).
 #[derive(Clone, Debug, Default)]
@@ -387,7 +387,7 @@ impl Prepared {
     }
 
     /// Marks in `mask` the nodes whose boxes meet `frustum` (and whose parents do).
-    pub fn cull(&self, frustum: &Frustum, mask: &mut NodeMask) {
+    pub fn cull(&self, frustum: &Beam, mask: &mut NodeMask) {
         self.reset_mask(mask);
         if let Some(r) = self.root {
             self.cull_node(r.0, frustum, mask, 0);
@@ -432,7 +432,7 @@ impl Prepared {
         }
     }
 
-    fn cull_node(&self, ni: u32, f: &Frustum, mask: &mut NodeMask, depth: u32) {
+    fn cull_node(&self, ni: u32, f: &Beam, mask: &mut NodeMask, depth: u32) {
         self.mark_node(
             ni,
             &|n: &Node| !f.misses(&n.bounds),
@@ -535,7 +535,7 @@ impl Prepared {
     /// Conservative: every leaf a ray inside the beam can cross a surface of is kept. What it
     /// appends is sorted (a BVH visits leaves out of order), as lists that
     /// [`Prepared::prune_subtracted`] and [`Prepared::mask_leaves`] read must be.
-    pub fn leaves_in(&self, node: NodeId, frustum: &Frustum, out: &mut Vec<u32>) {
+    pub fn leaves_in(&self, node: NodeId, frustum: &Beam, out: &mut Vec<u32>) {
         if (node.0 as usize) < self.nodes.len() {
             let start = out.len();
             self.leaves_rec(node.0, frustum, out, 0);
@@ -543,7 +543,7 @@ impl Prepared {
         }
     }
 
-    fn leaves_rec(&self, ni: u32, f: &Frustum, out: &mut Vec<u32>, depth: u32) {
+    fn leaves_rec(&self, ni: u32, f: &Beam, out: &mut Vec<u32>, depth: u32) {
         deep(depth, || {
             let n = &self.nodes[ni as usize];
             if f.misses(&n.bounds) {
@@ -588,7 +588,7 @@ impl Prepared {
 
     /// Whether leaf `prim` certainly misses `frustum`: its world box, then its exact shape in
     /// its canonical frame. `true` for an unknown leaf.
-    pub fn leaf_misses(&self, prim: u32, frustum: &Frustum) -> bool {
+    pub fn leaf_misses(&self, prim: u32, frustum: &Beam) -> bool {
         match self.sources.get(prim as usize) {
             Some(l) => frustum.misses(&l.bounds) || self.leaf_misses_shape(prim, frustum),
             None => true,
@@ -599,7 +599,7 @@ impl Prepared {
     /// `hint` (in the leaf's frame) first and leaving in it the axis that separated: beams
     /// tested one after another against the same leaf (sibling regions) are alike. Other
     /// leaves are tested as by `leaf_misses`.
-    pub fn leaf_misses_hinted(&self, prim: u32, f: &Frustum, hint: &mut Option<DVec3>) -> bool {
+    pub fn leaf_misses_hinted(&self, prim: u32, f: &Beam, hint: &mut Option<DVec3>) -> bool {
         let Some(leaf) = self.sources.get(prim as usize) else {
             return true;
         };
@@ -629,7 +629,7 @@ impl Prepared {
             .misses_primitive_axis(&leaf.primitive, hint)
     }
 
-    fn leaf_misses_shape(&self, prim: u32, f: &Frustum) -> bool {
+    fn leaf_misses_shape(&self, prim: u32, f: &Beam) -> bool {
         let (leaf, shape) = (&self.sources[prim as usize], &self.shapes[prim as usize]);
         if matches!(shape.shape, Shape::Empty) {
             return true;
@@ -1317,7 +1317,7 @@ fn frustum_inball(rb: f64, rt: f64) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn middle_ray_meets(shape: &LeafShape, f: &Frustum) -> bool {
+fn middle_ray_meets(shape: &LeafShape, f: &Beam) -> bool {
     let Some((o, dir, t0, t1)) = f.middle() else {
         return false;
     };

@@ -9,6 +9,9 @@
 //! - [`openscad_look`]: the fixed-function lighting of `GLView::initializeGL`
 //!   (`@2021.01:src/GLView.cc`): two white directional lights along ±(−1, 1, 1) in eye space,
 //!   global ambient 0.2, no specular, which is `c · (0.2 + |n_eye · normalize(−1, 1, 1)|)`.
+//! - scadbeam's own look (`Look::Shaded`): the key light ([`KEY_LIGHT`], [`KEY_STRENGTH`]) and
+//!   the ambient light from the viewer's side and the sky ([`AMBIENT_STRENGTH`],
+//!   [`SKY_STRENGTH`]), which the point sampler lights surfaces with.
 //! - 8-bit conversion: OpenGL keeps colours as plain numbers in `[0, 1]` and writes them to
 //!   the 8-bit framebuffer as `round(c · 255)`, with no transfer function. Every colour here
 //!   is such a value (what ends up in the PNG divided by 255), and [`unit_to_u8`] is the one
@@ -348,6 +351,22 @@ pub fn openscad_look(base: Rgba, n_eye: DVec3) -> Rgba {
     [ch(base[0]), ch(base[1]), ch(base[2]), base[3]]
 }
 
+/// The key light of scadbeam's look (`Look::Shaded`), in eye space (towards the light), unit
+/// length: `normalize(−1, 1.6, 0.6)`, from the upper left of the picture and a little from
+/// the viewer's side, so that shadows fall down and right, in front of what casts them.
+pub const KEY_LIGHT: DVec3 = DVec3::new(
+    -0.505_076_272_276_105_3,
+    0.808_122_035_641_768_7,
+    0.303_045_763_365_663_2,
+);
+/// scadbeam's look: the key light's strength.
+pub const KEY_STRENGTH: f64 = 0.72;
+/// scadbeam's look: ambient light on a surface facing the viewer; plus [`SKY_STRENGTH`] times
+/// how much it faces up (eye space).
+pub const AMBIENT_STRENGTH: f64 = 0.32;
+/// scadbeam's look: the extra ambient light on surfaces facing up (a sky above).
+pub const SKY_STRENGTH: f64 = 0.12;
+
 /// `src` over `dst`, both premultiplied (`[r·a, g·a, b·a, a]`): `src + dst · (1 − src.a)`.
 /// Over an opaque `dst` the colour is OpenGL's `glBlendFunc(GL_SRC_ALPHA,
 /// GL_ONE_MINUS_SRC_ALPHA)` of the straight colours, as OpenSCAD blends; premultiplied, it also
@@ -360,6 +379,12 @@ pub fn over(src: Rgba, dst: Rgba) -> Rgba {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn key_light_is_unit() {
+        let k = DVec3::new(-1.0, 1.6, 0.6).normalize();
+        assert!((KEY_LIGHT - k).length() < 1e-15);
+    }
 
     #[test]
     fn light0_is_unit() {

@@ -1,0 +1,85 @@
+//! What a render counted: rays ([`RenderStats`]) and the beam tracer's regions, candidates
+//! and extra rays ([`BeamStats`]), summed over tiles (`--stats`).
+
+/// What a render counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RenderStats {
+    /// Rays from the camera.
+    pub primary_rays: u64,
+    /// Rays towards the light.
+    pub shadow_rays: u64,
+    /// What the beam tracer counted (zero for the other modes).
+    pub beam: BeamStats,
+}
+
+impl std::ops::AddAssign for RenderStats {
+    fn add_assign(&mut self, o: RenderStats) {
+        self.primary_rays += o.primary_rays;
+        self.shadow_rays += o.shadow_rays;
+        self.beam += o.beam;
+    }
+}
+
+/// Levels of the region tree counted in [`BeamStats::regions_per_depth`] (a 32-pixel tile
+/// split to 1/16 pixel has 10; deeper levels, which edge tiles of odd sizes may reach, are
+/// counted in the last).
+pub const MAX_LEVELS: usize = 12;
+
+/// What the beam tracer counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BeamStats {
+    /// Regions visited at each level of the region tree (0 = root tiles).
+    pub regions_per_depth: [u64; MAX_LEVELS],
+    /// Regions found uniform.
+    pub uniform: u64,
+    /// Regions found ambiguous (split, or finished at the finest level).
+    pub ambiguous: u64,
+    /// Ambiguous regions at the finest level.
+    pub finest_ambiguous: u64,
+    /// Splits because the corners see different surfaces or cross candidates differently.
+    pub split_edge: u64,
+    /// Splits because a candidate in the beam is crossed by some corner rays and not others,
+    /// or by none (a small object).
+    pub split_small: u64,
+    /// Splits because the light beam was not uniform (a shadow edge or a small shadow).
+    pub split_shadow: u64,
+    /// Sum over regions of their candidate list's length.
+    pub candidates: u64,
+    /// Light beams built (one per light test).
+    pub light_beams: u64,
+    /// Sum over light beams of their candidate list's length.
+    pub light_candidates: u64,
+    /// Rays aimed at candidates no corner ray met (finest level).
+    pub extra_rays: u64,
+    /// Shadow rays aimed at light candidates no corner's shadow ray met (finest level).
+    pub extra_shadow_rays: u64,
+    /// Candidates dropped as wholly behind an opaque face (occlusion).
+    pub occluded: u64,
+}
+
+impl std::ops::AddAssign for BeamStats {
+    fn add_assign(&mut self, o: BeamStats) {
+        for (a, b) in self.regions_per_depth.iter_mut().zip(o.regions_per_depth) {
+            *a += b;
+        }
+        self.uniform += o.uniform;
+        self.ambiguous += o.ambiguous;
+        self.finest_ambiguous += o.finest_ambiguous;
+        self.split_edge += o.split_edge;
+        self.split_small += o.split_small;
+        self.split_shadow += o.split_shadow;
+        self.candidates += o.candidates;
+        self.light_beams += o.light_beams;
+        self.light_candidates += o.light_candidates;
+        self.extra_rays += o.extra_rays;
+        self.extra_shadow_rays += o.extra_shadow_rays;
+        self.occluded += o.occluded;
+    }
+}
+
+impl BeamStats {
+    /// All regions visited.
+    pub fn regions(&self) -> u64 {
+        self.regions_per_depth.iter().sum()
+    }
+}
