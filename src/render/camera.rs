@@ -514,9 +514,7 @@ impl Camera {
         use super::beam::Beam;
         let corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)].map(|(x, y)| self.ray(x, y));
         match self.projection {
-            Projection::Perspective => {
-                Beam::from_point(corners[0].origin, corners.map(|r| r.dir))
-            }
+            Projection::Perspective => Beam::from_point(corners[0].origin, corners.map(|r| r.dir)),
             Projection::Orthogonal => {
                 Beam::from_parallel(corners.map(|r| r.origin), corners[0].dir)
             }

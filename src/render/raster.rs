@@ -55,8 +55,7 @@ pub fn render_with_subdivision(
     settings: &RenderSettings,
 ) -> (Image, RenderStats, Option<Image>) {
     let (img, stats, splits) = render_tiles(scene, camera, settings, true, None);
-    let debug = matches!(settings.aa, Antialias::Beam(_))
-        .then(|| draw_subdivision(&img, &splits));
+    let debug = matches!(settings.aa, Antialias::Beam(_)).then(|| draw_subdivision(&img, &splits));
     (img, stats, debug)
 }
 

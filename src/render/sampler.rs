@@ -65,7 +65,11 @@ pub(super) struct Tracer<'a> {
 }
 
 impl<'a> Tracer<'a> {
-    pub(super) fn new(scene: &'a Prepared, camera: &'a Camera, settings: &'a RenderSettings) -> Tracer<'a> {
+    pub(super) fn new(
+        scene: &'a Prepared,
+        camera: &'a Camera,
+        settings: &'a RenderSettings,
+    ) -> Tracer<'a> {
         let (t_near, t_far) = camera.clip();
         let size = scene.root().map_or(1.0, |r| {
             let b = scene.bounds(r);

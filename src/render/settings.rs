@@ -17,7 +17,6 @@ pub const MAX_IMAGE_SIDE: u32 = 16384;
 /// work, so that no flag combination turns into an endless run.
 pub const MAX_SAMPLES: u64 = 1 << 30;
 
-
 /// The default finest region: 1/8 pixel (`--aa beam` is `--aa beam:8`).
 pub const DEFAULT_FINEST: u32 = 8;
 /// The finest region `--aa beam:D` accepts: 1/16 pixel.

@@ -1,0 +1,184 @@
+//! What the beam tracer knows of each leaf in the image, found once per leaf and worker (the
+//! render's camera and the leaf alone decide it): whether it looks smaller than a pixel, a
+//! lower bound on its thinnest width, the separating axis that last culled it; and where a
+//! ray is aimed at a candidate no corner ray met, and how much of a region it covers.
+
+use glam::DVec3;
+
+use crate::csg::Primitive;
+use crate::render::beam::Beam;
+
+use super::region::BeamTracer;
+
+/// Per-leaf caches, per worker (see [`BeamTracer::view_width`], [`BeamTracer::is_small_cached`],
+/// [`BeamTracer::size_hints`]).
+#[derive(Default)]
+pub(super) struct LeafCaches {
+    /// Per leaf: 0 not yet known, 1 smaller than a pixel, 2 not (the render's camera).
+    pub(super) small: Vec<u8>,
+    /// Per leaf: a lower bound on its thinnest width in the image (pixels; 0 for a leaf that
+    /// is not solid and convex), NaN until needed.
+    pub(super) view_widths: Vec<f64>,
+    /// Per leaf: the axis (in its own frame) that last separated it from a beam, tried first
+    /// on the next one (sibling regions' beams are alike). A hint only: a stale one costs a
+    /// test, never a wrong answer.
+    pub(super) axis_hints: Vec<Option<DVec3>>,
+}
+
+impl BeamTracer<'_, '_> {
+    /// Makes room for a separating-axis hint per leaf (`axis_hints`).
+    pub(super) fn size_hints(&self, lc: &mut LeafCaches) {
+        let n = self.tr.scene.leaf_count();
+        if lc.axis_hints.len() != n {
+            lc.axis_hints.clear();
+            lc.axis_hints.resize(n, None);
+        }
+    }
+
+    /// A lower bound on leaf `p`'s thinnest width in the image, in pixels (its least width
+    /// times the fewest pixels per unit at any corner of its box); 0 unless it is solid and
+    /// convex. Once per leaf and worker.
+    pub(super) fn view_width(&self, lc: &mut LeafCaches, p: u32) -> f64 {
+        let scene = self.tr.scene;
+        let n = scene.leaf_count();
+        if lc.view_widths.len() != n {
+            lc.view_widths.clear();
+            lc.view_widths.resize(n, f64::NAN);
+        }
+        let Some(&w) = lc.view_widths.get(p as usize) else {
+            return 0.0;
+        };
+        if !w.is_nan() {
+            return w;
+        }
+        let w = if scene.leaf_is_solid(p) && scene.leaf_is_convex(p) {
+            let ppu = scene.leaf_hull_box(p).map_or(0.0, |v| {
+                v.iter()
+                    .map(|&q| self.pixels_per_unit(q))
+                    .fold(f64::INFINITY, f64::min)
+            });
+            let w = scene.leaf_min_width(p) * ppu;
+            if w.is_finite() { w } else { 0.0 }
+        } else {
+            0.0
+        };
+        lc.view_widths[p as usize] = w;
+        w
+    }
+
+    /// [`BeamTracer::is_small`], found once per leaf and worker (it depends on the camera and
+    /// the leaf alone).
+    pub(super) fn is_small_cached(&self, lc: &mut LeafCaches, prim: u32) -> bool {
+        let cache = &mut lc.small;
+        let n = self.tr.scene.leaf_count();
+        if cache.len() != n {
+            cache.clear();
+            cache.resize(n, 0);
+        }
+        match cache.get(prim as usize) {
+            Some(1) => true,
+            Some(2) => false,
+            Some(_) => {
+                let small = self.is_small(prim);
+                lc.small[prim as usize] = if small { 1 } else { 2 };
+                small
+            }
+            None => self.is_small(prim),
+        }
+    }
+
+    /// Whether leaf `prim` looks smaller than a pixel (its box's half diagonal, at its centre).
+    fn is_small(&self, prim: u32) -> bool {
+        let Some(l) = self.tr.scene.leaf(prim) else {
+            return false;
+        };
+        let b = l.bounds;
+        let r = 0.5 * (b.max - b.min).length();
+        r.is_finite() && r * self.pixels_per_unit((b.min + b.max) * 0.5) < 0.5
+    }
+
+    /// Pixels per world unit across the view at `p`.
+    pub(super) fn pixels_per_unit(&self, p: DVec3) -> f64 {
+        let cam = self.tr.camera;
+        let right = cam
+            .inverse_modelview()
+            .transform_vector3(DVec3::X)
+            .normalize_or_zero();
+        let (ax, ay) = cam.project(p);
+        let (bx, by) = cam.project(p + right);
+        let k = ((bx - ax).powi(2) + (by - ay).powi(2)).sqrt();
+        if k.is_finite() { k } else { 0.0 }
+    }
+
+    /// A point of candidate `p` inside (or near) `beam`, its cross radius and its length in
+    /// the beam (0 for a round or compact one), in world units: what a ray is aimed at and how
+    /// much it covers.
+    pub(super) fn core(&self, p: u32, beam: &Beam) -> Option<(DVec3, f64, f64)> {
+        let leaf = self.tr.scene.leaf(p)?;
+        let shape = self.tr.scene.leaf_shape(p)?;
+        let m = &leaf.transform;
+        let cols = [m.matrix3.x_axis, m.matrix3.y_axis, m.matrix3.z_axis].map(|c| c.length());
+        let local = beam.to_local_with(m, &shape.inverse);
+        match &leaf.primitive {
+            Primitive::Sphere { .. } => {
+                let r = (cols[0] * cols[1] * cols[2]).cbrt();
+                Some((m.transform_point3(DVec3::ZERO), r, 0.0))
+            }
+            Primitive::Frustum {
+                r_bottom, r_top, ..
+            } => {
+                let (s0, s1) = clip_segment(&local, DVec3::ZERO, DVec3::Z).unwrap_or((0.0, 1.0));
+                let mid = DVec3::Z * (0.5 * (s0 + s1));
+                let r = r_bottom.max(*r_top) * (cols[0] * cols[1]).sqrt();
+                Some((m.transform_point3(mid), r, (s1 - s0) * cols[2]))
+            }
+            Primitive::Cube => {
+                // Along its longest side, through its middle.
+                let k = (0..3)
+                    .max_by(|&i, &j| cols[i].total_cmp(&cols[j]))
+                    .unwrap_or(0);
+                let mut a = DVec3::splat(0.5);
+                a[k] = 0.0;
+                let mut b = a;
+                b[k] = 1.0;
+                let (s0, s1) = clip_segment(&local, a, b).unwrap_or((0.0, 1.0));
+                let mid = a + (b - a) * (0.5 * (s0 + s1));
+                let mut rest: Vec<f64> = (0..3).filter(|&i| i != k).map(|i| cols[i]).collect();
+                rest.sort_by(f64::total_cmp);
+                Some((m.transform_point3(mid), 0.5 * rest[1], (s1 - s0) * cols[k]))
+            }
+            Primitive::Polyhedron(_) => {
+                let b = leaf.bounds;
+                let e = b.max - b.min;
+                let mut ext = [e.x, e.y, e.z];
+                ext.sort_by(f64::total_cmp);
+                Some(((b.min + b.max) * 0.5, 0.5 * ext[1], 0.0))
+            }
+        }
+    }
+}
+
+/// The part `[s0, s1]` of the segment from `a` to `b` inside the beam's planes, if any.
+fn clip_segment(f: &Beam, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
+    let (mut s0, mut s1) = (0.0f64, 1.0f64);
+    let ab = b - a;
+    for &(n, d) in &f.planes {
+        let (fa, fd) = (n.dot(a) - d, n.dot(ab));
+        if fd.abs() < 1e-300 {
+            if fa > 0.0 {
+                return None;
+            }
+            continue;
+        }
+        let s = -fa / fd;
+        if fd > 0.0 {
+            s1 = s1.min(s);
+        } else {
+            s0 = s0.max(s);
+        }
+        if s0 > s1 {
+            return None;
+        }
+    }
+    Some((s0, s1))
+}
