@@ -1,0 +1,218 @@
+//! What the beam tracer asks about one leaf: its spans along a ray, whether a face is planar,
+//! whether a cap may show between four rays on a side, whether it is solid or convex, the
+//! parallelepiped holding it, and a lower bound on its least width.
+
+use glam::DVec3;
+
+use super::Prepared;
+use crate::csg::Primitive;
+use crate::render::intersect::Shape;
+use crate::render::ray::Ray;
+use crate::render::span::Spans;
+
+impl Prepared {
+    /// The spans of one leaf alone along the whole line, world normals (no culling; for
+    /// reference and tests).
+    pub fn leaf_spans(&self, prim: u32, ray: &Ray) -> Spans {
+        self.shapes
+            .get(prim as usize)
+            .map_or_else(Spans::new, |s| s.spans(ray))
+    }
+
+    /// Whether face `face` of leaf `prim` is flat (a plane in world space too, as affine maps
+    /// keep planes): cube faces, convex polyhedra's faces, frustum caps. A mesh's faces may be
+    /// non-planar polygons and a sphere or a frustum's side is curved: `false`.
+    pub fn face_is_planar(&self, prim: u32, face: u32) -> bool {
+        match self.shapes.get(prim as usize).map(|s| &s.shape) {
+            Some(Shape::Cube | Shape::Convex(_)) => true,
+            Some(Shape::Frustum { .. }) => face != 0,
+            _ => false,
+        }
+    }
+
+    /// For four rays that all see the side of frustum leaf `prim` first (its outside, or its
+    /// inside for a subtracted one, `cut`): whether a cap may show between them. The side's
+    /// part of the view is not convex (a cap facing the eye, or for the inside one facing
+    /// away, cuts an ellipse out of it that can poke into a region without reaching its
+    /// corners), so such a region is not uniform when the rays' beam meets a cap's disk that
+    /// faces that way. Conservative: `true` when the beam's section by the cap's plane is not
+    /// a bounded quad. `eye`: the perspective eye, `None` for parallel rays.
+    pub fn cap_may_show(&self, prim: u32, cut: bool, rays: &[Ray; 4], eye: Option<DVec3>) -> bool {
+        let Some(sh) = self.shapes.get(prim as usize) else {
+            return false;
+        };
+        let Shape::Frustum { r_bottom, r_top } = sh.shape else {
+            return false;
+        };
+        let inv = &sh.inverse;
+        let local = rays.map(|r| (inv.transform_point3(r.origin), inv.transform_vector3(r.dir)));
+        let e = eye.map(|e| inv.transform_point3(e));
+        for (z, r, outward) in [(0.0, r_bottom, -1.0), (1.0, r_top, 1.0)] {
+            // The eye on the cap's outer side (it faces the eye): seen from outside; on the
+            // inner side: seen from inside.
+            let faces_eye = match e {
+                Some(e) => (e.z - z) * outward > 0.0,
+                None => local[0].1.z * outward < 0.0,
+            };
+            if faces_eye == cut {
+                continue;
+            }
+            let mut q = [(0.0f64, 0.0f64); 4];
+            for (i, (o, d)) in local.iter().enumerate() {
+                let t = (z - o.z) / d.z;
+                if !t.is_finite() || (eye.is_some() && t < 0.0) {
+                    return true;
+                }
+                q[i] = (o.x + t * d.x, o.y + t * d.y);
+            }
+            // The disk (centre at the origin, radius r) meets the convex quad: the centre is
+            // inside, or an edge comes within r of it.
+            let cross = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
+            let sides: [f64; 4] = std::array::from_fn(|i| {
+                let (a, b) = (q[i], q[(i + 1) % 4]);
+                cross((b.0 - a.0, b.1 - a.1), (-a.0, -a.1))
+            });
+            if sides.iter().all(|&x| x >= 0.0) || sides.iter().all(|&x| x <= 0.0) {
+                return true;
+            }
+            let near = (0..4).any(|i| {
+                let (a, b) = (q[i], q[(i + 1) % 4]);
+                let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+                let len2 = ex * ex + ey * ey;
+                let s = if len2 > 0.0 {
+                    ((-a.0 * ex - a.1 * ey) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let (px, py) = (a.0 + s * ex, a.1 + s * ey);
+                px * px + py * py <= r * r * (1.0 + 1e-9) + 1e-18
+            });
+            if near {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Whether leaf `prim` belongs to the model with only unions above it, so that its whole
+    /// solid is part of the model's (and blocks light).
+    pub fn leaf_is_solid(&self, prim: u32) -> bool {
+        self.solid.get(prim as usize).copied().unwrap_or(false)
+    }
+
+    /// The eight corners of a parallelepiped holding leaf `prim` (its canonical box under its
+    /// transform, much tighter than the world box for a rotated cylinder; the world box for a
+    /// polyhedron), numbered as bits (x, y, z).
+    pub fn leaf_hull_box(&self, prim: u32) -> Option<[DVec3; 8]> {
+        let l = self.sources.get(prim as usize)?;
+        let (lo, hi, m) = match l.primitive {
+            Primitive::Sphere { .. } => (DVec3::splat(-1.0), DVec3::ONE, Some(&l.transform)),
+            Primitive::Cube => (DVec3::ZERO, DVec3::ONE, Some(&l.transform)),
+            Primitive::Frustum { .. } => {
+                (DVec3::new(-1.0, -1.0, 0.0), DVec3::ONE, Some(&l.transform))
+            }
+            Primitive::Polyhedron(_) => (l.bounds.min, l.bounds.max, None),
+        };
+        let mut out = [DVec3::ZERO; 8];
+        for (i, o) in out.iter_mut().enumerate() {
+            let p = DVec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            *o = m.map_or(p, |m| m.transform_point3(p));
+        }
+        out.iter().all(|p| p.is_finite()).then_some(out)
+    }
+
+    /// A lower bound on leaf `prim`'s thinnest width (world units: the least distance between
+    /// two parallel planes holding it); 0 when none is known. Exact for a cube (a
+    /// parallelepiped, whose thinnest width is across a pair of faces) and for a round sphere
+    /// under a transform without shear; for a faceted sphere and for a cylinder or cone
+    /// without shear, the holding box's times the radius of a ball inside the canonical shape
+    /// over the box's largest half-width (see `min_width_of`); 0 for a polyhedron or a sheared
+    /// sphere, cylinder or cone.
+    pub fn leaf_min_width(&self, prim: u32) -> f64 {
+        self.min_widths.get(prim as usize).copied().unwrap_or(0.0)
+    }
+
+    /// [`Prepared::leaf_min_width`], worked out (once per leaf, when the scene is prepared).
+    pub(super) fn min_width_of(&self, prim: u32) -> f64 {
+        let Some(l) = self.sources.get(prim as usize) else {
+            return 0.0;
+        };
+        let m = &l.transform.matrix3;
+        let cols = [m.x_axis, m.y_axis, m.z_axis];
+        let square = (0..3).all(|i| {
+            let (a, b) = (cols[i], cols[(i + 1) % 3]);
+            a.dot(b).abs() <= 1e-9 * a.length() * b.length()
+        });
+        // Round and faceted spheres and frusta are thinner than their boxes. With orthogonal
+        // columns the map is a rotation of a scaling by s_i, so a ball of radius r inside the
+        // canonical shape becomes an ellipsoid at least 2·r·min(s_i) across, while the box is
+        // 2·h_i·s_i across along axis i (h_i its half-widths): r / max(h_i) times the box's
+        // least width is never more than the shape's. The box half-widths are (1, 1, 1) for
+        // spheres and (1, 1, 1/2) for frusta.
+        let factor = match (&l.primitive, &self.shapes[prim as usize].shape) {
+            (Primitive::Cube, _) => 1.0,
+            (Primitive::Sphere { .. }, Shape::Sphere) if square => 1.0,
+            // A faceted sphere: the ball about the centre touching its nearest face.
+            (Primitive::Sphere { .. }, Shape::Convex(c)) if square => c
+                .planes
+                .iter()
+                .map(|p| p.d)
+                .fold(f64::INFINITY, f64::min)
+                .max(0.0),
+            (
+                Primitive::Frustum {
+                    r_bottom,
+                    r_top,
+                    fragments,
+                },
+                shape,
+            ) if square => {
+                // A polygon's sides are cos(π/n) of its corner radius from the axis.
+                let k = match shape {
+                    Shape::Frustum { .. } => 1.0,
+                    _ => (std::f64::consts::PI / f64::from((*fragments).max(3))).cos(),
+                };
+                frustum_inball(r_bottom * k, r_top * k)
+            }
+            _ => return 0.0,
+        };
+        if !(factor > 0.0) {
+            return 0.0;
+        }
+        let Some(v) = self.leaf_hull_box(prim) else {
+            return 0.0;
+        };
+        let e = [v[1] - v[0], v[2] - v[0], v[4] - v[0]];
+        let vol = e[0].dot(e[1].cross(e[2])).abs();
+        let w = (0..3)
+            .map(|i| vol / e[(i + 1) % 3].cross(e[(i + 2) % 3]).length())
+            .fold(f64::INFINITY, f64::min);
+        if w.is_finite() { factor * w } else { 0.0 }
+    }
+
+    /// Whether leaf `prim` is convex (no ray leaving its surface outwards meets it again).
+    pub fn leaf_is_convex(&self, prim: u32) -> bool {
+        matches!(
+            self.shapes.get(prim as usize).map(|s| &s.shape),
+            Some(Shape::Sphere | Shape::Frustum { .. } | Shape::Cube | Shape::Convex(_))
+        )
+    }
+}
+
+/// The radius of a ball inside the frustum from radius `rb` at z = 0 to `rt` at z = 1 (radii
+/// as seen from the axis, so a polygon's are its sides'), centred on the axis: the best of
+/// 65 heights, each a ball that fits (so the result never exceeds the true inscribed radius).
+fn frustum_inball(rb: f64, rt: f64) -> f64 {
+    let slope = (rt - rb).hypot(1.0);
+    (0..=64)
+        .map(|i| {
+            let z = f64::from(i) / 64.0;
+            // Below the top, above the bottom, and inside the side at every height.
+            z.min(1.0 - z).min((rb + (rt - rb) * z) / slope)
+        })
+        .fold(0.0, f64::max)
+}
