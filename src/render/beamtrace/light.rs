@@ -15,7 +15,7 @@ use super::region::{BeamTracer, Corner, Key, TileCtx};
 use super::scratch::BeamScratch;
 
 impl BeamTracer<'_, '_> {
-    /// The light list of a whole tile (see [`tile`]), as the inherited list of every face
+    /// The light list of a whole tile (see `tree::tile`), as the inherited list of every face
     /// (`Key::ANY`); none when shadows are off or the list would be long (then the model's
     /// tree, with its BVHs, is the faster start).
     pub(super) fn tile_light_list(

@@ -163,7 +163,7 @@ impl BeamTracer<'_, '_> {
     /// show: the parallelepiped holding the leaf ([`Prepared::leaf_hull_box`]) clipped by the
     /// pixel's beam (a convex polytope holding every such patch), swept towards the light.
     ///
-    /// [`Prepared::leaf_hull_box`]: Prepared::leaf_hull_box
+    /// [`Prepared::leaf_hull_box`]: crate::render::scene::Prepared::leaf_hull_box
     fn pixel_key_beam(&self, ctx: &TileCtx, origin: (u32, u32), key: Key) -> Option<Beam> {
         let tr = self.tr;
         let v = tr.scene.leaf_hull_box(key.prim)?;

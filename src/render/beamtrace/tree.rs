@@ -32,7 +32,6 @@ pub(in crate::render) fn tile(
         ((ctx.tw * d + 1) * (ctx.th * d + 1)) as usize,
         (ctx.tw * ctx.th) as usize,
     );
-    let bs = &mut *scratch;
     // The root list: every leaf of the model and the overlays that can meet the tile's beam.
     let root = Rect {
         a0: 0,
@@ -50,11 +49,11 @@ pub(in crate::render) fn tile(
         .chain(tr.scene.background().iter().copied())
         .chain(tr.scene.highlight().iter().copied());
     for n in nodes {
-        tr.scene.leaves_in(n, &beam, &mut bs.lists);
+        tr.scene.leaves_in(n, &beam, &mut scratch.lists);
     }
-    bs.lists.sort_unstable();
-    bs.lists.dedup();
-    let len = bs.lists.len();
+    scratch.lists.sort_unstable();
+    scratch.lists.dedup();
+    let len = scratch.lists.len();
     let bt = BeamTracer { tr };
     // The tile's light list: every surface the tile shows lies in the box of its candidates;
     // what can shadow any of them meets that box swept towards the light.

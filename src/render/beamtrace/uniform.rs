@@ -7,12 +7,12 @@
 
 use crate::render::beam::Beam;
 use crate::render::camera::Projection;
+use crate::render::stats::MAX_LEVELS;
 
 use super::crossings::Crossing;
 use super::light::inherited_light;
 use super::region::{BeamTracer, Corner, Fill, Key, Rect, SplitReason, TileCtx, Verdict};
 use super::scratch::BeamScratch;
-use crate::render::stats::MAX_LEVELS;
 
 impl BeamTracer<'_, '_> {
     /// Counts region `r` (at `level`, with `candidates` in its list); `false` when the list is
@@ -48,7 +48,7 @@ impl BeamTracer<'_, '_> {
     /// The four corners see a frustum's side, and one of its caps may show between them
     /// ([`Prepared::cap_may_show`]): Fig. 2's "same face" at the corners does not hold inside.
     ///
-    /// [`Prepared::cap_may_show`]: Prepared::cap_may_show
+    /// [`Prepared::cap_may_show`]: crate::render::scene::Prepared::cap_may_show
     pub(super) fn cap_may_show(&self, c: &[Corner; 4]) -> bool {
         let Some(k) = c[0].key else {
             return false;

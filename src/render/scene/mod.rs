@@ -9,9 +9,9 @@
 //! intersections combine full span lists, narrowing the interval to what their first operand
 //! covers. Every node is skipped when the ray misses its box within the interval.
 //!
-//! The files: this one holds the prepared tree and its accessors; [`build`] makes it from the
-//! CSG tree, [`trace`] traces rays and span lists through it, [`cull`] culls it by beams
-//! (tile node masks, candidate lists, leaf-vs-beam tests) and [`leaf`] answers what the beam
+//! The files: this one holds the prepared tree and its accessors; `build` makes it from the
+//! CSG tree, `trace` traces rays and span lists through it, `cull` culls it by beams
+//! (tile node masks, candidate lists, leaf-vs-beam tests) and `leaf` answers what the beam
 //! tracer asks about one leaf (planar faces, convexity, boxes, widths).
 
 use super::bvh::Bvh;
@@ -85,7 +85,7 @@ pub struct Prepared {
     min_widths: Vec<f64>,
 }
 
-/// Which nodes of a [`Prepared`] tree can matter to the rays of one [`Beam`] (from
+/// Which nodes of a [`Prepared`] tree can matter to the rays of one [`Beam`](super::beam::Beam) (from
 /// [`Prepared::cull`]): per-tile candidate lists. Below a union of more than
 /// [`MASK_CHILDREN_MAX`] children nothing is culled (its BVH does it per ray).
 #[derive(Clone, Debug, Default)]
