@@ -10,10 +10,13 @@ use super::region::BeamTracer;
 /// One crossing of a candidate's surface by a ray.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Event {
+    /// Where along the ray.
     pub(super) t: f64,
     /// The candidate's position in the list.
     pub(super) idx: u32,
+    /// The candidate's face crossed.
     pub(super) face: u32,
+    /// Leaving the candidate (else entering it).
     pub(super) exit: bool,
 }
 

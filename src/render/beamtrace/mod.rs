@@ -1,7 +1,7 @@
 //! The beam tracer (`--aa beam`): Hasenfratz & Ghazanfarpour, *Rendering CSG scenes with
 //! general antialiasing* (CSG 96), §2, on top of the exact ray tracer.
 //!
-//! Every root tile ([`super::raster::TILE`] pixels square) is a region with a vision beam
+//! Every root tile (`raster::TILE` pixels square) is a region with a vision beam
 //! ([`super::beam::Beam`]) and a conservative list of the leaves that can meet it. A region
 //! is split in four (pixel-aligned while it is larger than a pixel, in halves below) until it
 //! is *uniform* or `1/D` pixel wide. Each child's list is its parent's, filtered by the child's

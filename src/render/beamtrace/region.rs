@@ -13,6 +13,7 @@ use crate::render::stats::RenderStats;
 /// The beam tracer of one render: the point sampler's resolved settings, with the methods of
 /// §2 spread over this folder's files (one `impl` block per concept).
 pub(super) struct BeamTracer<'t, 'a> {
+    /// What every ray needs, resolved once per render.
     pub(super) tr: &'t Tracer<'a>,
 }
 
@@ -26,6 +27,7 @@ pub(super) struct TileCtx {
     pub(super) th: u32,
     /// Lattice units per pixel.
     pub(super) d: u32,
+    /// What the tile counted.
     pub(super) stats: RenderStats,
 }
 
@@ -87,8 +89,11 @@ pub(super) fn children(r: Rect, d: u32) -> ([Rect; 4], usize) {
 /// The first model surface a corner ray sees.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) struct Key {
+    /// The leaf.
     pub(super) prim: u32,
+    /// Its face.
     pub(super) face: u32,
+    /// Which side: a subtracted leaf's inside (a cut wall).
     pub(super) cut: bool,
 }
 
@@ -113,11 +118,13 @@ pub(super) fn key_of(h: &Hit) -> Key {
 /// A traced corner of the lattice.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Corner {
+    /// The corner ray.
     pub(super) ray: Ray,
     /// Premultiplied colour.
     pub(super) color: Rgba,
     /// The colour with the key light shadowed (simple corners).
     pub(super) unlit: Rgba,
+    /// The first model surface it sees, if any.
     pub(super) key: Option<Key>,
     /// The colour is the first surface's alone (it is opaque and there are no overlays).
     pub(super) simple: bool,
@@ -141,6 +148,7 @@ pub(super) enum Fill {
 
 /// The uniform test's answer.
 pub(super) enum Verdict {
+    /// Uniform, and what fills it.
     Uniform(Fill),
     /// Ambiguous: why, the list the children start from (occlusion may have shortened it),
     /// and the light list when the light beam was what failed.
