@@ -375,7 +375,7 @@ fn bench_generated(c: &mut Criterion) {
     let text = generate(0x5CAD_BEA3, TARGET_BYTES);
     if let Err(diags) = parse(&text, FileId(0)) {
         let d = &diags[diags.len() - 1];
-        let at = d.span.start as usize;
+        let at = d.span.map_or(0, |s| s.start as usize);
         let lo = text[..at].rfind('\n').map_or(0, |p| p + 1);
         let hi = text[at..].find('\n').map_or(text.len(), |p| at + p);
         panic!(

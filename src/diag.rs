@@ -1,4 +1,5 @@
-//! Diagnostics as data: a severity, a span, a message, an optional label and hints.
+//! Diagnostics as data: a severity, a span where one is known, a message, an optional label and
+//! hints.
 //!
 //! Every stage reports problems as [`Diagnostic`] values; nothing prints while parsing or evaluating.
 //! [`SourceMap`] owns the text of every loaded file so that a diagnostic can be rendered the way rustc
@@ -59,19 +60,38 @@ impl fmt::Debug for Span {
 /// How serious a diagnostic is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Severity {
-    /// The input is rejected.
+    /// The input is rejected (or, in evaluation, the run stops: OpenSCAD's `ERROR:`).
     Error,
-    /// The input is accepted, but something is probably wrong.
+    /// The input is accepted, but something is probably wrong (`WARNING:`).
     Warning,
+    /// The input uses something OpenSCAD will drop (`DEPRECATED:`); counts as a warning.
+    Deprecation,
+}
+
+impl Severity {
+    /// Whether `--hardwarnings` stops on it: warnings and deprecations.
+    pub fn is_warning(self) -> bool {
+        matches!(self, Severity::Warning | Severity::Deprecation)
+    }
+
+    /// OpenSCAD's word for it at the start of a message line (`WARNING`, ...).
+    pub fn openscad_word(self) -> &'static str {
+        match self {
+            Severity::Error => "ERROR",
+            Severity::Warning => "WARNING",
+            Severity::Deprecation => "DEPRECATED",
+        }
+    }
 }
 
 /// One problem found in the input, with where it is and what might fix it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Diagnostic {
-    /// Error or warning.
+    /// Error, warning or deprecation.
     pub severity: Severity,
-    /// Where the problem is.
-    pub span: Span,
+    /// Where the problem is, if it has a place in the source (some of OpenSCAD's messages and
+    /// the later stages' have none).
+    pub span: Option<Span>,
     /// The headline, e.g. "expected `;`, found `}`".
     pub message: String,
     /// A short text shown at the span itself.
@@ -85,7 +105,7 @@ impl Diagnostic {
     pub fn error(span: Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic {
             severity: Severity::Error,
-            span,
+            span: Some(span),
             message: message.into(),
             label: None,
             hints: Vec::new(),
@@ -98,6 +118,27 @@ impl Diagnostic {
             severity: Severity::Warning,
             ..Diagnostic::error(span, message)
         }
+    }
+
+    /// A diagnostic at `span`, of any severity.
+    pub fn at(severity: Severity, span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            severity,
+            ..Diagnostic::error(span, message)
+        }
+    }
+
+    /// A diagnostic with no place in the source.
+    pub fn unlocated(severity: Severity, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            span: None,
+            ..Diagnostic::at(severity, Span::default(), message)
+        }
+    }
+
+    /// The line OpenSCAD prints for it without a place: `WARNING: message`.
+    pub fn openscad_line(&self) -> String {
+        format!("{}: {}", self.severity.openscad_word(), self.message)
     }
 
     /// Sets the label shown at the span.
@@ -213,11 +254,17 @@ pub fn render(diags: &[Diagnostic], sources: &SourceMap, opts: RenderOptions) ->
     use ariadne::{CharSet, Config, IndexType, Label, Report, ReportKind, Source};
     let mut out = Vec::new();
     for d in diags {
-        let file = sources.get(d.span.file);
+        let Some(span) = d.span else {
+            // No place to show: OpenSCAD's own line.
+            out.extend_from_slice(d.openscad_line().as_bytes());
+            out.push(b'\n');
+            continue;
+        };
+        let file = sources.get(span.file);
         let name = file.path.display().to_string();
         let kind = match d.severity {
             Severity::Error => ReportKind::Error,
-            Severity::Warning => ReportKind::Warning,
+            Severity::Warning | Severity::Deprecation => ReportKind::Warning,
         };
         let config = Config::default()
             .with_color(opts.color)
@@ -228,7 +275,7 @@ pub fn render(diags: &[Diagnostic], sources: &SourceMap, opts: RenderOptions) ->
                 CharSet::Unicode
             });
         // ariadne shows an empty span as nothing: widen it to the character at the position.
-        let mut range = d.span.range();
+        let mut range = span.range();
         range.start = range.start.min(file.text.len());
         range.end = range.end.clamp(range.start, file.text.len());
         if range.is_empty() {

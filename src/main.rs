@@ -186,7 +186,7 @@ fn run_ast(cli: &Cli) -> ExitCode {
         report::parsed(&parsed);
     }
     if cli.hardwarnings && !parsed.diagnostics().is_empty() {
-        return report::hard_stop(cli, &[]);
+        return report::hard_stop(cli, None, &[]);
     }
     write(cli, &parsed.dump()).unwrap_or(ExitCode::SUCCESS)
 }
@@ -217,7 +217,7 @@ fn run_eval(cli: &Cli, format: &str) -> Outcome {
         files: files.clone(),
     };
     if cli.hardwarnings && report::warned(&evaluated, &[]) {
-        return outcome(report::hard_stop(cli, &[]));
+        return outcome(report::hard_stop(cli, None, &[]));
     }
     // Like OpenSCAD, a model whose evaluation stopped (failed assertion, recursion) still has a
     // complete `.csg` (the empty tree) and `.echo` (ending with the error); the exit code says
@@ -263,11 +263,12 @@ fn run_png(cli: &Cli, format: &str) -> Outcome {
     }
     let lowered = evaluated.lower();
     if cli.hardwarnings && report::warned(lowered.evaluated(), lowered.diagnostics()) {
-        return outcome(report::hard_stop(cli, lowered.diagnostics()));
+        let e = lowered.evaluated();
+        return outcome(report::hard_stop(cli, Some(e), lowered.diagnostics()));
     }
     if format == "json" || format == "pov" {
         if !cli.quiet {
-            report::warnings(lowered.diagnostics());
+            report::later(lowered.evaluated(), lowered.diagnostics());
         }
         let text = if format == "json" {
             scadbeam::output::tree_json::to_json(lowered.scene())
@@ -283,11 +284,13 @@ fn run_png(cli: &Cli, format: &str) -> Outcome {
     let camera = lowered.camera(&opts.spec);
     let mut ready = lowered.prepare(opts.facets);
     if cli.hardwarnings && report::warned(ready.lowered().evaluated(), ready.diagnostics()) {
-        return outcome(report::hard_stop(cli, ready.diagnostics()));
+        let e = ready.lowered().evaluated();
+        return outcome(report::hard_stop(cli, Some(e), ready.diagnostics()));
     }
     if !cli.quiet {
-        report::warnings(ready.lowered().diagnostics());
-        report::warnings(ready.diagnostics());
+        let e = ready.lowered().evaluated();
+        report::later(e, ready.lowered().diagnostics());
+        report::later(e, ready.diagnostics());
     }
     let ((image, stats), debug) = if cli.debug_subdivision.is_some() {
         ready.render_timed(&camera, &opts.settings, Render::Subdivision)

@@ -376,8 +376,8 @@ impl Lowered {
         self.scene
     }
 
-    /// What lowering said (without location).
-    pub fn diagnostics(&self) -> &[String] {
+    /// What lowering said (at the node that said it).
+    pub fn diagnostics(&self) -> &[Diagnostic] {
         &self.scene.warnings
     }
 
@@ -443,8 +443,8 @@ impl Ready {
         &self.prepared
     }
 
-    /// What preparing said (without location).
-    pub fn diagnostics(&self) -> &[String] {
+    /// What preparing said (at the leaf that said it).
+    pub fn diagnostics(&self) -> &[Diagnostic] {
         self.prepared.warnings()
     }
 

@@ -255,3 +255,38 @@ fn failed_assertion_exits_1_and_still_writes_the_echo() {
          TRACE: called by 'assert' in file a.scad, line 2\n"
     );
 }
+
+/// Warnings of the later stages are diagnostics with the place of the node that gave them, and
+/// `--hardwarnings` reads their severity: a model whose only warning comes from lowering writes
+/// nothing and exits 1.
+#[test]
+fn lowering_warnings_have_a_place_and_count_for_hardwarnings() {
+    let d = tmpdir("lowering");
+    let model = d.join("m.scad");
+    std::fs::write(&model, "cube(1);\nlinear_extrude(2) square(1);\n").unwrap();
+    let png = d.join("m.png");
+    let out = bin().arg(&model).arg("-o").arg(&png).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("linear_extrude() is not rendered yet"),
+        "{err}"
+    );
+    assert!(
+        err.contains("m.scad:2:1"),
+        "the warning shows its place: {err}"
+    );
+    assert!(png.exists());
+    let png2 = d.join("m2.png");
+    let hard = bin()
+        .arg(&model)
+        .arg("-o")
+        .arg(&png2)
+        .arg("--hardwarnings")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&hard.stderr);
+    assert_eq!(hard.status.code(), Some(1), "{err}");
+    assert!(err.contains("stopping on warnings"), "{err}");
+    assert!(!png2.exists(), "nothing is written");
+}

@@ -94,7 +94,10 @@ fn every_corpus_file_parses() {
             (Err(d), None) => failures.push(format!("{rel}: {:?}", d.last().unwrap())),
             (Err(d), Some((_, line, msg))) => {
                 let e = d.last().unwrap();
-                let got_line = text[..e.span.start as usize].matches('\n').count() + 1;
+                let got_line = text[..e.span.expect("located").start as usize]
+                    .matches('\n')
+                    .count()
+                    + 1;
                 if got_line != *line || e.message != *msg {
                     failures.push(format!(
                         "{rel}: expected `{msg}` at line {line}, got `{}` at line {got_line}",

@@ -15,7 +15,9 @@ fn diagnose(src: &str) -> (String, usize, Severity) {
         Err(d) => d,
     };
     let last = diags.last().expect("a diagnostic");
-    let (line, _) = map.get(id).line_col(last.span.start as usize);
+    let (line, _) = map
+        .get(id)
+        .line_col(last.span.expect("a syntax diagnostic has a place").start as usize);
     let opts = RenderOptions {
         color: false,
         ascii: true,

@@ -337,7 +337,11 @@ fn degenerate_input_never_panics() {
 #[test]
 fn open_mesh_is_a_surface_with_a_warning() {
     let p = prepared("polyhedron(points = [[0,0,0],[1,0,0],[0,1,0]], faces = [[0,1,2]]);");
-    assert!(p.warnings().iter().any(|w| w.contains("not closed")));
+    assert!(
+        p.warnings()
+            .iter()
+            .any(|w| w.message.contains("not closed"))
+    );
     let h = trace(&p, [0.2, 0.2, 5.0], [0.0, 0.0, -1.0]);
     assert!(close(h.t, 5.0, 1e-12));
     let s = p.spans(&Ray::new(DVec3::new(0.2, 0.2, 5.0), -DVec3::Z));

@@ -16,16 +16,18 @@ fn parse_checked(src: &str) -> Result<(), Diagnostic> {
             assert!(p.ast.span.end as usize == src.len());
             for w in &p.warnings {
                 assert_eq!(w.severity, Severity::Warning);
-                assert!(w.span.end as usize <= src.len());
+                let span = w.span.expect("a parser warning has a place");
+                assert!(span.end as usize <= src.len());
             }
             Ok(())
         }
         Err(diags) => {
             let e = diags.last().expect("an error").clone();
             assert_eq!(e.severity, Severity::Error);
-            assert!(e.span.start <= e.span.end && e.span.end as usize <= src.len());
-            assert!(src.is_char_boundary(e.span.start as usize));
-            assert!(src.is_char_boundary(e.span.end as usize));
+            let span = e.span.expect("a syntax error has a place");
+            assert!(span.start <= span.end && span.end as usize <= src.len());
+            assert!(src.is_char_boundary(span.start as usize));
+            assert!(src.is_char_boundary(span.end as usize));
             Err(e)
         }
     }

@@ -4,7 +4,7 @@
 use std::io::IsTerminal;
 use std::process::ExitCode;
 
-use scadbeam::diag::{self, RenderOptions};
+use scadbeam::diag::{self, Diagnostic, RenderOptions};
 use scadbeam::eval::LoadError;
 use scadbeam::pipeline::{Evaluated, Loaded, Parsed};
 
@@ -73,15 +73,16 @@ pub fn evaluated(e: &Evaluated) {
     }
 }
 
-/// Warnings of lowering or preparing (no place in the source).
-pub fn warnings(ws: &[String]) {
-    for w in ws {
-        eprintln!("WARNING: {w}");
+/// What a later stage (lowering, preparing) said, at the nodes that said it.
+pub fn later(e: &Evaluated, ds: &[Diagnostic]) {
+    if !ds.is_empty() {
+        let sources = &e.program().sources;
+        eprint!("{}", diag::render(ds, sources, stderr_options()));
     }
 }
 
 /// Whether the run warned so far (parser, loader, evaluation, and `more` of a later stage).
-pub fn warned(e: &Evaluated, more: &[String]) -> bool {
+pub fn warned(e: &Evaluated, more: &[Diagnostic]) -> bool {
     let prog = e.program();
     !prog.warnings.is_empty()
         || prog
@@ -89,14 +90,16 @@ pub fn warned(e: &Evaluated, more: &[String]) -> bool {
             .iter()
             .chain(&e.result().log)
             .any(|l| l.starts_with("WARNING:") || l.starts_with("DEPRECATED:"))
-        || !more.is_empty()
+        || more.iter().any(|d| d.severity.is_warning())
 }
 
 /// `--hardwarnings` stops the run: the later stage's warnings `more` (not printed yet) and
 /// why nothing is written; the model's exit code.
-pub fn hard_stop(cli: &Cli, more: &[String]) -> ExitCode {
-    if !cli.quiet {
-        warnings(more);
+pub fn hard_stop(cli: &Cli, e: Option<&Evaluated>, more: &[Diagnostic]) -> ExitCode {
+    if !cli.quiet
+        && let Some(e) = e
+    {
+        later(e, more);
     }
     eprintln!("scadbeam: stopping on warnings (--hardwarnings); nothing written");
     ExitCode::from(EXIT_MODEL_ERROR)

@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use glam::{DAffine3, DMat3, DVec3};
 
-use crate::diag::Span;
+use crate::diag::{Diagnostic, Severity, Span};
 use crate::eval::node::{Fragments, Matrix, Node, NodeKind};
 use crate::eval::value::Value;
 
@@ -178,8 +178,24 @@ pub struct Scene {
     /// The outermost `#` subtrees, each alone: they stay part of the model and are drawn once
     /// more, translucent, over it (as OpenSCAD's preview draws its highlight products).
     pub highlight: Vec<Csg>,
-    /// Warnings (OpenSCAD wording or scadbeam's), without location.
-    pub warnings: Vec<String>,
+    /// What lowering said (OpenSCAD's wording or scadbeam's), each once, at the first node that
+    /// said it.
+    pub warnings: Vec<Diagnostic>,
+}
+
+impl Scene {
+    /// Adds a warning at the node of `span`.
+    fn warn(&mut self, span: Span, message: String) {
+        self.warnings
+            .push(Diagnostic::at(Severity::Warning, span, message));
+    }
+
+    /// Adds a warning at the node of `span` unless the same message was given before.
+    fn warn_once(&mut self, span: Span, message: String) {
+        if !self.warnings.iter().any(|w| w.message == message) {
+            self.warn(span, message);
+        }
+    }
 }
 
 /// `get_fragments_from_r` of OpenSCAD 2021.01.
@@ -469,9 +485,8 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
             let a = affine(m);
             let det = a.matrix3.determinant();
             if !det.is_finite() || det.abs() < 1e-300 || !a.translation.is_finite() {
-                scene
-                    .warnings
-                    .push("dropping a subtree under a singular or non-finite transform".into());
+                let w = "dropping a subtree under a singular or non-finite transform";
+                scene.warn(n.span, w.into());
                 return plain(None);
             }
             st.transform *= a;
@@ -542,7 +557,12 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
         }
         NodeKind::Polyhedron(p) => {
             let (points, faces) = (&p.points, &p.faces);
-            let Some(mesh) = polyhedron_mesh(points, faces, &mut scene.warnings) else {
+            let mut said = Vec::new();
+            let mesh = polyhedron_mesh(points, faces, &mut said);
+            for w in said {
+                scene.warn(n.span, w);
+            }
+            let Some(mesh) = mesh else {
                 return plain(None);
             };
             // The box of the points the faces use (OpenSCAD's PolySet has no others).
@@ -567,10 +587,7 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
                 group(st, scene)
             }
             other => {
-                let w = format!("{other}() is not rendered yet; skipped");
-                if !scene.warnings.contains(&w) {
-                    scene.warnings.push(w);
-                }
+                scene.warn_once(n.span, format!("{other}() is not rendered yet; skipped"));
                 None
             }
         },
@@ -953,7 +970,7 @@ pub fn dump(scene: &Scene) -> String {
         node(h, 1, &mut out);
     }
     for w in &scene.warnings {
-        out.push_str(&format!("warning: {w}\n"));
+        out.push_str(&format!("warning: {}\n", w.message));
     }
     out
 }

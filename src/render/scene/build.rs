@@ -192,9 +192,11 @@ impl Prepared {
                 }
                 let info = prepare_polyhedron(m);
                 if let Some(w) = info.warning
-                    && !self.warnings.contains(&w)
+                    && !self.warnings.iter().any(|d| d.message == w)
                 {
-                    self.warnings.push(w);
+                    let severity = crate::diag::Severity::Warning;
+                    self.warnings
+                        .push(crate::diag::Diagnostic::at(severity, l.span, w));
                 }
                 b.polys.insert(key, info.shape.clone());
                 info.shape

@@ -75,7 +75,7 @@ pub struct Prepared {
     root: Option<NodeId>,
     background: Vec<NodeId>,
     highlight: Vec<NodeId>,
-    warnings: Vec<String>,
+    warnings: Vec<crate::diag::Diagnostic>,
     /// For a leaf in a subtracted operand: the leaves (a range of indices, as leaves are
     /// numbered depth-first) of the first operand of the innermost difference subtracting it.
     minuend: Vec<Option<(u32, u32)>>,
@@ -134,8 +134,9 @@ impl NodeMask {
 pub const CONVEX_MAX_PLANES: u32 = 64;
 
 impl Prepared {
-    /// Warnings found while preparing (open or inside-out polyhedra), each once.
-    pub fn warnings(&self) -> &[String] {
+    /// Warnings found while preparing (open or inside-out polyhedra), each once, at the first
+    /// leaf that gave it.
+    pub fn warnings(&self) -> &[crate::diag::Diagnostic] {
         &self.warnings
     }
 
