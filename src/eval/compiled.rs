@@ -25,9 +25,11 @@ use std::rc::{Rc, Weak};
 use smallvec::SmallVec;
 
 use super::builtins;
-use super::interp::{
-    DefTable, Frame, Interp, MAX_CALL_DEPTH, MAX_RANGE_ELEMENTS, MAX_TAIL_ITERATIONS, find_var,
-    range_len,
+use super::frame::{DefTable, Frame, find_var};
+use super::interp::Interp;
+use super::iteration::range_len;
+use super::limits::{
+    MAX_CALL_DEPTH, MAX_FOR_MODULE_RANGE, MAX_RANGE_ELEMENTS, MAX_TAIL_ITERATIONS,
 };
 use super::modules::{BUILTIN_NAMES, BuiltinInfo, Params};
 use super::names::{BOUND, FUNCTION, NameSets};
@@ -1864,7 +1866,7 @@ impl<'p> Interp<'p> {
             }
             Value::Range(r) => {
                 let n = range_len(r);
-                if n >= super::interp::MAX_FOR_MODULE_RANGE {
+                if n >= MAX_FOR_MODULE_RANGE {
                     return Err(Bail);
                 }
                 if rest.is_empty() {
@@ -1965,13 +1967,11 @@ impl<'p> Interp<'p> {
                     });
                 }
                 // The interpreter's own argument handling; anything it reports bails.
-                let (log, diagnostics) = (self.log.len(), self.diagnostics.len());
+                let mark = self.report_mark();
                 let kind = self.builtin_module_checked(b.name, b.params, &a, b.span, true);
                 a.clear();
                 self.arg_pool.push(a);
-                if self.log.len() != log || self.diagnostics.len() != diagnostics {
-                    self.log.truncate(log);
-                    self.diagnostics.truncate(diagnostics);
+                if self.take_back_reports(mark) {
                     return Err(Bail);
                 }
                 let kind = kind.ok_or(Bail)?;

@@ -8,8 +8,12 @@ use smallvec::SmallVec;
 
 use super::builtins::Arg;
 use super::builtins::{cos_degrees as cos_deg, sin_degrees as sin_deg};
+use super::call::CallArgs;
 use super::color::parse_color;
-use super::interp::{Children, Frame, Interp, MAX_CALL_DEPTH, Res};
+use super::frame::{Children, Collected, Def, Frame, dollar_epoch, reuse_frame, tagged};
+use super::interp::{Interp, Res};
+use super::iteration::range_len;
+use super::limits::{MAX_CALL_DEPTH, MAX_FOR_MODULE_RANGE};
 use super::node::{Fragments, IDENTITY, Matrix, Node, NodeKind, Tags, write_number_g};
 use super::value::Value;
 use crate::diag::Span;
@@ -459,7 +463,7 @@ struct PreparedChildren<'p> {
 enum Instances<'p> {
     None,
     One(&'p Instance, Span, usize),
-    Collected(Rc<super::interp::Collected<'p>>),
+    Collected(Rc<Collected<'p>>),
 }
 
 impl<'p> Instances<'p> {
@@ -666,15 +670,12 @@ impl<'p> Interp<'p> {
         }
         if let Some(instead) = info.deprecated {
             // 2021.01 says so before it reads the arguments, with the place of the call.
-            self.warn(
-                format!(
+            self.deprecated(
+                &format!(
                     "The {n}() module will be removed in future releases. Use {instead} instead."
                 ),
                 span,
             );
-            if let Some(line) = self.log.last_mut() {
-                line.replace_range(.."WARNING".len(), "DEPRECATED");
-            }
         }
         let a = self.args(args, frame)?;
         // 2021.01's primitives warn about children before they read their arguments, and never
@@ -740,7 +741,7 @@ impl<'p> Interp<'p> {
             .any(|a| a.name.as_ref().is_some_and(|n| n.starts_with('$')))
         {
             // Only `$` names are bound here, so the frame is clean for ordinary lookups.
-            let f = frame.child_with(super::interp::tagged(child, 1));
+            let f = frame.child_with(tagged(child, 1));
             for a in args {
                 if let Some(n) = &a.name
                     && n.starts_with('$')
@@ -857,7 +858,7 @@ impl<'p> Interp<'p> {
             return Ok(());
         };
         let list = self.expr(&first.value, frame)?;
-        let items = self.iteration(&list, first.value.span, super::interp::MAX_FOR_MODULE_RANGE);
+        let items = self.iteration(&list, first.value.span, MAX_FOR_MODULE_RANGE);
         let layout = first as *const Argument as usize;
         let mut reused = frame.child_with(layout);
         if rest.is_empty() {
@@ -868,7 +869,7 @@ impl<'p> Interp<'p> {
             self.step(1, first.value.span)?;
             let v = items.get(k);
             if rest.is_empty() {
-                reused = self.reuse_frame(reused, frame, layout);
+                reused = reuse_frame(reused, frame, layout);
                 let f = reused.clone();
                 if let Some(n) = &first.name {
                     f.set(&n.name, v);
@@ -895,7 +896,7 @@ impl<'p> Interp<'p> {
 
     fn user_module(
         &mut self,
-        def: super::interp::Def<'p, ModuleDef>,
+        def: Def<'p, ModuleDef>,
         args: &'p [Argument],
         child: &'p Stmt,
         span: Span,
@@ -934,7 +935,7 @@ impl<'p> Interp<'p> {
         let scope = if assignments.is_empty() {
             caller.clone()
         } else {
-            let scope = caller.child_with(super::interp::tagged(child, 2));
+            let scope = caller.child_with(tagged(child, 2));
             self.stack.push(scope.clone());
             for (name, e) in assignments {
                 match self.expr(e, &scope) {
@@ -961,7 +962,7 @@ impl<'p> Interp<'p> {
             file,
             own_frame: !assignments.is_empty(),
         };
-        let args = super::interp::CallArgs { args, env: scope };
+        let args = CallArgs { args, env: scope };
         let layout = def.def as *const ModuleDef as usize;
         let mframe = Frame::with_children(Some(denv.clone()), def.file, layout, Some(children));
         self.stack.push(mframe.clone());
@@ -1025,7 +1026,7 @@ impl<'p> Interp<'p> {
     }
 
     /// OpenSCAD warns, at each call, when a module body assigns a literal to a parameter.
-    fn warn_parameter_literals(&mut self, def: &'p ModuleDef, c: &super::interp::Collected<'p>) {
+    fn warn_parameter_literals(&mut self, def: &'p ModuleDef, c: &Collected<'p>) {
         for (name, e) in &c.assignments {
             let literal = matches!(
                 e.kind,
@@ -1119,7 +1120,7 @@ impl<'p> Interp<'p> {
                 }
                 Some(Value::Range(r)) => {
                     let mut nodes = Vec::new();
-                    let n = super::interp::range_len(r);
+                    let n = range_len(r);
                     if n > 10_000 {
                         self.warn(
                             format!("Bad range parameter for children: too many elements ({n})"),
@@ -1170,12 +1171,12 @@ impl<'p> Interp<'p> {
     /// `$fn`, `$fa`, `$fs` as a module call sees them: its own `$` arguments, else the dynamic
     /// bindings. Without `$` arguments the dynamic values are reused from the last call unless
     /// a `$` binding changed or a frame with one entered or left the stack since
-    /// ([`super::interp::dollar_epoch`]).
+    /// ([`dollar_epoch`]).
     fn fragment_values(&mut self, args: &[Arg]) -> [Value; 3] {
         let own = args
             .iter()
             .any(|a| a.name.as_ref().is_some_and(|n| n.starts_with('$')));
-        let epoch = super::interp::dollar_epoch();
+        let epoch = dollar_epoch();
         if !own
             && let Some((e, v)) = &self.fragments_cache
             && *e == epoch
@@ -1209,7 +1210,7 @@ impl<'p> Interp<'p> {
         let own = args
             .iter()
             .any(|a| a.name.as_ref().is_some_and(|n| n.starts_with('$')));
-        let epoch = super::interp::dollar_epoch();
+        let epoch = dollar_epoch();
         if !own
             && let Some((e, f)) = self.primitive_fragments_cache
             && e == epoch
@@ -1247,9 +1248,7 @@ impl<'p> Interp<'p> {
         if v.is_undef() {
             v = b.get(old);
             if !v.is_undef() {
-                self.log.push(format!(
-                    "DEPRECATED: {old}= is deprecated. Please use {name}="
-                ));
+                self.deprecated_plain(&format!("{old}= is deprecated. Please use {name}="));
             }
         }
         if v.is_undef() {
@@ -1447,7 +1446,7 @@ impl<'p> Interp<'p> {
                 if faces.is_undef() {
                     let t = b.get("triangles");
                     if !t.is_undef() {
-                        self.log.push("DEPRECATED: polyhedron(triangles=[]) will be removed in future releases. Use polyhedron(faces=[]) instead.".into());
+                        self.deprecated_plain("polyhedron(triangles=[]) will be removed in future releases. Use polyhedron(faces=[]) instead.");
                         faces = t;
                     }
                 }
@@ -1644,8 +1643,7 @@ impl<'p> Interp<'p> {
                                 format!("Unable to parse color \"{}\"", s.to_ascii_lowercase()),
                                 span,
                             );
-                            self.log
-                                .push("Please see https://en.wikipedia.org/wiki/Web_colors".into());
+                            self.note_plain("Please see https://en.wikipedia.org/wiki/Web_colors");
                         }
                     },
                     _ => {}
@@ -1756,8 +1754,8 @@ impl<'p> Interp<'p> {
                 // A string `file` (deprecated) is a DXF to extrude; the children are ignored then.
                 let file = match b.get("file") {
                     Value::String(f) => {
-                        self.log.push(
-                            "DEPRECATED: Support for reading files in linear_extrude will be removed in future releases. Use a child import() instead.".into(),
+                        self.deprecated_plain(
+                            "Support for reading files in linear_extrude will be removed in future releases. Use a child import() instead.",
                         );
                         f.to_string()
                     }
@@ -1842,8 +1840,8 @@ impl<'p> Interp<'p> {
                 let fv = b.get("file");
                 let mut file = String::new();
                 if !fv.is_undef() {
-                    self.log.push(
-                        "DEPRECATED: Support for reading files in rotate_extrude will be removed in future releases. Use a child import() instead.".into(),
+                    self.deprecated_plain(
+                        "Support for reading files in rotate_extrude will be removed in future releases. Use a child import() instead.",
                     );
                     file = fv.to_str();
                 }

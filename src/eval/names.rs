@@ -1,4 +1,5 @@
-//! The names a program defines anywhere, found once before evaluation.
+//! The names a program defines anywhere, found once before evaluation, and the key that
+//! compares names quickly ([`name_key`]).
 //!
 //! Most calls are to built-ins (`cube`, `translate`, `len`, `concat`), and OpenSCAD looks for a
 //! user definition of the same name first: through every scope of the lexical chain and the used
@@ -9,6 +10,18 @@
 use rustc_hash::FxHashSet;
 
 use crate::syntax::ast::*;
+
+/// A name's length and first 7 bytes in one word: most comparisons of names then need no
+/// string comparison, and names of up to 7 bytes are equal exactly when their keys are.
+#[inline]
+pub(crate) fn name_key(name: &str) -> u64 {
+    let b = name.as_bytes();
+    let mut k = b.len().min(255) as u64;
+    for (i, &c) in b.iter().take(7).enumerate() {
+        k |= u64::from(c) << (8 * (i + 1));
+    }
+    k
+}
 
 /// Every module, function and bound name in a set of files (at any depth).
 #[derive(Default)]
