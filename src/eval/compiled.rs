@@ -24,6 +24,7 @@ use std::rc::{Rc, Weak};
 
 use smallvec::SmallVec;
 
+use super::builtin_modules::{Builtin, BuiltinModule, arguments_warn};
 use super::builtins;
 use super::frame::{DefTable, Frame, find_var};
 use super::interp::Interp;
@@ -31,7 +32,6 @@ use super::iteration::range_len;
 use super::limits::{
     MAX_CALL_DEPTH, MAX_FOR_MODULE_RANGE, MAX_RANGE_ELEMENTS, MAX_TAIL_ITERATIONS,
 };
-use super::modules::{BUILTIN_NAMES, BuiltinInfo, Params};
 use super::names::{BOUND, FUNCTION, NameSets};
 use super::node::{Node, NodeKind, Tags};
 use super::ops;
@@ -1638,8 +1638,8 @@ pub(crate) fn compile_module<'p>(def: &'p ModuleDef, names: &NameSets) -> Option
 pub(crate) struct CBuiltin<'p> {
     span: crate::diag::Span,
     tags: Tags,
-    name: &'p str,
-    params: Option<Params>,
+    /// The module's row in the table.
+    module: &'static BuiltinModule,
     args: Box<[(Option<&'p Name>, CExpr<'p>)]>,
     children: Box<[CStmt<'p>]>,
     /// A primitive: its children are never instantiated.
@@ -1647,14 +1647,16 @@ pub(crate) struct CBuiltin<'p> {
 }
 
 /// Compiles the `for` module instance `inst`, or `None` if its body uses anything but
-/// built-in modules that compile (`BuiltinInfo::compiles`), `if` and nested `for` loops (with `#` and `%`),
+/// built-in modules that compile (`BuiltinModule::compiles`), `if` and nested `for` loops (with `#` and `%`),
 /// without assignments, `$` arguments or `$` loop variables.
 pub(crate) fn compile_loop<'p>(inst: &'p Instance, names: &NameSets) -> Option<CLoop<'p>> {
     let InstanceKind::Call { name, args, child } = &inst.kind else {
         return None;
     };
-    if !matches!(name.name.as_str(), "for" | "intersection_for")
-        || names.modules.contains(&name.name)
+    if !matches!(
+        Builtin::of(&name.name),
+        Some(Builtin::For | Builtin::IntersectionFor)
+    ) || names.modules.contains(&name.name)
     {
         return None;
     }
@@ -1760,7 +1762,8 @@ impl<'p> Compiler<'_, 'p> {
                         resolved: RefCell::new(None),
                     }))));
                 }
-                if matches!(n, "for" | "intersection_for") {
+                let id = Builtin::of(n);
+                if matches!(id, Some(Builtin::For | Builtin::IntersectionFor)) {
                     let mark = self.scope.len();
                     let r = self.for_vars(args).and_then(|vars| {
                         let mut body = Vec::new();
@@ -1772,13 +1775,12 @@ impl<'p> Compiler<'_, 'p> {
                     return Some(Some(CStmt::For {
                         span,
                         tags,
-                        intersection: n == "intersection_for",
+                        intersection: id == Some(Builtin::IntersectionFor),
                         vars,
                         body: body.into_boxed_slice(),
                     }));
                 }
-                let k = BUILTIN_NAMES.iter().position(|b| *b == n)?;
-                let info: &BuiltinInfo = &BuiltinInfo::table()[k];
+                let info = id?.module();
                 if !info.compiles
                     || args
                         .iter()
@@ -1786,7 +1788,7 @@ impl<'p> Compiler<'_, 'p> {
                 {
                     return None;
                 }
-                let leaf = info.primitive;
+                let leaf = info.primitive();
                 if leaf && !matches!(child.kind, StmtKind::Empty) {
                     return None;
                 }
@@ -1794,7 +1796,7 @@ impl<'p> Compiler<'_, 'p> {
                     .iter()
                     .map(|a| a.name.as_ref().map(|n| n.name.as_str()))
                     .collect();
-                if super::modules::arguments_warn(info.params, &names) {
+                if arguments_warn(info.params, &names) {
                     return None;
                 }
                 let cargs = args
@@ -1808,8 +1810,7 @@ impl<'p> Compiler<'_, 'p> {
                 CStmt::Builtin(Box::new(CBuiltin {
                     span,
                     tags,
-                    name: info.name,
-                    params: info.params,
+                    module: info,
                     args: cargs,
                     children: children.into_boxed_slice(),
                     leaf,
@@ -1968,7 +1969,7 @@ impl<'p> Interp<'p> {
                 }
                 // The interpreter's own argument handling; anything it reports bails.
                 let mark = self.report_mark();
-                let kind = self.builtin_module_checked(b.name, b.params, &a, b.span, true);
+                let kind = self.builtin_module_checked(b.module, &a, b.span, true);
                 a.clear();
                 self.arg_pool.push(a);
                 if self.take_back_reports(mark) {

@@ -1,5 +1,6 @@
 //! Evaluation: the AST run with OpenSCAD's semantics, to values, echo output and a node tree.
 
+mod builtin_modules;
 pub mod builtins;
 mod call;
 pub mod color;
