@@ -7,13 +7,13 @@
 //! (expressions), `call` (calls and argument binding), `comprehension` (list comprehensions),
 //! `modules` (module instantiations), `toplevel` (the built-in frame and the file-level
 //! warnings), `report` (every line of the log, and the limits). Code that can runs compiled
-//! (`compiled`).
+//! (`compile` translates it, `compiled` runs it).
 
 use rustc_hash::FxHashMap as HashMap;
 use std::rc::Rc;
 
 use super::builtins::{self, Arg};
-use super::compiled::{CFunc, CLoop, CModule};
+use super::compile::{CFunc, CLoop, CModule};
 use super::frame::{Collected, Frame, FrameStack};
 use super::load::Program;
 use super::names::NameSets;

@@ -4,6 +4,7 @@ mod builtin_modules;
 pub mod builtins;
 mod call;
 pub mod color;
+mod compile;
 mod compiled;
 mod comprehension;
 mod expr;

@@ -6,14 +6,14 @@ use std::path::Path;
 
 use smallvec::SmallVec;
 
-use super::super::builtins::Arg;
-use super::super::frame::dollar_epoch;
-use super::super::interp::Interp;
-use super::super::load::display_name;
-use super::super::names::name_key;
-use super::super::node::{Fragments, fragments, write_number_g};
-use super::super::value::Value;
 use crate::diag::Span;
+use crate::eval::builtins::Arg;
+use crate::eval::frame::dollar_epoch;
+use crate::eval::interp::Interp;
+use crate::eval::load::display_name;
+use crate::eval::names::name_key;
+use crate::eval::node::{Fragments, fragments, write_number_g};
+use crate::eval::value::Value;
 
 /// Arguments of a built-in module bound to its positional parameter names.
 pub(super) struct Bound<'a> {

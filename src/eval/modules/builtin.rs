@@ -3,11 +3,11 @@
 
 use smallvec::SmallVec;
 
-use super::super::builtin_modules::{Builtin, BuiltinModule};
-use super::super::builtins::Arg;
-use super::super::interp::Interp;
-use super::super::node::NodeKind;
 use crate::diag::Span;
+use crate::eval::builtin_modules::{Builtin, BuiltinModule};
+use crate::eval::builtins::Arg;
+use crate::eval::interp::Interp;
+use crate::eval::node::NodeKind;
 
 impl Interp<'_> {
     /// The node of a call of built-in module `m` with arguments `a`, without its children;

@@ -4,13 +4,13 @@
 
 use std::rc::Rc;
 
-use super::super::builtin_modules::{Builtin, Kind, MODULES};
-use super::super::builtins::Arg;
-use super::super::frame::{Collected, Frame, reuse_frame, tagged};
-use super::super::interp::{Interp, Res};
-use super::super::limits::MAX_FOR_MODULE_RANGE;
-use super::super::node::{Node, NodeKind, Tags};
 use crate::diag::Span;
+use crate::eval::builtin_modules::{Builtin, Kind, MODULES};
+use crate::eval::builtins::Arg;
+use crate::eval::frame::{Collected, Frame, reuse_frame, tagged};
+use crate::eval::interp::{Interp, Res};
+use crate::eval::limits::MAX_FOR_MODULE_RANGE;
+use crate::eval::node::{Node, NodeKind, Tags};
 use crate::syntax::ast::*;
 
 /// A group node of `children`.

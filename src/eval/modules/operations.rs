@@ -2,12 +2,12 @@
 //! `minkowski`, the extrusions (of children, or of a DXF file), `projection`, `offset`,
 //! `resize`. Their nodes keep OpenSCAD's printed arguments.
 
-use super::super::builtins::Arg;
-use super::super::interp::Interp;
-use super::super::node::{NodeKind, write_number_g};
-use super::super::value::Value;
 use super::args::{Bound, finite, get_vec2, int_of, unsigned};
 use crate::diag::Span;
+use crate::eval::builtins::Arg;
+use crate::eval::interp::Interp;
+use crate::eval::node::{NodeKind, write_number_g};
+use crate::eval::value::Value;
 
 impl Interp<'_> {
     /// `render(convexity)`.

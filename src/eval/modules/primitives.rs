@@ -4,13 +4,13 @@
 
 use std::path::Path;
 
-use super::super::builtin_modules::Builtin;
-use super::super::builtins::Arg;
-use super::super::interp::Interp;
-use super::super::node::{NodeKind, PolyhedronArgs, fragments, write_number_g};
-use super::super::value::Value;
 use super::args::{Bound, get_vec2, get_vec3, int_of, quoted};
 use crate::diag::Span;
+use crate::eval::builtin_modules::Builtin;
+use crate::eval::builtins::Arg;
+use crate::eval::interp::Interp;
+use crate::eval::node::{NodeKind, PolyhedronArgs, fragments, write_number_g};
+use crate::eval::value::Value;
 
 impl Interp<'_> {
     /// `cube(size, center)`.

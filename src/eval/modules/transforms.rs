@@ -2,13 +2,13 @@
 //! call's matrix or colour, computed term by term as 2021.01 computes it (with Eigen), and its
 //! warnings.
 
-use super::super::builtins::{Arg, cos_degrees as cos_deg, sin_degrees as sin_deg};
-use super::super::color::parse_color;
-use super::super::interp::Interp;
-use super::super::node::{IDENTITY, Matrix, NodeKind};
-use super::super::value::Value;
 use super::args::{Bound, get_vec3_or};
 use crate::diag::Span;
+use crate::eval::builtins::{Arg, cos_degrees as cos_deg, sin_degrees as sin_deg};
+use crate::eval::color::parse_color;
+use crate::eval::interp::Interp;
+use crate::eval::node::{IDENTITY, Matrix, NodeKind};
+use crate::eval::value::Value;
 
 /// The translation by `v`.
 fn translation(v: [f64; 3]) -> Matrix {

@@ -3,16 +3,16 @@
 
 use std::rc::Rc;
 
-use super::super::builtins::Arg;
-use super::super::call::CallArgs;
-use super::super::frame::{Children, Collected, Def, Frame, tagged};
-use super::super::interp::{Interp, Res};
-use super::super::iteration::range_len;
-use super::super::limits::MAX_CALL_DEPTH;
-use super::super::node::Node;
-use super::super::value::{Value, fmt_number};
 use super::instance::group;
 use crate::diag::Span;
+use crate::eval::builtins::Arg;
+use crate::eval::call::CallArgs;
+use crate::eval::frame::{Children, Collected, Def, Frame, tagged};
+use crate::eval::interp::{Interp, Res};
+use crate::eval::iteration::range_len;
+use crate::eval::limits::MAX_CALL_DEPTH;
+use crate::eval::node::Node;
+use crate::eval::value::{Value, fmt_number};
 use crate::syntax::ast::*;
 
 impl<'p> Interp<'p> {
