@@ -85,6 +85,7 @@ pub(crate) struct BuiltinModule {
     pub(crate) name: &'static str,
     /// The module (its row in [`MODULES`]).
     pub(crate) id: Builtin,
+    /// What the module is.
     pub(crate) kind: Kind,
     /// The parameters; `None` for the modules that do not read their arguments at all (the
     /// statements, whose arguments are their own, and the CSG operations), which warn about
@@ -113,24 +114,48 @@ impl BuiltinModule {
     }
 }
 
-/// Parameters of the modules that read none of their own.
+// The parameters of the modules (named after the first module that has them).
 const NONE: Option<Params> = None;
-const CONVEXITY: Params = (&["convexity"], &[]);
-const V: Params = (&["v"], &[]);
-const EXTRUDE_LINEAR: Params = (
+const HULL: Params = (&[], &[]);
+const CUBE: Params = (&["size", "center"], &[]);
+const SPHERE: Params = (&["r"], &["d"]);
+const CYLINDER: Params = (&["h", "r1", "r2", "center"], &["r", "d", "d1", "d2"]);
+const POLYHEDRON: Params = (&["points", "faces", "convexity"], &["triangles"]);
+const TRANSLATE: Params = (&["v"], &[]);
+const ROTATE: Params = (&["a", "v"], &[]);
+const MULTMATRIX: Params = (&["m"], &[]);
+const COLOR: Params = (&["c", "alpha"], &[]);
+const RENDER: Params = (&["convexity"], &[]);
+const POLYGON: Params = (&["points", "paths", "convexity"], &[]);
+const LINEAR_EXTRUDE: Params = (
     &[
         "file", "layer", "height", "origin", "scale", "center", "twist", "slices",
     ],
     &["convexity"],
 );
-const EXTRUDE_ROTATE: Params = (
+const ROTATE_EXTRUDE: Params = (
     &["file", "layer", "origin", "scale"],
     &["convexity", "angle"],
+);
+const PROJECTION: Params = (&["cut"], &["convexity"]);
+const OFFSET: Params = (&["r"], &["delta", "chamfer"]);
+const RESIZE: Params = (&["newsize", "auto", "convexity"], &[]);
+const TEXT: Params = (
+    &["text", "size", "font"],
+    &[
+        "direction",
+        "language",
+        "script",
+        "halign",
+        "valign",
+        "spacing",
+    ],
 );
 const IMPORT: Params = (
     &["file", "layer", "convexity", "origin", "scale"],
     &["width", "height", "filename", "layername", "center", "dpi"],
 );
+const SURFACE: Params = (&["file", "center", "convexity"], &["invert"]);
 
 /// A row of [`MODULES`].
 const fn row(
@@ -151,228 +176,52 @@ const fn row(
     }
 }
 
-/// Every built-in module, in the order of [`Builtin`].
+/// Every built-in module, in the order of [`Builtin`]: name, id, kind, parameters, the name to
+/// use instead of a deprecated one, whether compiled code may instantiate it.
+#[rustfmt::skip]
 pub(crate) static MODULES: [BuiltinModule; 39] = {
     use Builtin as B;
     use Kind as K;
     [
-        row("children", B::Children, K::Control, NONE, None, false),
-        row("echo", B::Echo, K::Control, NONE, None, false),
-        row("assert", B::Assert, K::Control, NONE, None, false),
-        row("let", B::Let, K::Control, NONE, None, false),
-        row("for", B::For, K::Control, NONE, None, false),
-        row(
-            "intersection_for",
-            B::IntersectionFor,
-            K::Control,
-            NONE,
-            None,
-            false,
-        ),
-        row("group", B::Group, K::Csg, NONE, None, true),
-        row("union", B::Union, K::Csg, NONE, None, true),
-        row("difference", B::Difference, K::Csg, NONE, None, true),
-        row("intersection", B::Intersection, K::Csg, NONE, None, true),
-        row(
-            "cube",
-            B::Cube,
-            K::Primitive,
-            Some((&["size", "center"], &[])),
-            None,
-            true,
-        ),
-        row(
-            "sphere",
-            B::Sphere,
-            K::Primitive,
-            Some((&["r"], &["d"])),
-            None,
-            true,
-        ),
-        row(
-            "cylinder",
-            B::Cylinder,
-            K::Primitive,
-            Some((&["h", "r1", "r2", "center"], &["r", "d", "d1", "d2"])),
-            None,
-            true,
-        ),
-        row(
-            "polyhedron",
-            B::Polyhedron,
-            K::Primitive,
-            Some((&["points", "faces", "convexity"], &["triangles"])),
-            None,
-            true,
-        ),
-        row("translate", B::Translate, K::Transform, Some(V), None, true),
-        row(
-            "rotate",
-            B::Rotate,
-            K::Transform,
-            Some((&["a", "v"], &[])),
-            None,
-            true,
-        ),
-        row("scale", B::Scale, K::Transform, Some(V), None, true),
-        row("mirror", B::Mirror, K::Transform, Some(V), None, true),
-        row(
-            "multmatrix",
-            B::Multmatrix,
-            K::Transform,
-            Some((&["m"], &[])),
-            None,
-            true,
-        ),
-        row(
-            "color",
-            B::Color,
-            K::Transform,
-            Some((&["c", "alpha"], &[])),
-            None,
-            true,
-        ),
-        row("render", B::Render, K::Other, Some(CONVEXITY), None, true),
-        row("hull", B::Hull, K::Transform, Some((&[], &[])), None, true),
-        row(
-            "minkowski",
-            B::Minkowski,
-            K::Transform,
-            Some(CONVEXITY),
-            None,
-            true,
-        ),
-        row(
-            "square",
-            B::Square,
-            K::Primitive,
-            Some((&["size", "center"], &[])),
-            None,
-            true,
-        ),
-        row(
-            "circle",
-            B::Circle,
-            K::Primitive,
-            Some((&["r"], &["d"])),
-            None,
-            true,
-        ),
-        row(
-            "polygon",
-            B::Polygon,
-            K::Primitive,
-            Some((&["points", "paths", "convexity"], &[])),
-            None,
-            true,
-        ),
-        row(
-            "linear_extrude",
-            B::LinearExtrude,
-            K::Extrusion,
-            Some(EXTRUDE_LINEAR),
-            None,
-            false,
-        ),
-        row(
-            "rotate_extrude",
-            B::RotateExtrude,
-            K::Extrusion,
-            Some(EXTRUDE_ROTATE),
-            None,
-            false,
-        ),
-        row(
-            "dxf_linear_extrude",
-            B::DxfLinearExtrude,
-            K::Extrusion,
-            Some(EXTRUDE_LINEAR),
-            Some("linear_extrude()"),
-            false,
-        ),
-        row(
-            "dxf_rotate_extrude",
-            B::DxfRotateExtrude,
-            K::Extrusion,
-            Some(EXTRUDE_ROTATE),
-            Some("rotate_extrude()"),
-            false,
-        ),
-        row(
-            "projection",
-            B::Projection,
-            K::Other,
-            Some((&["cut"], &["convexity"])),
-            None,
-            true,
-        ),
-        row(
-            "offset",
-            B::Offset,
-            K::Transform,
-            Some((&["r"], &["delta", "chamfer"])),
-            None,
-            true,
-        ),
-        row(
-            "resize",
-            B::Resize,
-            K::Transform,
-            Some((&["newsize", "auto", "convexity"], &[])),
-            None,
-            false,
-        ),
-        row(
-            "text",
-            B::Text,
-            K::Shape,
-            Some((
-                &["text", "size", "font"],
-                &[
-                    "direction",
-                    "language",
-                    "script",
-                    "halign",
-                    "valign",
-                    "spacing",
-                ],
-            )),
-            None,
-            false,
-        ),
-        row("import", B::Import, K::Shape, Some(IMPORT), None, false),
-        row(
-            "import_stl",
-            B::ImportStl,
-            K::Shape,
-            Some(IMPORT),
-            Some("import()"),
-            false,
-        ),
-        row(
-            "import_dxf",
-            B::ImportDxf,
-            K::Shape,
-            Some(IMPORT),
-            Some("import()"),
-            false,
-        ),
-        row(
-            "import_off",
-            B::ImportOff,
-            K::Shape,
-            Some(IMPORT),
-            Some("import()"),
-            false,
-        ),
-        row(
-            "surface",
-            B::Surface,
-            K::Shape,
-            Some((&["file", "center", "convexity"], &["invert"])),
-            None,
-            false,
-        ),
+        row("children",           B::Children,         K::Control,   NONE,                 None,                     false),
+        row("echo",               B::Echo,             K::Control,   NONE,                 None,                     false),
+        row("assert",             B::Assert,           K::Control,   NONE,                 None,                     false),
+        row("let",                B::Let,              K::Control,   NONE,                 None,                     false),
+        row("for",                B::For,              K::Control,   NONE,                 None,                     false),
+        row("intersection_for",   B::IntersectionFor,  K::Control,   NONE,                 None,                     false),
+        row("group",              B::Group,            K::Csg,       NONE,                 None,                     true),
+        row("union",              B::Union,            K::Csg,       NONE,                 None,                     true),
+        row("difference",         B::Difference,       K::Csg,       NONE,                 None,                     true),
+        row("intersection",       B::Intersection,     K::Csg,       NONE,                 None,                     true),
+        row("cube",               B::Cube,             K::Primitive, Some(CUBE),           None,                     true),
+        row("sphere",             B::Sphere,           K::Primitive, Some(SPHERE),         None,                     true),
+        row("cylinder",           B::Cylinder,         K::Primitive, Some(CYLINDER),       None,                     true),
+        row("polyhedron",         B::Polyhedron,       K::Primitive, Some(POLYHEDRON),     None,                     true),
+        row("translate",          B::Translate,        K::Transform, Some(TRANSLATE),      None,                     true),
+        row("rotate",             B::Rotate,           K::Transform, Some(ROTATE),         None,                     true),
+        row("scale",              B::Scale,            K::Transform, Some(TRANSLATE),      None,                     true),
+        row("mirror",             B::Mirror,           K::Transform, Some(TRANSLATE),      None,                     true),
+        row("multmatrix",         B::Multmatrix,       K::Transform, Some(MULTMATRIX),     None,                     true),
+        row("color",              B::Color,            K::Transform, Some(COLOR),          None,                     true),
+        row("render",             B::Render,           K::Other,     Some(RENDER),         None,                     true),
+        row("hull",               B::Hull,             K::Transform, Some(HULL),           None,                     true),
+        row("minkowski",          B::Minkowski,        K::Transform, Some(RENDER),         None,                     true),
+        row("square",             B::Square,           K::Primitive, Some(CUBE),           None,                     true),
+        row("circle",             B::Circle,           K::Primitive, Some(SPHERE),         None,                     true),
+        row("polygon",            B::Polygon,          K::Primitive, Some(POLYGON),        None,                     true),
+        row("linear_extrude",     B::LinearExtrude,    K::Extrusion, Some(LINEAR_EXTRUDE), None,                     false),
+        row("rotate_extrude",     B::RotateExtrude,    K::Extrusion, Some(ROTATE_EXTRUDE), None,                     false),
+        row("dxf_linear_extrude", B::DxfLinearExtrude, K::Extrusion, Some(LINEAR_EXTRUDE), Some("linear_extrude()"), false),
+        row("dxf_rotate_extrude", B::DxfRotateExtrude, K::Extrusion, Some(ROTATE_EXTRUDE), Some("rotate_extrude()"), false),
+        row("projection",         B::Projection,       K::Other,     Some(PROJECTION),     None,                     true),
+        row("offset",             B::Offset,           K::Transform, Some(OFFSET),         None,                     true),
+        row("resize",             B::Resize,           K::Transform, Some(RESIZE),         None,                     false),
+        row("text",               B::Text,             K::Shape,     Some(TEXT),           None,                     false),
+        row("import",             B::Import,           K::Shape,     Some(IMPORT),         None,                     false),
+        row("import_stl",         B::ImportStl,        K::Shape,     Some(IMPORT),         Some("import()"),         false),
+        row("import_dxf",         B::ImportDxf,        K::Shape,     Some(IMPORT),         Some("import()"),         false),
+        row("import_off",         B::ImportOff,        K::Shape,     Some(IMPORT),         Some("import()"),         false),
+        row("surface",            B::Surface,          K::Shape,     Some(SURFACE),        None,                     false),
     ]
 };
 
