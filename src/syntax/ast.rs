@@ -330,7 +330,7 @@ impl UnOp {
 }
 
 /// Where the evaluator last found a variable: a signature of the chain of scopes it searched and
-/// the position of the binding (see `eval::interp`); for the callee of a call also what the
+/// the position of the binding (see `eval::frame`); for the callee of a call also what the
 /// program defines of the name. Not part of the syntax: it compares equal to any other, clones
 /// empty and prints as nothing. Twelve bytes, so that a variable is no larger than the largest
 /// other expression.
