@@ -81,16 +81,15 @@ pub fn later(e: &Evaluated, ds: &[Diagnostic]) {
     }
 }
 
-/// Whether the run warned so far (parser, loader, evaluation, and `more` of a later stage).
+/// Whether the run warned so far, by severity: the parser's warnings, the loader's and the
+/// evaluation's warnings and deprecations, and those of a later stage (`more`).
 pub fn warned(e: &Evaluated, more: &[Diagnostic]) -> bool {
-    let prog = e.program();
-    !prog.warnings.is_empty()
-        || prog
-            .log
+    !e.program().warnings.is_empty()
+        || e.diagnostics()
             .iter()
-            .chain(&e.result().log)
-            .any(|l| l.starts_with("WARNING:") || l.starts_with("DEPRECATED:"))
-        || more.iter().any(|d| d.severity.is_warning())
+            .map(|(_, d)| d)
+            .chain(more)
+            .any(|d| d.severity.is_warning())
 }
 
 /// `--hardwarnings` stops the run: the later stage's warnings `more` (not printed yet) and

@@ -19,7 +19,7 @@ use super::load::Program;
 use super::names::NameSets;
 use super::node::{Fragments, Node};
 use super::value::Value;
-use crate::diag::Span;
+use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::*;
 
 pub use super::iteration::range_len;
@@ -145,8 +145,8 @@ pub fn evaluate_interpreted(prog: &Program, limits: Limits) -> Evaluated {
 fn evaluate_impl(prog: &Program, limits: Limits, compile: bool) -> Evaluated {
     let mut it = Interp {
         prog,
-        log: prog.log.clone(),
-        diagnostics: Vec::new(),
+        log: prog.log.iter().map(Diagnostic::openscad_line).collect(),
+        diagnostics: prog.log.iter().cloned().enumerate().collect(),
         stack: FrameStack::default(),
         modules: Vec::new(),
         depth: 0,

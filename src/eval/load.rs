@@ -7,7 +7,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use crate::diag::{Diagnostic, FileId, SourceMap};
+use crate::diag::{Diagnostic, FileId, Severity, SourceMap};
 use crate::syntax::{self, ast};
 
 /// One loaded source file.
@@ -32,8 +32,9 @@ pub struct Program {
     pub files: Vec<LoadedFile>,
     /// `(file index, path as written)` → index of the file it resolves to.
     pub resolved: HashMap<(usize, String), usize>,
-    /// Warnings of the loading phase, in OpenSCAD's wording (`WARNING: Can't open ...`).
-    pub log: Vec<String>,
+    /// What the loading phase says, in OpenSCAD's wording and without a place (`WARNING: Can't
+    /// open library ...`): the first lines of the evaluation's log.
+    pub log: Vec<Diagnostic>,
     /// Warnings of the parser, as diagnostics.
     pub warnings: Vec<Diagnostic>,
     /// Where, in the main file's text, the command line's `-D` assignments begin (they are
@@ -206,11 +207,12 @@ impl Program {
         let mut expanded = 0;
         prog.include_warnings(0, &mut stack, &mut expanded);
         for written in uses_missing {
+            let warning = format!("Can't open library '{written}'.");
             prog.log
-                .push(format!("WARNING: Can't open library '{written}'."));
+                .push(Diagnostic::unlocated(Severity::Warning, warning));
             if is_font_path(&written) {
-                prog.log
-                    .push(format!("ERROR: Can't read font with path '{written}'"));
+                let error = format!("Can't read font with path '{written}'");
+                prog.log.push(Diagnostic::unlocated(Severity::Error, error));
             }
         }
         Ok(prog)
@@ -263,9 +265,10 @@ impl Program {
                     self.include_warnings(target, stack, expanded);
                     stack.pop();
                 }
-                _ => self
-                    .log
-                    .push(format!("WARNING: Can't open include file '{written}'.")),
+                _ => self.log.push(Diagnostic::unlocated(
+                    Severity::Warning,
+                    format!("Can't open include file '{written}'."),
+                )),
             }
         }
     }

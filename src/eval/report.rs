@@ -6,7 +6,7 @@
 
 use super::interp::{Abort, Interp, Res};
 use super::limits::MAX_TRACE_LINES;
-use crate::diag::{Diagnostic, Span};
+use crate::diag::{Diagnostic, Severity, Span};
 
 /// How long the log and the diagnostics were at some point (see [`Interp::report_mark`]).
 #[derive(Clone, Copy)]
@@ -49,14 +49,16 @@ impl Interp<'_> {
     /// A `DEPRECATED:` line (a warning on the terminal).
     pub(crate) fn deprecated(&mut self, msg: &str, span: Span) {
         let loc = self.location(self.file_of(span), span);
-        self.diagnostics
-            .push((self.log.len(), Diagnostic::warning(span, msg)));
+        let d = Diagnostic::at(Severity::Deprecation, span, msg);
+        self.diagnostics.push((self.log.len(), d));
         self.log.push(format!("DEPRECATED: {msg} {loc}"));
     }
 
     /// A `WARNING:` line without a place (OpenSCAD prints some so).
     pub(crate) fn warn_plain(&mut self, msg: impl AsRef<str>) {
-        self.log.push(format!("WARNING: {}", msg.as_ref()));
+        let d = Diagnostic::unlocated(Severity::Warning, msg.as_ref());
+        self.log.push(d.openscad_line());
+        self.diagnostics.push((self.log.len() - 1, d));
     }
 
     /// An `ERROR:` line at `span`; the caller stops evaluation with the [`Abort`].
@@ -71,7 +73,9 @@ impl Interp<'_> {
 
     /// A `DEPRECATED:` line without a place.
     pub(crate) fn deprecated_plain(&mut self, msg: &str) {
-        self.log.push(format!("DEPRECATED: {msg}"));
+        let d = Diagnostic::unlocated(Severity::Deprecation, msg);
+        self.log.push(d.openscad_line());
+        self.diagnostics.push((self.log.len() - 1, d));
     }
 
     /// A line of its own after a warning (OpenSCAD's hint below some warnings).
