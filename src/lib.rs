@@ -28,6 +28,23 @@
 
 #![warn(missing_docs)]
 
+/// Declares a module that is part of the implementation, not of the API: private to the crate,
+/// except with the `internals` feature, which this crate's own tests and benchmarks turn on
+/// (through their dev-dependency on the crate itself) to reach the pieces they check one by one.
+/// With the feature the module is public but hidden from the documentation: nothing in it is
+/// promised to stay.
+macro_rules! internal_mod {
+    ($(#[$meta:meta])* $name:ident) => {
+        $(#[$meta])*
+        #[cfg(feature = "internals")]
+        #[doc(hidden)]
+        pub mod $name;
+        $(#[$meta])*
+        #[cfg(not(feature = "internals"))]
+        pub(crate) mod $name;
+    };
+}
+
 #[cfg(feature = "mimalloc")]
 pub mod alloc;
 pub mod csg;

@@ -10,7 +10,8 @@
 //! the earlier ones (the program's sources for diagnostics, the evaluation's log, the scene);
 //! each records its own time in [`Timings`] and its own diagnostics ([`Loaded::diagnostics`],
 //! [`Evaluated::diagnostics`], [`Lowered::diagnostics`], [`Ready::diagnostics`]). Nothing here
-//! prints: what a stage says is data, and [`Report`] renders it in one place.
+//! prints: what a stage says is data ([`crate::diag::Diagnostic`]), and the caller renders it
+//! in one place (the binary's `cli/report.rs`, with [`crate::diag::render`]).
 //!
 //! ```
 //! use scadbeam::pipeline::Job;

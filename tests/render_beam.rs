@@ -5,9 +5,9 @@
 use glam::{DAffine3, DQuat, DVec3};
 use proptest::prelude::*;
 use scadbeam::csg::Primitive;
-use scadbeam::render::Ray;
 use scadbeam::render::beam::Beam;
 use scadbeam::render::intersect::{LeafShape, Shape};
+use scadbeam::render::ray::Ray;
 
 fn v3() -> impl Strategy<Value = DVec3> {
     (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0).prop_map(|(x, y, z)| DVec3::new(x, y, z))

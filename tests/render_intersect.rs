@@ -7,7 +7,8 @@ use common::{Rng, scene};
 use glam::{DAffine3, DVec3};
 use scadbeam::csg::{Csg, Mesh, Primitive};
 use scadbeam::render::intersect::{LeafShape, prepare_mesh, prepare_polyhedron};
-use scadbeam::render::{Facets, Hit, Prepared, Ray};
+use scadbeam::render::ray::{Hit, Ray};
+use scadbeam::render::{Facets, Prepared};
 
 fn prepared(src: &str) -> Prepared {
     Prepared::new(&scene(src), Facets::Smooth)

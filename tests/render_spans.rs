@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 use proptest::prelude::*;
-use scadbeam::render::Hit;
+use scadbeam::render::ray::Hit;
 use scadbeam::render::span::{self, Span, Spans};
 
 fn hit(t: f64, prim: u32) -> Hit {

@@ -183,9 +183,9 @@ pub struct PngOptions {
 
 pub fn png_options(cli: &Cli) -> Result<PngOptions, String> {
     use scadbeam::render::camera::{self, CameraSpec};
-    use scadbeam::render::raster::{MAX_IMAGE_SIDE, MAX_SAMPLES, MAX_THREADS};
     use scadbeam::render::shade::ColorScheme;
     use scadbeam::render::{Antialias, Facets, Look, RenderSettings};
+    use scadbeam::render::{MAX_IMAGE_SIDE, MAX_SAMPLES, MAX_THREADS};
     let mut spec = match &cli.camera {
         Some(c) => camera::parse_camera(c)?,
         None => CameraSpec::default(),

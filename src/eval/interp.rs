@@ -22,11 +22,7 @@ use super::value::Value;
 use crate::diag::{Diagnostic, Span};
 use crate::syntax::ast::*;
 
-pub use super::iteration::range_len;
-pub use super::limits::{
-    Limits, MAX_CALL_DEPTH, MAX_ECHO_BYTES, MAX_FOR_C_ITERATIONS, MAX_FOR_MODULE_RANGE, MAX_NODES,
-    MAX_RANGE_ELEMENTS, MAX_STEPS, MAX_TAIL_ITERATIONS, MAX_TRACE_LINES, MAX_VECTOR_LEN,
-};
+pub use super::limits::Limits;
 
 /// Unwinds evaluation: an assertion failed or a limit was reached.
 pub(crate) struct Abort;
@@ -137,6 +133,7 @@ pub fn evaluate_with(prog: &Program, limits: Limits) -> Evaluated {
 /// [`evaluate_with`] with every function interpreted, none compiled: for tests that compare
 /// the two.
 #[doc(hidden)]
+#[cfg_attr(not(feature = "internals"), allow(dead_code))] // used by the tests only
 pub fn evaluate_interpreted(prog: &Program, limits: Limits) -> Evaluated {
     evaluate_impl(prog, limits, false)
 }

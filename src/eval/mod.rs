@@ -1,28 +1,31 @@
 //! Evaluation: the AST run with OpenSCAD's semantics, to values, echo output and a node tree.
 
 mod builtin_modules;
-pub mod builtins;
+internal_mod!(builtins);
 mod call;
-pub mod color;
+internal_mod!(color);
 mod compile;
 mod compiled;
 mod comprehension;
 mod expr;
 mod frame;
-pub mod interp;
+internal_mod!(interp);
 mod iteration;
 pub mod limits;
 pub mod load;
-pub mod messages;
+internal_mod!(messages);
 mod modules;
 mod names;
 pub mod node;
-pub mod ops;
+internal_mod!(ops);
 mod report;
 mod scope;
 mod stdmap;
 mod toplevel;
 pub mod value;
 
-pub use interp::{Evaluated, Limits, Viewport, evaluate, evaluate_interpreted, evaluate_with};
+#[cfg(feature = "internals")]
+#[doc(hidden)]
+pub use interp::evaluate_interpreted;
+pub use interp::{Evaluated, Limits, Viewport, evaluate, evaluate_with};
 pub use load::{LoadError, Program, Specials, append_defines};

@@ -10,7 +10,7 @@
 //! `cut` (an odd number of subtractions deep) and `mesh`: the closed triangle mesh a mesh
 //! engine should build, in the local frame, counter-clockwise seen from outside. Round
 //! primitives are OpenSCAD's polygons for their fragment count (at most
-//! [`MAX_FACET_FRAGMENTS`]), whatever `--facets` says, since mesh engines see nothing else.
+//! `MAX_FACET_FRAGMENTS`), whatever `--facets` says, since mesh engines see nothing else.
 
 use serde_json::{Value, json};
 

@@ -92,6 +92,7 @@ impl Bvh {
     }
 
     /// The bounds of everything in the tree (empty if nothing).
+    #[cfg_attr(not(feature = "internals"), allow(dead_code))] // used by the tests only
     pub fn bounds(&self) -> Aabb {
         self.nodes.first().map_or(Aabb::EMPTY, |n| n.bounds)
     }

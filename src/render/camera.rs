@@ -18,7 +18,7 @@
 //! `(i + 0.5, j + 0.5)`.
 //!
 //! Nothing here panics: NaN or infinite numbers, a zero distance or a zero image size give a
-//! camera whose rays are not valid ([`Ray::is_valid`]) and trace nothing.
+//! camera whose rays are not valid (`Ray::is_valid`) and trace nothing.
 
 use glam::{DAffine3, DMat3, DVec3};
 

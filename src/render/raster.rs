@@ -18,8 +18,7 @@ use super::settings::{Antialias, RenderSettings};
 use super::shade::Rgba;
 use super::stats::RenderStats;
 
-// The limits a command line checks, where it has always found them.
-pub use super::settings::{MAX_IMAGE_SIDE, MAX_SAMPLES, MAX_THREADS};
+use super::settings::MAX_THREADS;
 
 /// Tiles are this many pixels square (the last row and column may be smaller).
 pub const TILE: u32 = 32;

@@ -46,6 +46,7 @@ impl Span {
 pub type Spans = SmallVec<[Span; 2]>;
 
 /// The union of two span lists (linear merge; touching spans merge).
+#[cfg_attr(not(feature = "internals"), allow(dead_code))] // used by the tests only
 pub fn union2(a: &[Span], b: &[Span]) -> Spans {
     let mut out = Spans::new();
     let (mut i, mut j) = (0, 0);
@@ -62,6 +63,7 @@ pub fn union2(a: &[Span], b: &[Span]) -> Spans {
     out
 }
 
+#[cfg_attr(not(feature = "internals"), allow(dead_code))] // used by the tests only
 fn push_merged(out: &mut Spans, s: Span) {
     if let Some(last) = out.last_mut()
         && s.enter.t <= last.exit.t
@@ -75,6 +77,7 @@ fn push_merged(out: &mut Spans, s: Span) {
 }
 
 /// The union of any number of span lists.
+#[cfg_attr(not(feature = "internals"), allow(dead_code))] // used by the tests only
 pub fn union(lists: &[Spans]) -> Spans {
     match lists.len() {
         0 => Spans::new(),
@@ -144,12 +147,14 @@ pub fn intersection2(a: &[Span], b: &[Span]) -> Spans {
 }
 
 /// The intersection of any number of span lists (empty for none).
+#[cfg_attr(not(feature = "internals"), allow(dead_code))] // used by the tests only
 pub fn intersection(lists: &[Spans]) -> Spans {
     fold(lists, intersection2)
 }
 
 /// `op` applied from the left: the first list, then with each of the others, stopping once
 /// nothing is left (empty for no lists).
+#[cfg_attr(not(feature = "internals"), allow(dead_code))] // used by the tests only
 fn fold(lists: &[Spans], op: fn(&[Span], &[Span]) -> Spans) -> Spans {
     let Some((first, rest)) = lists.split_first() else {
         return Spans::new();
@@ -217,6 +222,7 @@ pub fn difference2(a: &[Span], b: &[Span]) -> Spans {
 }
 
 /// The first list minus all the others (empty for none).
+#[cfg_attr(not(feature = "internals"), allow(dead_code))] // used by the tests only
 pub fn difference(lists: &[Spans]) -> Spans {
     fold(lists, difference2)
 }

@@ -11,7 +11,9 @@ Compares, byte for byte:
   * their --stats JSON, except the timings (keys parse, eval, prepare, render, seconds);
   * the .csg, .echo, .ast, .pov and .json outputs of every corpus .scad file, plus the exit
     code and stderr of each run.
-Exits 0 when everything is identical, 1 otherwise (listing what differs). Build each binary
+Exits 0 when every output file and exit code is identical, 1 otherwise (listing what differs);
+runs whose stderr alone differs are listed apart (diagnostics may be worded or placed better
+without any output changing). work/differences.txt lists everything that differs. Build each binary
 with `cargo build --release` and copy target/release/scadbeam away before changing the code.
 """
 import argparse
@@ -123,30 +125,48 @@ def main():
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--only", choices=["png", "text"])
     ap.add_argument("--reuse-old", action="store_true", help="keep OLD's outputs from a previous run")
+    ap.add_argument("--compare-only", action="store_true", help="compare the outputs of a previous run")
     a = ap.parse_args()
     work = pathlib.Path(a.work)
     old, new = work / "old", work / "new"
-    if not (a.reuse_old and old.exists()):
+    n = 0
+    if not ((a.reuse_old or a.compare_only) and old.exists()):
         n = produce(os.path.abspath(a.old), old, a.jobs, a.only)
-    n = produce(os.path.abspath(a.new), new, a.jobs, a.only)
+    if not (a.compare_only and new.exists()):
+        n = produce(os.path.abspath(a.new), new, a.jobs, a.only)
     to, tn = tree(old), tree(new)
     if a.only:
         to = {k: v for k, v in to.items() if k.parts[0] == a.only}
         tn = {k: v for k, v in tn.items() if k.parts[0] == a.only}
     bad = sorted(set(to) ^ set(tn))
+    stderr_only = []
     for k in sorted(set(to) & set(tn)):
-        if to[k].read_bytes() != tn[k].read_bytes():
-            bad.append(k)
+        x, y = to[k].read_bytes(), tn[k].read_bytes()
+        if x == y:
+            continue
+        if k.suffix == ".rc":
+            # The exit code is the first line; the rest is what the run printed on stderr.
+            (cx, _, ex), (cy, _, ey) = x.partition(b"\n"), y.partition(b"\n")
+            if cx == cy:
+                stderr_only.append(k)
+                continue
+        bad.append(k)
     counts = {}
     for k in to:
         counts[k.suffix] = counts.get(k.suffix, 0) + 1
     print(f"{n} runs per binary; files compared: " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
+    listing = work / "differences.txt"
+    listing.write_text("".join(f"{k}\n" for k in bad) + "".join(f"{k} (stderr only)\n" for k in stderr_only))
+    if stderr_only:
+        print(f"{len(stderr_only)} runs printed other messages on stderr (same exit code, same outputs); all in {listing}:")
+        for k in stderr_only[:10]:
+            print("  ", k)
     if bad:
-        print(f"{len(bad)} files differ:")
+        print(f"{len(bad)} files differ (outputs or exit codes); all in {listing}:")
         for k in bad[:200]:
             print("  ", k)
         return 1
-    print("identical")
+    print("outputs and exit codes identical" + (" (stderr differs as listed)" if stderr_only else "; stderr identical too"))
     return 0
 
 

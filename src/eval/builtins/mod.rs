@@ -49,6 +49,7 @@ pub struct Arg {
 
 /// Calls the built-in function `name`, or returns `None` if there is none of that name.
 /// Warnings (OpenSCAD's wording, without location) are pushed to `warnings`.
+#[cfg_attr(not(feature = "internals"), allow(dead_code))] // used by the tests only
 pub fn call(name: &str, args: &[Arg], warnings: &mut Vec<String>) -> Option<Value> {
     call_lazy(name, &mut Evaluated { args, warnings })
 }

@@ -53,9 +53,14 @@ mod subpixel;
 mod tree;
 mod uniform;
 
+// The beam tracer's vocabulary in one place, for the tests (not all of it is used inside).
+#[allow(unused_imports)]
 pub use super::settings::{DEFAULT_FINEST, MAX_FINEST};
+#[allow(unused_imports)]
 pub use super::stats::{BeamStats, MAX_LEVELS};
+#[allow(unused_imports)]
 pub use debug::{DEBUG_SCALE, draw_subdivision};
+#[allow(unused_imports)]
 pub use region::{Split, SplitReason};
 pub use scratch::BeamScratch;
 pub(super) use tree::tile;
