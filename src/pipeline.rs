@@ -123,9 +123,7 @@ impl Job {
     pub fn parse(&self) -> Result<Parsed, LoadError> {
         let (path, mut text, latin1) = match &self.source {
             Source::Path(p) => {
-                let bytes = std::fs::read(p)
-                    .map_err(|e| LoadError::Io(format!("cannot read `{}`: {e}", p.display())))?;
-                let (text, latin1) = syntax::decode_source(&bytes);
+                let (text, latin1) = eval::load::read_source(p)?;
                 (p.clone(), text, latin1)
             }
             Source::Text { display, text, .. } => (PathBuf::from(display), text.clone(), false),
@@ -171,6 +169,19 @@ impl Job {
     /// All stages, for one picture: load, evaluate, lower, frame with `spec`, prepare with
     /// `facets` and render with `settings`. A model whose evaluation stopped at an error still
     /// renders what it has; [`Evaluated::aborted`] tells.
+    ///
+    /// ```
+    /// use scadbeam::pipeline::Job;
+    /// use scadbeam::render::camera::CameraSpec;
+    /// use scadbeam::render::{Facets, RenderSettings};
+    ///
+    /// let spec = CameraSpec { width: 32, height: 24, ..CameraSpec::default() };
+    /// let (image, ready) = Job::from_source("sphere(3);")
+    ///     .render(&spec, &RenderSettings::default(), Facets::Auto)
+    ///     .expect("parses");
+    /// assert_eq!((image.width, image.height), (32, 24));
+    /// assert_eq!(ready.prepared().leaf_count(), 1);
+    /// ```
     pub fn render(
         &self,
         spec: &CameraSpec,
@@ -245,14 +256,10 @@ impl Loaded {
         &self.program.sources
     }
 
-    /// The files read (canonical paths: the model first, then what it includes or uses), for
-    /// a watcher.
+    /// The files read (the model first, then what it includes or uses), for a watcher: the
+    /// paths the loader resolved them to, canonical for a job from a path.
     pub fn files(&self) -> Vec<PathBuf> {
-        self.program
-            .files
-            .iter()
-            .map(|f| std::fs::canonicalize(&f.path).unwrap_or_else(|_| f.path.clone()))
-            .collect()
+        self.program.files.iter().map(|f| f.path.clone()).collect()
     }
 
     /// What loading said: the parser's warnings.

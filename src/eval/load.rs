@@ -140,9 +140,7 @@ impl Program {
     /// syntax error in one is reported at the line OpenSCAD reports): they override the file's
     /// own assignments of those names, without the "was overwritten" warning.
     pub fn load_with_defines(path: &Path, defines: &[String]) -> Result<Program, LoadError> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| LoadError::Io(format!("cannot read `{}`: {e}", path.display())))?;
-        let (mut text, _) = syntax::decode_source(&bytes);
+        let (mut text, _) = read_source(path)?;
         let at = (!defines.is_empty()).then(|| append_defines(&mut text, defines));
         let canon = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
         let mut prog = Program::from_text(&canon, &path.display().to_string(), text)?;
@@ -292,6 +290,14 @@ impl Program {
             )),
         }
     }
+}
+
+/// Reads a model file and decodes it (see [`syntax::decode_source`]): its text, and whether it
+/// was not valid UTF-8.
+pub fn read_source(path: &Path) -> Result<(String, bool), LoadError> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| LoadError::Io(format!("cannot read `{}`: {e}", path.display())))?;
+    Ok(syntax::decode_source(&bytes))
 }
 
 /// Appends the command line's `-D` assignments to a main file's text as OpenSCAD 2021.01 does
