@@ -50,6 +50,11 @@ pub mod alloc;
 pub mod csg;
 pub mod diag;
 pub mod eval;
+internal_mod!(
+    /// File readers (DXF, SVG) the evaluator and the 2D stage share.
+    formats
+);
+pub mod geom2d;
 pub mod output;
 pub mod pipeline;
 pub mod render;

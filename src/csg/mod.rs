@@ -7,7 +7,11 @@
 //! and degenerate input (zero or negative sizes, NaN, singular matrices) is dropped with a
 //! warning rather than passed on.
 
+mod extrude;
+
 use std::sync::Arc;
+
+pub use extrude::{Extrusion, Revolution};
 
 use glam::{DAffine3, DMat3, DVec3};
 
@@ -103,6 +107,24 @@ pub enum Primitive {
     Cube,
     /// A polyhedron (points in the local frame are the given ones).
     Polyhedron(Arc<Mesh>),
+    /// A 2D region extruded from z = 0 to z = 1 (`linear_extrude`, and 2D objects, which
+    /// OpenSCAD's preview draws as slabs).
+    Extrusion(Arc<Extrusion>),
+    /// A 2D region swept about the Z axis (`rotate_extrude`).
+    Revolution(Arc<Revolution>),
+}
+
+impl Primitive {
+    /// The mesh of a polyhedron, and OpenSCAD's mesh of an extrusion or a revolution (what the
+    /// consumers that need vertices or faces use).
+    pub fn mesh(&self) -> Option<&Arc<Mesh>> {
+        match self {
+            Primitive::Polyhedron(m) => Some(m),
+            Primitive::Extrusion(e) => Some(&e.faceted),
+            Primitive::Revolution(r) => Some(&r.faceted),
+            _ => None,
+        }
+    }
 }
 
 /// Modifier flags of a leaf.
@@ -200,24 +222,7 @@ impl Scene {
 
 /// `get_fragments_from_r` of OpenSCAD 2021.01.
 pub fn fragments(r: f64, f: &Fragments) -> u32 {
-    const GRID_FINE: f64 = 0.000_000_953_674_316_406_25;
-    if r < GRID_FINE || f.fn_.is_infinite() || f.fn_.is_nan() {
-        return 3;
-    }
-    if f.fn_ > 0.0 {
-        return if f.fn_ >= 3.0 { f.fn_ as u32 } else { 3 };
-    }
-    let fa = f.fa.max(0.01);
-    let fs = f.fs.max(0.01);
-    let n = (360.0 / fa)
-        .min(r * 2.0 * std::f64::consts::PI / fs)
-        .max(5.0)
-        .ceil();
-    if n.is_finite() && n < u32::MAX as f64 {
-        n as u32
-    } else {
-        3
-    }
+    f.for_radius(r)
 }
 
 fn affine(m: &Matrix) -> DAffine3 {
@@ -769,7 +774,10 @@ impl Leaf {
                     max: DVec3::new(hi.x * r, hi.y * r, 1.0),
                 }
             }
-            Primitive::Cube | Primitive::Polyhedron(_) => return self.bounds,
+            Primitive::Cube
+            | Primitive::Polyhedron(_)
+            | Primitive::Extrusion(_)
+            | Primitive::Revolution(_) => return self.bounds,
         };
         local.transformed(&self.transform)
     }
@@ -913,6 +921,22 @@ pub fn dump(scene: &Scene) -> String {
                             m.faces.len()
                         )
                     }
+                    Primitive::Extrusion(e) => format!(
+                        "extrusion outlines={} vertices={} scale=[{}, {}] twist={} slices={}",
+                        e.region.outlines.len(),
+                        e.region.outlines.iter().map(Vec::len).sum::<usize>(),
+                        num(e.scale.x),
+                        num(e.scale.y),
+                        num(e.twist),
+                        e.slices
+                    ),
+                    Primitive::Revolution(r) => format!(
+                        "revolution outlines={} vertices={} angle={} fragments={}",
+                        r.region.outlines.len(),
+                        r.region.outlines.iter().map(Vec::len).sum::<usize>(),
+                        num(r.angle),
+                        r.fragments
+                    ),
                 };
                 let t = &l.transform;
                 let m = t.matrix3;

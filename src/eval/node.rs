@@ -127,7 +127,139 @@ pub enum NodeKind {
         name: &'static str,
         /// The argument list exactly as OpenSCAD prints it.
         args: String,
+        /// The arguments the geometry stages use (2D shapes, extrusions, `offset`, `text`,
+        /// `import`); [`Params::None`] for the others.
+        params: Params,
     },
+}
+
+/// What the geometry stages need of a node kept by name: its arguments as OpenSCAD's module
+/// read them (after its defaults, clamps and conversions).
+#[derive(Clone, Debug, Default)]
+pub enum Params {
+    /// Nothing (the node's geometry does not depend on arguments, or is not computed).
+    #[default]
+    None,
+    /// `square(size, center)`.
+    Square {
+        /// Width and depth (possibly non-positive: then empty).
+        size: [f64; 2],
+        /// Centred on the origin.
+        center: bool,
+    },
+    /// `circle(r)`.
+    Circle {
+        /// Radius.
+        r: f64,
+        /// `$fn $fa $fs`.
+        frag: Fragments,
+    },
+    /// `polygon(points, paths)`, with the values as given.
+    Polygon(Box<(Value, Value)>),
+    /// `text(...)`.
+    Text(Box<TextParams>),
+    /// `import(...)` (and the file of a deprecated `linear_extrude(file = ...)`).
+    Import(Box<ImportParams>),
+    /// `linear_extrude(...)`.
+    LinearExtrude(Box<LinearExtrudeParams>),
+    /// `rotate_extrude(...)`.
+    RotateExtrude(Box<RotateExtrudeParams>),
+    /// `offset(r | delta, chamfer)`.
+    Offset {
+        /// How corners are joined.
+        join: OffsetJoin,
+        /// The signed distance (`r` or `delta`).
+        amount: f64,
+        /// `$fn $fa $fs`.
+        frag: Fragments,
+    },
+}
+
+/// How `offset` joins corners.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OffsetJoin {
+    /// `r`: round arcs of OpenSCAD's fragments.
+    Round,
+    /// `delta`: sharp (mitred) corners.
+    Miter,
+    /// `delta` with `chamfer = true`: corners cut off.
+    Chamfer,
+}
+
+/// The arguments of `text()`, as 2021.01's `TextModule` reads them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextParams {
+    /// The string.
+    pub text: String,
+    /// The size (about the ascent of capitals).
+    pub size: f64,
+    /// The fontconfig name (`"Liberation Sans:style=Bold"`); empty for the default.
+    pub font: String,
+    /// `left`, `center` or `right` (others: left, with a message).
+    pub halign: String,
+    /// `top`, `center`, `baseline` or `bottom`.
+    pub valign: String,
+    /// Multiplies the advances.
+    pub spacing: f64,
+    /// `ltr`, `rtl`, `ttb`, `btt`; empty: detected from the text.
+    pub direction: String,
+    /// The language tag (`en`).
+    pub language: String,
+    /// The script tag (`latin`, `Latn`); empty: detected from the text.
+    pub script: String,
+    /// `$fn $fa $fs`.
+    pub frag: Fragments,
+}
+
+/// The arguments of `import()` of a 2D file (and of an extrusion's deprecated `file`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImportParams {
+    /// The file, found as OpenSCAD looks it up.
+    pub path: std::path::PathBuf,
+    /// The file name as written in the code.
+    pub name: String,
+    /// DXF layer (empty: all).
+    pub layer: String,
+    /// DXF origin (subtracted before scaling).
+    pub origin: [f64; 2],
+    /// DXF scale.
+    pub scale: f64,
+    /// SVG: centre on the origin.
+    pub center: bool,
+    /// SVG: dots per inch of unitless lengths.
+    pub dpi: f64,
+    /// `$fn $fa $fs`.
+    pub frag: Fragments,
+}
+
+/// The arguments of `linear_extrude()`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinearExtrudeParams {
+    /// Height (≤ 0: empty).
+    pub height: f64,
+    /// From −height/2 to height/2 instead of from 0.
+    pub center: bool,
+    /// Degrees turned (clockwise seen from +Z) from bottom to top.
+    pub twist: f64,
+    /// Slices given (> 0), else 0: worked out from `twist`, `scale` and the fragments.
+    pub slices: u32,
+    /// Scale of the top against the bottom, per axis (≥ 0).
+    pub scale: [f64; 2],
+    /// `$fn $fa $fs`.
+    pub frag: Fragments,
+    /// A DXF file to extrude instead of the children (deprecated).
+    pub file: Option<ImportParams>,
+}
+
+/// The arguments of `rotate_extrude()`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RotateExtrudeParams {
+    /// Degrees swept (360: a full turn; 0: empty).
+    pub angle: f64,
+    /// `$fn $fa $fs`.
+    pub frag: Fragments,
+    /// A DXF file to extrude instead of the children (deprecated).
+    pub file: Option<ImportParams>,
 }
 
 /// The arguments of a `polyhedron` node.
@@ -190,6 +322,31 @@ impl Node {
             tags: Tags::default(),
             children,
             span,
+        }
+    }
+}
+
+impl Fragments {
+    /// OpenSCAD 2021.01's `get_fragments_from_r`: the number of segments of a circle of radius
+    /// `r` (at least 3; `$fn` truncated when given, else from `$fa` and `$fs`, at least 5).
+    pub fn for_radius(&self, r: f64) -> u32 {
+        const GRID_FINE: f64 = 0.000_000_953_674_316_406_25;
+        if r < GRID_FINE || self.fn_.is_infinite() || self.fn_.is_nan() {
+            return 3;
+        }
+        if self.fn_ > 0.0 {
+            return if self.fn_ >= 3.0 { self.fn_ as u32 } else { 3 };
+        }
+        let fa = self.fa.max(0.01);
+        let fs = self.fs.max(0.01);
+        let n = (360.0 / fa)
+            .min(r * 2.0 * std::f64::consts::PI / fs)
+            .max(5.0)
+            .ceil();
+        if n.is_finite() && n < u32::MAX as f64 {
+            n as u32
+        } else {
+            3
         }
     }
 }
@@ -288,7 +445,7 @@ pub fn head(kind: &NodeKind, out: &mut String) {
             let _ = write!(out, ", convexity = {}", int(*convexity));
             out.push(')');
         }
-        NodeKind::Other { name, args } => {
+        NodeKind::Other { name, args, .. } => {
             let _ = write!(out, "{name}({args})");
         }
     }

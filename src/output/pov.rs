@@ -321,6 +321,8 @@ impl Writer<'_> {
             }
             Primitive::Cube => self.out.push_str("box { <0, 0, 0>, <1, 1, 1>\n"),
             Primitive::Polyhedron(m) => self.mesh2(m, depth),
+            Primitive::Extrusion(e) => self.mesh2(&e.faceted, depth),
+            Primitive::Revolution(r) => self.mesh2(&r.faceted, depth),
         }
         self.indent(depth + 1);
         let _ = writeln!(self.out, "{}", texture(c));

@@ -85,6 +85,15 @@ fn leaf(l: &Leaf, cut: bool) -> Value {
         ),
         Primitive::Cube => (json!({ "primitive": "cube" }), unit_cube()),
         Primitive::Polyhedron(m) => (json!({ "primitive": "polyhedron" }), (**m).clone()),
+        Primitive::Extrusion(e) => (
+            json!({ "primitive": "extrusion", "scale": [e.scale.x, e.scale.y],
+                    "twist": e.twist, "slices": e.slices }),
+            (*e.faceted).clone(),
+        ),
+        Primitive::Revolution(r) => (
+            json!({ "primitive": "revolution", "angle": r.angle, "fragments": r.fragments }),
+            (*r.faceted).clone(),
+        ),
     };
     let t = &l.transform;
     let m = &t.matrix3;

@@ -302,7 +302,7 @@ impl Beam {
             Primitive::Sphere { .. } => Some(DVec3::ZERO),
             Primitive::Cube => Some(DVec3::splat(0.5)),
             Primitive::Frustum { .. } => Some(DVec3::new(0.0, 0.0, 0.5)),
-            Primitive::Polyhedron(_) => None,
+            Primitive::Polyhedron(_) | Primitive::Extrusion(_) | Primitive::Revolution(_) => None,
         };
         if let Some(q) = inner
             && self.planes.iter().all(|&(n, d)| n.dot(q) <= d)
@@ -327,14 +327,16 @@ impl Beam {
                     let r = 1.0 / 3f64.sqrt();
                     ri_hit(DVec3::splat(-r), DVec3::splat(r))
                 }
-                Primitive::Polyhedron(_) => false,
+                Primitive::Polyhedron(_) | Primitive::Extrusion(_) | Primitive::Revolution(_) => {
+                    false
+                }
             };
             if hit {
                 return false;
             }
         }
         // 2. One plane with the whole shape outside it.
-        if let Primitive::Polyhedron(m) = p {
+        if let Some(m) = p.mesh() {
             return self.planes.iter().any(|&(n, d)| {
                 let margin = 1e-9 * (d.abs() + n.length());
                 !m.points.is_empty() && m.points.iter().all(|v| n.dot(*v) - d > margin)
@@ -351,7 +353,9 @@ impl Beam {
                     (-r_bottom * h).min(n.z - r_top * h)
                 }
                 Primitive::Cube => n.x.min(0.0) + n.y.min(0.0) + n.z.min(0.0),
-                Primitive::Polyhedron(_) => return false,
+                Primitive::Polyhedron(_) | Primitive::Extrusion(_) | Primitive::Revolution(_) => {
+                    return false;
+                }
             };
             // A relative margin: rounding never drops a shape a ray grazes.
             low - d > 1e-9 * (d.abs() + n.length())
@@ -682,7 +686,9 @@ fn range_along(p: &Primitive, a: DVec3) -> (f64, f64) {
             )
         }
         Primitive::Sphere { .. } => (-a.length(), a.length()),
-        Primitive::Polyhedron(_) => (f64::NEG_INFINITY, f64::INFINITY),
+        Primitive::Polyhedron(_) | Primitive::Extrusion(_) | Primitive::Revolution(_) => {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        }
     }
 }
 

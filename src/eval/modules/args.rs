@@ -12,7 +12,7 @@ use crate::eval::frame::dollar_epoch;
 use crate::eval::interp::Interp;
 use crate::eval::load::display_name;
 use crate::eval::names::name_key;
-use crate::eval::node::{Fragments, fragments, write_number_g};
+use crate::eval::node::{Fragments, write_number_g};
 use crate::eval::value::Value;
 
 /// Arguments of a built-in module bound to its positional parameter names.
@@ -311,12 +311,6 @@ impl Interp<'_> {
         out.push_str(", ");
         write_number_g(out, origin[1]);
         out.push(']');
-    }
-
-    /// Appends `$fn = .., $fa = .., $fs = ..` of a call with arguments `a`.
-    pub(super) fn fragments_into(&mut self, a: &[Arg], out: &mut String) {
-        let f = self.fragments(a);
-        fragments(out, &f);
     }
 
     /// The folder a file named in the code of `span`'s file is read from, as 2021.01's

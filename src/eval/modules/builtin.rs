@@ -7,7 +7,7 @@ use crate::diag::Span;
 use crate::eval::builtin_modules::{Builtin, BuiltinModule};
 use crate::eval::builtins::Arg;
 use crate::eval::interp::Interp;
-use crate::eval::node::NodeKind;
+use crate::eval::node::{NodeKind, Params};
 
 impl Interp<'_> {
     /// The node of a call of built-in module `m` with arguments `a`, without its children;
@@ -84,6 +84,7 @@ impl Interp<'_> {
             Builtin::Hull => NodeKind::Other {
                 name: "hull",
                 args: String::new(),
+                params: Params::None,
             },
             Builtin::Minkowski => self.minkowski(a, positional),
             Builtin::Square => self.square(a, positional, span),

@@ -6,7 +6,10 @@ use super::args::{Bound, finite, get_vec2, int_of, unsigned};
 use crate::diag::Span;
 use crate::eval::builtins::Arg;
 use crate::eval::interp::Interp;
-use crate::eval::node::{NodeKind, write_number_g};
+use crate::eval::node::{
+    Fragments, ImportParams, LinearExtrudeParams, NodeKind, OffsetJoin, Params,
+    RotateExtrudeParams, fragments, write_number_g,
+};
 use crate::eval::value::Value;
 
 impl Interp<'_> {
@@ -17,6 +20,7 @@ impl Interp<'_> {
         NodeKind::Other {
             name: "render",
             args,
+            params: Params::None,
         }
     }
 
@@ -30,6 +34,7 @@ impl Interp<'_> {
         NodeKind::Other {
             name: "minkowski",
             args,
+            params: Params::None,
         }
     }
 
@@ -99,10 +104,12 @@ impl Interp<'_> {
         let scale = scale.map(|x| if x < 0.0 { 0.0 } else { x });
         let slices = int_of(finite(&b.get("slices")).unwrap_or(0.0));
         let twist = finite(&b.get("twist")).unwrap_or(0.0);
+        let mut file_params = None;
         if !file.is_empty() {
             let dir = self.lookup_dir(&file, span);
             self.file_fields(&mut out, &file, &b, origin, &dir);
             out.push_str(&format!(", timestamp = {}, ", self.timestamp(&file, &dir)));
+            file_params = Some(self.file_params(&file, &dir, &b, origin, a));
         }
         out.push_str("height = ");
         write_number_g(&mut out, height);
@@ -119,13 +126,24 @@ impl Interp<'_> {
         out.push_str(", ");
         write_number_g(&mut out, scale[1]);
         out.push(']');
+        let frag = self.fragments(a);
         if slices <= 0 {
             out.push_str(", ");
-            self.fragments_into(a, &mut out);
+            fragments(&mut out, &frag);
         }
+        let params = LinearExtrudeParams {
+            height,
+            center,
+            twist,
+            slices: slices.clamp(0, i64::from(u32::MAX)) as u32,
+            scale,
+            frag,
+            file: file_params,
+        };
         NodeKind::Other {
             name: "linear_extrude",
             args: out,
+            params: Params::LinearExtrude(Box::new(params)),
         }
     }
 
@@ -161,20 +179,31 @@ impl Interp<'_> {
         if angle <= -360.0 || angle > 360.0 {
             angle = 360.0;
         }
+        let mut file_params = None;
         if !file.is_empty() {
             let dir = self.lookup_dir(&file, span);
             self.file_fields(&mut out, &file, &b, origin, &dir);
             out.push_str(", scale = ");
             write_number_g(&mut out, scale);
             out.push_str(&format!(", timestamp = {}, ", self.timestamp(&file, &dir)));
+            let mut p = self.file_params(&file, &dir, &b, origin, a);
+            p.scale = scale;
+            file_params = Some(p);
         }
         out.push_str("angle = ");
         write_number_g(&mut out, angle);
         out.push_str(&format!(", convexity = {convexity}, "));
-        self.fragments_into(a, &mut out);
+        let frag = self.fragments(a);
+        fragments(&mut out, &frag);
+        let params = RotateExtrudeParams {
+            angle,
+            frag,
+            file: file_params,
+        };
         NodeKind::Other {
             name: "rotate_extrude",
             args: out,
+            params: Params::RotateExtrude(Box::new(params)),
         }
     }
 
@@ -191,6 +220,7 @@ impl Interp<'_> {
         NodeKind::Other {
             name: "projection",
             args: out,
+            params: Params::None,
         }
     }
 
@@ -199,22 +229,32 @@ impl Interp<'_> {
         let mut out = String::new();
         // As 2021.01: a numeric r wins over a numeric delta; chamfer only if it is true.
         let b = Bound::new(a, positional);
-        if let Some(r) = b.num("r") {
+        let (join, amount) = if let Some(r) = b.num("r") {
             out.push_str("r = ");
             write_number_g(&mut out, r);
+            (OffsetJoin::Round, r)
         } else if let Some(d) = b.num("delta") {
             out.push_str("delta = ");
             write_number_g(&mut out, d);
             let chamfer = matches!(b.get("chamfer"), Value::Bool(true));
             out.push_str(&format!(", chamfer = {chamfer}"));
+            let join = if chamfer {
+                OffsetJoin::Chamfer
+            } else {
+                OffsetJoin::Miter
+            };
+            (join, d)
         } else {
             out.push_str("r = 1");
-        }
+            (OffsetJoin::Round, 1.0)
+        };
         out.push_str(", ");
-        self.fragments_into(a, &mut out);
+        let frag = self.fragments(a);
+        fragments(&mut out, &frag);
         NodeKind::Other {
             name: "offset",
             args: out,
+            params: Params::Offset { join, amount, frag },
         }
     }
 
@@ -259,6 +299,34 @@ impl Interp<'_> {
         NodeKind::Other {
             name: "resize",
             args: out,
+            params: Params::None,
+        }
+    }
+
+    /// The file an extrusion reads (deprecated `file =`), as an import of it.
+    fn file_params(
+        &mut self,
+        file: &str,
+        dir: &std::path::Path,
+        b: &Bound,
+        origin: [f64; 2],
+        a: &[Arg],
+    ) -> ImportParams {
+        let layer = b.get("layer");
+        let frag: Fragments = self.fragments(a);
+        ImportParams {
+            path: dir.join(file),
+            name: file.to_string(),
+            layer: if layer.is_undef() {
+                String::new()
+            } else {
+                layer.to_str()
+            },
+            origin,
+            scale: 1.0,
+            center: false,
+            dpi: 72.0,
+            frag,
         }
     }
 }

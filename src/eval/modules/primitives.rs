@@ -9,7 +9,9 @@ use crate::diag::Span;
 use crate::eval::builtin_modules::Builtin;
 use crate::eval::builtins::Arg;
 use crate::eval::interp::Interp;
-use crate::eval::node::{NodeKind, PolyhedronArgs, fragments, write_number_g};
+use crate::eval::node::{
+    ImportParams, NodeKind, Params, PolyhedronArgs, TextParams, fragments, write_number_g,
+};
 use crate::eval::value::Value;
 
 impl Interp<'_> {
@@ -161,10 +163,12 @@ impl Interp<'_> {
         write_number_g(&mut out, size[0]);
         out.push_str(", ");
         write_number_g(&mut out, size[1]);
-        out.push_str(&format!("], center = {}", b.bool_or("center", false)));
+        let center = b.bool_or("center", false);
+        out.push_str(&format!("], center = {center}"));
         NodeKind::Other {
             name: "square",
             args: out,
+            params: Params::Square { size, center },
         }
     }
 
@@ -185,6 +189,7 @@ impl Interp<'_> {
         NodeKind::Other {
             name: "circle",
             args: out,
+            params: Params::Circle { r, frag: f },
         }
     }
 
@@ -207,6 +212,7 @@ impl Interp<'_> {
         NodeKind::Other {
             name: "polygon",
             args: out,
+            params: Params::Polygon(Box::new((b.get("points"), b.get("paths")))),
         }
     }
 
@@ -244,10 +250,28 @@ impl Interp<'_> {
             s(b.get("halign"), "left"),
             s(b.get("valign"), "baseline"),
         ));
-        self.fragments_into(a, &mut out);
+        let frag = self.fragments(a);
+        fragments(&mut out, &frag);
+        let given = |v: Value| match v {
+            Value::String(s) => s.to_string(),
+            _ => String::new(),
+        };
+        let params = TextParams {
+            text,
+            size: b.num("size").unwrap_or(10.0),
+            font: given(b.get("font")),
+            halign: s(b.get("halign"), "left"),
+            valign: s(b.get("valign"), "baseline"),
+            spacing: b.num("spacing").unwrap_or(1.0),
+            direction: given(b.get("direction")),
+            language: s(b.get("language"), "en"),
+            script: given(b.get("script")),
+            frag,
+        };
         NodeKind::Other {
             name: "text",
             args: out,
+            params: Params::Text(Box::new(params)),
         }
     }
 
@@ -300,11 +324,23 @@ impl Interp<'_> {
         out.push_str(", scale = ");
         write_number_g(&mut out, scale);
         out.push_str(&format!(", convexity = {convexity}, "));
-        self.fragments_into(a, &mut out);
+        let frag = self.fragments(a);
+        fragments(&mut out, &frag);
         out.push_str(&format!(", timestamp = {}", self.timestamp(&file, &dir)));
+        let params = ImportParams {
+            path: dir.join(&file),
+            name: file.clone(),
+            layer,
+            origin,
+            scale,
+            center: svg && b.bool_or("center", false),
+            dpi: b.num("dpi").filter(|&d| d >= 0.001).unwrap_or(72.0),
+            frag,
+        };
         NodeKind::Other {
             name: "import",
             args: out,
+            params: Params::Import(Box::new(params)),
         }
     }
 
@@ -335,6 +371,7 @@ impl Interp<'_> {
         NodeKind::Other {
             name: "surface",
             args: out,
+            params: Params::None,
         }
     }
 }

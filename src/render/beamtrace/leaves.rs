@@ -147,7 +147,7 @@ impl BeamTracer<'_, '_> {
                 rest.sort_by(f64::total_cmp);
                 Some((m.transform_point3(mid), 0.5 * rest[1], (s1 - s0) * cols[k]))
             }
-            Primitive::Polyhedron(_) => {
+            Primitive::Polyhedron(_) | Primitive::Extrusion(_) | Primitive::Revolution(_) => {
                 let b = leaf.bounds;
                 let e = b.max - b.min;
                 let mut ext = [e.x, e.y, e.z];

@@ -185,7 +185,10 @@ impl Prepared {
                 r_top: *r_top,
             },
             Primitive::Cube => Shape::Cube,
-            Primitive::Polyhedron(m) => {
+            Primitive::Polyhedron(_) | Primitive::Extrusion(_) | Primitive::Revolution(_) => {
+                let Some(m) = l.primitive.mesh() else {
+                    return Shape::Empty;
+                };
                 let key = Arc::as_ptr(m);
                 if let Some(s) = b.polys.get(&key) {
                     return s.clone();

@@ -270,7 +270,7 @@ impl Prepared {
         }
         // Polyhedra, exactly: no face meets the beam (a bounded beam could lie inside the
         // solid without crossing a face, so only unbounded beams are tested so).
-        if let Primitive::Polyhedron(m) = &leaf.primitive
+        if let Some(m) = leaf.primitive.mesh()
             && !matches!(local.kind, BeamKind::Hull { .. } | BeamKind::Planes)
         {
             return match &shape.shape {

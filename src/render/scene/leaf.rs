@@ -111,7 +111,9 @@ impl Prepared {
             Primitive::Frustum { .. } => {
                 (DVec3::new(-1.0, -1.0, 0.0), DVec3::ONE, Some(&l.transform))
             }
-            Primitive::Polyhedron(_) => (l.bounds.min, l.bounds.max, None),
+            Primitive::Polyhedron(_) | Primitive::Extrusion(_) | Primitive::Revolution(_) => {
+                (l.bounds.min, l.bounds.max, None)
+            }
         };
         let mut out = [DVec3::ZERO; 8];
         for (i, o) in out.iter_mut().enumerate() {

@@ -1,0 +1,5 @@
+//! Readers of the files models import: DXF and SVG outlines (meshes come later). Both the
+//! evaluator (`dxf_dim`, `dxf_cross`) and the 2D stage (`import()`) read through them.
+
+pub mod dxf;
+pub mod svg;
