@@ -334,7 +334,8 @@ impl Evaluated {
     /// Stage 3: lowers the nodes to the normalised CSG tree.
     pub fn lower(self) -> Lowered {
         let start = Instant::now();
-        let scene = csg::lower(&self.result.top);
+        let fonts = crate::geom2d::text::Fonts::new(&self.loaded.program.fonts);
+        let scene = csg::lower_with_fonts(&self.result.top, &fonts);
         let bounds = csg::preview_bounds(&scene);
         let mut timings = self.timings;
         timings.lower = start.elapsed().as_secs_f64();

@@ -101,6 +101,9 @@ const TIMEOUT: Duration = Duration::from_secs(60);
 /// Parallel runs of ours (and of the oracle in `generate-png`).
 const THREADS: usize = 2;
 const KNOWN: &str = "tests/oracle/png-known-differences.tsv";
+/// The 2D selection and its known differences.
+const LIST_2D: &str = "tests/oracle/2d-files.txt";
+const KNOWN_2D: &str = "tests/oracle/png-known-differences-2d.tsv";
 /// Our options besides `-o` and `--imgsize`: OpenSCAD's colours and lighting, no antialiasing,
 /// the same facets as OpenSCAD.
 const OUR_OPTIONS: [&str; 6] = ["--look", "openscad", "--aa", "none", "--facets", "exact"];
@@ -208,17 +211,32 @@ fn start_xvfb() -> Option<Xvfb> {
     })
 }
 
-/// The core-only corpus files, relative to the corpus folder.
-fn core_files(corpus: &Path) -> Vec<String> {
-    let files: Vec<String> = fs::read_to_string(corpus.join("core-only-2021.01-ok.txt"))
-        .expect("core-only-2021.01-ok.txt")
+/// The files of a selection, relative to the corpus folder: one per line of `list`, blank lines
+/// and `#` comments left out.
+fn listed_files(list: &Path) -> Vec<String> {
+    let files: Vec<String> = fs::read_to_string(list)
+        .unwrap_or_else(|e| panic!("{}: {e}", list.display()))
         .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty() && !l.starts_with('#'))
         .map(String::from)
         .collect();
-    assert!(!files.is_empty(), "no core-only files listed");
+    assert!(!files.is_empty(), "no files listed in {}", list.display());
     files
+}
+
+/// Which corpus files a run compares.
+struct Selection {
+    /// How the report names them.
+    name: &'static str,
+    /// The list of files (the corpus's core-only list, or one of ours).
+    list: PathBuf,
+    /// The known differences among them.
+    known: &'static str,
+    /// The least share of the files with geometry that must match.
+    min_rate: f64,
+    /// The folder under `CARGO_TARGET_TMPDIR` for ours.
+    tmp: &'static str,
 }
 
 /// Runs `tests/oracle/generate-png` on `files` into `cache` and prints its summary. `false` when
@@ -261,8 +279,8 @@ fn load(path: &Path) -> Result<RgbaImage, String> {
 // ---------------------------------------------------------------------------------------------
 // The list of known differences
 
-/// `tests/oracle/png-known-differences.tsv` (its text): file -> reason; errors for malformed
-/// lines, duplicates, empty reasons and files not in `core`.
+/// A known-differences list (its text): file -> reason; errors for malformed lines,
+/// duplicates, empty reasons and files not in `core` (the selection).
 fn parse_known(text: &str, core: &BTreeSet<&str>) -> Result<BTreeMap<String, String>, Vec<String>> {
     let mut known = BTreeMap::new();
     let mut errors = Vec::new();
@@ -279,7 +297,7 @@ fn parse_known(text: &str, core: &BTreeSet<&str>) -> Result<BTreeMap<String, Str
             errors.push(format!("line {n}: {file}: give a reason"));
         }
         if !core.contains(file) {
-            errors.push(format!("line {n}: {file} is not a core-only corpus file"));
+            errors.push(format!("line {n}: {file} is not a file of this selection"));
         }
         if known.insert(file.to_string(), reason.to_string()).is_some() {
             errors.push(format!("line {n}: {file} listed twice"));
@@ -292,10 +310,10 @@ fn parse_known(text: &str, core: &BTreeSet<&str>) -> Result<BTreeMap<String, Str
     }
 }
 
-fn known_differences(core: &BTreeSet<&str>) -> BTreeMap<String, String> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(KNOWN);
-    let text = fs::read_to_string(&path).unwrap_or_else(|e| panic!("{KNOWN}: {e}"));
-    parse_known(&text, core).unwrap_or_else(|errors| panic!("{KNOWN}:\n{}", errors.join("\n")))
+fn known_differences(list: &str, core: &BTreeSet<&str>) -> BTreeMap<String, String> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(list);
+    let text = fs::read_to_string(&path).unwrap_or_else(|e| panic!("{list}: {e}"));
+    parse_known(&text, core).unwrap_or_else(|errors| panic!("{list}:\n{}", errors.join("\n")))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -336,6 +354,36 @@ fn core_only_files_render_like_openscad() {
     let Some(corpus) = common::corpus_dir() else {
         return;
     };
+    check(&Selection {
+        name: "core-only",
+        list: corpus.join("core-only-2021.01-ok.txt"),
+        known: KNOWN,
+        min_rate: MIN_PASS_RATE,
+        tmp: "oracle-png",
+    });
+}
+
+/// The corpus files whose only features beyond the core are the 2D ones (2D shapes and
+/// booleans, `offset`, `text`, `import` of DXF and SVG, the extrusions): `tests/oracle/2d-files.txt`,
+/// made by `tests/oracle/select-2d` from OpenSCAD's own `.csg` dumps.
+#[test]
+fn two_d_files_render_like_openscad() {
+    if common::corpus_dir().is_none() {
+        return;
+    }
+    check(&Selection {
+        name: "2D",
+        list: Path::new(env!("CARGO_MANIFEST_DIR")).join(LIST_2D),
+        known: KNOWN_2D,
+        min_rate: MIN_PASS_RATE,
+        tmp: "oracle-png-2d",
+    });
+}
+
+fn check(sel: &Selection) {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
     if !have_openscad() {
         return;
     }
@@ -367,7 +415,7 @@ fn core_only_files_render_like_openscad() {
             display: None,
         }
     };
-    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("oracle-png");
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join(sel.tmp);
 
     // Can ours write a PNG? Exit code 2 (usage error) on `cube(1);` means not yet.
     let probe = Path::new(env!("CARGO_TARGET_TMPDIR")).join("oracle-png-probe");
@@ -389,12 +437,12 @@ fn core_only_files_render_like_openscad() {
         return;
     }
 
-    let files = core_files(&corpus);
+    let files = listed_files(&sel.list);
     let core: BTreeSet<&str> = files.iter().map(String::as_str).collect();
     let known = if selftest {
         BTreeMap::new()
     } else {
-        known_differences(&core)
+        known_differences(sel.known, &core)
     };
 
     // The oracle, shared with manual runs of `tests/oracle/generate-png`.
@@ -509,13 +557,14 @@ fn core_only_files_render_like_openscad() {
         .filter(|f| known.contains_key(&f.rel))
         .count();
     let summary = format!(
-        "{}png: {pass}/{with_geometry} core-only files with geometry match OpenSCAD ({listed} \
+        "{}png: {pass}/{with_geometry} {} files with geometry match OpenSCAD ({listed} \
          listed differences, {} without geometry; oracle {:.1}s, ours {:.1}s)",
         if selftest {
             "SELF-TEST (ours = openscad): "
         } else {
             ""
         },
+        sel.name,
         no_geometry.len(),
         oracle_time.as_secs_f64(),
         ours_time.as_secs_f64()
@@ -540,11 +589,13 @@ fn core_only_files_render_like_openscad() {
         if geometry_free.contains(rel.as_str()) {
             problems.push(format!(
                 "{rel} has no geometry in OpenSCAD's image, so it is not compared (listed: \
-                 {reason}): remove it from {KNOWN}"
+                 {reason}): remove it from {}",
+                sel.known
             ));
         } else if !failing.contains(rel.as_str()) {
             problems.push(format!(
-                "{rel} now matches OpenSCAD (listed: {reason}): remove it from {KNOWN}"
+                "{rel} now matches OpenSCAD (listed: {reason}): remove it from {}",
+                sel.known
             ));
         }
     }
@@ -557,13 +608,13 @@ fn core_only_files_render_like_openscad() {
         tmp.display(),
         tmp.join("differences.tsv").display()
     );
-    assert!(with_geometry > 0, "no core-only file has geometry");
+    assert!(with_geometry > 0, "no {} file has geometry", sel.name);
     let rate = pass as f64 / with_geometry as f64;
     assert!(
-        rate >= MIN_PASS_RATE,
-        "{summary}\nonly {:.1}% of the files with geometry match, MIN_PASS_RATE is {:.0}%",
+        rate >= sel.min_rate,
+        "{summary}\nonly {:.1}% of the files with geometry match, the floor is {:.0}%",
         rate * 100.0,
-        MIN_PASS_RATE * 100.0
+        sel.min_rate * 100.0
     );
 }
 

@@ -22,6 +22,9 @@ pub struct Extrusion {
     pub slices: u32,
     /// OpenSCAD's mesh of it ([`Extrusion::mesh`]), made once.
     pub faceted: Arc<Mesh>,
+    /// A 2D object drawn as a slab: OpenSCAD frames its camera on the flat region (z = 1/2 in
+    /// the canonical frame), not on the slab.
+    pub flat: bool,
 }
 
 impl Extrusion {
@@ -36,8 +39,17 @@ impl Extrusion {
                 points: Vec::new(),
                 faces: Vec::new(),
             }),
+            flat: false,
         };
         e.faceted = Arc::new(e.mesh());
+        e
+    }
+
+    /// The slab OpenSCAD's preview draws a 2D object as (a prism; the transform gives its
+    /// thickness), marked [`Extrusion::flat`].
+    pub fn slab(region: Region) -> Extrusion {
+        let mut e = Extrusion::new(region, DVec2::ONE, 0.0, 1);
+        e.flat = true;
         e
     }
 
@@ -136,17 +148,31 @@ impl Extrusion {
         }
         let at = |j: u32, k: usize, i: usize| j * per as u32 + starts[k] + i as u32;
         let mut faces = Vec::new();
+        // `add_slice`: the diagonal compared in the plane; equal ones (within 5e-6 of their
+        // mean) split by the twist's direction and the outline's orientation; at a top scaled
+        // to zero on an axis, the other diagonal.
+        let any_zero = self.scale.x == 0.0 || self.scale.y == 0.0;
+        let back_twist = self.twist <= 0.0;
         for j in 0..s {
+            let top_zero = any_zero && j + 1 == s;
             for (k, o) in outlines.iter().enumerate() {
                 let n = o.len();
+                let positive = super::super::geom2d::signed_area(o) >= 0.0;
+                let flip = !positive ^ back_twist;
                 for i in 0..n {
                     let i1 = (i + 1) % n;
                     let (b0, b1) = (at(j, k, i), at(j, k, i1));
                     let (t0, t1) = (at(j + 1, k, i), at(j + 1, k, i1));
                     let p = |v: u32| points[v as usize];
-                    let d1 = p(b0).distance_squared(p(t1));
-                    let d2 = p(b1).distance_squared(p(t0));
-                    let tris = if d1 <= d2 {
+                    let l1 = (p(b0) - p(t1)).truncate().length();
+                    let l2 = (p(b1) - p(t0)).truncate().length();
+                    let sign = if 2.0 * (l1 - l2).abs() * 1.0e5 > l1 + l2 {
+                        if l1 < l2 { -1 } else { 1 }
+                    } else {
+                        0
+                    };
+                    let split_first = sign == -1 || (sign == 0 && !flip);
+                    let tris = if split_first ^ top_zero {
                         [[b0, b1, t1], [b0, t1, t0]]
                     } else {
                         [[b0, b1, t0], [b1, t1, t0]]
@@ -175,7 +201,7 @@ impl Extrusion {
                 &mut faces,
             );
         }
-        Mesh { points, faces }
+        weld(Mesh { points, faces })
     }
 }
 
@@ -245,6 +271,42 @@ impl Revolution {
                 &mut faces,
             );
         }
-        Mesh { points, faces }
+        weld(Mesh { points, faces })
     }
+}
+
+/// One vertex for each position (a top scaled to zero, an outline vertex on the axis of a
+/// revolution, outlines touching at a vertex), faces through a vertex twice shortened, faces
+/// left with fewer than three vertices dropped: the mesh is then closed where its surface is.
+fn weld(m: Mesh) -> Mesh {
+    let mut index: std::collections::HashMap<[u64; 3], u32> = std::collections::HashMap::new();
+    let mut points = Vec::with_capacity(m.points.len());
+    let remap: Vec<u32> = m
+        .points
+        .iter()
+        .map(|p| {
+            // +0.0 and −0.0 are one position.
+            let key = [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits);
+            *index.entry(key).or_insert_with(|| {
+                points.push(*p);
+                (points.len() - 1) as u32
+            })
+        })
+        .collect();
+    let faces = m
+        .faces
+        .into_iter()
+        .filter_map(|f| {
+            let mut g: Vec<u32> = f.iter().map(|&v| remap[v as usize]).collect();
+            g.dedup();
+            while g.len() > 1 && g.first() == g.last() {
+                g.pop();
+            }
+            let mut seen = g.clone();
+            seen.sort_unstable();
+            seen.dedup();
+            (seen.len() >= 3 && seen.len() == g.len()).then_some(g)
+        })
+        .collect();
+    Mesh { points, faces }
 }

@@ -8,6 +8,7 @@
 //! warning rather than passed on.
 
 mod extrude;
+mod lower2d;
 
 use std::sync::Arc;
 
@@ -18,6 +19,8 @@ use glam::{DAffine3, DMat3, DVec3};
 use crate::diag::{Diagnostic, Severity, Span};
 use crate::eval::node::{Fragments, Matrix, Node, NodeKind};
 use crate::eval::value::Value;
+use crate::geom2d;
+use crate::geom2d::text::Fonts;
 
 /// An axis-aligned bounding box.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -241,20 +244,51 @@ struct State {
     transform: DAffine3,
     color: Option<[f64; 4]>,
     flags: Flags,
+    /// Inside a subtracted operand of a difference (OpenCSG's preview draws 2D objects there
+    /// 1.1 units thick instead of 1).
+    subtracted: bool,
 }
 
-/// Lowers evaluated top-level nodes to the normalised scene.
+/// The scene being built and what the 2D stage needs on the way.
+struct Lowering<'a> {
+    scene: Scene,
+    fonts: &'a Fonts,
+}
+
+impl std::ops::Deref for Lowering<'_> {
+    type Target = Scene;
+    fn deref(&self) -> &Scene {
+        &self.scene
+    }
+}
+
+impl std::ops::DerefMut for Lowering<'_> {
+    fn deref_mut(&mut self) -> &mut Scene {
+        &mut self.scene
+    }
+}
+
+/// Lowers evaluated top-level nodes to the normalised scene (`text()` with the system's
+/// fonts only).
 pub fn lower(top: &[Node]) -> Scene {
-    let mut scene = Scene {
+    lower_with_fonts(top, &Fonts::new(&[]))
+}
+
+/// Lowers evaluated top-level nodes to the normalised scene, `text()` finding its fonts in
+/// `fonts` (the system's and those the model registered with `use <font.ttf>`).
+pub fn lower_with_fonts(top: &[Node], fonts: &Fonts) -> Scene {
+    let scene = Scene {
         root: None,
         background: Vec::new(),
         highlight: Vec::new(),
         warnings: Vec::new(),
     };
+    let mut scene = Lowering { scene, fonts };
     let st = State {
         transform: DAffine3::IDENTITY,
         color: None,
         flags: Flags::default(),
+        subtracted: false,
     };
     let kids = lower_children(top, st, &mut scene);
     if let Some(root) = fold_union(kids, &mut scene)
@@ -266,7 +300,7 @@ pub fn lower(top: &[Node]) -> Scene {
         }
         scene.root = Some(csg);
     }
-    scene
+    scene.scene
 }
 
 /// A lowered subtree: a CSG term, or the empty set (`None`: an empty group, a degenerate
@@ -332,7 +366,7 @@ fn intersection(mut kids: Vec<Csg>) -> Option<Csg> {
 // it still cuts. In an intersection, two highlighted operands make a highlighted result;
 // otherwise each highlighted operand is drawn highlighted and still intersects.
 
-fn fold_union(kids: Vec<Lowered>, scene: &mut Scene) -> Option<Lowered> {
+fn fold_union(kids: Vec<Lowered>, scene: &mut Lowering) -> Option<Lowered> {
     let mut any = false;
     let mut acc: Vec<Csg> = Vec::new();
     let mut acc_hl = false;
@@ -361,18 +395,24 @@ fn fold_union(kids: Vec<Lowered>, scene: &mut Scene) -> Option<Lowered> {
     })
 }
 
-fn fold_difference(kids: Vec<Lowered>, scene: &mut Scene) -> Option<Lowered> {
+fn fold_difference(kids: Vec<Lowered>, scene: &mut Lowering) -> Option<Lowered> {
     let mut it = kids.into_iter();
     let first = it.next()?;
     let hl = first.highlighted;
     let Some(first) = first.csg else {
+        // Nothing to cut from; OpenCSG still draws the highlighted operands.
+        for k in it {
+            if let (true, Some(c)) = (k.highlighted, k.csg) {
+                scene.highlight.push(lower2d::unsubtracted(c));
+            }
+        }
         return Some(Lowered::empty());
     };
     let mut acc = vec![first];
     for k in it {
         let Some(c) = k.csg else { continue };
         if !hl && k.highlighted {
-            scene.highlight.push(c.clone());
+            scene.highlight.push(lower2d::unsubtracted(c.clone()));
         }
         acc.push(c);
     }
@@ -382,7 +422,7 @@ fn fold_difference(kids: Vec<Lowered>, scene: &mut Scene) -> Option<Lowered> {
     })
 }
 
-fn fold_intersection(kids: Vec<Lowered>, scene: &mut Scene) -> Option<Lowered> {
+fn fold_intersection(kids: Vec<Lowered>, scene: &mut Lowering) -> Option<Lowered> {
     if kids.is_empty() {
         return None;
     }
@@ -419,24 +459,26 @@ fn fold_intersection(kids: Vec<Lowered>, scene: &mut Scene) -> Option<Lowered> {
     })
 }
 
-fn lower_children(nodes: &[Node], st: State, scene: &mut Scene) -> Vec<Lowered> {
+fn lower_children(nodes: &[Node], st: State, scene: &mut Lowering) -> Vec<Lowered> {
     nodes
         .iter()
         .filter_map(|n| lower_node(n, st, scene))
         .collect()
 }
 
-fn lower_node(n: &Node, st: State, scene: &mut Scene) -> Option<Lowered> {
+fn lower_node(n: &Node, st: State, scene: &mut Lowering) -> Option<Lowered> {
     stacker::maybe_grow(128 * 1024, 4 * 1024 * 1024, || {
         lower_node_inner(n, st, scene)
     })
 }
 
-fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
+fn lower_node_inner(n: &Node, mut st: State, scene: &mut Lowering) -> Option<Lowered> {
     if n.tags.background && !st.flags.background {
         // `%` leaves the model: drawn beside it, never part of a boolean.
         let mut bst = st;
         bst.flags.background = true;
+        // OpenCSG draws background objects by themselves: 2D ones 1 unit thick.
+        bst.subtracted = false;
         let mut inner = n.clone();
         inner.tags.background = false;
         if let Some(Lowered { csg: Some(c), .. }) = lower_node(&inner, bst, scene) {
@@ -458,7 +500,7 @@ fn lower_node_inner(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowere
     Some(l)
 }
 
-fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
+fn lower_kind(n: &Node, mut st: State, scene: &mut Lowering) -> Option<Lowered> {
     let plain = |c: Option<Csg>| {
         Some(Lowered {
             csg: c,
@@ -466,7 +508,7 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
         })
     };
     // A group-like node without children is the empty set (`CSGNode::createEmptySet`).
-    let group = |st: State, scene: &mut Scene| {
+    let group = |st: State, scene: &mut Lowering| {
         if n.children.is_empty() {
             return Some(Lowered::empty());
         }
@@ -479,7 +521,12 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
             Some(Lowered::empty())
         }
         NodeKind::Difference => {
-            let kids = lower_children(&n.children, st, scene);
+            let mut kids = Vec::with_capacity(n.children.len());
+            for (i, c) in n.children.iter().enumerate() {
+                let mut cst = st;
+                cst.subtracted |= i > 0;
+                kids.extend(lower_node(c, cst, scene));
+            }
             fold_difference(kids, scene)
         }
         NodeKind::Intersection => {
@@ -590,6 +637,11 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Scene) -> Option<Lowered> {
             "render" => {
                 st.flags.rendered = true;
                 group(st, scene)
+            }
+            "linear_extrude" => plain(lower2d::linear_extrude(n, st, scene)),
+            "rotate_extrude" => plain(lower2d::rotate_extrude(n, st, scene)),
+            _ if geom2d::tree::dim(n) == geom2d::tree::Dim::Two => {
+                plain(lower2d::slab(n, st, scene))
             }
             other => {
                 scene.warn_once(n.span, format!("{other}() is not rendered yet; skipped"));
@@ -773,6 +825,13 @@ impl Leaf {
                     min: DVec3::new(lo.x * r, lo.y * r, 0.0),
                     max: DVec3::new(hi.x * r, hi.y * r, 1.0),
                 }
+            }
+            Primitive::Extrusion(e) if e.flat => {
+                let (lo, hi) = e.region.outlines.iter().flatten().fold(
+                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                    |(lo, hi), p| (lo.min(p.extend(0.5)), hi.max(p.extend(0.5))),
+                );
+                Aabb { min: lo, max: hi }
             }
             Primitive::Cube
             | Primitive::Polyhedron(_)

@@ -7,7 +7,10 @@
 //! OpenSCAD 2021.01's fragment counts, its Clipper quantisation (2⁻¹⁶ units, truncated) and its
 //! fill rules. The CSG stage extrudes regions into prisms and solids of revolution.
 
+pub mod clip;
+pub mod offset;
 pub mod text;
+pub mod tree;
 
 use glam::DVec2;
 
