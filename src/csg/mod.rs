@@ -833,10 +833,14 @@ impl Leaf {
                 );
                 Aabb { min: lo, max: hi }
             }
-            Primitive::Cube
-            | Primitive::Polyhedron(_)
-            | Primitive::Extrusion(_)
-            | Primitive::Revolution(_) => return self.bounds,
+            // OpenSCAD frames what it draws: the mesh of an extrusion or a revolution.
+            Primitive::Extrusion(_) | Primitive::Revolution(_) => self
+                .primitive
+                .mesh()
+                .map_or(&[][..], |m| &m.points[..])
+                .iter()
+                .fold(Aabb::EMPTY, |b, p| b.union(Aabb { min: *p, max: *p })),
+            Primitive::Cube | Primitive::Polyhedron(_) => return self.bounds,
         };
         local.transformed(&self.transform)
     }
