@@ -117,7 +117,11 @@ fn xor_area(a: &Region, b: &Region) -> f64 {
 fn perimeter(r: &Region) -> f64 {
     r.outlines
         .iter()
-        .map(|o| (0..o.len()).map(|i| o[i].distance(o[(i + 1) % o.len()])).sum::<f64>())
+        .map(|o| {
+            (0..o.len())
+                .map(|i| o[i].distance(o[(i + 1) % o.len()]))
+                .sum::<f64>()
+        })
         .sum()
 }
 
