@@ -675,7 +675,7 @@ mod rule {
             [
                 "line 1: want `file<TAB>reason`: \"a.scad\"",
                 "line 2: b/c.scad: give a reason",
-                "line 3: x.scad is not a core-only corpus file",
+                "line 3: x.scad is not a file of this selection",
                 "line 5: a.scad listed twice",
             ]
         );
