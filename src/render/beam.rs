@@ -275,7 +275,10 @@ impl Beam {
     /// and the beam's planes and edges give. OpenSCAD's faceted spheres
     /// and frusta lie inside the exact ones, so the test holds for them too. A polyhedron is
     /// dropped when all its vertices lie outside one plane (the paper's test for convex
-    /// polyhedra; sound for any mesh, which lies in the hull of its vertices).
+    /// polyhedra; sound for any mesh, which lies in the hull of its vertices). Extrusions and
+    /// revolutions are bounded by [`super::extruded::extruded_range`] (which holds for their
+    /// exact shapes and every mesh of them drawn), by plane and by separating axes like a
+    /// frustum's.
     ///
     /// Planes beyond the generators' (an occluding face, a light beam's base) are honoured by
     /// the plane tests, so a beam with extra planes culls at least as much as without them.
@@ -286,8 +289,13 @@ impl Beam {
     /// Whether the axis `a` separates the cube or frustum `p` from the beam (any axis that
     /// does proves a miss; `false` for other primitives).
     pub fn separates_along(&self, p: &Primitive, a: DVec3) -> bool {
-        matches!(p, Primitive::Cube | Primitive::Frustum { .. })
-            && self
+        matches!(
+            p,
+            Primitive::Cube
+                | Primitive::Frustum { .. }
+                | Primitive::Extrusion(_)
+                | Primitive::Revolution(_)
+        ) && self
                 .separating_axis(&[a], false, |a| range_along(p, a))
                 .is_some_and(|x| x.is_some())
     }
@@ -336,7 +344,7 @@ impl Beam {
             }
         }
         // 2. One plane with the whole shape outside it.
-        if let Some(m) = p.mesh() {
+        if let Primitive::Polyhedron(m) = p {
             return self.planes.iter().any(|&(n, d)| {
                 let margin = 1e-9 * (d.abs() + n.length());
                 !m.points.is_empty() && m.points.iter().all(|v| n.dot(*v) - d > margin)
@@ -353,9 +361,8 @@ impl Beam {
                     (-r_bottom * h).min(n.z - r_top * h)
                 }
                 Primitive::Cube => n.x.min(0.0) + n.y.min(0.0) + n.z.min(0.0),
-                Primitive::Polyhedron(_) | Primitive::Extrusion(_) | Primitive::Revolution(_) => {
-                    return false;
-                }
+                Primitive::Extrusion(_) | Primitive::Revolution(_) => range_along(p, n).0,
+                Primitive::Polyhedron(_) => return false,
             };
             // A relative margin: rounding never drops a shape a ray grazes.
             low - d > 1e-9 * (d.abs() + n.length())
@@ -373,7 +380,9 @@ impl Beam {
         }
         let mut axes: SmallVec<[DVec3; 6]> = match p {
             Primitive::Cube => SmallVec::from_slice(&[DVec3::X, DVec3::Y, DVec3::Z]),
-            Primitive::Frustum { .. } => SmallVec::from_slice(&[DVec3::Z]),
+            Primitive::Frustum { .. } | Primitive::Extrusion(_) | Primitive::Revolution(_) => {
+                SmallVec::from_slice(&[DVec3::Z])
+            }
             _ => SmallVec::new(),
         };
         if let Primitive::Frustum {
@@ -686,9 +695,10 @@ fn range_along(p: &Primitive, a: DVec3) -> (f64, f64) {
             )
         }
         Primitive::Sphere { .. } => (-a.length(), a.length()),
-        Primitive::Polyhedron(_) | Primitive::Extrusion(_) | Primitive::Revolution(_) => {
-            (f64::NEG_INFINITY, f64::INFINITY)
+        Primitive::Extrusion(_) | Primitive::Revolution(_) => {
+            super::extruded::extruded_range(p, a).unwrap_or((f64::NEG_INFINITY, f64::INFINITY))
         }
+        Primitive::Polyhedron(_) => (f64::NEG_INFINITY, f64::INFINITY),
     }
 }
 

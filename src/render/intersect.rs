@@ -122,6 +122,10 @@ pub enum Shape {
     Convex(Arc<Convex>),
     /// A general mesh.
     Mesh(Arc<TriMesh>),
+    /// An extrusion with planar walls, exactly ([`super::prism`]).
+    Prism(Arc<super::prism::Prism>),
+    /// A solid of revolution, exactly ([`super::revolve`]).
+    Revolution(Arc<super::revolve::Revolve>),
     /// Nothing (a degenerate polyhedron).
     Empty,
 }
@@ -222,6 +226,8 @@ impl LeafShape {
                 m.spans(o, d, p, &mut tmp);
                 out.extend(tmp);
             }
+            Shape::Prism(pr) => pr.spans(o, d, p, out),
+            Shape::Revolution(rv) => rv.spans(o, d, p, out),
             Shape::Empty => {}
         }
     }

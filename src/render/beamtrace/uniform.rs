@@ -45,7 +45,8 @@ impl BeamTracer<'_, '_> {
             || self.cap_may_show(c)
     }
 
-    /// The four corners see a frustum's side, and one of its caps may show between them
+    /// The four corners see a frustum's side or a revolution's swept surface, and another face
+    /// may show between them
     /// ([`Prepared::cap_may_show`]): Fig. 2's "same face" at the corners does not hold inside.
     ///
     /// [`Prepared::cap_may_show`]: crate::render::scene::Prepared::cap_may_show
@@ -53,14 +54,11 @@ impl BeamTracer<'_, '_> {
         let Some(k) = c[0].key else {
             return false;
         };
-        if k.face != 0 {
-            return false;
-        }
         let cam = self.tr.camera;
         let eye = (cam.projection() == Projection::Perspective).then(|| cam.eye());
         self.tr
             .scene
-            .cap_may_show(k.prim, k.cut, &c.map(|x| x.ray), eye)
+            .cap_may_show(k.prim, k.face, k.cut, &c.map(|x| x.ray), eye)
     }
 
     /// The uniform test (Fig. 2), occlusion and the light test.

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use super::{CONVEX_MAX_PLANES, Kind, Node, NodeId, Prepared, UNION_BVH_MIN};
 use crate::csg::{Aabb, Csg, Leaf, Primitive, Scene};
 use crate::render::bvh::Bvh;
+use crate::render::extruded::{extrusion_shape, revolution_shape};
 use crate::render::intersect::{
     Convex, Facets, LeafShape, Shape, faceted_frustum, faceted_frustum_mesh, faceted_sphere,
     faceted_sphere_mesh, prepare_mesh, prepare_polyhedron,
@@ -17,6 +18,8 @@ use crate::render::intersect::{
 #[derive(Default)]
 struct Builder {
     polys: HashMap<*const crate::csg::Mesh, Shape>,
+    /// Extrusions' and revolutions' shapes, by their primitive's address.
+    extruded: HashMap<*const (), Shape>,
     facets: HashMap<(u8, u32, u64, u64), Shape>,
 }
 
@@ -185,6 +188,18 @@ impl Prepared {
                 r_top: *r_top,
             },
             Primitive::Cube => Shape::Cube,
+            // Prisms always exactly; revolutions exactly unless faceted; twisted or unevenly
+            // scaled extrusions finer than OpenSCAD's mesh unless `--facets exact`.
+            Primitive::Extrusion(e) if e.is_prism() || facets != Facets::Exact => b
+                .extruded
+                .entry(Arc::as_ptr(e).cast())
+                .or_insert_with(|| extrusion_shape(e, facets))
+                .clone(),
+            Primitive::Revolution(r) if !faceted(r.fragments) => b
+                .extruded
+                .entry(Arc::as_ptr(r).cast())
+                .or_insert_with(|| revolution_shape(r, facets))
+                .clone(),
             Primitive::Polyhedron(_) | Primitive::Extrusion(_) | Primitive::Revolution(_) => {
                 let Some(m) = l.primitive.mesh() else {
                     return Shape::Empty;

@@ -24,74 +24,109 @@ impl Prepared {
     /// non-planar polygons and a sphere or a frustum's side is curved: `false`.
     pub fn face_is_planar(&self, prim: u32, face: u32) -> bool {
         match self.shapes.get(prim as usize).map(|s| &s.shape) {
-            Some(Shape::Cube | Shape::Convex(_)) => true,
+            Some(Shape::Cube | Shape::Convex(_) | Shape::Prism(_)) => true,
             Some(Shape::Frustum { .. }) => face != 0,
+            Some(Shape::Revolution(r)) => r.face_is_planar(face),
             _ => false,
         }
     }
 
-    /// For four rays that all see the side of frustum leaf `prim` first (its outside, or its
-    /// inside for a subtracted one, `cut`): whether a cap may show between them. The side's
-    /// part of the view is not convex (a cap facing the eye, or for the inside one facing
-    /// away, cuts an ellipse out of it that can poke into a region without reaching its
-    /// corners), so such a region is not uniform when the rays' beam meets a cap's disk that
-    /// faces that way. Conservative: `true` when the beam's section by the cap's plane is not
-    /// a bounded quad. `eye`: the perspective eye, `None` for parallel rays.
-    pub fn cap_may_show(&self, prim: u32, cut: bool, rays: &[Ray; 4], eye: Option<DVec3>) -> bool {
+    /// For four rays that all see face `face` of leaf `prim` first (its outside, or its
+    /// inside for a subtracted one, `cut`): whether another face may show between them,
+    /// though the face's part of the view is not convex. `eye`: the perspective eye, `None`
+    /// for parallel rays. Conservative: `true` when a beam's section needed is not a bounded
+    /// quad.
+    ///
+    /// - A frustum's side (face 0): a cap facing the eye (or for the inside one facing away)
+    ///   cuts an ellipse out of the side's part of the view that can poke into a region
+    ///   without reaching its corners, so the region is not uniform when the rays' beam meets
+    ///   a cap's disk that faces that way.
+    /// - A revolution's swept surface (a cone band, a cylinder or an annulus): the same for the
+    ///   circles bounding it (where the neighbouring surfaces begin, or the hole of an
+    ///   annulus), tested whether the circle itself crosses the beam's section by its plane;
+    ///   and for a partial sweep, whether the beam meets a cap's plane inside the box of the
+    ///   cap. Caps of revolutions and prisms are reported by convex piece and need nothing.
+    pub fn cap_may_show(
+        &self,
+        prim: u32,
+        face: u32,
+        cut: bool,
+        rays: &[Ray; 4],
+        eye: Option<DVec3>,
+    ) -> bool {
         let Some(sh) = self.shapes.get(prim as usize) else {
             return false;
         };
-        let Shape::Frustum { r_bottom, r_top } = sh.shape else {
-            return false;
-        };
+        match sh.shape {
+            Shape::Frustum { .. } if face == 0 => {}
+            Shape::Revolution(_) => {}
+            _ => return false,
+        }
         let inv = &sh.inverse;
         let local = rays.map(|r| (inv.transform_point3(r.origin), inv.transform_vector3(r.dir)));
         let e = eye.map(|e| inv.transform_point3(e));
-        for (z, r, outward) in [(0.0, r_bottom, -1.0), (1.0, r_top, 1.0)] {
-            // The eye on the cap's outer side (it faces the eye): seen from outside; on the
-            // inner side: seen from inside.
-            let faces_eye = match e {
-                Some(e) => (e.z - z) * outward > 0.0,
-                None => local[0].1.z * outward < 0.0,
-            };
-            if faces_eye == cut {
-                continue;
-            }
-            let mut q = [(0.0f64, 0.0f64); 4];
-            for (i, (o, d)) in local.iter().enumerate() {
-                let t = (z - o.z) / d.z;
-                if !t.is_finite() || (eye.is_some() && t < 0.0) {
-                    return true;
+        match &sh.shape {
+            Shape::Frustum { r_bottom, r_top } if face == 0 => {
+                for (z, r, outward) in [(0.0, *r_bottom, -1.0), (1.0, *r_top, 1.0)] {
+                    // The eye on the cap's outer side (it faces the eye): seen from outside; on
+                    // the inner side: seen from inside.
+                    let faces_eye = match e {
+                        Some(e) => (e.z - z) * outward > 0.0,
+                        None => local[0].1.z * outward < 0.0,
+                    };
+                    if faces_eye == cut {
+                        continue;
+                    }
+                    match section(&local, eye.is_some(), DVec3::Z, z) {
+                        None => return true,
+                        Some(q) if disk_meets_quad(&q, r) => return true,
+                        _ => {}
+                    }
                 }
-                q[i] = (o.x + t * d.x, o.y + t * d.y);
+                false
             }
-            // The disk (centre at the origin, radius r) meets the convex quad: the centre is
-            // inside, or an edge comes within r of it.
-            let cross = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
-            let sides: [f64; 4] = std::array::from_fn(|i| {
-                let (a, b) = (q[i], q[(i + 1) % 4]);
-                cross((b.0 - a.0, b.1 - a.1), (-a.0, -a.1))
-            });
-            if sides.iter().all(|&x| x >= 0.0) || sides.iter().all(|&x| x <= 0.0) {
-                return true;
+            Shape::Revolution(rv) => {
+                if let Some(ends) = rv.face_circles(face) {
+                    for c in ends {
+                        match section(&local, eye.is_some(), DVec3::Z, c.y) {
+                            None => return true,
+                            Some(q) => {
+                                let r = c.x.abs();
+                                let inside = q.iter().all(|p| p.0 * p.0 + p.1 * p.1 < r * r);
+                                if !inside && disk_meets_quad(&q, r) {
+                                    return true;
+                                }
+                            }
+                        }
+                    }
+                }
+                if rv.is_full() {
+                    return false;
+                }
+                let (z0, z1) = rv.z_range;
+                let n1 = rv.end_normal;
+                // The caps' planes: θ = 0 (normal −Y, along +X) and θ = angle.
+                for (n, along) in [
+                    (DVec3::new(0.0, -1.0, 0.0), DVec3::X),
+                    (n1, DVec3::new(n1.y, -n1.x, 0.0)),
+                ] {
+                    let Some(q) = plane_section(&local, eye.is_some(), n, along) else {
+                        return true;
+                    };
+                    let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (-f64::INFINITY, -f64::INFINITY));
+                    for p in q {
+                        lo = (lo.0.min(p.0), lo.1.min(p.1));
+                        hi = (hi.0.max(p.0), hi.1.max(p.1));
+                    }
+                    let pad = 1e-9 * (rv.r_max + z1.abs().max(z0.abs()));
+                    if lo.0 <= rv.r_max + pad && hi.0 >= -pad && lo.1 <= z1 + pad && hi.1 >= z0 - pad {
+                        return true;
+                    }
+                }
+                false
             }
-            let near = (0..4).any(|i| {
-                let (a, b) = (q[i], q[(i + 1) % 4]);
-                let (ex, ey) = (b.0 - a.0, b.1 - a.1);
-                let len2 = ex * ex + ey * ey;
-                let s = if len2 > 0.0 {
-                    ((-a.0 * ex - a.1 * ey) / len2).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                let (px, py) = (a.0 + s * ex, a.1 + s * ey);
-                px * px + py * py <= r * r * (1.0 + 1e-9) + 1e-18
-            });
-            if near {
-                return true;
-            }
+            _ => false,
         }
-        false
     }
 
     /// Whether leaf `prim` belongs to the model with only unions above it, so that its whole
@@ -101,7 +136,8 @@ impl Prepared {
     }
 
     /// The eight corners of a parallelepiped holding leaf `prim` (its canonical box under its
-    /// transform, much tighter than the world box for a rotated cylinder; the world box for a
+    /// transform, much tighter than the world box for a rotated cylinder; for an extrusion or a
+    /// revolution [`crate::render::extruded::extruded_box`] under it; the world box for a
     /// polyhedron), numbered as bits (x, y, z).
     pub fn leaf_hull_box(&self, prim: u32) -> Option<[DVec3; 8]> {
         let l = self.sources.get(prim as usize)?;
@@ -111,9 +147,11 @@ impl Prepared {
             Primitive::Frustum { .. } => {
                 (DVec3::new(-1.0, -1.0, 0.0), DVec3::ONE, Some(&l.transform))
             }
-            Primitive::Polyhedron(_) | Primitive::Extrusion(_) | Primitive::Revolution(_) => {
-                (l.bounds.min, l.bounds.max, None)
+            Primitive::Extrusion(_) | Primitive::Revolution(_) => {
+                let b = crate::render::extruded::extruded_box(&l.primitive)?;
+                (b.min, b.max, Some(&l.transform))
             }
+            Primitive::Polyhedron(_) => (l.bounds.min, l.bounds.max, None),
         };
         let mut out = [DVec3::ZERO; 8];
         for (i, o) in out.iter_mut().enumerate() {
@@ -201,6 +239,9 @@ impl Prepared {
         matches!(
             self.shapes.get(prim as usize).map(|s| &s.shape),
             Some(Shape::Sphere | Shape::Frustum { .. } | Shape::Cube | Shape::Convex(_))
+        ) || matches!(
+            self.shapes.get(prim as usize).map(|s| &s.shape),
+            Some(Shape::Prism(p)) if p.convex
         )
     }
 }
@@ -217,4 +258,63 @@ fn frustum_inball(rb: f64, rt: f64) -> f64 {
             z.min(1.0 - z).min((rb + (rt - rb) * z) / slope)
         })
         .fold(0.0, f64::max)
+}
+
+/// Where the four local rays meet the plane `z = h` (`axis` Z), as (x, y); `None` when one is
+/// parallel to it or (perspective) meets it behind the eye.
+fn section(local: &[(DVec3, DVec3); 4], forward: bool, axis: DVec3, h: f64) -> Option<[(f64, f64); 4]> {
+    let mut q = [(0.0f64, 0.0f64); 4];
+    for (i, (o, d)) in local.iter().enumerate() {
+        let t = (h - o.dot(axis)) / d.dot(axis);
+        if !t.is_finite() || (forward && t < 0.0) {
+            return None;
+        }
+        q[i] = (o.x + t * d.x, o.y + t * d.y);
+    }
+    Some(q)
+}
+
+/// Where the four local rays meet the plane through the Z axis with normal `n`, as
+/// (`along` coordinate, z); `None` as for [`section`].
+fn plane_section(
+    local: &[(DVec3, DVec3); 4],
+    forward: bool,
+    n: DVec3,
+    along: DVec3,
+) -> Option<[(f64, f64); 4]> {
+    let mut q = [(0.0f64, 0.0f64); 4];
+    for (i, (o, d)) in local.iter().enumerate() {
+        let t = -o.dot(n) / d.dot(n);
+        if !t.is_finite() || (forward && t < 0.0) {
+            return None;
+        }
+        let p = *o + *d * t;
+        q[i] = (p.dot(along), p.z);
+    }
+    Some(q)
+}
+
+/// Whether the disk of radius `r` about the origin meets the convex quad `q`: the centre is
+/// inside, or an edge comes within r of it.
+fn disk_meets_quad(q: &[(f64, f64); 4], r: f64) -> bool {
+    let cross = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
+    let sides: [f64; 4] = std::array::from_fn(|i| {
+        let (a, b) = (q[i], q[(i + 1) % 4]);
+        cross((b.0 - a.0, b.1 - a.1), (-a.0, -a.1))
+    });
+    if sides.iter().all(|&x| x >= 0.0) || sides.iter().all(|&x| x <= 0.0) {
+        return true;
+    }
+    (0..4).any(|i| {
+        let (a, b) = (q[i], q[(i + 1) % 4]);
+        let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+        let len2 = ex * ex + ey * ey;
+        let s = if len2 > 0.0 {
+            ((-a.0 * ex - a.1 * ey) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let (px, py) = (a.0 + s * ex, a.1 + s * ey);
+        px * px + py * py <= r * r * (1.0 + 1e-9) + 1e-18
+    })
 }
