@@ -143,6 +143,110 @@ proptest! {
     }
 }
 
+/// A random extrusion or revolution (prisms, scaled, twisted; full and partial sweeps, some
+/// with holes) with the shape drawn for it under random facets.
+fn extruded() -> impl Strategy<Value = (Primitive, Shape)> {
+    use scadbeam::csg::{Extrusion, Revolution};
+    use scadbeam::geom2d::Region;
+    use scadbeam::render::Facets;
+    use scadbeam::render::extruded::{extrusion_shape, revolution_shape};
+    use std::sync::Arc;
+    let outline = (3usize..9, 0.2f64..1.0, any::<u64>()).prop_map(|(n, r0, seed)| {
+        // A star-ish polygon around the origin (counter-clockwise), radii from the seed.
+        let mut x = seed | 1;
+        (0..n)
+            .map(|k| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                let r = r0 + (x % 1000) as f64 / 1000.0;
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                glam::DVec2::new(r * a.cos(), r * a.sin())
+            })
+            .collect::<Vec<_>>()
+    });
+    let facets = prop_oneof![
+        Just(Facets::Smooth),
+        Just(Facets::Auto),
+        Just(Facets::Exact)
+    ];
+    prop_oneof![
+        (
+            outline.clone(),
+            any::<bool>(),
+            0.0f64..2.0,
+            0.0f64..2.0,
+            -400.0f64..400.0,
+            0u8..4,
+            facets.clone()
+        )
+            .prop_map(|(o, hole, sx, sy, twist, kind, f)| {
+                let mut outlines = vec![o.clone()];
+                if hole {
+                    outlines.push(o.iter().rev().map(|p| *p * 0.15).collect());
+                }
+                let (scale, twist) = match kind {
+                    0 => (glam::DVec2::ONE, 0.0),
+                    1 => (glam::DVec2::splat(sx), 0.0),
+                    2 => (glam::DVec2::new(sx, sy), 0.0),
+                    _ => (glam::DVec2::new(sx, sy), twist),
+                };
+                let e = Extrusion::new(Region { outlines }, scale, twist, 3);
+                let shape = extrusion_shape(&e, f);
+                (Primitive::Extrusion(Arc::new(e)), shape)
+            }),
+        (outline, any::<bool>(), 1.0f64..360.0, any::<bool>(), facets).prop_map(
+            |(o, hole, angle, full, f)| {
+                // Shifted into x ≥ 0 wholly (touching the axis when it reached past it).
+                let shift = o.iter().map(|p| p.x).fold(f64::INFINITY, f64::min).min(0.0);
+                let o: Vec<glam::DVec2> = o.iter().map(|p| *p - glam::DVec2::X * shift).collect();
+                let mut outlines = vec![o.clone()];
+                if hole {
+                    let c = o.iter().sum::<glam::DVec2>() / o.len() as f64;
+                    outlines.push(o.iter().rev().map(|p| c + (*p - c) * 0.2).collect());
+                }
+                let r = Revolution::new(Region { outlines }, if full { 360.0 } else { angle }, 24);
+                let shape = revolution_shape(&r, f);
+                (Primitive::Revolution(Arc::new(r)), shape)
+            },
+        ),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(1500))]
+
+    #[test]
+    fn an_extruded_leaf_any_ray_of_the_beam_hits_is_kept(
+        (prim, shape) in extruded(),
+        tf in transform(),
+        spec in beam(),
+        aim in v3(),
+        aimed in any::<bool>(),
+        samples in proptest::collection::vec((0.0f64..=1.0, 0.0f64..=1.0), 64),
+    ) {
+        let mut spec = spec;
+        if aimed {
+            let target = tf.translation + aim * 2.0;
+            if (target - spec.apex).length() > 1e-6 {
+                spec.axis = (target - spec.apex).normalize();
+            }
+        }
+        let leaf = LeafShape::new(&tf, shape, 0);
+        let culled = spec.frustum().to_local(&tf).misses_primitive(&prim);
+        let mut hint = None;
+        let hinted = spec.frustum().to_local(&tf).misses_primitive_axis(&prim, &mut hint);
+        for (s, t) in samples.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.5, 0.5)]) {
+            let r = spec.ray(s, t);
+            let hit = leaf
+                .spans(&r)
+                .iter()
+                .any(|sp| spec.parallel || sp.exit.t >= 0.0);
+            prop_assert!(!(hit && (culled || hinted)), "ray {r:?} hits {prim:?} under {tf:?} but the beam test dropped it");
+        }
+    }
+}
+
 /// The pyramid from `apex` through the square of half-side 0.1 at `z = ±1` (direction sign `z`)
 /// around the z axis.
 fn square_beam(apex: DVec3, z: f64) -> Beam {

@@ -6,6 +6,7 @@
 //! once the new content is complete.
 
 pub mod pov;
+mod pov_sweep;
 pub mod term;
 pub mod tree_json;
 

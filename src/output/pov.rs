@@ -3,8 +3,10 @@
 //!
 //! What is written (specified in `docs/crosscheck.md`, "The POV-Ray scene"):
 //! - every leaf as POV-Ray's own primitive in its canonical frame (`sphere`, `cylinder`/`cone`,
-//!   `box`), or as a `mesh2` with an `inside_vector` (polyhedra, and round primitives that the
-//!   `--facets` mode draws as OpenSCAD's polygons), then its `matrix` (local → world);
+//!   `box`; `prism` for prisms and pyramid frusta and `lathe` for solids of revolution drawn
+//!   exactly, see `pov_sweep`), or as a `mesh2` with an `inside_vector` (polyhedra, twisted
+//!   extrusions, and round primitives that the `--facets` mode draws as OpenSCAD's polygons),
+//!   then its `matrix` (local → world);
 //! - unions (`merge` when the scene has a translucent leaf, so inner walls do not show), n-ary
 //!   differences and intersections;
 //! - each leaf's colour as the renderer picks it ([`preview_color`]: material, cutout for
@@ -98,7 +100,7 @@ struct Writer<'a> {
 const MAX_INDENT: usize = 16;
 
 /// A number as POV-Ray reads it: the shortest text that reads back as the same `f64`.
-fn num(x: f64) -> String {
+pub(super) fn num(x: f64) -> String {
     if !x.is_finite() {
         return "0".into();
     }
@@ -118,7 +120,7 @@ fn vec3(v: DVec3) -> String {
 }
 
 /// POV-Ray's `matrix` (the images of the three axes, then the translation).
-fn matrix(t: &DAffine3) -> String {
+pub(super) fn matrix(t: &DAffine3) -> String {
     let m = &t.matrix3;
     let parts = [m.x_axis, m.y_axis, m.z_axis, t.translation]
         .iter()
@@ -321,8 +323,18 @@ impl Writer<'_> {
             }
             Primitive::Cube => self.out.push_str("box { <0, 0, 0>, <1, 1, 1>\n"),
             Primitive::Polyhedron(m) => self.mesh2(m, depth),
-            Primitive::Extrusion(e) => self.mesh2(&e.faceted, depth),
-            Primitive::Revolution(r) => self.mesh2(&r.faceted, depth),
+            Primitive::Extrusion(e) => match super::pov_sweep::prism(e) {
+                Some(s) => self.out.push_str(&s),
+                None if self.facets == Facets::Exact => self.mesh2(&e.faceted, depth),
+                None => match crate::render::extruded::smooth_mesh(e) {
+                    Some(m) => self.mesh2(&m, depth),
+                    None => self.mesh2(&e.faceted, depth),
+                },
+            },
+            Primitive::Revolution(r) => match (faceted(r.fragments), super::pov_sweep::lathe(r)) {
+                (false, Some(s)) => self.out.push_str(&s),
+                _ => self.mesh2(&r.faceted, depth),
+            },
         }
         self.indent(depth + 1);
         let _ = writeln!(self.out, "{}", texture(c));
