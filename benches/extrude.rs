@@ -1,0 +1,75 @@
+//! A text-like prism (issue 18): 48 stars of 40 edges with a 16-edge hole each (2 688 edges),
+//! traced ray by ray through a 200×100 grid of rays, as the exact prism (`Shape::Prism`, its
+//! edge BVH) and as OpenSCAD's mesh of it (`Shape::Mesh`, a triangle BVH): criterion's
+//! `extrude_prism/{exact,mesh}`.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use glam::{DAffine3, DVec2, DVec3};
+use scadbeam::csg::Extrusion;
+use scadbeam::geom2d::Region;
+use scadbeam::render::Facets;
+use scadbeam::render::extruded::extrusion_shape;
+use scadbeam::render::intersect::{LeafShape, prepare_mesh};
+use scadbeam::render::ray::Ray;
+
+fn text_like() -> Extrusion {
+    let mut outlines = Vec::new();
+    for i in 0..12 {
+        for j in 0..4 {
+            let c = DVec2::new(f64::from(i) * 2.0, f64::from(j) * 2.0);
+            let star = (0..40)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * f64::from(k) / 40.0;
+                    let r = if k % 2 == 0 { 0.9 } else { 0.5 };
+                    c + DVec2::new(a.cos(), a.sin()) * r
+                })
+                .collect();
+            let hole = (0..16)
+                .rev()
+                .map(|k| {
+                    let a = std::f64::consts::TAU * f64::from(k) / 16.0;
+                    c + DVec2::new(a.cos(), a.sin()) * 0.2
+                })
+                .collect();
+            outlines.push(star);
+            outlines.push(hole);
+        }
+    }
+    Extrusion::new(Region { outlines }, DVec2::ONE, 0.0, 1)
+}
+
+fn rays() -> Vec<Ray> {
+    let mut out = Vec::new();
+    for i in 0..200 {
+        for j in 0..100 {
+            let o = DVec3::new(-1.0 + f64::from(i) * 0.12, -1.0 + f64::from(j) * 0.08, 5.0);
+            out.push(Ray::new(o, DVec3::new(0.3, 0.2, -1.0)));
+        }
+    }
+    out
+}
+
+fn bench(c: &mut Criterion) {
+    let e = text_like();
+    let exact = LeafShape::new(&DAffine3::IDENTITY, extrusion_shape(&e, Facets::Exact), 0);
+    let mesh = LeafShape::new(&DAffine3::IDENTITY, prepare_mesh(&e.faceted).shape, 0);
+    let rays = rays();
+    let mut g = c.benchmark_group("extrude_prism");
+    for (name, leaf) in [("exact", &exact), ("mesh", &mesh)] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut n = 0usize;
+                for r in &rays {
+                    n += leaf.spans(black_box(r)).len();
+                }
+                n
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
