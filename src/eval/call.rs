@@ -324,11 +324,16 @@ impl<'p> Interp<'p> {
 
     /// `dxf_dim(file, layer, origin, scale, name)` and `dxf_cross(file, layer, origin, scale)`
     /// with 2021.01's argument checks (arguments by name only; a positional one is "not
-    /// supported"). A file that does not exist gives OpenSCAD's warning and `undef`; reading
-    /// DXF files is not implemented yet, so an existing file gives a warning of ours and `undef`.
+    /// supported"). A file that does not exist gives OpenSCAD's warning and `undef`; an existing
+    /// one is read by [`crate::formats::dxf`] (its warnings printed, unlocated, as 2021.01 does
+    /// at every call) and measured as 2021.01's `dxfdim.cc` does.
     fn dxf_function(&mut self, f: &str, args: &[Arg], span: Span) -> Value {
         let mut raw = String::new();
         let mut given = false;
+        let mut layer = String::new();
+        let mut name = String::new();
+        let mut origin = glam::DVec2::ZERO;
+        let mut scale = 1.0;
         for a in args {
             let n = a.name.as_deref().unwrap_or("");
             match n {
@@ -336,13 +341,24 @@ impl<'p> Interp<'p> {
                     raw = a.value.to_str();
                     given = true;
                 }
-                "layer" | "scale" => {}
-                "name" if f == "dxf_dim" => {}
+                "layer" => layer = a.value.to_str(),
+                "scale" => {
+                    if let Some(s) = a.value.as_number() {
+                        scale = s;
+                    }
+                }
+                "name" if f == "dxf_dim" => name = a.value.to_str(),
                 "origin" => {
-                    let ok = a.value.as_vector().is_some_and(|v| {
-                        v.len() == 2 && v.iter().all(|x| x.as_number().is_some_and(f64::is_finite))
-                    });
-                    if !ok {
+                    // 2021.01's `getVec2`: two numbers (kept even when not finite, with the
+                    // warning).
+                    let v =
+                        a.value.as_vector().filter(|v| v.len() == 2).and_then(|v| {
+                            Some(glam::DVec2::new(v[0].as_number()?, v[1].as_number()?))
+                        });
+                    if let Some(v) = v {
+                        origin = v;
+                    }
+                    if !v.is_some_and(|v| v.is_finite()) {
                         self.warn(
                             format!("{f}(..., origin={}) could not be converted", a.value.repr()),
                             span,
@@ -358,14 +374,50 @@ impl<'p> Interp<'p> {
         } else {
             Some(self.main_dir().join(&raw))
         };
-        if !given || !path.as_ref().is_some_and(|p| p.exists()) {
+        let Some(path) = path.filter(|p| given && p.exists()) else {
             self.warn(format!("Can't open DXF file '{raw}'!"), span);
             return Value::Undef;
+        };
+        // 2021.01 reads with $fn = 36 (the fragments do not change dimensions or crosses).
+        let frag = crate::eval::node::Fragments {
+            fn_: 36.0,
+            fa: 0.0,
+            fs: 0.0,
+        };
+        let data = match crate::formats::dxf::read(&path, &layer, origin, scale, &frag) {
+            Ok(d) => d,
+            Err(msg) => {
+                // A folder or an unreadable file: 2021.01 warns and finds nothing.
+                self.warn_plain(msg);
+                crate::formats::dxf::DxfData::default()
+            }
+        };
+        for w in &data.warnings {
+            self.warn_plain(w);
         }
-        self.warn(
-            format!("{f}(): reading DXF files is not supported by scadbeam yet ('{raw}')"),
-            span,
-        );
+        if f == "dxf_dim" {
+            match crate::formats::dxf::dimension(&data, &name) {
+                Some(Ok(v)) => return Value::Number(v),
+                Some(Err(())) => self.warn(
+                    format!("Dimension '{name}' in '{raw}', layer '{layer}' has unsupported type!"),
+                    span,
+                ),
+                None => self.warn(
+                    format!("Can't find dimension '{name}' in '{raw}', layer '{layer}'!"),
+                    span,
+                ),
+            }
+        } else {
+            match crate::formats::dxf::cross(&data) {
+                Some(p) => {
+                    return Value::vector(vec![Value::Number(p.x), Value::Number(p.y)]);
+                }
+                None => self.warn(
+                    format!("Can't find cross in '{raw}', layer '{layer}'!"),
+                    span,
+                ),
+            }
+        }
         Value::Undef
     }
 

@@ -27,7 +27,7 @@ mod math;
 mod rands;
 #[cfg(test)]
 mod tests;
-mod trig;
+pub(crate) mod trig;
 
 pub(crate) use rands::reset_rands;
 pub(crate) use trig::{cos_degrees, sin_degrees};

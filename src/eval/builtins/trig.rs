@@ -145,7 +145,7 @@ pub(super) fn atan_degrees(x: f64) -> f64 {
 }
 
 /// `atan2(y, x)` in degrees, snapped to a whole number within 3e-14.
-pub(super) fn atan2_degrees(y: f64, x: f64) -> f64 {
+pub(crate) fn atan2_degrees(y: f64, x: f64) -> f64 {
     let degs = y.atan2(x) * RAD2DEG;
     let whole = degs.round();
     if (degs - whole).abs() < 3.0e-14 {
