@@ -368,11 +368,12 @@ impl<'p> Interp<'p> {
                 other => self.warn(format!("{f}(..., {other}=...) is not supported"), span),
             }
         }
-        // OpenSCAD looks the file up relative to the main file's folder (its issue #217).
+        // 2021.01's `lookup_file`: relative to the calling file's folder, else (deprecated) to
+        // the main file's.
         let path = if raw.is_empty() {
             None
         } else {
-            Some(self.main_dir().join(&raw))
+            Some(self.lookup_dir(&raw, span).join(&raw))
         };
         let Some(path) = path.filter(|p| given && p.exists()) else {
             self.warn(format!("Can't open DXF file '{raw}'!"), span);

@@ -316,7 +316,7 @@ impl Interp<'_> {
     /// The folder a file named in the code of `span`'s file is read from, as 2021.01's
     /// `lookup_file` finds it: that file's own folder, or, when the file is not there but is in
     /// the main file's folder ("the document root"), the main folder, with a deprecation.
-    pub(super) fn lookup_dir(&mut self, file: &str, span: Span) -> std::path::PathBuf {
+    pub(crate) fn lookup_dir(&mut self, file: &str, span: Span) -> std::path::PathBuf {
         let dir = self.source_dir(span);
         if file.is_empty() || Path::new(file).is_absolute() {
             return dir;
