@@ -268,10 +268,7 @@ fn lowering_warnings_have_a_place_and_count_for_hardwarnings() {
     let out = bin().arg(&model).arg("-o").arg(&png).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{err}");
-    assert!(
-        err.contains("minkowski() is not rendered yet"),
-        "{err}"
-    );
+    assert!(err.contains("minkowski() is not rendered yet"), "{err}");
     assert!(
         err.contains("m.scad:2:1"),
         "the warning shows its place: {err}"

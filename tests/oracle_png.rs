@@ -418,7 +418,8 @@ fn check(sel: &Selection) {
     let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join(sel.tmp);
 
     // Can ours write a PNG? Exit code 2 (usage error) on `cube(1);` means not yet.
-    let probe = Path::new(env!("CARGO_TARGET_TMPDIR")).join("oracle-png-probe");
+    // One probe folder per selection: the two tests run at once.
+    let probe = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{}-probe", sel.tmp));
     let _ = fs::remove_dir_all(&probe);
     fs::create_dir_all(&probe).unwrap();
     fs::write(probe.join("probe.scad"), "cube(1);\n").unwrap();

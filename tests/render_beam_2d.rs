@@ -81,6 +81,11 @@ fn beam_finds_thin_extruded_things() {
     )
     .is_ok_and(|g| !g.is_empty());
     if !with_text {
+        // CI installs fonts-liberation; elsewhere the scene goes without its text.
+        assert!(
+            std::env::var("SCADBEAM_REQUIRE_CORPUS").as_deref() != Ok("1"),
+            "SCADBEAM_REQUIRE_CORPUS=1 but text() finds no font (install fonts-liberation)"
+        );
         eprintln!("no font for text(): the scene has no text");
     }
     let src = scene(with_text);
