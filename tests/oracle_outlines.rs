@@ -153,6 +153,10 @@ fn vertex_set(r: &Region) -> BTreeSet<(u64, u64)> {
         .collect()
 }
 
+/// A file's comparison: the gap in allowed units and whether the vertices are identical, or why
+/// there was nothing to compare.
+type Outcome = Result<(f64, bool), String>;
+
 #[test]
 fn outlines_match_openscad() {
     let Some(corpus) = common::corpus_dir() else {
@@ -182,7 +186,7 @@ fn outlines_match_openscad() {
     let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("oracle-outlines");
     let _ = fs::remove_dir_all(&tmp);
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<(String, Result<(f64, bool), String>)>> = Mutex::new(Vec::new());
+    let results: Mutex<Vec<(String, Outcome)>> = Mutex::new(Vec::new());
     std::thread::scope(|s| {
         for _ in 0..2 {
             s.spawn(|| {
