@@ -2,8 +2,17 @@
 //! traced ray by ray through a 200×100 grid of rays, as the exact prism (`Shape::Prism`, its
 //! edge BVH) and as OpenSCAD's mesh of it (`Shape::Mesh`, a triangle BVH): criterion's
 //! `extrude_prism/{exact,mesh}`.
+//!
+//! And two whole models (`benches/models/vase.scad`: `rotate_extrude` of a 120-point profile,
+//! hollowed, `$fn = 96`; `benches/models/plate.scad`: `linear_extrude` of offset outlines with
+//! holes and a gear, a scaled and a twisted extrusion), rendered at 320×240 on one thread with
+//! `--aa none` and with the default beam tracer, drawn from OpenSCAD's faceted mesh
+//! (`--facets exact`) and from the exact primitives (`--facets smooth`):
+//! `extrude_models/{model}/{aa}/{facets}`. The images' difference (mean absolute error of the
+//! mesh's picture against the exact one) is printed once.
 
 use std::hint::black_box;
+use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{DAffine3, DVec2, DVec3};
@@ -71,5 +80,62 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The prepared model and its default camera at 320×240.
+fn model(
+    name: &str,
+    facets: Facets,
+) -> (scadbeam::render::Prepared, scadbeam::render::camera::Camera) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("benches/models")
+        .join(name);
+    let lowered = scadbeam::pipeline::Job::from_path(&path)
+        .load()
+        .expect("parses")
+        .evaluate()
+        .lower();
+    let spec = scadbeam::render::camera::CameraSpec {
+        width: 320,
+        height: 240,
+        ..Default::default()
+    };
+    let cam = lowered.camera(&spec);
+    (lowered.prepared(facets), cam)
+}
+
+fn models(c: &mut Criterion) {
+    use scadbeam::render::{Antialias, RenderSettings, render};
+    let mut g = c.benchmark_group("extrude_models");
+    g.sample_size(10);
+    for name in ["vase.scad", "plate.scad"] {
+        for (aa_name, aa) in [("none", Antialias::None), ("beam", Antialias::default())] {
+            let settings = RenderSettings {
+                aa,
+                threads: 1,
+                ..RenderSettings::default()
+            };
+            let mut images = Vec::new();
+            for (f_name, facets) in [("exact", Facets::Exact), ("smooth", Facets::Smooth)] {
+                let (p, cam) = model(name, facets);
+                images.push(render(&p, &cam, &settings).0);
+                g.bench_function(format!("{name}/{aa_name}/{f_name}"), |b| {
+                    b.iter(|| render(black_box(&p), &cam, &settings).0.width)
+                });
+            }
+            let (a, b) = (&images[0], &images[1]);
+            let n = a.pixels.len().max(1) as f64;
+            let mae: f64 = a
+                .pixels
+                .iter()
+                .zip(&b.pixels)
+                .map(|(x, y)| (0..3).map(|i| f64::from(x[i].abs_diff(y[i]))).sum::<f64>() / 3.0)
+                .sum::<f64>()
+                / n
+                / 255.0;
+            eprintln!("{name} {aa_name}: mesh picture against the exact one: MAE {mae:.5}");
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, models);
 criterion_main!(benches);
