@@ -362,3 +362,55 @@ fn meshes_are_closed() {
         }
     }
 }
+
+#[test]
+fn caps_cover_a_region_whose_hole_is_collinear_with_outer_vertices() {
+    // A pixel-font 'O' (MCAD's 8-bit font, example023): the hole's edges lie on the lines of
+    // outer vertices, where earcut's bridges degenerate.
+    use glam::DVec2;
+    use scadbeam::geom2d::{Region, triangulate};
+    let v = |p: &[(f64, f64)]| p.iter().map(|&(x, y)| DVec2::new(x, y)).collect::<Vec<_>>();
+    let region = Region {
+        outlines: vec![
+            v(&[
+                (6.0, 1.0),
+                (6.0, 2.0),
+                (7.0, 2.0),
+                (7.0, 5.0),
+                (6.0, 5.0),
+                (6.0, 6.0),
+                (2.0, 6.0),
+                (2.0, 5.0),
+                (1.0, 5.0),
+                (1.0, 2.0),
+                (2.0, 2.0),
+                (2.0, 1.0),
+            ]),
+            v(&[(3.0, 5.0), (5.0, 5.0), (5.0, 2.0), (3.0, 2.0)]),
+        ],
+    };
+    let tris = triangulate(&region);
+    let p = |t: (u32, u32)| region.outlines[t.0 as usize][t.1 as usize];
+    let area: f64 = tris
+        .iter()
+        .map(|t| 0.5 * (p(t[1]) - p(t[0])).perp_dot(p(t[2]) - p(t[0])))
+        .sum();
+    assert!(
+        (area - region.area()).abs() < 1e-9,
+        "{area} vs {}",
+        region.area()
+    );
+    // Every outline edge is an edge of exactly one triangle, the same way round.
+    let mut edges = std::collections::HashMap::new();
+    for t in &tris {
+        for i in 0..3 {
+            *edges.entry((t[i], t[(i + 1) % 3])).or_insert(0) += 1;
+        }
+    }
+    for (k, o) in region.outlines.iter().enumerate() {
+        for i in 0..o.len() {
+            let e = ((k as u32, i as u32), (k as u32, ((i + 1) % o.len()) as u32));
+            assert_eq!(edges.get(&e), Some(&1), "edge {e:?}");
+        }
+    }
+}

@@ -201,7 +201,9 @@ impl Extrusion {
                 &mut faces,
             );
         }
-        weld(Mesh { points, faces })
+        // Only a top scaled to zero on an axis collapses distinct vertices onto one another.
+        let top_collapses = self.scale.x == 0.0 || self.scale.y == 0.0;
+        weld(Mesh { points, faces }, |p| top_collapses && p.z == 1.0)
     }
 }
 
@@ -271,20 +273,27 @@ impl Revolution {
                 &mut faces,
             );
         }
-        weld(Mesh { points, faces })
+        // A vertex on the axis is one point in every ring.
+        weld(Mesh { points, faces }, |p| p.x == 0.0 && p.y == 0.0)
     }
 }
 
-/// One vertex for each position (a top scaled to zero, an outline vertex on the axis of a
-/// revolution, outlines touching at a vertex), faces through a vertex twice shortened, faces
-/// left with fewer than three vertices dropped: the mesh is then closed where its surface is.
-fn weld(m: Mesh) -> Mesh {
+/// One vertex for each position among the vertices `collapses` picks (a top scaled to zero, the
+/// vertices of a revolution on its axis), faces through a vertex twice shortened, faces left
+/// with fewer than three vertices dropped: the mesh is then closed where its surface is. Other
+/// coincident vertices stay apart (outlines touching at a corner keep their own walls, so that
+/// no edge has four faces).
+fn weld(m: Mesh, collapses: impl Fn(DVec3) -> bool) -> Mesh {
     let mut index: std::collections::HashMap<[u64; 3], u32> = std::collections::HashMap::new();
     let mut points = Vec::with_capacity(m.points.len());
     let remap: Vec<u32> = m
         .points
         .iter()
         .map(|p| {
+            if !collapses(*p) {
+                points.push(*p);
+                return (points.len() - 1) as u32;
+            }
             // +0.0 and −0.0 are one position.
             let key = [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits);
             *index.entry(key).or_insert_with(|| {

@@ -115,5 +115,63 @@ pub fn triangulate(region: &Region) -> Vec<[(u32, u32); 3]> {
             }
         }
     }
+    split_t_junctions(region, &mut out);
     out
+}
+
+/// Makes every outline edge an edge of the triangulation: earcut may leave an outline vertex
+/// in the middle of a triangle's edge (where a hole's edge lies on the line of outer vertices),
+/// which covers the right area but leaves a mesh built on it open. Each such triangle is split
+/// at the vertex; only the triangles along missing edges are looked at.
+fn split_t_junctions(region: &Region, tris: &mut Vec<[(u32, u32); 3]>) {
+    let p = |v: (u32, u32)| region.outlines[v.0 as usize][v.1 as usize];
+    // The vertex strictly inside edge x → y, if `v` is one.
+    let inside = |x: (u32, u32), y: (u32, u32), v: (u32, u32)| {
+        let (a, b, q) = (p(x), p(y), p(v));
+        if v == x || v == y || q == a || q == b || (b - a).perp_dot(q - a) != 0.0 {
+            return false;
+        }
+        let t = (q - a).dot(b - a);
+        t > 0.0 && t < (b - a).length_squared()
+    };
+    for _round in 0..64 {
+        let edges: std::collections::HashSet<((u32, u32), (u32, u32))> = tris
+            .iter()
+            .flat_map(|t| (0..3).map(move |i| (t[i], t[(i + 1) % 3])))
+            .collect();
+        let mut missing = Vec::new();
+        for (k, o) in region.outlines.iter().enumerate() {
+            let n = o.len() as u32;
+            if signed_area(o) == 0.0 {
+                continue;
+            }
+            for i in 0..n {
+                let e = ((k as u32, i), (k as u32, (i + 1) % n));
+                if !edges.contains(&e) {
+                    missing.push(e);
+                }
+            }
+        }
+        if missing.is_empty() {
+            return;
+        }
+        let mut split = false;
+        for (a, b) in missing {
+            for v in [a, b] {
+                let hit = tris.iter().enumerate().find_map(|(ti, t)| {
+                    (0..3).find_map(|i| inside(t[i], t[(i + 1) % 3], v).then_some((ti, i)))
+                });
+                if let Some((ti, i)) = hit {
+                    let t = tris[ti];
+                    let (x, y, c) = (t[i], t[(i + 1) % 3], t[(i + 2) % 3]);
+                    tris[ti] = [x, v, c];
+                    tris.push([v, y, c]);
+                    split = true;
+                }
+            }
+        }
+        if !split {
+            return;
+        }
+    }
 }

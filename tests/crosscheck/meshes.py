@@ -58,7 +58,13 @@ def build(node, m3d, np):
         tris = tris[:, ::-1].copy()
     m = m3d.Mesh(vert_properties=world.astype(np.float32), tri_verts=tris)
     m.merge()
-    solid = m3d.Manifold(m)
+    try:
+        solid = m3d.Manifold(m)
+    except Exception:
+        # Merging glued two outlines that touch at a corner (an extrusion's walls then share a
+        # vertical edge four times); our mesh is closed by its own indices, so take it as is.
+        m = m3d.Mesh(vert_properties=world.astype(np.float32), tri_verts=tris)
+        solid = m3d.Manifold(m)
     if solid.status() != m3d.Error.NoError:
         sys.stderr.write(f"manifold: a {node.get('primitive')} leaf is not a manifold: {solid.status()}\n")
     return solid
