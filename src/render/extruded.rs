@@ -47,12 +47,74 @@ pub fn revolution_shape(r: &Revolution, facets: Facets) -> Shape {
     if facets.faceted(r.fragments) {
         return prepare_polyhedron(&r.faceted).shape;
     }
-    let s = Revolve::new(r);
+    let mut s = Revolve::new(r);
     if s.outline.is_empty() || !(s.r_max > 0.0) {
         Shape::Empty
     } else {
+        if let Shape::Mesh(tm) = prepare_mesh(&revolution_shell(r)).shape {
+            s.shell = Some(tm);
+        }
         Shape::Revolution(Arc::new(s))
     }
+}
+
+/// Triangles that hold the exact surface of a revolution, for the beam tracer's culling (as a
+/// polyhedron's faces are tested): with `n` sections of `Δ` degrees, at every height the swept
+/// circle of radius r lies between the inscribed polygon (corners at r, OpenSCAD's rings) and
+/// the circumscribed one (corners at r / cos(Δ/2)). Each outline edge's band is closed into a
+/// shell by both polygons' quads and the flat strips between them at the edge's ends (and, for
+/// a partial sweep, the caps of the inscribed rings, which are the exact caps). An unbounded
+/// beam that meets the surface enters that shell, so it meets one of these triangles.
+pub fn revolution_shell(r: &Revolution) -> Mesh {
+    use crate::eval::builtins::{cos_degrees, sin_degrees};
+    use glam::DVec3;
+    let n = r.fragments.max(3);
+    let full = r.is_full();
+    let step = if full { 360.0 } else { r.angle } / f64::from(n);
+    let k = 1.0 / cos_degrees(step / 2.0);
+    let mut points = Vec::new();
+    let mut faces = Vec::new();
+    let at = |x: f64, y: f64, theta: f64| {
+        DVec3::new(x * cos_degrees(theta), x * sin_degrees(theta), y)
+    };
+    for o in &r.region.outlines {
+        let m = o.len();
+        for i in 0..m {
+            let (p, q) = (o[i], o[(i + 1) % m]);
+            for j in 0..n {
+                let (t0, t1) = (step * f64::from(j), step * f64::from(j + 1));
+                let base = points.len() as u32;
+                for (x, y) in [(p.x, p.y), (q.x, q.y)] {
+                    for kk in [1.0, k] {
+                        points.push(at(x * kk, y, t0));
+                        points.push(at(x * kk, y, t1));
+                    }
+                }
+                // Corners: p at r (0, 1), p at k·r (2, 3), q at r (4, 5), q at k·r (6, 7).
+                let quad = |a: u32, b: u32, c: u32, d: u32| vec![base + a, base + b, base + c, base + d];
+                faces.push(quad(0, 1, 5, 4)); // inscribed band
+                faces.push(quad(2, 3, 7, 6)); // circumscribed band
+                faces.push(quad(0, 1, 3, 2)); // strip at p
+                faces.push(quad(4, 5, 7, 6)); // strip at q
+            }
+        }
+    }
+    if !full {
+        for f in &r.faceted.faces {
+            // The caps are the faceted mesh's faces in the planes θ = 0 and θ = angle.
+            let pts: Vec<DVec3> = f.iter().map(|&i| r.faceted.points[i as usize]).collect();
+            let in_plane = |theta: f64| {
+                let nrm = DVec3::new(-sin_degrees(theta), cos_degrees(theta), 0.0);
+                pts.iter().all(|p| nrm.dot(*p).abs() <= 1e-9 * (1.0 + p.length()))
+            };
+            if in_plane(0.0) || in_plane(r.angle) {
+                let base = points.len() as u32;
+                points.extend(pts.iter().copied());
+                faces.push((0..pts.len() as u32).map(|i| base + i).collect());
+            }
+        }
+    }
+    Mesh { points, faces }
 }
 
 /// A mesh of a twisted or unevenly scaled extrusion whose deviation from the true (curved,

@@ -22,6 +22,8 @@
 //! Face ids: the surface swept by edge `i` is `i`; the start cap's (θ = 0) piece on cap
 //! triangle `j` is `edges + j`, the end cap's `edges + triangles + j`.
 
+use std::sync::Arc;
+
 use glam::{DVec2, DVec3};
 use smallvec::SmallVec;
 
@@ -44,6 +46,9 @@ pub struct Revolve {
     pub r_max: f64,
     /// The height range.
     pub z_range: (f64, f64),
+    /// Triangles whose union holds the whole surface (for culling): see
+    /// [`super::extruded::revolution_shell`].
+    pub shell: Option<Arc<super::intersect::TriMesh>>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -67,6 +72,7 @@ impl Revolve {
             end_normal: DVec3::new(-sn, cs, 0.0),
             r_max,
             z_range,
+            shell: None,
         }
     }
 

@@ -182,6 +182,19 @@ impl Prepared {
             return 0.0;
         };
         let m = &l.transform.matrix3;
+        // Extrusions and revolutions: their width in their own frame times the least stretch
+        // of the map (σ_min ≥ |det| / ‖M‖_F², a lower bound that needs no decomposition).
+        let local = match &l.primitive {
+            Primitive::Extrusion(e) => Some(extrusion_width(e)),
+            Primitive::Revolution(r) => Some(revolution_width(r)),
+            _ => None,
+        };
+        if let Some(w) = local {
+            let frob2 = m.x_axis.length_squared() + m.y_axis.length_squared() + m.z_axis.length_squared();
+            let sigma = m.determinant().abs() / frob2;
+            let w = w * sigma;
+            return if w.is_finite() && w > 0.0 { w } else { 0.0 };
+        }
         let cols = [m.x_axis, m.y_axis, m.z_axis];
         let square = (0..3).all(|i| {
             let (a, b) = (cols[i], cols[(i + 1) % 3]);
@@ -317,4 +330,67 @@ fn disk_meets_quad(q: &[(f64, f64); 4], r: f64) -> bool {
         let (px, py) = (a.0 + s * ex, a.1 + s * ey);
         px * px + py * py <= r * r * (1.0 + 1e-9) + 1e-18
     })
+}
+
+/// The least width of a set of 2D points' hull over `n` directions, less what the width can
+/// change between two samples (it moves by at most the span of the points times the angle
+/// step), so never more than the true least width; 0 for fewer than three points.
+fn least_width_2d(pts: &[glam::DVec2], n: u32) -> f64 {
+    if pts.len() < 3 {
+        return 0.0;
+    }
+    let c = pts.iter().fold(glam::DVec2::ZERO, |a, p| a + *p) / pts.len() as f64;
+    let r = pts.iter().map(|p| (*p - c).length()).fold(0.0, f64::max);
+    let step = std::f64::consts::PI / f64::from(n);
+    let least = (0..n)
+        .map(|k| {
+            let (sn, cs) = (step * f64::from(k)).sin_cos();
+            let d = glam::DVec2::new(cs, sn);
+            let (lo, hi) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                let t = (*p - c).dot(d);
+                (lo.min(t), hi.max(t))
+            });
+            hi - lo
+        })
+        .fold(f64::INFINITY, f64::min);
+    (least - 2.0 * r * step).max(0.0)
+}
+
+/// A lower bound on a straight prism's least width in its frame (z from 0 to 1): the solid is
+/// its region times [0, 1], whose width along a direction at θ to the axis is
+/// |cos θ| · 1 + |sin θ| · (the region's width), at least the smaller of the two. Scaled and
+/// twisted extrusions: 0 (not worked out).
+fn extrusion_width(e: &crate::csg::Extrusion) -> f64 {
+    if e.twist != 0.0 || e.scale != glam::DVec2::ONE {
+        return 0.0;
+    }
+    let pts: Vec<glam::DVec2> = e.region.outlines.iter().flatten().copied().collect();
+    least_width_2d(&pts, 720).min(1.0)
+}
+
+/// A lower bound on a full revolution's least width: the solid's hull holds every outline
+/// vertex's circle (radius x at height y), whose hull has the width
+/// max_i(y_i c + x_i s) − min_i(y_i c − x_i s) along a direction at θ to the axis (c = cos θ,
+/// s = sin θ); the least over sampled θ less the change between samples. Partial sweeps: 0.
+fn revolution_width(r: &crate::csg::Revolution) -> f64 {
+    if !r.is_full() {
+        return 0.0;
+    }
+    let pts: Vec<glam::DVec2> = r.region.outlines.iter().flatten().copied().collect();
+    if pts.is_empty() {
+        return 0.0;
+    }
+    let span = pts.iter().map(|p| p.abs().max_element()).fold(0.0, f64::max);
+    let n = 512u32;
+    let step = std::f64::consts::FRAC_PI_2 / f64::from(n);
+    let least = (0..=n)
+        .map(|k| {
+            let (s, c) = (step * f64::from(k)).sin_cos();
+            let hi = pts.iter().map(|p| p.y * c + p.x * s).fold(f64::NEG_INFINITY, f64::max);
+            let lo = pts.iter().map(|p| p.y * c - p.x * s).fold(f64::INFINITY, f64::min);
+            hi - lo
+        })
+        .fold(f64::INFINITY, f64::min);
+    // d/dθ of each term is at most |x| + |y| ≤ 2·span, for both ends.
+    (least - 4.0 * span * step).max(0.0)
 }
