@@ -6,7 +6,7 @@
 //! And two whole models (`benches/models/vase.scad`: `rotate_extrude` of a 120-point profile,
 //! hollowed, `$fn = 96`; `benches/models/plate.scad`: `linear_extrude` of offset outlines with
 //! holes and a gear, a scaled and a twisted extrusion), rendered at 320×240 on one thread with
-//! `--aa none` and with the default beam tracer, drawn from OpenSCAD's faceted mesh
+//! `--aa none`, drawn from OpenSCAD's faceted mesh
 //! (`--facets exact`) and from the exact primitives (`--facets smooth`):
 //! `extrude_models/{model}/{aa}/{facets}`. The images' difference (mean absolute error of the
 //! mesh's picture against the exact one) is printed once.
@@ -107,7 +107,9 @@ fn models(c: &mut Criterion) {
     let mut g = c.benchmark_group("extrude_models");
     g.sample_size(10);
     for name in ["vase.scad", "plate.scad"] {
-        for (aa_name, aa) in [("none", Antialias::None), ("beam", Antialias::default())] {
+        // The beam tracer's renders take seconds each: its comparison is timed with the binary
+        // (docs/benchmarks.md).
+        for (aa_name, aa) in [("none", Antialias::None)] {
             let settings = RenderSettings {
                 aa,
                 threads: 1,
