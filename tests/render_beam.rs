@@ -122,13 +122,7 @@ proptest! {
         samples in proptest::collection::vec((0.0f64..=1.0, 0.0f64..=1.0), 64),
     ) {
         // Half the beams are aimed near the primitive, so that they graze it often.
-        let mut spec = spec;
-        if aimed {
-            let target = tf.translation + aim * 2.0;
-            if (target - spec.apex).length() > 1e-6 {
-                spec.axis = (target - spec.apex).normalize();
-            }
-        }
+        let spec = aim_at(spec, &tf, aim, aimed);
         let leaf = LeafShape::new(&tf, shape, 0);
         let culled = spec.frustum().to_local(&tf).misses_primitive(&prim);
         for (s, t) in samples.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.5, 0.5)]) {
@@ -225,13 +219,7 @@ proptest! {
         aimed in any::<bool>(),
         samples in proptest::collection::vec((0.0f64..=1.0, 0.0f64..=1.0), 64),
     ) {
-        let mut spec = spec;
-        if aimed {
-            let target = tf.translation + aim * 2.0;
-            if (target - spec.apex).length() > 1e-6 {
-                spec.axis = (target - spec.apex).normalize();
-            }
-        }
+        let spec = aim_at(spec, &tf, aim, aimed);
         let leaf = LeafShape::new(&tf, shape, 0);
         let culled = spec.frustum().to_local(&tf).misses_primitive(&prim);
         let mut hint = None;
@@ -243,6 +231,56 @@ proptest! {
                 .iter()
                 .any(|sp| spec.parallel || sp.exit.t >= 0.0);
             prop_assert!(!(hit && (culled || hinted)), "ray {r:?} hits {prim:?} under {tf:?} but the beam test dropped it");
+        }
+    }
+}
+
+/// The beam turned towards a point near the leaf's origin when `aimed` (so that it grazes the
+/// leaf often).
+fn aim_at(mut spec: BeamSpec, tf: &DAffine3, aim: DVec3, aimed: bool) -> BeamSpec {
+    if aimed {
+        let target = tf.translation + aim * 2.0;
+        if (target - spec.apex).length() > 1e-6 {
+            spec.axis = (target - spec.apex).normalize();
+        }
+    }
+    spec
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(800))]
+
+    /// The face-by-face culling of an exactly drawn revolution (its shell of triangles, as
+    /// `scene::cull` uses it on unbounded beams) keeps every beam a ray of which hits it.
+    #[test]
+    fn a_revolution_any_ray_of_the_beam_hits_meets_its_shell(
+        (prim, shape) in extruded(),
+        tf in transform(),
+        spec in beam(),
+        aim in v3(),
+        aimed in any::<bool>(),
+        samples in proptest::collection::vec((0.0f64..=1.0, 0.0f64..=1.0), 64),
+    ) {
+        let Shape::Revolution(rv) = &shape else {
+            return Ok(());
+        };
+        let Some(shell) = rv.shell.clone() else {
+            return Ok(());
+        };
+        let spec = aim_at(spec, &tf, aim, aimed);
+        let local = spec.frustum().to_local(&tf);
+        if matches!(local.kind, scadbeam::render::beam::BeamKind::Hull { .. } | scadbeam::render::beam::BeamKind::Planes) {
+            return Ok(());
+        }
+        let met = shell.meets_beam(&local);
+        let leaf = LeafShape::new(&tf, shape.clone(), 0);
+        for (s, t) in samples.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.5, 0.5)]) {
+            let r = spec.ray(s, t);
+            let hit = leaf
+                .spans(&r)
+                .iter()
+                .any(|sp| spec.parallel || sp.exit.t >= 0.0);
+            prop_assert!(!hit || met, "ray {r:?} hits {prim:?} under {tf:?} but its shell misses the beam");
         }
     }
 }
@@ -465,13 +503,7 @@ proptest! {
     ) {
         let p = scene_under(&tf, &src);
         prop_assume!(p.leaf_count() == 1);
-        let mut spec = spec;
-        if aimed {
-            let target = tf.translation + aim * 2.0;
-            if (target - spec.apex).length() > 1e-6 {
-                spec.axis = (target - spec.apex).normalize();
-            }
-        }
+        let spec = aim_at(spec, &tf, aim, aimed);
         let far = near + depth;
         let f = spec.of_kind(kind, near, far);
         let dropped = p.leaf_misses(0, &f);
@@ -508,6 +540,12 @@ proptest! {
             // Faceted: coarse spheres and prisms are thinner than their boxes.
             (3u32..8).prop_map(|n| format!("sphere(1, $fn = {n});")),
             (3u32..8).prop_map(|n| format!("cylinder(r1 = 1, r2 = 0.5, h = 0.4, $fn = {n});")),
+            // Extrusions: a convex section claims its width, others nothing.
+            (0.05f64..2.0, 0.05f64..2.0, 0.05f64..2.0)
+                .prop_map(|(w, d, h)| format!("linear_extrude({h}) square([{w}, {d}]);")),
+            (3u32..9, 0.05f64..2.0).prop_map(|(n, h)| format!("linear_extrude({h}) circle(1, $fn = {n});")),
+            Just("linear_extrude(1) difference() { square(2); translate([0.1, 0.1]) square(2); }".to_string()),
+            Just("rotate_extrude($fn = 24) translate([1, 0]) square([0.1, 2]);".to_string()),
         ],
         tf in transform(),
         shear in -1.5f64..1.5,

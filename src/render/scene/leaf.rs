@@ -356,41 +356,33 @@ fn least_width_2d(pts: &[glam::DVec2], n: u32) -> f64 {
     (least - 2.0 * r * step).max(0.0)
 }
 
-/// A lower bound on a straight prism's least width in its frame (z from 0 to 1): the solid is
-/// its region times [0, 1], whose width along a direction at θ to the axis is
-/// |cos θ| · 1 + |sin θ| · (the region's width), at least the smaller of the two. Scaled and
-/// twisted extrusions: 0 (not worked out).
+/// A lower bound on a straight prism's least width in its frame (z from 0 to 1), for a convex
+/// section: the solid is its region times [0, 1], whose width along a direction at θ to the
+/// axis is |cos θ| · 1 + |sin θ| · (the region's width), at least the smaller of the two.
+/// Non-convex sections, scaled and twisted extrusions: 0 (not worked out).
 fn extrusion_width(e: &crate::csg::Extrusion) -> f64 {
     if e.twist != 0.0 || e.scale != glam::DVec2::ONE {
         return 0.0;
     }
-    let pts: Vec<glam::DVec2> = e.region.outlines.iter().flatten().copied().collect();
-    least_width_2d(&pts, 720).min(1.0)
+    // Only a convex section makes the width between planes the thinnest chord (a thin-walled
+    // L or a letter is thinner than its hull).
+    let [o] = &e.region.outlines[..] else {
+        return 0.0;
+    };
+    let n = o.len();
+    let convex = n >= 3
+        && (0..n).all(|i| {
+            let (a, b, c) = (o[i], o[(i + 1) % n], o[(i + 2) % n]);
+            (b - a).perp_dot(c - b) >= 0.0
+        });
+    if !convex {
+        return 0.0;
+    }
+    least_width_2d(o, 720).min(1.0)
 }
 
-/// A lower bound on a full revolution's least width: the solid's hull holds every outline
-/// vertex's circle (radius x at height y), whose hull has the width
-/// max_i(y_i c + x_i s) − min_i(y_i c − x_i s) along a direction at θ to the axis (c = cos θ,
-/// s = sin θ); the least over sampled θ less the change between samples. Partial sweeps: 0.
-fn revolution_width(r: &crate::csg::Revolution) -> f64 {
-    if !r.is_full() {
-        return 0.0;
-    }
-    let pts: Vec<glam::DVec2> = r.region.outlines.iter().flatten().copied().collect();
-    if pts.is_empty() {
-        return 0.0;
-    }
-    let span = pts.iter().map(|p| p.abs().max_element()).fold(0.0, f64::max);
-    let n = 512u32;
-    let step = std::f64::consts::FRAC_PI_2 / f64::from(n);
-    let least = (0..=n)
-        .map(|k| {
-            let (s, c) = (step * f64::from(k)).sin_cos();
-            let hi = pts.iter().map(|p| p.y * c + p.x * s).fold(f64::NEG_INFINITY, f64::max);
-            let lo = pts.iter().map(|p| p.y * c - p.x * s).fold(f64::INFINITY, f64::min);
-            hi - lo
-        })
-        .fold(f64::INFINITY, f64::min);
-    // d/dθ of each term is at most |x| + |y| ≤ 2·span, for both ends.
-    (least - 4.0 * span * step).max(0.0)
+/// A revolution's thinnest width is not worked out (a ring or a hollow is much thinner than
+/// its hull): 0, which claims nothing.
+fn revolution_width(_r: &crate::csg::Revolution) -> f64 {
+    0.0
 }
