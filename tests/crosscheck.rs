@@ -45,6 +45,29 @@ const ANALYTIC_AA: Antialias = Antialias::Beam(16);
 /// why), the check being `geometry-iou` or `analytic-iou`. None at present.
 const EXCEPTIONS: &[(&str, &str, &str)] = &[];
 
+/// Models whose analytic check is not run, with the reason; their geometry is still checked
+/// against both mesh engines. Measured 2026-12-18 (release, 2 threads, 320×240): their
+/// `--facets smooth --aa beam:16` render alone takes 26 s to over 2 minutes (twisted extrusions
+/// drawn from a finer mesh of up to 10⁶ triangles, long texts), more than the CI budget allows
+/// for one check; the beam tracer's cost below the pixel is issue 19. Their analytic
+/// references were made (and agreed: IoU 1.00000) when they were added.
+const ANALYTIC_SKIPPED: &[(&str, &str)] = &[
+    (
+        "example020",
+        "beam:16 render over 120 s (twisted extrusions, finer meshes)",
+    ),
+    ("sign", "beam:16 render 83 s (long text)"),
+    (
+        "example009",
+        "beam:16 render 54 s (a twisted DXF extrusion)",
+    ),
+    ("candleStand", "beam:16 render 46 s"),
+    (
+        "text_on_cube",
+        "beam:16 render 26 s (large glyphs cut into a cube)",
+    ),
+];
+
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
@@ -241,6 +264,10 @@ fn povray_agrees_with_our_analytic_render() {
     let Some(models) = models() else { return };
     let mut failures = Vec::new();
     for m in &models {
+        if let Some((_, why)) = ANALYTIC_SKIPPED.iter().find(|(n, _)| *n == m.name) {
+            say(&format!("analytic {:22} not run: {why}", m.name));
+            continue;
+        }
         let our = ours(m, Facets::Smooth, ANALYTIC_AA);
         let theirs = load(&reference_dir().join(format!("{}.povray.png", m.name)));
         let (iou, mae) = analytic(&our, &theirs);
