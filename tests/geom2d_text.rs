@@ -19,7 +19,7 @@
 use std::path::{Path, PathBuf};
 
 use glam::DVec2;
-use scadbeam::eval::node::{Fragments, TextParams};
+use scadbeam::eval::node::TextParams;
 use scadbeam::geom2d::signed_area;
 use scadbeam::geom2d::text::{Fonts, glyph_outlines, text_outlines};
 
@@ -66,18 +66,7 @@ fn params(text: &str, size: f64) -> TextParams {
     TextParams {
         text: text.into(),
         size,
-        font: String::new(),
-        halign: "left".into(),
-        valign: "baseline".into(),
-        spacing: 1.0,
-        direction: String::new(),
-        language: "en".into(),
-        script: String::new(),
-        frag: Fragments {
-            fn_: 0.0,
-            fa: 12.0,
-            fs: 2.0,
-        },
+        ..TextParams::default()
     }
 }
 

@@ -63,19 +63,7 @@ fn beam_finds_thin_extruded_things() {
     let with_text = scadbeam::geom2d::text::glyph_outlines(
         &scadbeam::eval::node::TextParams {
             text: "H".into(),
-            size: 10.0,
-            font: String::new(),
-            halign: "left".into(),
-            valign: "baseline".into(),
-            spacing: 1.0,
-            direction: String::new(),
-            language: "en".into(),
-            script: String::new(),
-            frag: scadbeam::eval::node::Fragments {
-                fn_: 0.0,
-                fa: 12.0,
-                fs: 2.0,
-            },
+            ..Default::default()
         },
         &scadbeam::geom2d::text::Fonts::new(&[]),
     )

@@ -211,6 +211,29 @@ pub struct TextParams {
     pub frag: Fragments,
 }
 
+impl Default for TextParams {
+    /// `text("")` with 2021.01's defaults: size 10, the default font, left and baseline, spacing
+    /// 1, language "en", direction and script detected, `$fn = 0, $fa = 12, $fs = 2`.
+    fn default() -> TextParams {
+        TextParams {
+            text: String::new(),
+            size: 10.0,
+            font: String::new(),
+            halign: "left".into(),
+            valign: "baseline".into(),
+            spacing: 1.0,
+            direction: String::new(),
+            language: "en".into(),
+            script: String::new(),
+            frag: Fragments {
+                fn_: 0.0,
+                fa: 12.0,
+                fs: 2.0,
+            },
+        }
+    }
+}
+
 /// The arguments of `import()` of a 2D file (and of an extrusion's deprecated `file`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImportParams {
