@@ -7,7 +7,6 @@ mod common;
 
 use std::f64::consts::PI;
 
-use glam::DVec3;
 use scadbeam::csg::{Csg, Leaf, Mesh, Primitive};
 
 /// The leaves of a model, in order.
@@ -358,7 +357,6 @@ fn meshes_are_closed() {
             for (&(a, b), &n) in &edges {
                 assert_eq!(edges.get(&(b, a)).copied(), Some(n), "{src}: edge {a}-{b}");
             }
-            let _ = DVec3::ZERO;
         }
     }
 }

@@ -283,11 +283,9 @@ pub(super) fn unsubtracted(c: Csg) -> Csg {
             }
             Csg::Leaf(l)
         }
-        Csg::Union(k, _) => super::union(k.into_iter().map(unsubtracted).collect())
-            .unwrap_or(Csg::Union(Vec::new(), Aabb::EMPTY)),
-        Csg::Difference(k, _) => super::difference(k.into_iter().map(unsubtracted).collect())
-            .unwrap_or(Csg::Union(Vec::new(), Aabb::EMPTY)),
-        Csg::Intersection(k, _) => super::intersection(k.into_iter().map(unsubtracted).collect())
-            .unwrap_or(Csg::Union(Vec::new(), Aabb::EMPTY)),
+        // The children of a node are never empty, so the node stays.
+        Csg::Union(k, b) => Csg::Union(k.into_iter().map(unsubtracted).collect(), b),
+        Csg::Difference(k, b) => Csg::Difference(k.into_iter().map(unsubtracted).collect(), b),
+        Csg::Intersection(k, b) => Csg::Intersection(k.into_iter().map(unsubtracted).collect(), b),
     }
 }

@@ -75,8 +75,8 @@ pub fn triangulate(region: &Region) -> Vec<[(u32, u32); 3]> {
         if areas[h] >= 0.0 || o.is_empty() {
             continue;
         }
-        // A point of the hole strictly inside: the middle of its first edge, nudged inwards
-        // is not needed: outlines of a sanitized region do not cross.
+        // Any vertex of the hole tells which outer holds it: outlines of a sanitized region
+        // do not cross.
         let probe = o[0];
         let owner = (0..outlines.len())
             .filter(|&k| areas[k] > 0.0 && point_in_outline(probe, &outlines[k]))

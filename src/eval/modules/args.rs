@@ -12,7 +12,7 @@ use crate::eval::frame::dollar_epoch;
 use crate::eval::interp::Interp;
 use crate::eval::load::display_name;
 use crate::eval::names::name_key;
-use crate::eval::node::{Fragments, write_number_g};
+use crate::eval::node::{Fragments, ImportParams, write_number_g};
 use crate::eval::value::Value;
 
 /// Arguments of a built-in module bound to its positional parameter names.
@@ -285,7 +285,8 @@ impl Interp<'_> {
         origin.unwrap_or([0.0, 0.0])
     }
 
-    /// `file = "F", layer = "L", origin = [x, y]` of an extrusion of a file.
+    /// `file = "F", layer = "L", origin = [x, y]` of an extrusion of a file, printed into `out`,
+    /// and the file as the 2D stage reads it (DXF `scale` 1 unless the caller sets it).
     pub(super) fn file_fields(
         &self,
         out: &mut String,
@@ -293,24 +294,33 @@ impl Interp<'_> {
         b: &Bound,
         origin: [f64; 2],
         dir: &Path,
-    ) {
+        frag: Fragments,
+    ) -> ImportParams {
         out.push_str("file = ");
         quoted(out, &self.relative_to_main(file, dir));
         out.push_str(", layer = ");
         let layer = b.get("layer");
-        quoted(
-            out,
-            &if layer.is_undef() {
-                String::new()
-            } else {
-                layer.to_str()
-            },
-        );
+        let layer = if layer.is_undef() {
+            String::new()
+        } else {
+            layer.to_str()
+        };
+        quoted(out, &layer);
         out.push_str(", origin = [");
         write_number_g(out, origin[0]);
         out.push_str(", ");
         write_number_g(out, origin[1]);
         out.push(']');
+        ImportParams {
+            path: dir.join(file),
+            name: file.to_string(),
+            layer,
+            origin,
+            scale: 1.0,
+            center: false,
+            dpi: 72.0,
+            frag,
+        }
     }
 
     /// The folder a file named in the code of `span`'s file is read from, as 2021.01's

@@ -7,8 +7,8 @@ use crate::diag::Span;
 use crate::eval::builtins::Arg;
 use crate::eval::interp::Interp;
 use crate::eval::node::{
-    Fragments, ImportParams, LinearExtrudeParams, NodeKind, OffsetJoin, Params,
-    RotateExtrudeParams, fragments, write_number_g,
+    LinearExtrudeParams, NodeKind, OffsetJoin, Params, RotateExtrudeParams, fragments,
+    write_number_g,
 };
 use crate::eval::value::Value;
 
@@ -104,12 +104,12 @@ impl Interp<'_> {
         let scale = scale.map(|x| if x < 0.0 { 0.0 } else { x });
         let slices = int_of(finite(&b.get("slices")).unwrap_or(0.0));
         let twist = finite(&b.get("twist")).unwrap_or(0.0);
+        let frag = self.fragments(a);
         let mut file_params = None;
         if !file.is_empty() {
             let dir = self.lookup_dir(&file, span);
-            self.file_fields(&mut out, &file, &b, origin, &dir);
+            file_params = Some(self.file_fields(&mut out, &file, &b, origin, &dir, frag));
             out.push_str(&format!(", timestamp = {}, ", self.timestamp(&file, &dir)));
-            file_params = Some(self.file_params(&file, &dir, &b, origin, a));
         }
         out.push_str("height = ");
         write_number_g(&mut out, height);
@@ -126,7 +126,6 @@ impl Interp<'_> {
         out.push_str(", ");
         write_number_g(&mut out, scale[1]);
         out.push(']');
-        let frag = self.fragments(a);
         if slices <= 0 {
             out.push_str(", ");
             fragments(&mut out, &frag);
@@ -179,21 +178,20 @@ impl Interp<'_> {
         if angle <= -360.0 || angle > 360.0 {
             angle = 360.0;
         }
+        let frag = self.fragments(a);
         let mut file_params = None;
         if !file.is_empty() {
             let dir = self.lookup_dir(&file, span);
-            self.file_fields(&mut out, &file, &b, origin, &dir);
+            let mut p = self.file_fields(&mut out, &file, &b, origin, &dir, frag);
+            p.scale = scale;
+            file_params = Some(p);
             out.push_str(", scale = ");
             write_number_g(&mut out, scale);
             out.push_str(&format!(", timestamp = {}, ", self.timestamp(&file, &dir)));
-            let mut p = self.file_params(&file, &dir, &b, origin, a);
-            p.scale = scale;
-            file_params = Some(p);
         }
         out.push_str("angle = ");
         write_number_g(&mut out, angle);
         out.push_str(&format!(", convexity = {convexity}, "));
-        let frag = self.fragments(a);
         fragments(&mut out, &frag);
         let params = RotateExtrudeParams {
             angle,
@@ -300,33 +298,6 @@ impl Interp<'_> {
             name: "resize",
             args: out,
             params: Params::None,
-        }
-    }
-
-    /// The file an extrusion reads (deprecated `file =`), as an import of it.
-    fn file_params(
-        &mut self,
-        file: &str,
-        dir: &std::path::Path,
-        b: &Bound,
-        origin: [f64; 2],
-        a: &[Arg],
-    ) -> ImportParams {
-        let layer = b.get("layer");
-        let frag: Fragments = self.fragments(a);
-        ImportParams {
-            path: dir.join(file),
-            name: file.to_string(),
-            layer: if layer.is_undef() {
-                String::new()
-            } else {
-                layer.to_str()
-            },
-            origin,
-            scale: 1.0,
-            center: false,
-            dpi: 72.0,
-            frag,
         }
     }
 }

@@ -309,6 +309,7 @@ impl Interp<'_> {
         write_number_g(&mut out, origin[1]);
         out.push(']');
         // The type comes from the extension, except for import_stl() and the like.
+        let dpi = b.num("dpi").filter(|&d| d >= 0.001).unwrap_or(72.0);
         let svg = id == Builtin::Import
             && Path::new(&file)
                 .extension()
@@ -318,7 +319,6 @@ impl Interp<'_> {
                 ", center = {}, dpi = ",
                 b.bool_or("center", false)
             ));
-            let dpi = b.num("dpi").filter(|&d| d >= 0.001).unwrap_or(72.0);
             write_number_g(&mut out, dpi);
         }
         out.push_str(", scale = ");
@@ -334,7 +334,7 @@ impl Interp<'_> {
             origin,
             scale,
             center: svg && b.bool_or("center", false),
-            dpi: b.num("dpi").filter(|&d| d >= 0.001).unwrap_or(72.0),
+            dpi,
             frag,
         };
         NodeKind::Other {
