@@ -106,6 +106,10 @@ pub struct Cli {
     /// keep them (`off`, to measure what it saves).
     #[arg(long = "beam-occlusion", value_name = "on|off", default_value = "on")]
     pub beam_occlusion: String,
+    /// PNG, `--aa beam`: colour pixels that show one simple edge between two wide surfaces by
+    /// the area each covers (`on`, the default) or subdivide them (`off`, to measure it).
+    #[arg(long = "beam-coverage", value_name = "on|off", default_value = "on")]
+    pub beam_coverage: String,
     /// PNG: round primitives as `exact` (OpenSCAD's polygons), `smooth` (true shapes) or `auto`
     /// (polygons of at most 8 fragments, true shapes otherwise).
     #[arg(long, value_name = "MODE", default_value = "auto")]
@@ -251,6 +255,7 @@ pub fn png_options(cli: &Cli) -> Result<PngOptions, String> {
     };
     let shadows = on_off("--shadows", &cli.shadows)?;
     let beam_occlusion = on_off("--beam-occlusion", &cli.beam_occlusion)?;
+    let beam_coverage = on_off("--beam-coverage", &cli.beam_coverage)?;
     if cli.debug_subdivision.is_some() && !matches!(aa, Antialias::Beam(_)) {
         return Err(
             "--debug-subdivision needs `--aa beam` (the region tree is the beam tracer's)".into(),
@@ -266,6 +271,7 @@ pub fn png_options(cli: &Cli) -> Result<PngOptions, String> {
             transparent: cli.transparent,
             threads: cli.threads,
             beam_occlusion,
+            beam_coverage,
         },
         facets,
     })

@@ -2,7 +2,7 @@
 //! seconds each stage took.
 
 use scadbeam::pipeline::Ready;
-use scadbeam::render::{Antialias, Image, RenderSettings, RenderStats};
+use scadbeam::render::{Antialias, Image, PixelClass, RenderSettings, RenderStats};
 
 use super::args::Cli;
 
@@ -62,7 +62,23 @@ pub fn to_json(
             "extra_shadow_rays": b.extra_shadow_rays,
             "occluded_candidates": b.occluded,
             "occlusion": settings.beam_occlusion,
+            "coverage": settings.beam_coverage,
+            "coverage_pixels": b.coverage_pixels,
+            "coverage_fallbacks": b.coverage_fallbacks,
+            "coverage_rays": b.coverage_rays,
         });
+        let mut census = serde_json::Map::new();
+        for class in PixelClass::ALL {
+            let i = class as usize;
+            census.insert(
+                class.name().to_string(),
+                serde_json::json!({
+                    "pixels": b.split_pixels[i],
+                    "seconds": b.split_pixel_ns[i] as f64 * 1e-9,
+                }),
+            );
+        }
+        json["beam"]["split_pixels"] = serde_json::Value::Object(census);
     }
     let mut text = serde_json::to_string_pretty(&json).unwrap_or_default();
     text.push('\n');

@@ -42,4 +42,4 @@ pub use settings::{
     Antialias, DEFAULT_FINEST, Look, MAX_FINEST, MAX_IMAGE_SIDE, MAX_SAMPLES, MAX_SUPERSAMPLE,
     MAX_THREADS, RenderSettings,
 };
-pub use stats::{BeamStats, RenderStats};
+pub use stats::{BeamStats, PixelClass, RenderStats};

@@ -131,6 +131,10 @@ pub struct RenderSettings {
     /// The beam tracer drops candidates wholly behind the opaque face all four corners of a
     /// region see (issue 5 (b)); `false` measures what that saves.
     pub beam_occlusion: bool,
+    /// The beam tracer colours a pixel that shows one simple edge between two wide surfaces
+    /// by the area each covers, found by bisection on its sides (issue 19), instead of
+    /// subdividing it; `false` measures what that saves.
+    pub beam_coverage: bool,
 }
 
 impl Default for RenderSettings {
@@ -143,6 +147,7 @@ impl Default for RenderSettings {
             transparent: false,
             threads: 0,
             beam_occlusion: true,
+            beam_coverage: true,
         }
     }
 }

@@ -55,6 +55,68 @@ pub struct BeamStats {
     pub extra_shadow_rays: u64,
     /// Candidates dropped as wholly behind an opaque face (occlusion).
     pub occluded: u64,
+    /// The census of split pixels: how many pixels were split, by [`PixelClass`] (indexed by
+    /// `PixelClass as usize`).
+    pub split_pixels: [u64; PIXEL_CLASSES],
+    /// The wall time spent in those pixels below the pixel level, by class (nanoseconds; not
+    /// deterministic, unlike every other count here).
+    pub split_pixel_ns: [u64; PIXEL_CLASSES],
+    /// Split pixels coloured by the coverage estimator instead of subdivided.
+    pub coverage_pixels: u64,
+    /// Pixels where the coverage estimator was tried and gave up (a third surface on a side
+    /// or at a probe), then subdivided.
+    pub coverage_fallbacks: u64,
+    /// Rays the coverage estimator traced (bisection on the sides and curvature probes; they
+    /// are counted in the primary rays too).
+    pub coverage_rays: u64,
+}
+
+/// How many classes [`PixelClass`] has.
+pub const PIXEL_CLASSES: usize = 6;
+
+/// What kind of split pixel a pixel is (the census of `--stats`, issue 19): decided from its
+/// four corners and the reason its region was split.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PixelClass {
+    /// Two surfaces in a contiguous pattern at the corners, neither a cut wall: one silhouette
+    /// edge, or one crease between two faces.
+    Silhouette = 0,
+    /// Two surfaces in a contiguous pattern, one a cut wall (a subtracted leaf's inside): a
+    /// CSG edge.
+    Csg = 1,
+    /// The corners see one surface, but the crossings behind it differ (or another face of it
+    /// may show between them).
+    Hidden = 2,
+    /// Three or four surfaces, or two in a diagonal pattern: several edges.
+    Several = 3,
+    /// The light beam was not uniform: a shadow edge.
+    Shadow = 4,
+    /// A candidate no corner ray meets: a small object.
+    Small = 5,
+}
+
+impl PixelClass {
+    /// Every class, in index order.
+    pub const ALL: [PixelClass; PIXEL_CLASSES] = [
+        PixelClass::Silhouette,
+        PixelClass::Csg,
+        PixelClass::Hidden,
+        PixelClass::Several,
+        PixelClass::Shadow,
+        PixelClass::Small,
+    ];
+
+    /// The class's name in `--stats`.
+    pub fn name(self) -> &'static str {
+        match self {
+            PixelClass::Silhouette => "silhouette",
+            PixelClass::Csg => "csg_edge",
+            PixelClass::Hidden => "hidden_crossings",
+            PixelClass::Several => "several_edges",
+            PixelClass::Shadow => "shadow_edge",
+            PixelClass::Small => "small_object",
+        }
+    }
 }
 
 impl std::ops::AddAssign for BeamStats {
@@ -74,6 +136,13 @@ impl std::ops::AddAssign for BeamStats {
         self.extra_rays += o.extra_rays;
         self.extra_shadow_rays += o.extra_shadow_rays;
         self.occluded += o.occluded;
+        for i in 0..PIXEL_CLASSES {
+            self.split_pixels[i] += o.split_pixels[i];
+            self.split_pixel_ns[i] += o.split_pixel_ns[i];
+        }
+        self.coverage_pixels += o.coverage_pixels;
+        self.coverage_fallbacks += o.coverage_fallbacks;
+        self.coverage_rays += o.coverage_rays;
     }
 }
 

@@ -17,8 +17,8 @@ pub(super) struct LeafCaches {
     /// Per leaf: 0 not yet known, 1 smaller than a pixel, 2 not (the render's camera).
     pub(super) small: Vec<u8>,
     /// Per leaf: a lower bound on its thinnest width in the image (pixels; 0 for a leaf that
-    /// is not solid and convex), NaN until needed.
-    pub(super) view_widths: Vec<f64>,
+    /// is not convex, [`BeamTracer::shape_width`]), NaN until needed.
+    pub(super) shape_widths: Vec<f64>,
     /// Per leaf: the axis (in its own frame) that last separated it from a beam, tried first
     /// on the next one (sibling regions' beams are alike). A hint only: a stale one costs a
     /// test, never a wrong answer.
@@ -39,19 +39,30 @@ impl BeamTracer<'_, '_> {
     /// times the fewest pixels per unit at any corner of its box); 0 unless it is solid and
     /// convex. Once per leaf and worker.
     pub(super) fn view_width(&self, lc: &mut LeafCaches, p: u32) -> f64 {
+        if self.tr.scene.leaf_is_solid(p) {
+            self.shape_width(lc, p)
+        } else {
+            0.0
+        }
+    }
+
+    /// A lower bound on leaf `p`'s own thinnest width in the image, in pixels, whatever the
+    /// CSG does with it (a subtracted leaf too); 0 unless it is convex. Once per leaf and
+    /// worker.
+    pub(super) fn shape_width(&self, lc: &mut LeafCaches, p: u32) -> f64 {
         let scene = self.tr.scene;
         let n = scene.leaf_count();
-        if lc.view_widths.len() != n {
-            lc.view_widths.clear();
-            lc.view_widths.resize(n, f64::NAN);
+        if lc.shape_widths.len() != n {
+            lc.shape_widths.clear();
+            lc.shape_widths.resize(n, f64::NAN);
         }
-        let Some(&w) = lc.view_widths.get(p as usize) else {
+        let Some(&w) = lc.shape_widths.get(p as usize) else {
             return 0.0;
         };
         if !w.is_nan() {
             return w;
         }
-        let w = if scene.leaf_is_solid(p) && scene.leaf_is_convex(p) {
+        let w = if scene.leaf_is_convex(p) {
             let ppu = scene.leaf_hull_box(p).map_or(0.0, |v| {
                 v.iter()
                     .map(|&q| self.pixels_per_unit(q))
@@ -62,7 +73,7 @@ impl BeamTracer<'_, '_> {
         } else {
             0.0
         };
-        lc.view_widths[p as usize] = w;
+        lc.shape_widths[p as usize] = w;
         w
     }
 

@@ -38,6 +38,7 @@
 
 mod colour;
 mod corners;
+mod coverage;
 mod crossings;
 mod cull;
 mod debug;

@@ -131,6 +131,50 @@ impl BeamTracer<'_, '_> {
         Some(lit)
     }
 
+    /// Whether nothing can shadow surface `key` anywhere in the sub-pixel regime's pixel: its
+    /// light list for the pixel is empty (`false` when that list cannot be made).
+    pub(super) fn pixel_unshadowed(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        origin: (u32, u32),
+        key: Key,
+        caches: &[(Key, (usize, usize))],
+    ) -> bool {
+        self.pixel_light_source(ctx, s, origin, key, caches)
+            .is_some_and(|src| src.of(&s.lists, &s.light.ll).is_empty())
+    }
+
+    /// Whether every leaf that can shadow surface `key` in the sub-pixel regime's pixel (its
+    /// light list for the pixel) is convex and at least `need_px` pixels across on the surface
+    /// `corner` sees, at its steepest (as a shape: under a difference or an intersection too,
+    /// whose shadows' outlines are made of such leaves' outlines).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn pixel_casters_wide(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        origin: (u32, u32),
+        key: Key,
+        caches: &[(Key, (usize, usize))],
+        corner: &Corner,
+        need_px: f64,
+    ) -> bool {
+        let Some(list) = self.pixel_light_source(ctx, s, origin, key, caches) else {
+            return false;
+        };
+        let scene = self.tr.scene;
+        let slant = corner.normal.dot(corner.ray.dir).abs();
+        let ppu = self.pixels_per_unit(corner.point) * slant;
+        if !(ppu > 0.0 && ppu.is_finite()) {
+            return false;
+        }
+        let need = need_px / ppu;
+        list.of(&s.lists, &s.light.ll)
+            .iter()
+            .all(|&p| scene.leaf_is_convex(p) && scene.leaf_min_width(p) >= need)
+    }
+
     /// The pixel's light list for `key` in `pix_ll`, made from `base` when first needed.
     fn pixel_light_cached(
         &self,

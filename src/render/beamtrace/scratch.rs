@@ -10,6 +10,7 @@ use crate::render::shade::Rgba;
 
 use super::crossings::{Crossings, Event};
 use super::cull::Hull2;
+use super::coverage::SideCache;
 use super::leaves::LeafCaches;
 use super::region::{Corner, Key, Split};
 
@@ -35,6 +36,8 @@ pub struct BeamScratch {
     pub(super) colour: Colours,
     /// The regions split in the tile, when the tracer records them (`debug.rs`).
     pub(super) splits: Vec<Split>,
+    /// The pixel sides the coverage estimator bisected in the tile (`coverage.rs`).
+    pub(super) sides: SideCache,
 }
 
 impl BeamScratch {

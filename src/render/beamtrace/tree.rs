@@ -6,9 +6,11 @@
 use crate::render::beam::Beam;
 use crate::render::sampler::Tracer;
 use crate::render::settings::MAX_FINEST;
-use crate::render::stats::RenderStats;
+use crate::render::stats::{PixelClass, RenderStats};
 
-use super::region::{BeamTracer, Key, Rect, Split, SplitReason, TileCtx, Verdict, children};
+use super::region::{
+    BeamTracer, Corner, Key, Rect, Split, SplitReason, TileCtx, Verdict, children,
+};
 use super::scratch::BeamScratch;
 
 /// Renders one tile with the beam tracer: its pixels row by row, what it counted, and the
@@ -32,6 +34,7 @@ pub(in crate::render) fn tile(
         ((ctx.tw * d + 1) * (ctx.th * d + 1)) as usize,
         (ctx.tw * ctx.th) as usize,
     );
+    scratch.sides.start_tile(ctx.tw, ctx.th);
     // The root list: every leaf of the model and the overlays that can meet the tile's beam.
     let root = Rect {
         a0: 0,
@@ -110,6 +113,9 @@ impl BeamTracer<'_, '_> {
                 light,
             } => {
                 ctx.stats.beam.ambiguous += 1;
+                // The census: what kind of split pixel this is, and the time spent in it.
+                let pixel = r.a1 - r.a0 == ctx.d && r.b1 - r.b0 == ctx.d;
+                let started = pixel.then(|| (classify(&c, reason), std::time::Instant::now()));
                 let finest = r.a1 - r.a0 == 1 && r.b1 - r.b0 == 1;
                 if finest {
                     ctx.stats.beam.finest_ambiguous += 1;
@@ -132,12 +138,16 @@ impl BeamTracer<'_, '_> {
                     let base = s.lists.len();
                     let (kids, count) = children(r, ctx.d);
                     let n = kid_list.1 - kid_list.0;
-                    if r.a1 - r.a0 == ctx.d && r.b1 - r.b0 == ctx.d && n <= 64 {
+                    if pixel && n <= 64 {
                         // Below the pixel: lists as masks over the pixel's, crossings per point.
                         self.enter_pixel(ctx, s, kid_list, given);
+                        // One simple edge between two wide surfaces: coloured by the area
+                        // each covers, without subdivision.
+                        let covered = reason == SplitReason::Edge
+                            && self.edge_coverage(ctx, s, r, &c, kid_list, &mine);
                         let m = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
                         let shadow_only = reason == SplitReason::Shadow;
-                        for &child in &kids[..count] {
+                        for &child in &kids[..if covered { 0 } else { count }] {
                             self.sub(
                                 ctx,
                                 s,
@@ -152,10 +162,37 @@ impl BeamTracer<'_, '_> {
                             s.lists.truncate(base);
                         }
                         s.pixel.masked = false;
-                        s.lists.truncate(top);
-                        return;
+                    } else {
+                        self.subdivide(ctx, s, &kids[..count], kid_list, list, light, &mine, reason, level);
                     }
-                    for &child in &kids[..count] {
+                }
+                if let Some((class, t)) = started {
+                    let i = class as usize;
+                    ctx.stats.beam.split_pixels[i] += 1;
+                    ctx.stats.beam.split_pixel_ns[i] += t.elapsed().as_nanos() as u64;
+                }
+            }
+        }
+        s.lists.truncate(top);
+    }
+
+    /// Visits the children of a split region of a pixel or more through the general path
+    /// (each child's list its parent's filtered by the child's beam).
+    #[allow(clippy::too_many_arguments)]
+    fn subdivide(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        kids: &[Rect],
+        kid_list: (usize, usize),
+        list: (usize, usize),
+        light: Option<(usize, usize)>,
+        mine: &[(Key, (usize, usize))],
+        reason: SplitReason,
+        level: usize,
+    ) {
+        let base = s.lists.len();
+                    for &child in kids {
                         let cb = self.tr.camera.frustum(
                             ctx.px(child.a0),
                             ctx.py(child.b0),
@@ -177,15 +214,33 @@ impl BeamTracer<'_, '_> {
                             &cb,
                             sub,
                             light,
-                            &mine,
+                            mine,
                             shadow_only,
                             level + 1,
                         );
                         s.lists.truncate(base);
                     }
-                }
+    }
+}
+
+/// The census class of a split pixel, from its corners and the reason it was split.
+fn classify(c: &[Corner; 4], reason: SplitReason) -> PixelClass {
+    match reason {
+        SplitReason::SmallObject => PixelClass::Small,
+        SplitReason::Shadow => PixelClass::Shadow,
+        SplitReason::Edge => {
+            let changes = (0..4)
+                .filter(|&i| {
+                    let (a, b) = (&c[i], &c[(i + 1) % 4]);
+                    a.key != b.key || a.simple != b.simple
+                })
+                .count();
+            match changes {
+                0 => PixelClass::Hidden,
+                2 if c.iter().any(|x| x.key.is_some_and(|k| k.cut)) => PixelClass::Csg,
+                2 => PixelClass::Silhouette,
+                _ => PixelClass::Several,
             }
         }
-        s.lists.truncate(top);
     }
 }

@@ -36,6 +36,7 @@ impl Prepared {
             highlight: Vec::new(),
             warnings: Vec::new(),
             minuend: Vec::new(),
+            clip: Vec::new(),
             solid: Vec::new(),
             min_widths: Vec::new(),
         };
@@ -82,6 +83,7 @@ impl Prepared {
                 self.shapes.push(LeafShape::new(&l.transform, shape, prim));
                 self.sources.push((**l).clone());
                 self.minuend.push(None);
+                self.clip.push(l.bounds);
                 let id = self.nodes.len() as u32;
                 self.nodes.push(Node {
                     kind: Kind::Leaf(prim),
@@ -128,6 +130,15 @@ impl Prepared {
                 for m in &mut self.minuend[lo as usize..hi as usize] {
                     m.get_or_insert(first);
                 }
+            }
+        }
+        // What a leaf under a difference or an intersection adds to the model lies inside the
+        // operation's box (a difference's is its first operand's): its surface outside that
+        // box is never drawn, nor shadows anything.
+        if matches!(kind, Kind::Difference | Kind::Intersection) {
+            let b = c.bounds();
+            for clip in &mut self.clip[leaves_from as usize..] {
+                *clip = clip.intersection(b);
             }
         }
         let kind = match kind {

@@ -6,7 +6,7 @@
 use glam::DVec3;
 
 use super::{Kind, MASK_CHILDREN_MAX, Node, NodeId, NodeMask, Prepared, deep};
-use crate::csg::Primitive;
+use crate::csg::{Aabb, Primitive};
 use crate::render::beam::{Beam, BeamKind};
 use crate::render::intersect::{LeafShape, Shape};
 use crate::render::ray::Ray;
@@ -178,7 +178,7 @@ impl Prepared {
             }
             match &n.kind {
                 Kind::Leaf(p) => {
-                    if !self.leaf_misses_shape(*p, f) {
+                    if !f.misses(&self.clip[*p as usize]) && !self.leaf_misses_shape(*p, f) {
                         out.push(*p);
                     }
                 }
@@ -216,10 +216,16 @@ impl Prepared {
     /// Whether leaf `prim` certainly misses `frustum`: its world box, then its exact shape in
     /// its canonical frame. `true` for an unknown leaf.
     pub fn leaf_misses(&self, prim: u32, frustum: &Beam) -> bool {
-        match self.sources.get(prim as usize) {
-            Some(l) => frustum.misses(&l.bounds) || self.leaf_misses_shape(prim, frustum),
+        match self.clip.get(prim as usize) {
+            Some(b) => frustum.misses(b) || self.leaf_misses_shape(prim, frustum),
             None => true,
         }
+    }
+
+    /// Leaf `prim`'s world box intersected with those of the differences and intersections
+    /// above it: nothing of the leaf outside it is drawn or shadows anything.
+    pub fn leaf_clip_box(&self, prim: u32) -> Option<Aabb> {
+        self.clip.get(prim as usize).copied()
     }
 
     /// [`Prepared::leaf_misses`] for a cube or frustum leaf, trying the separating axis
@@ -235,7 +241,7 @@ impl Prepared {
         {
             return self.leaf_misses(prim, f);
         }
-        if f.misses(&leaf.bounds) {
+        if f.misses(&self.clip[prim as usize]) {
             return true;
         }
         let shape = &self.shapes[prim as usize];

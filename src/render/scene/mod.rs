@@ -79,6 +79,11 @@ pub struct Prepared {
     /// For a leaf in a subtracted operand: the leaves (a range of indices, as leaves are
     /// numbered depth-first) of the first operand of the innermost difference subtracting it.
     minuend: Vec<Option<(u32, u32)>>,
+    /// Per leaf: its world box intersected with the boxes of every difference and
+    /// intersection above it (a difference's box is its first operand's). Nothing of the leaf
+    /// outside it is drawn or casts a shadow, so culling tests this box
+    /// ([`Prepared::leaf_clip_box`]).
+    clip: Vec<Aabb>,
     /// Leaves of the model with only unions above them: their whole solid is the model's.
     solid: Vec<bool>,
     /// Per leaf: [`Prepared::leaf_min_width`].

@@ -1,0 +1,271 @@
+//! The beam tracer's coverage estimator on simple edges (issue 19, `docs/beam-tracing.md`,
+//! "Coverage on simple edges"), against exact areas: discs (flat cylinders seen from above),
+//! polygons (rotated boxes and a triangle, their corners inside pixels) and a shadow edge,
+//! through the orthogonal top camera of the small-object tests (one pixel per world unit).
+//!
+//! For every pixel the exact covered fraction `a` of the shape is known, so the pixel's colour
+//! must be `bg + a · (fg − bg)`, where `fg` and `bg` are the colours of pixels wholly inside
+//! and outside. The error on a pixel is how far the drawn colour is from that, as a share of
+//! the contrast (8-bit rounding taken off). The bounds asserted are those of the document:
+//! 0.02 of a pixel on edges without a corner of the outline in the pixel, 0.06 with one.
+//! `cargo test --release --test render_beam_coverage -- --nocapture` prints the errors of
+//! `beam`, `beam` without the estimator and `ss:4`. On failure the images go to
+//! `target/tmp/beam-coverage/`.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::scenes::{BACKDROP, SIDE, top_camera};
+use glam::DVec2;
+use scadbeam::render::{Antialias, Facets, Image, Look, Prepared, RenderSettings, RenderStats, render};
+
+/// The bound on edges whose outline has no corner in the pixel (a share of the pixel).
+const BOUND_EDGE: f64 = 0.02;
+/// The bound where a corner of the outline lies in the pixel.
+const BOUND_CORNER: f64 = 0.06;
+
+fn draw(src: &str, aa: Antialias, coverage: bool, look: Look) -> (Image, RenderStats) {
+    let scene = scadbeam::pipeline::Job::from_text("/nonexistent/cov.scad", "cov.scad", src)
+        .load()
+        .expect("parses")
+        .evaluate()
+        .lower()
+        .into_scene();
+    let p = Prepared::new(&scene, Facets::Auto);
+    let settings = RenderSettings {
+        look,
+        aa,
+        beam_coverage: coverage,
+        threads: 1,
+        ..RenderSettings::default()
+    };
+    render(&p, &top_camera(), &settings)
+}
+
+fn out_dir() -> PathBuf {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/tmp/beam-coverage");
+    let _ = std::fs::create_dir_all(&d);
+    d
+}
+
+/// An outline in pixel coordinates: discs and convex polygons.
+enum Outline {
+    Disc { c: DVec2, r: f64 },
+    Polygon(Vec<DVec2>),
+}
+
+impl Outline {
+    /// The exact share of pixel `(x, y)` the outline covers.
+    fn coverage(&self, x: u32, y: u32) -> f64 {
+        let (x0, y0) = (x as f64, y as f64);
+        match self {
+            Outline::Disc { c, r } => {
+                // The chord's overlap with the pixel's rows, integrated across it (Simpson's
+                // rule on 4,000 strips: far below the bounds tested).
+                let n = 4000;
+                let h = 1.0 / n as f64;
+                let f = |u: f64| {
+                    let dx = x0 + u - c.x;
+                    let q = r * r - dx * dx;
+                    if q <= 0.0 {
+                        return 0.0;
+                    }
+                    let w = q.sqrt();
+                    ((c.y + w).min(y0 + 1.0) - (c.y - w).max(y0)).max(0.0)
+                };
+                let mut sum = f(0.0) + f(1.0);
+                for i in 1..n {
+                    sum += f(i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+                }
+                sum * h / 3.0
+            }
+            Outline::Polygon(p) => {
+                let sq = [
+                    DVec2::new(x0, y0),
+                    DVec2::new(x0 + 1.0, y0),
+                    DVec2::new(x0 + 1.0, y0 + 1.0),
+                    DVec2::new(x0, y0 + 1.0),
+                ];
+                area(&clip(p, &sq))
+            }
+        }
+    }
+
+    /// Whether a corner of the outline lies in pixel `(x, y)`.
+    fn corner_in(&self, x: u32, y: u32) -> bool {
+        match self {
+            Outline::Disc { .. } => false,
+            Outline::Polygon(p) => p.iter().any(|v| {
+                v.x >= x as f64 - 1e-9
+                    && v.x <= x as f64 + 1.0 + 1e-9
+                    && v.y >= y as f64 - 1e-9
+                    && v.y <= y as f64 + 1.0 + 1e-9
+            }),
+        }
+    }
+}
+
+/// Sutherland–Hodgman: convex polygon `p` clipped by convex polygon `by` (both either way
+/// round, `by` counter-clockwise in the y-down frame as built above).
+fn clip(p: &[DVec2], by: &[DVec2]) -> Vec<DVec2> {
+    let mut out = p.to_vec();
+    let orient = signed(by).signum();
+    for i in 0..by.len() {
+        let (a, b) = (by[i], by[(i + 1) % by.len()]);
+        let inside = |q: DVec2| orient * (b - a).perp_dot(q - a) >= 0.0;
+        let input = std::mem::take(&mut out);
+        for j in 0..input.len() {
+            let (s, e) = (input[j], input[(j + 1) % input.len()]);
+            let (si, ei) = (inside(s), inside(e));
+            if si {
+                out.push(s);
+            }
+            if si != ei {
+                let (ds, de) = ((b - a).perp_dot(s - a), (b - a).perp_dot(e - a));
+                out.push(s + (e - s) * (ds / (ds - de)));
+            }
+        }
+        if out.is_empty() {
+            break;
+        }
+    }
+    out
+}
+
+fn signed(p: &[DVec2]) -> f64 {
+    (0..p.len())
+        .map(|i| p[i].perp_dot(p[(i + 1) % p.len()]))
+        .sum::<f64>()
+        * 0.5
+}
+
+fn area(p: &[DVec2]) -> f64 {
+    if p.len() < 3 { 0.0 } else { signed(p).abs() }
+}
+
+/// Per edge pixel of `outlines` (each over its own part of the image): the error of `img`, as
+/// a share of the contrast, and whether an outline corner lies in the pixel.
+fn errors(img: &Image, outlines: &[Outline], fg_at: (u32, u32), bg_at: (u32, u32)) -> Vec<(f64, bool)> {
+    let px = |x: u32, y: u32| img.pixels[(y * img.width + x) as usize];
+    let (fg, bg) = (px(fg_at.0, fg_at.1), px(bg_at.0, bg_at.1));
+    // The channel of the largest contrast.
+    let ch = (0..3)
+        .max_by_key(|&i| (fg[i] as i32 - bg[i] as i32).abs())
+        .unwrap_or(0);
+    let contrast = fg[ch] as f64 - bg[ch] as f64;
+    assert!(contrast.abs() > 100.0, "the test needs a strong contrast ({contrast})");
+    let mut out = Vec::new();
+    for y in 0..img.height {
+        for x in 0..img.width {
+            let a: f64 = outlines.iter().map(|o| o.coverage(x, y)).sum();
+            if a <= 1e-9 || a >= 1.0 - 1e-9 {
+                continue;
+            }
+            let seen = (px(x, y)[ch] as f64 - bg[ch] as f64) / contrast;
+            // Rounding to 8 bits moves a pixel by up to half a level.
+            let err = ((seen - a).abs() - 0.5 / contrast.abs()).max(0.0);
+            out.push((err, outlines.iter().any(|o| o.corner_in(x, y))));
+        }
+    }
+    out
+}
+
+fn summary(e: &[(f64, bool)]) -> (f64, f64, f64) {
+    let mean = e.iter().map(|x| x.0).sum::<f64>() / e.len().max(1) as f64;
+    let edge = e.iter().filter(|x| !x.1).map(|x| x.0).fold(0.0, f64::max);
+    let corner = e.iter().filter(|x| x.1).map(|x| x.0).fold(0.0, f64::max);
+    (mean, edge, corner)
+}
+
+/// Discs and polygons in the top view: `(source, outlines in pixel coordinates)`.
+fn shapes() -> (String, Vec<Outline>) {
+    let cam = top_camera();
+    let to_px = |x: f64, y: f64| {
+        let (a, b) = cam.project(glam::DVec3::new(x, y, 0.0));
+        DVec2::new(a, b)
+    };
+    let mut src = String::from(BACKDROP);
+    let mut outlines = Vec::new();
+    // Discs from 2.6 to 18 px across, centred off the lattice.
+    let discs = [(-40.3, -35.7, 9.1), (-10.45, -38.2, 5.35), (22.7, -30.15, 3.3), (45.1, -44.6, 1.3)];
+    for (x, y, r) in discs {
+        src += &format!("color([0.95, 0.8, 0.3]) translate([{x}, {y}, 0]) cylinder(r = {r}, h = 1, $fn = 96);\n");
+        let c = to_px(x, y);
+        let rp = (to_px(x + r, y) - c).length();
+        outlines.push(Outline::Disc { c, r: rp });
+    }
+    // Boxes turned by several angles, and a triangle.
+    let boxes = [(-45.0, 5.0, 17.0, 11.0, 17.0), (-12.3, 8.8, 9.5, 14.2, 41.0), (18.6, 3.1, 20.0, 6.3, 3.5), (42.2, 12.7, 8.0, 8.0, 60.0)];
+    for (x, y, w, h, deg) in boxes {
+        src += &format!(
+            "color([0.95, 0.8, 0.3]) translate([{x}, {y}, 0]) rotate([0, 0, {deg}]) cube([{w}, {h}, 1]);\n"
+        );
+        let (s, c) = (deg as f64).to_radians().sin_cos();
+        let pts = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
+            .map(|(u, v)| to_px(x + c * u - s * v, y + s * u + c * v));
+        outlines.push(Outline::Polygon(pts.to_vec()));
+    }
+    let tri = [(-40.2, 35.3), (-12.9, 44.1), (-30.7, 58.6)];
+    src += &format!(
+        "color([0.95, 0.8, 0.3]) linear_extrude(1) polygon([{}]);\n",
+        tri.iter()
+            .map(|(x, y)| format!("[{x}, {y}]"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    outlines.push(Outline::Polygon(tri.iter().map(|&(x, y)| to_px(x, y)).collect()));
+    (src, outlines)
+}
+
+#[test]
+fn coverage_meets_its_bound_on_discs_and_polygons() {
+    let (src, outlines) = shapes();
+    let cam = top_camera();
+    let inside = {
+        let (a, b) = cam.project(glam::DVec3::new(-40.3, -35.7, 0.0));
+        (a as u32, b as u32)
+    };
+    let outside = (2, 2);
+    let look = Look::OpenScad;
+    let (beam, st) = draw(&src, Antialias::Beam(8), true, look);
+    let (off, _) = draw(&src, Antialias::Beam(8), false, look);
+    let (ss4, _) = draw(&src, Antialias::Supersample(4), true, look);
+    let (e_beam, e_off, e_ss4) = (
+        errors(&beam, &outlines, inside, outside),
+        errors(&off, &outlines, inside, outside),
+        errors(&ss4, &outlines, inside, outside),
+    );
+    let (mb, eb, cb) = summary(&e_beam);
+    let (mo, eo, co) = summary(&e_off);
+    let (m4, e4, c4) = summary(&e_ss4);
+    eprintln!(
+        "coverage on {} edge pixels ({} with an outline corner), {SIDE}x{SIDE}; estimator used on {} pixels, gave up on {}, {} rays:\n  \
+         beam:           mean {mb:.4}, largest {eb:.4} on edges, {cb:.4} at corners\n  \
+         beam, no coverage: mean {mo:.4}, largest {eo:.4} on edges, {co:.4} at corners\n  \
+         ss:4:           mean {m4:.4}, largest {e4:.4} on edges, {c4:.4} at corners",
+        e_beam.len(),
+        e_beam.iter().filter(|x| x.1).count(),
+        st.beam.coverage_pixels,
+        st.beam.coverage_fallbacks,
+        st.beam.coverage_rays
+    );
+    let failed = eb > BOUND_EDGE || cb > BOUND_CORNER || mb > m4 / 2.0;
+    if failed {
+        for (img, name) in [(&beam, "beam.png"), (&off, "off.png"), (&ss4, "ss4.png")] {
+            if let Ok(b) = img.to_png(false) {
+                let _ = std::fs::write(out_dir().join(name), b);
+            }
+        }
+    }
+    // The estimator is what drew most of these edges.
+    assert!(
+        st.beam.coverage_pixels as f64 >= 0.8 * e_beam.len() as f64,
+        "the estimator coloured {} of {} edge pixels",
+        st.beam.coverage_pixels,
+        e_beam.len()
+    );
+    assert!(eb <= BOUND_EDGE, "largest error on an edge {eb} > {BOUND_EDGE}");
+    assert!(cb <= BOUND_CORNER, "largest error at a corner {cb} > {BOUND_CORNER}");
+    assert!(mb <= m4 / 2.0, "mean error {mb} not under half of ss:4's {m4}");
+}
