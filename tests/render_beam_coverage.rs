@@ -18,12 +18,15 @@ use std::path::{Path, PathBuf};
 
 use common::scenes::{BACKDROP, SIDE, top_camera};
 use glam::DVec2;
-use scadbeam::render::{Antialias, Facets, Image, Look, Prepared, RenderSettings, RenderStats, render};
+use scadbeam::render::{
+    Antialias, Facets, Image, Look, Prepared, RenderSettings, RenderStats, render,
+};
 
 /// The bound on edges whose outline has no corner in the pixel (a share of the pixel).
 const BOUND_EDGE: f64 = 0.02;
-/// The bound where a corner of the outline lies in the pixel.
-const BOUND_CORNER: f64 = 0.06;
+/// The bound where a corner of the outline lies in the pixel (a parabola taken for a
+/// corner: `chord · sagitta / 6` at most, about 0.06 for a right angle at the pixel's middle).
+const BOUND_CORNER: f64 = 0.08;
 
 fn draw(src: &str, aa: Antialias, coverage: bool, look: Look) -> (Image, RenderStats) {
     let scene = scadbeam::pipeline::Job::from_text("/nonexistent/cov.scad", "cov.scad", src)
@@ -146,7 +149,12 @@ fn area(p: &[DVec2]) -> f64 {
 
 /// Per edge pixel of `outlines` (each over its own part of the image): the error of `img`, as
 /// a share of the contrast, and whether an outline corner lies in the pixel.
-fn errors(img: &Image, outlines: &[Outline], fg_at: (u32, u32), bg_at: (u32, u32)) -> Vec<(f64, bool)> {
+fn errors(
+    img: &Image,
+    outlines: &[Outline],
+    fg_at: (u32, u32),
+    bg_at: (u32, u32),
+) -> Vec<(f64, bool)> {
     let px = |x: u32, y: u32| img.pixels[(y * img.width + x) as usize];
     let (fg, bg) = (px(fg_at.0, fg_at.1), px(bg_at.0, bg_at.1));
     // The channel of the largest contrast.
@@ -154,7 +162,10 @@ fn errors(img: &Image, outlines: &[Outline], fg_at: (u32, u32), bg_at: (u32, u32
         .max_by_key(|&i| (fg[i] as i32 - bg[i] as i32).abs())
         .unwrap_or(0);
     let contrast = fg[ch] as f64 - bg[ch] as f64;
-    assert!(contrast.abs() > 100.0, "the test needs a strong contrast ({contrast})");
+    assert!(
+        contrast.abs() > 100.0,
+        "the test needs a strong contrast ({contrast})"
+    );
     let mut out = Vec::new();
     for y in 0..img.height {
         for x in 0..img.width {
@@ -188,15 +199,27 @@ fn shapes() -> (String, Vec<Outline>) {
     let mut src = String::from(BACKDROP);
     let mut outlines = Vec::new();
     // Discs from 2.6 to 18 px across, centred off the lattice.
-    let discs = [(-40.3, -35.7, 9.1), (-10.45, -38.2, 5.35), (22.7, -30.15, 3.3), (45.1, -44.6, 1.3)];
+    let discs = [
+        (-40.3, -35.7, 9.1),
+        (-10.45, -38.2, 5.35),
+        (22.7, -30.15, 3.3),
+        (45.1, -44.6, 1.3),
+    ];
     for (x, y, r) in discs {
-        src += &format!("color([0.95, 0.8, 0.3]) translate([{x}, {y}, 0]) cylinder(r = {r}, h = 1, $fn = 96);\n");
+        src += &format!(
+            "color([0.95, 0.8, 0.3]) translate([{x}, {y}, 0]) cylinder(r = {r}, h = 1, $fn = 96);\n"
+        );
         let c = to_px(x, y);
         let rp = (to_px(x + r, y) - c).length();
         outlines.push(Outline::Disc { c, r: rp });
     }
     // Boxes turned by several angles, and a triangle.
-    let boxes = [(-45.0, 5.0, 17.0, 11.0, 17.0), (-12.3, 8.8, 9.5, 14.2, 41.0), (18.6, 3.1, 20.0, 6.3, 3.5), (42.2, 12.7, 8.0, 8.0, 60.0)];
+    let boxes = [
+        (-45.0, 5.0, 17.0, 11.0, 17.0),
+        (-12.3, 8.8, 9.5, 14.2, 41.0),
+        (18.6, 3.1, 20.0, 6.3, 3.5),
+        (42.2, 12.7, 8.0, 8.0, 60.0),
+    ];
     for (x, y, w, h, deg) in boxes {
         src += &format!(
             "color([0.95, 0.8, 0.3]) translate([{x}, {y}, 0]) rotate([0, 0, {deg}]) cube([{w}, {h}, 1]);\n"
@@ -214,7 +237,9 @@ fn shapes() -> (String, Vec<Outline>) {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    outlines.push(Outline::Polygon(tri.iter().map(|&(x, y)| to_px(x, y)).collect()));
+    outlines.push(Outline::Polygon(
+        tri.iter().map(|&(x, y)| to_px(x, y)).collect(),
+    ));
     (src, outlines)
 }
 
@@ -258,14 +283,188 @@ fn coverage_meets_its_bound_on_discs_and_polygons() {
             }
         }
     }
-    // The estimator is what drew most of these edges.
+    // The estimator is what drew most of these edges (not those of the 2.6 px disc, whose
+    // inscribed square is under 2 px across, nor pixels a disc pokes into through one side).
     assert!(
-        st.beam.coverage_pixels as f64 >= 0.8 * e_beam.len() as f64,
+        st.beam.coverage_pixels as f64 >= 0.7 * e_beam.len() as f64,
         "the estimator coloured {} of {} edge pixels",
         st.beam.coverage_pixels,
         e_beam.len()
     );
-    assert!(eb <= BOUND_EDGE, "largest error on an edge {eb} > {BOUND_EDGE}");
-    assert!(cb <= BOUND_CORNER, "largest error at a corner {cb} > {BOUND_CORNER}");
-    assert!(mb <= m4 / 2.0, "mean error {mb} not under half of ss:4's {m4}");
+    assert!(
+        eb <= BOUND_EDGE,
+        "largest error on an edge {eb} > {BOUND_EDGE}"
+    );
+    assert!(
+        cb <= BOUND_CORNER,
+        "largest error at a corner {cb} > {BOUND_CORNER}"
+    );
+    assert!(
+        mb <= m4 / 2.0,
+        "mean error {mb} not under half of ss:4's {m4}"
+    );
+}
+
+#[test]
+fn coverage_meets_its_bound_on_a_shadow_edge() {
+    // A turned plate over the floor; its shadow's edge on the floor, away from the plate.
+    let cam = top_camera();
+    let light = cam
+        .inverse_modelview()
+        .transform_vector3(scadbeam::render::shade::KEY_LIGHT)
+        .normalize();
+    assert!(light.z > 0.1, "the key light comes from above ({light})");
+    let (x, y, w, h, deg, z0) = (-20.3, -14.9, 34.0, 22.0, 23.0, 6.0);
+    let src = format!(
+        "{}color([0.9, 0.9, 0.85]) translate([{x}, {y}, {z0}]) rotate([0, 0, {deg}]) cube([{w}, {h}, 1]);\n",
+        common::scenes::FLOOR
+    );
+    let (sn, cs) = (deg as f64).to_radians().sin_cos();
+    let corner =
+        |u: f64, v: f64, z: f64| glam::DVec3::new(x + cs * u - sn * v, y + sn * u + cs * v, z);
+    let to_px = |p: glam::DVec3| {
+        let (a, b) = cam.project(p);
+        DVec2::new(a, b)
+    };
+    let rect = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)];
+    // The plate as seen (its top), and its shadow on the floor's top (z = 0): the hull of its
+    // eight corners moved along the light.
+    let plate: Vec<DVec2> = rect
+        .iter()
+        .map(|&(u, v)| to_px(corner(u, v, z0 + 1.0)))
+        .collect();
+    let mut pts: Vec<DVec2> = Vec::new();
+    for z in [z0, z0 + 1.0] {
+        for &(u, v) in &rect {
+            let p = corner(u, v, z);
+            pts.push(to_px(p - light * (p.z / light.z)));
+        }
+    }
+    let shadow = Outline::Polygon(hull(&pts));
+    let plate = Outline::Polygon(plate);
+    let (beam, st) = draw(&src, Antialias::Beam(8), true, Look::Shaded);
+    let (ss4, _) = draw(&src, Antialias::Supersample(4), true, Look::Shaded);
+    let (off, _) = draw(&src, Antialias::Beam(8), false, Look::Shaded);
+    // Floor pixels wholly lit and wholly in shadow, away from the plate.
+    let mut lit_at = None;
+    let mut dark_at = None;
+    for py in 0..SIDE {
+        for px in 0..SIDE {
+            if plate.coverage(px, py) > 0.0
+                || !(4..SIDE - 4).contains(&px)
+                || !(4..SIDE - 4).contains(&py)
+            {
+                continue;
+            }
+            let a = shadow.coverage(px, py);
+            if a >= 1.0 - 1e-9 && dark_at.is_none() {
+                dark_at = Some((px, py));
+            } else if a <= 0.0 && lit_at.is_none() {
+                lit_at = Some((px, py));
+            }
+        }
+    }
+    let (lit_at, dark_at) = (
+        lit_at.expect("a lit pixel"),
+        dark_at.expect("a shadowed pixel"),
+    );
+    let measure = |img: &Image| -> Vec<(f64, bool)> {
+        let px = |x: u32, y: u32| img.pixels[(y * img.width + x) as usize];
+        let (dark, lit) = (px(dark_at.0, dark_at.1), px(lit_at.0, lit_at.1));
+        let ch = (0..3)
+            .max_by_key(|&i| (dark[i] as i32 - lit[i] as i32).abs())
+            .unwrap_or(0);
+        let contrast = dark[ch] as f64 - lit[ch] as f64;
+        assert!(
+            contrast.abs() > 40.0,
+            "the shadow needs contrast ({contrast})"
+        );
+        let mut out = Vec::new();
+        for y in 1..img.height - 1 {
+            for x in 1..img.width - 1 {
+                // Away from the plate (and its neighbours, for its own edge's spread).
+                let near_plate =
+                    (x - 1..=x + 1).any(|a| (y - 1..=y + 1).any(|b| plate.coverage(a, b) > 0.0));
+                let a = shadow.coverage(x, y);
+                if near_plate || a <= 1e-9 || a >= 1.0 - 1e-9 {
+                    continue;
+                }
+                let seen = (px(x, y)[ch] as f64 - lit[ch] as f64) / contrast;
+                let err = ((seen - a).abs() - 0.5 / contrast.abs()).max(0.0);
+                out.push((err, shadow.corner_in(x, y)));
+            }
+        }
+        out
+    };
+    let (e_beam, e_ss4, e_off) = (measure(&beam), measure(&ss4), measure(&off));
+    let (mb, eb, cb) = summary(&e_beam);
+    let (m4, e4, c4) = summary(&e_ss4);
+    let (mo, eo, co) = summary(&e_off);
+    eprintln!(
+        "shadow edge on {} floor pixels; estimator used on {} pixels in the image, gave up on {}:\n  \
+         beam:           mean {mb:.4}, largest {eb:.4} on edges, {cb:.4} at corners\n  \
+         beam, no coverage: mean {mo:.4}, largest {eo:.4} on edges, {co:.4} at corners\n  \
+         ss:4:           mean {m4:.4}, largest {e4:.4} on edges, {c4:.4} at corners",
+        e_beam.len(),
+        st.beam.coverage_pixels,
+        st.beam.coverage_fallbacks,
+    );
+    if eb > BOUND_EDGE || cb > BOUND_CORNER || mb > m4 / 2.0 {
+        for (img, name) in [
+            (&beam, "shadow-beam.png"),
+            (&off, "shadow-off.png"),
+            (&ss4, "shadow-ss4.png"),
+        ] {
+            if let Ok(b) = img.to_png(false) {
+                let _ = std::fs::write(out_dir().join(name), b);
+            }
+        }
+    }
+    assert!(
+        e_beam.len() > 40,
+        "the shadow's edge crosses {} pixels",
+        e_beam.len()
+    );
+    assert!(
+        st.beam.coverage_pixels as f64 >= 0.7 * e_beam.len() as f64,
+        "the estimator coloured {} pixels",
+        st.beam.coverage_pixels
+    );
+    assert!(
+        eb <= BOUND_EDGE,
+        "largest error on the shadow's edge {eb} > {BOUND_EDGE}"
+    );
+    assert!(
+        cb <= BOUND_CORNER,
+        "largest error at a corner of the shadow {cb} > {BOUND_CORNER}"
+    );
+    assert!(
+        mb <= m4 / 2.0,
+        "mean error {mb} not under half of ss:4's {m4}"
+    );
+}
+
+/// The convex hull of some points (Andrew's monotone chain).
+fn hull(points: &[DVec2]) -> Vec<DVec2> {
+    let mut p = points.to_vec();
+    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let mut h: Vec<DVec2> = Vec::new();
+    for pass in 0..2 {
+        let start = h.len();
+        let it: Vec<DVec2> = if pass == 0 {
+            p.clone()
+        } else {
+            p.iter().rev().copied().collect()
+        };
+        for q in it {
+            while h.len() >= start + 2
+                && (h[h.len() - 1] - h[h.len() - 2]).perp_dot(q - h[h.len() - 2]) <= 0.0
+            {
+                h.pop();
+            }
+            h.push(q);
+        }
+        h.pop();
+    }
+    h
 }

@@ -79,6 +79,9 @@ const UNIT: [DVec2; 4] = [
     DVec2::new(0.0, 1.0),
 ];
 
+/// A probe's answer: which class a point of the pixel is in (`None`: neither can be said).
+type Probe<'p, T> = &'p mut dyn FnMut(&BeamTracer<'_, '_>, &mut TileCtx, &mut BeamScratch, (f64, f64)) -> Option<T>;
+
 impl BeamTracer<'_, '_> {
     /// Colours pixel region `r` (one pixel, in the sub-pixel regime: `enter_pixel` has run) by
     /// the area each of the two surfaces its corners see covers, when the estimator applies;
@@ -99,8 +102,7 @@ impl BeamTracer<'_, '_> {
             return false;
         }
         let keys = c.map(|x| x.key);
-        let change: [bool; 4] = std::array::from_fn(|i| keys[i] != keys[(i + 1) % 4]);
-        if change.iter().filter(|&&b| b).count() != 2 {
+        if changes(&keys) != 2 {
             return false;
         }
         let n = list.1 - list.0;
@@ -117,7 +119,6 @@ impl BeamTracer<'_, '_> {
         // in the pixel (its light list for the pixel is empty) where the light falls on it.
         // When wide casters can shadow it, the light is checked again at the edge's ends.
         let origin = (r.a0, r.b0);
-        let a_key = keys[0];
         let mut verify: smallvec::SmallVec<[(Key, bool); 2]> = smallvec::SmallVec::new();
         for key in distinct(keys) {
             let Some(k) = key else { continue };
@@ -134,26 +135,25 @@ impl BeamTracer<'_, '_> {
                 verify.push((k, mine[0].lit));
             }
         }
-        // Where the edge crosses the two sides.
-        let (x0, y0) = (ctx.px(r.a0), ctx.py(r.b0));
-        let mut ends: smallvec::SmallVec<[(usize, DVec2); 2]> = smallvec::SmallVec::new();
-        for i in 0..4 {
-            if !change[i] {
-                continue;
-            }
-            let Some(u) = self.side_crossing(ctx, s, r, i, (keys[i], keys[(i + 1) % 4])) else {
-                ctx.stats.beam.coverage_fallbacks += 1;
-                return false;
-            };
-            ends.push((i, UNIT[i].lerp(UNIT[(i + 1) % 4], u)));
-        }
+        let mut probe = |bt: &BeamTracer<'_, '_>, ctx: &mut TileCtx, s: &mut BeamScratch, at| {
+            Some(bt.probe(ctx, s, at))
+        };
+        let Some((area, ends)) = self.cover(ctx, s, r, keys, false, &mut probe) else {
+            ctx.stats.beam.coverage_fallbacks += 1;
+            return false;
+        };
         // The light at the edge's ends, on each surface that wide casters can shadow: the
         // corners and the ends are the vertices of that surface's part of the pixel (up to
         // the bulge), so a straight shadow edge that cuts it separates two of them.
+        let (x0, y0) = (ctx.px(r.a0), ctx.py(r.b0));
         for &(k, lit) in &verify {
             for &(i, e) in &ends {
                 // Just inside the surface's part: towards the corner of side i that sees it.
-                let toward = if keys[i] == Some(k) { UNIT[i] } else { UNIT[(i + 1) % 4] };
+                let toward = if keys[i] == Some(k) {
+                    UNIT[i]
+                } else {
+                    UNIT[(i + 1) % 4]
+                };
                 let p = e + (toward - e) * (PROBE / (toward - e).length().max(PROBE));
                 if self.lit_at(ctx, s, origin, (x0 + p.x, y0 + p.y), k, caches) != Some(lit) {
                     ctx.stats.beam.coverage_fallbacks += 1;
@@ -161,77 +161,67 @@ impl BeamTracer<'_, '_> {
                 }
             }
         }
-        // The polygon of the first corner's surface: its corners and the two crossings.
-        let mut poly: smallvec::SmallVec<[DVec2; 6]> = smallvec::SmallVec::new();
-        for i in 0..4 {
-            if keys[i] == a_key {
-                poly.push(UNIT[i]);
-            }
-            if let Some(&(_, e)) = ends.iter().find(|(j, _)| *j == i) {
-                poly.push(e);
-            }
+        let first = keys[0];
+        self.write_coverage(ctx, s, r, area, c, |x| x.key == first);
+        true
+    }
+
+    /// [`BeamTracer::edge_coverage`] for a shadow edge: a pixel split for its light alone
+    /// (its corners see one surface, which faces the light), whose corners are lit in a
+    /// contiguous pattern and whose every possible caster is wide, coloured by the lit area,
+    /// found with shadow rays through the pixel's light list for the surface.
+    pub(super) fn shadow_coverage(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        r: Rect,
+        c: &[Corner; 4],
+        caches: &[(Key, (usize, usize))],
+    ) -> bool {
+        if !self.tr.settings.beam_coverage || self.tr.overlays || !s.pixel.masked {
+            return false;
         }
-        let mut area = shoelace(&poly);
-        // The bulge: probes beside the chord's middle, on the normal towards the first surface.
-        let (e1, e2) = (ends[0].1, ends[1].1);
-        let chord = e2 - e1;
-        let len = chord.length();
-        if len > 1e-6 {
-            let mid = (e1 + e2) * 0.5;
-            let mut nrm = chord.perp() / len;
-            if poly
-                .iter()
-                .map(|p| (*p - mid).dot(nrm))
-                .sum::<f64>()
-                < 0.0
-            {
-                nrm = -nrm;
-            }
-            let room_a = room(mid, nrm);
-            let room_b = room(mid, -nrm);
-            if room_a > PROBE && room_b > PROBE {
-                let b_key = keys[(ends[0].0 + 1) % 4];
-                let at = |p: DVec2| (x0 + p.x, y0 + p.y);
-                let pa = self.probe(ctx, s, at(mid + nrm * PROBE));
-                let pb = self.probe(ctx, s, at(mid - nrm * PROBE));
-                let third = |k: Option<Key>| k != a_key && k != b_key;
-                if third(pa) || third(pb) {
-                    ctx.stats.beam.coverage_fallbacks += 1;
-                    return false;
-                }
-                match (pa == a_key, pb == b_key) {
-                    (true, true) => {}
-                    (false, true) => {
-                        // The second surface bulges into the first's side by more than PROBE.
-                        let Some(sag) =
-                            self.sagitta(ctx, s, (x0, y0), mid, nrm, room_a, (b_key, a_key))
-                        else {
-                            ctx.stats.beam.coverage_fallbacks += 1;
-                            return false;
-                        };
-                        area -= 2.0 / 3.0 * len * sag;
-                    }
-                    (true, false) => {
-                        let Some(sag) =
-                            self.sagitta(ctx, s, (x0, y0), mid, -nrm, room_b, (a_key, b_key))
-                        else {
-                            ctx.stats.beam.coverage_fallbacks += 1;
-                            return false;
-                        };
-                        area += 2.0 / 3.0 * len * sag;
-                    }
-                    (false, false) => {
-                        ctx.stats.beam.coverage_fallbacks += 1;
-                        return false;
-                    }
-                }
-            }
+        let Some(k) = c[0].key else {
+            return false;
+        };
+        if c.iter().any(|x| !x.simple || x.key != Some(k) || !x.facing) {
+            return false;
         }
-        let area = area.clamp(0.0, 1.0);
-        let side_colour = |want: Option<Key>| {
+        let lit = c.map(|x| x.lit);
+        if changes(&lit) != 2 {
+            return false;
+        }
+        let origin = (r.a0, r.b0);
+        if !self.pixel_casters_wide(ctx, s, origin, k, caches, &c[0], WIDE) {
+            return false;
+        }
+        let mut probe = |bt: &BeamTracer<'_, '_>, ctx: &mut TileCtx, s: &mut BeamScratch, at| {
+            bt.lit_at(ctx, s, origin, at, k, caches)
+        };
+        let Some((area, _)) = self.cover(ctx, s, r, lit, true, &mut probe) else {
+            ctx.stats.beam.coverage_fallbacks += 1;
+            return false;
+        };
+        let first = lit[0];
+        self.write_coverage(ctx, s, r, area, c, |x| x.lit == first);
+        true
+    }
+
+    /// The pixel's colour: `area` of the mean of the corners `first` holds for, the rest the
+    /// mean of the others.
+    fn write_coverage(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        r: Rect,
+        area: f64,
+        c: &[Corner; 4],
+        first: impl Fn(&Corner) -> bool,
+    ) {
+        let mean = |want: bool| {
             let mut acc = [0.0; 4];
             let mut k = 0.0;
-            for x in c.iter().filter(|x| x.key == want) {
+            for x in c.iter().filter(|x| first(x) == want) {
                 for i in 0..4 {
                     acc[i] += x.color[i];
                 }
@@ -239,8 +229,7 @@ impl BeamTracer<'_, '_> {
             }
             acc.map(|v| v / k)
         };
-        let b_key = keys[(ends[0].0 + 1) % 4];
-        let (ca, cb) = (side_colour(a_key), side_colour(b_key));
+        let (ca, cb) = (mean(true), mean(false));
         let d = ctx.d;
         let (px, py) = (r.a0 / d, r.b0 / d);
         let acc = &mut s.colour.accum[(py * ctx.tw + px) as usize];
@@ -248,19 +237,97 @@ impl BeamTracer<'_, '_> {
             acc[i] = ca[i] * area + cb[i] * (1.0 - area);
         }
         ctx.stats.beam.coverage_pixels += 1;
-        true
     }
 
-    /// Where the edge between `ends` (the keys at side `i`'s two corners, in corner order)
-    /// crosses side `i` of pixel `r`, from corner `i` (0..1); `None` when a ray on it sees a
-    /// third surface. Found once per side and tile.
-    fn side_crossing(
+    /// The share of pixel `r` on the side of its first corner, whose corners are in classes
+    /// `cls` (two, in a contiguous pattern), and where the boundary crosses the two sides
+    /// that change (side index and point in the unit square); `None` when a probe answers
+    /// neither class. `shadow` picks the side cache.
+    fn cover<T: Copy + PartialEq>(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        r: Rect,
+        cls: [T; 4],
+        shadow: bool,
+        probe: Probe<'_, T>,
+    ) -> Option<(f64, smallvec::SmallVec<[(usize, DVec2); 2]>)> {
+        let (x0, y0) = (ctx.px(r.a0), ctx.py(r.b0));
+        let first = cls[0];
+        let mut ends: smallvec::SmallVec<[(usize, DVec2); 2]> = smallvec::SmallVec::new();
+        for i in 0..4 {
+            let j = (i + 1) % 4;
+            if cls[i] == cls[j] {
+                continue;
+            }
+            let u = self.side_crossing(ctx, s, r, i, (cls[i], cls[j]), shadow, &mut *probe)?;
+            ends.push((i, UNIT[i].lerp(UNIT[j], u)));
+        }
+        if ends.len() != 2 {
+            return None;
+        }
+        // The polygon of the first corner's class: its corners and the two crossings.
+        let mut poly: smallvec::SmallVec<[DVec2; 6]> = smallvec::SmallVec::new();
+        for i in 0..4 {
+            if cls[i] == first {
+                poly.push(UNIT[i]);
+            }
+            if let Some(&(_, e)) = ends.iter().find(|(j, _)| *j == i) {
+                poly.push(e);
+            }
+        }
+        let mut area = shoelace(&poly);
+        // The bulge: probes beside the chord's middle, on the normal towards the first class.
+        let (e1, e2) = (ends[0].1, ends[1].1);
+        let chord = e2 - e1;
+        let len = chord.length();
+        if len > 1e-6 {
+            let mid = (e1 + e2) * 0.5;
+            let mut nrm = chord.perp() / len;
+            if poly.iter().map(|p| (*p - mid).dot(nrm)).sum::<f64>() < 0.0 {
+                nrm = -nrm;
+            }
+            let (room_a, room_b) = (room(mid, nrm), room(mid, -nrm));
+            if room_a > PROBE && room_b > PROBE {
+                let other = cls[(ends[0].0 + 1) % 4];
+                let at = |p: DVec2| (x0 + p.x, y0 + p.y);
+                let pa = probe(self, ctx, s, at(mid + nrm * PROBE))?;
+                let pb = probe(self, ctx, s, at(mid - nrm * PROBE))?;
+                let third = |k: T| k != first && k != other;
+                if third(pa) || third(pb) {
+                    return None;
+                }
+                match (pa == first, pb == other) {
+                    (true, true) => {}
+                    (false, true) => {
+                        // The other class bulges into the first's side by more than PROBE.
+                        let sag = self.sagitta(ctx, s, (x0, y0), mid, nrm, room_a, (other, first), &mut *probe)?;
+                        area -= 2.0 / 3.0 * len * sag;
+                    }
+                    (true, false) => {
+                        let sag = self.sagitta(ctx, s, (x0, y0), mid, -nrm, room_b, (first, other), &mut *probe)?;
+                        area += 2.0 / 3.0 * len * sag;
+                    }
+                    (false, false) => return None,
+                }
+            }
+        }
+        Some((area.clamp(0.0, 1.0), ends))
+    }
+
+    /// Where the boundary between `ends` (the classes at side `i`'s two corners, in corner
+    /// order) crosses side `i` of pixel `r`, from corner `i` (0..1); `None` when a probe on
+    /// it answers neither. Found once per side and tile.
+    #[allow(clippy::too_many_arguments)]
+    fn side_crossing<T: Copy + PartialEq>(
         &self,
         ctx: &mut TileCtx,
         s: &mut BeamScratch,
         r: Rect,
         i: usize,
-        ends: (Option<Key>, Option<Key>),
+        ends: (T, T),
+        shadow: bool,
+        probe: Probe<'_, T>,
     ) -> Option<f64> {
         let d = ctx.d;
         let (pa, pb) = (r.a0 / d, r.b0 / d);
@@ -271,34 +338,44 @@ impl BeamTracer<'_, '_> {
             2 => ((pa, pb + 1), 0, true),
             _ => ((pa, pb), 1, true),
         };
-        let slot = ((lo.1 * s.sides.row + lo.0) * 2 + dir) as usize;
+        fn pick(s: &mut BeamScratch, shadow: bool) -> &mut SideCache {
+            if shadow { &mut s.shadow_sides } else { &mut s.sides }
+        }
+        let slot = {
+            let sc = pick(s, shadow);
+            ((lo.1 * sc.row + lo.0) * 2 + dir) as usize
+        };
         let (from, to) = if reversed { (ends.1, ends.0) } else { ends };
-        let cached = s.sides.slots[slot];
-        let at = if cached.stamp == s.sides.stamp {
-            cached.at
-        } else {
-            let (x, y) = (ctx.x0 as f64 + lo.0 as f64, ctx.y0 as f64 + lo.1 as f64);
-            let (dx, dy) = if dir == 0 { (1.0, 0.0) } else { (0.0, 1.0) };
-            let (mut a, mut b) = (0.0f64, 1.0f64);
-            let mut found = true;
-            for _ in 0..SIDE_STEPS {
-                let m = 0.5 * (a + b);
-                let k = self.probe(ctx, s, (x + dx * m, y + dy * m));
-                if k == from {
-                    a = m;
-                } else if k == to {
-                    b = m;
-                } else {
-                    found = false;
-                    break;
+        let cached = {
+            let sc = pick(s, shadow);
+            (sc.slots[slot].stamp == sc.stamp).then_some(sc.slots[slot].at)
+        };
+        let at = match cached {
+            Some(at) => at,
+            None => {
+                let (x, y) = (ctx.x0 as f64 + lo.0 as f64, ctx.y0 as f64 + lo.1 as f64);
+                let (dx, dy) = if dir == 0 { (1.0, 0.0) } else { (0.0, 1.0) };
+                let (mut a, mut b) = (0.0f64, 1.0f64);
+                let mut found = true;
+                for _ in 0..SIDE_STEPS {
+                    let m = 0.5 * (a + b);
+                    match probe(self, ctx, s, (x + dx * m, y + dy * m)) {
+                        Some(k) if k == from => a = m,
+                        Some(k) if k == to => b = m,
+                        _ => {
+                            found = false;
+                            break;
+                        }
+                    }
                 }
+                let at = if found { 0.5 * (a + b) } else { f64::NAN };
+                let sc = pick(s, shadow);
+                sc.slots[slot] = SideSlot {
+                    stamp: sc.stamp,
+                    at,
+                };
+                at
             }
-            let at = if found { 0.5 * (a + b) } else { f64::NAN };
-            s.sides.slots[slot] = SideSlot {
-                stamp: s.sides.stamp,
-                at,
-            };
-            at
         };
         if at.is_nan() {
             return None;
@@ -306,11 +383,11 @@ impl BeamTracer<'_, '_> {
         Some(if reversed { 1.0 - at } else { at })
     }
 
-    /// How far the edge bulges along `dir` from `mid` (pixel units, within `room`): the probe
-    /// at `PROBE` saw `keys.0`, the surface that bulges; bisected to where `keys.1` starts.
-    /// `None` when `keys.1` is not found within the pixel, or a third surface is.
+    /// How far the boundary bulges along `dir` from `mid` (pixel units, within `room`): the
+    /// probe at `PROBE` answered `cls.0`, the class that bulges; bisected to where `cls.1`
+    /// starts. `None` when `cls.1` is not found within the pixel, or a probe answers neither.
     #[allow(clippy::too_many_arguments)]
-    fn sagitta(
+    fn sagitta<T: Copy + PartialEq>(
         &self,
         ctx: &mut TileCtx,
         s: &mut BeamScratch,
@@ -318,26 +395,24 @@ impl BeamTracer<'_, '_> {
         mid: DVec2,
         dir: DVec2,
         room: f64,
-        keys: (Option<Key>, Option<Key>),
+        cls: (T, T),
+        probe: Probe<'_, T>,
     ) -> Option<f64> {
         let at = |t: f64| {
             let p = mid + dir * t;
             (origin.0 + p.x, origin.1 + p.y)
         };
         let far = room * (1.0 - 1e-6);
-        if self.probe(ctx, s, at(far)) != keys.1 {
+        if probe(self, ctx, s, at(far))? != cls.1 {
             return None;
         }
         let (mut a, mut b) = (PROBE, far);
         for _ in 0..BULGE_STEPS {
             let m = 0.5 * (a + b);
-            let k = self.probe(ctx, s, at(m));
-            if k == keys.0 {
-                a = m;
-            } else if k == keys.1 {
-                b = m;
-            } else {
-                return None;
+            match probe(self, ctx, s, at(m))? {
+                k if k == cls.0 => a = m,
+                k if k == cls.1 => b = m,
+                _ => return None,
             }
         }
         Some(0.5 * (a + b))
@@ -384,6 +459,11 @@ impl BeamTracer<'_, '_> {
             .trace_masked(&ray, tr.t_near, tr.t_far, &s.pixel.mask)
             .map(|h| key_of(&h))
     }
+}
+
+/// How many of the four sides join corners of different classes.
+fn changes<T: PartialEq>(c: &[T; 4]) -> usize {
+    (0..4).filter(|&i| c[i] != c[(i + 1) % 4]).count()
 }
 
 /// The distinct values of four keys.

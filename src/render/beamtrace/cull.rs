@@ -110,6 +110,30 @@ impl Hull2 {
         Some(out)
     }
 
+    /// The polygon's least width: the least, over its edges, of the farthest vertex's
+    /// distance from the edge's line (a convex polygon's thinnest width is across one of its
+    /// edges); 0 for fewer than three vertices.
+    pub(super) fn least_width(&self) -> f64 {
+        let n = self.n as usize;
+        if n < 3 {
+            return 0.0;
+        }
+        let pts = &self.pts[..n];
+        (0..n)
+            .map(|i| {
+                let (a, b) = (pts[i], pts[(i + 1) % n]);
+                let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+                let len = (ex * ex + ey * ey).sqrt();
+                if !(len > 0.0) {
+                    return f64::INFINITY;
+                }
+                pts.iter()
+                    .map(|q| ((q.0 - a.0) * ey - (q.1 - a.1) * ex).abs() / len)
+                    .fold(0.0, f64::max)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Whether the rectangle `[x0, x1] × [y0, y1]` lies wholly outside, by more than a
     /// rounding margin (separating axes: the box's, then the polygon's edges).
     pub(super) fn misses_rect(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> bool {

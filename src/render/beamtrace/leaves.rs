@@ -8,6 +8,7 @@ use glam::DVec3;
 use crate::csg::Primitive;
 use crate::render::beam::Beam;
 
+use super::cull::Hull2;
 use super::region::BeamTracer;
 
 /// Per-leaf caches, per worker (see [`BeamTracer::view_width`], [`BeamTracer::is_small_cached`],
@@ -19,6 +20,8 @@ pub(super) struct LeafCaches {
     /// Per leaf: a lower bound on its thinnest width in the image (pixels; 0 for a leaf that
     /// is not convex, [`BeamTracer::shape_width`]), NaN until needed.
     pub(super) shape_widths: Vec<f64>,
+    /// Per leaf: [`BeamTracer::light_width`], NaN until needed.
+    pub(super) light_widths: Vec<f64>,
     /// Per leaf: the axis (in its own frame) that last separated it from a beam, tried first
     /// on the next one (sibling regions' beams are alike). A hint only: a stale one costs a
     /// test, never a wrong answer.
@@ -69,12 +72,108 @@ impl BeamTracer<'_, '_> {
                     .fold(f64::INFINITY, f64::min)
             });
             let w = scene.leaf_min_width(p) * ppu;
-            if w.is_finite() { w } else { 0.0 }
+            let w = if w.is_finite() { w } else { 0.0 };
+            // Seen from here a thin plate may be wide: the image of a box inside the leaf.
+            w.max(self.inscribed_image_width(p))
         } else {
             0.0
         };
         lc.shape_widths[p as usize] = w;
         w
+    }
+
+    /// The least width in the image (pixels) of a parallelepiped inside leaf `p` (a cube is
+    /// its own; a cube inside a sphere; a square prism inside a cylinder or cone, over the
+    /// whole height or either half): the image of a convex solid holds the image of any
+    /// solid inside it, so it is at least that wide in every direction. 0 when a corner is
+    /// behind a perspective eye, or for other primitives.
+    fn inscribed_image_width(&self, p: u32) -> f64 {
+        let cam = self.tr.camera;
+        let perspective = cam.projection() == crate::render::camera::Projection::Perspective;
+        let size = self.tr.size;
+        self.inscribed_width(p, |w| {
+            (!perspective || -cam.to_eye(w).z > 1e-9 * size).then(|| cam.project(w))
+        })
+    }
+
+    /// A lower bound on leaf `p`'s width seen from the key light (world units, across the
+    /// light): its least width, or the width of a box inside it projected along the light.
+    /// Once per leaf and worker.
+    pub(super) fn light_width(&self, lc: &mut LeafCaches, p: u32) -> f64 {
+        let scene = self.tr.scene;
+        let n = scene.leaf_count();
+        if lc.light_widths.len() != n {
+            lc.light_widths.clear();
+            lc.light_widths.resize(n, f64::NAN);
+        }
+        let Some(&w) = lc.light_widths.get(p as usize) else {
+            return 0.0;
+        };
+        if !w.is_nan() {
+            return w;
+        }
+        let (u, v) = self.tr.light.any_orthonormal_pair();
+        let w = scene
+            .leaf_min_width(p)
+            .max(self.inscribed_width(p, |q| Some((u.dot(q), v.dot(q)))));
+        lc.light_widths[p as usize] = w;
+        w
+    }
+
+    /// The least width of a parallelepiped inside leaf `p` (see
+    /// [`BeamTracer::inscribed_image_width`]) under the map `project` of world points to a
+    /// plane; 0 when `project` fails for a corner, or for other primitives.
+    fn inscribed_width(&self, p: u32, project: impl Fn(DVec3) -> Option<(f64, f64)>) -> f64 {
+        let scene = self.tr.scene;
+        let Some(leaf) = scene.leaf(p) else {
+            return 0.0;
+        };
+        let m = &leaf.transform;
+        // Inner boxes in the leaf's canonical frame, as (low, high) corners.
+        let mut boxes: smallvec::SmallVec<[(DVec3, DVec3); 3]> = smallvec::SmallVec::new();
+        match &leaf.primitive {
+            Primitive::Cube => boxes.push((DVec3::ZERO, DVec3::ONE)),
+            Primitive::Sphere { .. } => {
+                let r = scene.leaf_inball(p) / 3f64.sqrt();
+                boxes.push((DVec3::splat(-r), DVec3::splat(r)));
+            }
+            Primitive::Frustum {
+                r_bottom, r_top, ..
+            } => {
+                let k = scene.leaf_inball(p) / std::f64::consts::SQRT_2;
+                let (rb, rt) = (r_bottom * k, r_top * k);
+                let rm = 0.5 * (rb + rt);
+                for (z0, z1, r) in [(0.0, 1.0, rb.min(rt)), (0.0, 0.5, rb.min(rm)), (0.5, 1.0, rm.min(rt))] {
+                    if r > 0.0 {
+                        boxes.push((DVec3::new(-r, -r, z0), DVec3::new(r, r, z1)));
+                    }
+                }
+            }
+            _ => return 0.0,
+        }
+        let mut best = 0.0f64;
+        for (lo, hi) in boxes {
+            let mut pts = [(0.0, 0.0); 8];
+            let mut ok = true;
+            for (i, q) in pts.iter_mut().enumerate() {
+                let v = DVec3::new(
+                    if i & 1 == 0 { lo.x } else { hi.x },
+                    if i & 2 == 0 { lo.y } else { hi.y },
+                    if i & 4 == 0 { lo.z } else { hi.z },
+                );
+                match project(m.transform_point3(v)) {
+                    Some(x) => *q = x,
+                    None => ok = false,
+                }
+            }
+            if ok && let Some(h) = Hull2::of(&pts) {
+                let w = h.least_width();
+                if w.is_finite() {
+                    best = best.max(w);
+                }
+            }
+        }
+        best
     }
 
     /// [`BeamTracer::is_small`], found once per leaf and worker (it depends on the camera and

@@ -146,9 +146,9 @@ impl BeamTracer<'_, '_> {
     }
 
     /// Whether every leaf that can shadow surface `key` in the sub-pixel regime's pixel (its
-    /// light list for the pixel) is convex and at least `need_px` pixels across on the surface
-    /// `corner` sees, at its steepest (as a shape: under a difference or an intersection too,
-    /// whose shadows' outlines are made of such leaves' outlines).
+    /// light list for the pixel) is convex and, seen from the light, at least `need_px` pixels
+    /// across on the surface `corner` sees, at its steepest (as a shape: under a difference or
+    /// an intersection too, whose shadows' outlines are made of such leaves' outlines).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn pixel_casters_wide(
         &self,
@@ -170,9 +170,10 @@ impl BeamTracer<'_, '_> {
             return false;
         }
         let need = need_px / ppu;
-        list.of(&s.lists, &s.light.ll)
+        let bs = &mut *s;
+        list.of(&bs.lists, &bs.light.ll)
             .iter()
-            .all(|&p| scene.leaf_is_convex(p) && scene.leaf_min_width(p) >= need)
+            .all(|&p| scene.leaf_is_convex(p) && self.light_width(&mut bs.leaves, p) >= need)
     }
 
     /// The pixel's light list for `key` in `pix_ll`, made from `base` when first needed.

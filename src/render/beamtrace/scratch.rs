@@ -38,6 +38,8 @@ pub struct BeamScratch {
     pub(super) splits: Vec<Split>,
     /// The pixel sides the coverage estimator bisected in the tile (`coverage.rs`).
     pub(super) sides: SideCache,
+    /// The pixel sides bisected for shadow edges in the tile (`coverage.rs`).
+    pub(super) shadow_sides: SideCache,
 }
 
 impl BeamScratch {

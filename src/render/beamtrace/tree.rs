@@ -35,6 +35,7 @@ pub(in crate::render) fn tile(
         (ctx.tw * ctx.th) as usize,
     );
     scratch.sides.start_tile(ctx.tw, ctx.th);
+    scratch.shadow_sides.start_tile(ctx.tw, ctx.th);
     // The root list: every leaf of the model and the overlays that can meet the tile's beam.
     let root = Rect {
         a0: 0,
@@ -130,21 +131,35 @@ impl BeamTracer<'_, '_> {
                     };
                     // Light lists for the flat faces the corners see, over the whole region,
                     // for the children on them (after those inherited).
+                    let n = kid_list.1 - kid_list.0;
+                    let below = pixel && n <= 64;
+                    if below {
+                        // Below the pixel: lists as masks over the pixel's, crossings per point.
+                        self.enter_pixel(ctx, s, kid_list, given);
+                    }
+                    // One simple edge between two wide surfaces: coloured by the area each
+                    // covers, without subdivision (and without the children's light lists).
+                    let covered = below
+                        && match reason {
+                            SplitReason::Edge => self.edge_coverage(ctx, s, r, &c, kid_list, caches),
+                            SplitReason::Shadow => self.shadow_coverage(ctx, s, r, &c, caches),
+                            SplitReason::SmallObject => false,
+                        };
                     let mut mine: smallvec::SmallVec<[(Key, (usize, usize)); 8]> =
                         smallvec::SmallVec::from_slice(caches);
-                    if reason != SplitReason::Shadow {
+                    if reason != SplitReason::Shadow && !covered {
                         self.face_light_lists(ctx, s, &c, &mut mine);
                     }
                     let base = s.lists.len();
                     let (kids, count) = children(r, ctx.d);
-                    let n = kid_list.1 - kid_list.0;
-                    if pixel && n <= 64 {
-                        // Below the pixel: lists as masks over the pixel's, crossings per point.
-                        self.enter_pixel(ctx, s, kid_list, given);
-                        // One simple edge between two wide surfaces: coloured by the area
-                        // each covers, without subdivision.
-                        let covered = reason == SplitReason::Edge
-                            && self.edge_coverage(ctx, s, r, &c, kid_list, &mine);
+                    if below {
+                        // The pixel's light lists were made from the inherited lists; the
+                        // children's face lists come after them, so start afresh.
+                        if !covered && mine.len() != caches.len() {
+                            s.light.keys.clear();
+                            s.light.mask_n = 0;
+                            s.light.ll.clear();
+                        }
                         let m = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
                         let shadow_only = reason == SplitReason::Shadow;
                         for &child in &kids[..if covered { 0 } else { count }] {

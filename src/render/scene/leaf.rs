@@ -247,6 +247,30 @@ impl Prepared {
         if w.is_finite() { factor * w } else { 0.0 }
     }
 
+    /// The radius, in the canonical frame, of a ball about the axis (or centre) inside leaf
+    /// `prim`'s shape as drawn, over its canonical radius: 1 for a round sphere or frustum,
+    /// the nearest face's distance for a faceted sphere, `cos(π/n)` for an n-sided frustum;
+    /// 0 for other leaves.
+    pub fn leaf_inball(&self, prim: u32) -> f64 {
+        let (Some(l), Some(sh)) = (self.sources.get(prim as usize), self.shapes.get(prim as usize)) else {
+            return 0.0;
+        };
+        match (&l.primitive, &sh.shape) {
+            (Primitive::Sphere { .. }, Shape::Sphere) => 1.0,
+            (Primitive::Sphere { .. }, Shape::Convex(c)) => c
+                .planes
+                .iter()
+                .map(|p| p.d)
+                .fold(f64::INFINITY, f64::min)
+                .clamp(0.0, 1.0),
+            (Primitive::Frustum { .. }, Shape::Frustum { .. }) => 1.0,
+            (Primitive::Frustum { fragments, .. }, _) => {
+                (std::f64::consts::PI / f64::from((*fragments).max(3))).cos()
+            }
+            _ => 0.0,
+        }
+    }
+
     /// Whether leaf `prim` is convex (no ray leaving its surface outwards meets it again).
     pub fn leaf_is_convex(&self, prim: u32) -> bool {
         matches!(
