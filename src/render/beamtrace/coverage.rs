@@ -115,10 +115,20 @@ impl BeamTracer<'_, '_> {
                 return false;
             }
         }
+        // Neighbouring corners that see the same surface cross the candidates alike: else
+        // something lies between them that no corner shows (a wall carved thin by a
+        // difference of wide leaves, crossing the side twice).
+        let origin = (r.a0, r.b0);
+        let pts = self.pix_corners(ctx, s, origin, r, c);
+        for i in 0..4 {
+            let j = (i + 1) % 4;
+            if keys[i] == keys[j] && !same_crossings(s, pts[i], pts[j]) {
+                return false;
+            }
+        }
         // The light: on each surface, the corners agree, and nothing can shadow it anywhere
         // in the pixel (its light list for the pixel is empty) where the light falls on it.
         // When wide casters can shadow it, the light is checked again at the edge's ends.
-        let origin = (r.a0, r.b0);
         let mut verify: smallvec::SmallVec<[(Key, bool); 2]> = smallvec::SmallVec::new();
         for key in distinct(keys) {
             let Some(k) = key else { continue };
@@ -459,6 +469,18 @@ impl BeamTracer<'_, '_> {
             .trace_masked(&ray, tr.t_near, tr.t_far, &s.pixel.mask)
             .map(|h| key_of(&h))
     }
+}
+
+/// Whether pixel-lattice points `a` and `b` (crossed by `pix_corners`) cross the pixel's
+/// candidates in the same order, entering and leaving alike.
+fn same_crossings(s: &BeamScratch, a: usize, b: usize) -> bool {
+    let seq = |i: usize| {
+        let (_, start, len, _) = s.pixel.pts[i];
+        s.pixel.ev[start as usize..(start + len) as usize]
+            .iter()
+            .map(|e| (e.idx, e.exit))
+    };
+    seq(a).eq(seq(b))
 }
 
 /// How many of the four sides join corners of different classes.

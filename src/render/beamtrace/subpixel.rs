@@ -220,7 +220,7 @@ impl BeamTracer<'_, '_> {
 
     /// The pixel-lattice points of a region's four corners, each crossed with the pixel's
     /// list (once per pixel).
-    fn pix_corners(
+    pub(super) fn pix_corners(
         &self,
         ctx: &TileCtx,
         s: &mut BeamScratch,
