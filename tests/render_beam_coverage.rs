@@ -224,7 +224,7 @@ fn shapes() -> (String, Vec<Outline>) {
         src += &format!(
             "color([0.95, 0.8, 0.3]) translate([{x}, {y}, 0]) rotate([0, 0, {deg}]) cube([{w}, {h}, 1]);\n"
         );
-        let (s, c) = (deg as f64).to_radians().sin_cos();
+        let (s, c) = f64::to_radians(deg).sin_cos();
         let pts = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
             .map(|(u, v)| to_px(x + c * u - s * v, y + s * u + c * v));
         outlines.push(Outline::Polygon(pts.to_vec()));
@@ -319,7 +319,7 @@ fn coverage_meets_its_bound_on_a_shadow_edge() {
         "{}color([0.9, 0.9, 0.85]) translate([{x}, {y}, {z0}]) rotate([0, 0, {deg}]) cube([{w}, {h}, 1]);\n",
         common::scenes::FLOOR
     );
-    let (sn, cs) = (deg as f64).to_radians().sin_cos();
+    let (sn, cs) = f64::to_radians(deg).sin_cos();
     let corner =
         |u: f64, v: f64, z: f64| glam::DVec3::new(x + cs * u - sn * v, y + sn * u + cs * v, z);
     let to_px = |p: glam::DVec3| {

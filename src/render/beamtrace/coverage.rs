@@ -79,6 +79,9 @@ const UNIT: [DVec2; 4] = [
     DVec2::new(0.0, 1.0),
 ];
 
+/// Where a boundary crosses a pixel's sides: the side's index and the point, in the unit square.
+type Ends = smallvec::SmallVec<[(usize, DVec2); 2]>;
+
 /// A probe's answer: which class a point of the pixel is in (`None`: neither can be said).
 type Probe<'p, T> = &'p mut dyn FnMut(&BeamTracer<'_, '_>, &mut TileCtx, &mut BeamScratch, (f64, f64)) -> Option<T>;
 
@@ -232,8 +235,8 @@ impl BeamTracer<'_, '_> {
             let mut acc = [0.0; 4];
             let mut k = 0.0;
             for x in c.iter().filter(|x| first(x) == want) {
-                for i in 0..4 {
-                    acc[i] += x.color[i];
+                for (a, v) in acc.iter_mut().zip(x.color) {
+                    *a += v;
                 }
                 k += 1.0;
             }
@@ -261,10 +264,10 @@ impl BeamTracer<'_, '_> {
         cls: [T; 4],
         shadow: bool,
         probe: Probe<'_, T>,
-    ) -> Option<(f64, smallvec::SmallVec<[(usize, DVec2); 2]>)> {
+    ) -> Option<(f64, Ends)> {
         let (x0, y0) = (ctx.px(r.a0), ctx.py(r.b0));
         let first = cls[0];
-        let mut ends: smallvec::SmallVec<[(usize, DVec2); 2]> = smallvec::SmallVec::new();
+        let mut ends = Ends::new();
         for i in 0..4 {
             let j = (i + 1) % 4;
             if cls[i] == cls[j] {
