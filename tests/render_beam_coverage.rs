@@ -29,12 +29,7 @@ const BOUND_EDGE: f64 = 0.02;
 const BOUND_CORNER: f64 = 0.08;
 
 fn draw(src: &str, aa: Antialias, coverage: bool, look: Look) -> (Image, RenderStats) {
-    let scene = scadbeam::pipeline::Job::from_text("/nonexistent/cov.scad", "cov.scad", src)
-        .load()
-        .expect("parses")
-        .evaluate()
-        .lower()
-        .into_scene();
+    let scene = common::scene(src);
     let p = Prepared::new(&scene, Facets::Auto);
     let settings = RenderSettings {
         look,
@@ -147,39 +142,85 @@ fn area(p: &[DVec2]) -> f64 {
     if p.len() < 3 { 0.0 } else { signed(p).abs() }
 }
 
-/// Per edge pixel of `outlines` (each over its own part of the image): the error of `img`, as
-/// a share of the contrast, and whether an outline corner lies in the pixel.
+/// The error of `img` on each pixel `cover` measures (`Some` of the covered share and whether
+/// an outline corner lies in the pixel), as a share of the contrast between pixels `full_at`
+/// (wholly covered) and `none_at` (not at all) on their channel of largest contrast, which
+/// must exceed `min_contrast` levels; 8-bit rounding (half a level) taken off.
 fn errors(
     img: &Image,
-    outlines: &[Outline],
-    fg_at: (u32, u32),
-    bg_at: (u32, u32),
+    full_at: (u32, u32),
+    none_at: (u32, u32),
+    min_contrast: f64,
+    cover: impl Fn(u32, u32) -> Option<(f64, bool)>,
 ) -> Vec<(f64, bool)> {
     let px = |x: u32, y: u32| img.pixels[(y * img.width + x) as usize];
-    let (fg, bg) = (px(fg_at.0, fg_at.1), px(bg_at.0, bg_at.1));
-    // The channel of the largest contrast.
+    let (full, none) = (px(full_at.0, full_at.1), px(none_at.0, none_at.1));
     let ch = (0..3)
-        .max_by_key(|&i| (fg[i] as i32 - bg[i] as i32).abs())
+        .max_by_key(|&i| (full[i] as i32 - none[i] as i32).abs())
         .unwrap_or(0);
-    let contrast = fg[ch] as f64 - bg[ch] as f64;
+    let contrast = full[ch] as f64 - none[ch] as f64;
     assert!(
-        contrast.abs() > 100.0,
-        "the test needs a strong contrast ({contrast})"
+        contrast.abs() > min_contrast,
+        "the test needs contrast ({contrast} levels)"
     );
     let mut out = Vec::new();
     for y in 0..img.height {
         for x in 0..img.width {
-            let a: f64 = outlines.iter().map(|o| o.coverage(x, y)).sum();
-            if a <= 1e-9 || a >= 1.0 - 1e-9 {
-                continue;
+            if let Some((a, corner)) = cover(x, y) {
+                let seen = (px(x, y)[ch] as f64 - none[ch] as f64) / contrast;
+                out.push((((seen - a).abs() - 0.5 / contrast.abs()).max(0.0), corner));
             }
-            let seen = (px(x, y)[ch] as f64 - bg[ch] as f64) / contrast;
-            // Rounding to 8 bits moves a pixel by up to half a level.
-            let err = ((seen - a).abs() - 0.5 / contrast.abs()).max(0.0);
-            out.push((err, outlines.iter().any(|o| o.corner_in(x, y))));
         }
     }
     out
+}
+
+/// Whether a covered share is strictly between none and all.
+fn partial(a: f64) -> bool {
+    a > 1e-9 && a < 1.0 - 1e-9
+}
+
+/// Prints the errors of `beam`, `beam --beam-coverage off` and `ss:4` (in that order), writes
+/// their images on failure, and asserts the bounds, that `beam`'s mean error is under half of
+/// `ss:4`'s, and that the estimator coloured (`used`) at least 70% of the pixels measured.
+fn check(what: &str, runs: [(&Image, &[(f64, bool)]); 3], used: u64, fallbacks: u64) {
+    let names = ["beam", "beam, no coverage", "ss:4"];
+    let e = &runs[0].1;
+    eprintln!(
+        "{what}: {} pixels measured ({} with an outline corner), {SIDE}x{SIDE}; the estimator \
+         coloured {used}, gave up on {fallbacks}",
+        e.len(),
+        e.iter().filter(|x| x.1).count()
+    );
+    let sums = runs.map(|(_, e)| summary(e));
+    for (name, (m, edge, corner)) in names.iter().zip(sums) {
+        eprintln!("  {name:<18} mean {m:.4}, largest {edge:.4} on edges, {corner:.4} at corners");
+    }
+    let ((mb, eb, cb), (m4, _, _)) = (sums[0], sums[2]);
+    if eb > BOUND_EDGE || cb > BOUND_CORNER || mb > m4 / 2.0 {
+        for (name, (img, _)) in ["beam", "off", "ss4"].iter().zip(runs) {
+            if let Ok(b) = img.to_png(false) {
+                let _ = std::fs::write(out_dir().join(format!("{what}-{name}.png")), b);
+            }
+        }
+    }
+    assert!(
+        used as f64 >= 0.7 * e.len() as f64,
+        "{what}: the estimator coloured {used} of {} pixels",
+        e.len()
+    );
+    assert!(
+        eb <= BOUND_EDGE,
+        "{what}: largest error on an edge {eb} > {BOUND_EDGE}"
+    );
+    assert!(
+        cb <= BOUND_CORNER,
+        "{what}: largest error at a corner {cb} > {BOUND_CORNER}"
+    );
+    assert!(
+        mb <= m4 / 2.0,
+        "{what}: mean error {mb} not under half of ss:4's {m4}"
+    );
 }
 
 fn summary(e: &[(f64, bool)]) -> (f64, f64, f64) {
@@ -256,52 +297,20 @@ fn coverage_meets_its_bound_on_discs_and_polygons() {
     let (beam, st) = draw(&src, Antialias::Beam(8), true, look);
     let (off, _) = draw(&src, Antialias::Beam(8), false, look);
     let (ss4, _) = draw(&src, Antialias::Supersample(4), true, look);
-    let (e_beam, e_off, e_ss4) = (
-        errors(&beam, &outlines, inside, outside),
-        errors(&off, &outlines, inside, outside),
-        errors(&ss4, &outlines, inside, outside),
-    );
-    let (mb, eb, cb) = summary(&e_beam);
-    let (mo, eo, co) = summary(&e_off);
-    let (m4, e4, c4) = summary(&e_ss4);
-    eprintln!(
-        "coverage on {} edge pixels ({} with an outline corner), {SIDE}x{SIDE}; estimator used on {} pixels, gave up on {}, {} rays:\n  \
-         beam:           mean {mb:.4}, largest {eb:.4} on edges, {cb:.4} at corners\n  \
-         beam, no coverage: mean {mo:.4}, largest {eo:.4} on edges, {co:.4} at corners\n  \
-         ss:4:           mean {m4:.4}, largest {e4:.4} on edges, {c4:.4} at corners",
-        e_beam.len(),
-        e_beam.iter().filter(|x| x.1).count(),
-        st.beam.coverage_pixels,
-        st.beam.coverage_fallbacks,
-        st.beam.coverage_rays
-    );
-    let failed = eb > BOUND_EDGE || cb > BOUND_CORNER || mb > m4 / 2.0;
-    if failed {
-        for (img, name) in [(&beam, "beam.png"), (&off, "off.png"), (&ss4, "ss4.png")] {
-            if let Ok(b) = img.to_png(false) {
-                let _ = std::fs::write(out_dir().join(name), b);
-            }
-        }
-    }
+    let cover = |x, y| {
+        let a: f64 = outlines.iter().map(|o: &Outline| o.coverage(x, y)).sum();
+        partial(a).then(|| (a, outlines.iter().any(|o| o.corner_in(x, y))))
+    };
+    let measure = |img: &Image| errors(img, inside, outside, 100.0, cover);
+    let (e_beam, e_off, e_ss4) = (measure(&beam), measure(&off), measure(&ss4));
     // The estimator is what drew most of these edges (not those of the 2.6 px disc, whose
     // inscribed square is under 2 px across, nor pixels a disc pokes into through one side).
-    assert!(
-        st.beam.coverage_pixels as f64 >= 0.7 * e_beam.len() as f64,
-        "the estimator coloured {} of {} edge pixels",
+    let runs = [(&beam, &e_beam[..]), (&off, &e_off[..]), (&ss4, &e_ss4[..])];
+    check(
+        "discs-and-polygons",
+        runs,
         st.beam.coverage_pixels,
-        e_beam.len()
-    );
-    assert!(
-        eb <= BOUND_EDGE,
-        "largest error on an edge {eb} > {BOUND_EDGE}"
-    );
-    assert!(
-        cb <= BOUND_CORNER,
-        "largest error at a corner {cb} > {BOUND_CORNER}"
-    );
-    assert!(
-        mb <= m4 / 2.0,
-        "mean error {mb} not under half of ss:4's {m4}"
+        st.beam.coverage_fallbacks,
     );
 }
 
@@ -368,79 +377,29 @@ fn coverage_meets_its_bound_on_a_shadow_edge() {
         lit_at.expect("a lit pixel"),
         dark_at.expect("a shadowed pixel"),
     );
-    let measure = |img: &Image| -> Vec<(f64, bool)> {
-        let px = |x: u32, y: u32| img.pixels[(y * img.width + x) as usize];
-        let (dark, lit) = (px(dark_at.0, dark_at.1), px(lit_at.0, lit_at.1));
-        let ch = (0..3)
-            .max_by_key(|&i| (dark[i] as i32 - lit[i] as i32).abs())
-            .unwrap_or(0);
-        let contrast = dark[ch] as f64 - lit[ch] as f64;
-        assert!(
-            contrast.abs() > 40.0,
-            "the shadow needs contrast ({contrast})"
-        );
-        let mut out = Vec::new();
-        for y in 1..img.height - 1 {
-            for x in 1..img.width - 1 {
-                // Away from the plate (and its neighbours, for its own edge's spread).
-                let near_plate =
-                    (x - 1..=x + 1).any(|a| (y - 1..=y + 1).any(|b| plate.coverage(a, b) > 0.0));
-                let a = shadow.coverage(x, y);
-                if near_plate || a <= 1e-9 || a >= 1.0 - 1e-9 {
-                    continue;
-                }
-                let seen = (px(x, y)[ch] as f64 - lit[ch] as f64) / contrast;
-                let err = ((seen - a).abs() - 0.5 / contrast.abs()).max(0.0);
-                out.push((err, shadow.corner_in(x, y)));
-            }
-        }
-        out
+    // Floor pixels along the shadow's edge, away from the plate (and its neighbours, for the
+    // spread of its own edge).
+    let cover = |x: u32, y: u32| {
+        let inner = (1..SIDE - 1).contains(&x) && (1..SIDE - 1).contains(&y);
+        let near_plate =
+            || (x - 1..=x + 1).any(|a| (y - 1..=y + 1).any(|b| plate.coverage(a, b) > 0.0));
+        let a = shadow.coverage(x, y);
+        (inner && partial(a) && !near_plate()).then(|| (a, shadow.corner_in(x, y)))
     };
-    let (e_beam, e_ss4, e_off) = (measure(&beam), measure(&ss4), measure(&off));
-    let (mb, eb, cb) = summary(&e_beam);
-    let (m4, e4, c4) = summary(&e_ss4);
-    let (mo, eo, co) = summary(&e_off);
-    eprintln!(
-        "shadow edge on {} floor pixels; estimator used on {} pixels in the image, gave up on {}:\n  \
-         beam:           mean {mb:.4}, largest {eb:.4} on edges, {cb:.4} at corners\n  \
-         beam, no coverage: mean {mo:.4}, largest {eo:.4} on edges, {co:.4} at corners\n  \
-         ss:4:           mean {m4:.4}, largest {e4:.4} on edges, {c4:.4} at corners",
-        e_beam.len(),
-        st.beam.coverage_pixels,
-        st.beam.coverage_fallbacks,
-    );
-    if eb > BOUND_EDGE || cb > BOUND_CORNER || mb > m4 / 2.0 {
-        for (img, name) in [
-            (&beam, "shadow-beam.png"),
-            (&off, "shadow-off.png"),
-            (&ss4, "shadow-ss4.png"),
-        ] {
-            if let Ok(b) = img.to_png(false) {
-                let _ = std::fs::write(out_dir().join(name), b);
-            }
-        }
-    }
+    let measure = |img: &Image| errors(img, dark_at, lit_at, 40.0, cover);
+    let (e_beam, e_off, e_ss4) = (measure(&beam), measure(&off), measure(&ss4));
     assert!(
         e_beam.len() > 40,
         "the shadow's edge crosses {} pixels",
         e_beam.len()
     );
-    assert!(
-        st.beam.coverage_pixels as f64 >= 0.7 * e_beam.len() as f64,
-        "the estimator coloured {} pixels",
-        st.beam.coverage_pixels
-    );
-    assert!(
-        eb <= BOUND_EDGE,
-        "largest error on the shadow's edge {eb} > {BOUND_EDGE}"
-    );
-    assert!(
-        cb <= BOUND_CORNER,
-        "largest error at a corner of the shadow {cb} > {BOUND_CORNER}"
-    );
-    assert!(
-        mb <= m4 / 2.0,
-        "mean error {mb} not under half of ss:4's {m4}"
+    // Counted apart from the plate's own edges, which the estimator colours too.
+    let runs = [(&beam, &e_beam[..]), (&off, &e_off[..]), (&ss4, &e_ss4[..])];
+    check(
+        "shadow-edge",
+        runs,
+        st.beam.coverage_shadow_pixels,
+        st.beam.coverage_fallbacks,
     );
 }
 

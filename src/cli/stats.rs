@@ -64,6 +64,7 @@ pub fn to_json(
             "occlusion": settings.beam_occlusion,
             "coverage": settings.beam_coverage,
             "coverage_pixels": b.coverage_pixels,
+            "coverage_shadow_pixels": b.coverage_shadow_pixels,
             "coverage_fallbacks": b.coverage_fallbacks,
             "coverage_rays": b.coverage_rays,
         });

@@ -63,6 +63,8 @@ pub struct BeamStats {
     pub split_pixel_ns: [u64; PIXEL_CLASSES],
     /// Split pixels coloured by the coverage estimator instead of subdivided.
     pub coverage_pixels: u64,
+    /// Of those, the shadow edges (the rest are edges between two surfaces).
+    pub coverage_shadow_pixels: u64,
     /// Pixels where the coverage estimator was tried and gave up (a third surface on a side
     /// or at a probe), then subdivided.
     pub coverage_fallbacks: u64,
@@ -141,6 +143,7 @@ impl std::ops::AddAssign for BeamStats {
             self.split_pixel_ns[i] += o.split_pixel_ns[i];
         }
         self.coverage_pixels += o.coverage_pixels;
+        self.coverage_shadow_pixels += o.coverage_shadow_pixels;
         self.coverage_fallbacks += o.coverage_fallbacks;
         self.coverage_rays += o.coverage_rays;
     }

@@ -327,7 +327,7 @@ fn visible(base: Rgba, col: Rgba, region_area: f64) -> Rgba {
 }
 
 /// The mean of some colours (zero for none).
-fn mean(it: impl Iterator<Item = Rgba>) -> Rgba {
+pub(super) fn mean(it: impl Iterator<Item = Rgba>) -> Rgba {
     let mut acc = [0.0; 4];
     let mut n = 0.0;
     for c in it {

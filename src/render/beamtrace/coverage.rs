@@ -11,25 +11,29 @@
 
 use glam::DVec2;
 
+use crate::render::ray::{Hit, Ray};
+
+use super::colour::mean;
+use super::pixel_light::Casters;
 use super::region::{BeamTracer, Corner, Key, Rect, TileCtx, key_of};
 use super::scratch::BeamScratch;
 
 /// Bisection steps on a side: the crossing is bracketed to `2^-6` pixel and taken at the
 /// bracket's middle (within `2^-7` pixel).
-pub(super) const SIDE_STEPS: u32 = 6;
+const SIDE_STEPS: u32 = 6;
 
 /// The least width in the image (pixels) every candidate of the pixel must have: a leaf at
 /// least this wide cannot lie between the corners and probes, nor bend its outline back
 /// through a side between them (its curvature radius along a smooth outline is at least half
 /// its width).
-pub(super) const WIDE: f64 = 2.0;
+const WIDE: f64 = 2.0;
 
 /// At most this many candidates in the pixel's list.
-pub(super) const MAX_CANDIDATES: usize = 3;
+const MAX_CANDIDATES: usize = 3;
 
 /// The curvature probes' distance from the chord's middle (pixels): an edge whose sagitta is
 /// less than this is taken as straight.
-pub(super) const PROBE: f64 = 1.0 / 64.0;
+const PROBE: f64 = 1.0 / 64.0;
 
 /// Bisection steps along the chord's normal for a curved edge's sagitta.
 const BULGE_STEPS: u32 = 5;
@@ -82,8 +86,9 @@ const UNIT: [DVec2; 4] = [
 /// Where a boundary crosses a pixel's sides: the side's index and the point, in the unit square.
 type Ends = smallvec::SmallVec<[(usize, DVec2); 2]>;
 
-/// A probe's answer: which class a point of the pixel is in (`None`: neither can be said).
-type Probe<'p, T> = &'p mut dyn FnMut(&BeamTracer<'_, '_>, &mut TileCtx, &mut BeamScratch, (f64, f64)) -> Option<T>;
+/// A probe: which class a point of the pixel is in (`None`: neither can be said).
+type Probe<'p, T> =
+    &'p mut dyn FnMut(&BeamTracer<'_, '_>, &mut TileCtx, &mut BeamScratch, (f64, f64)) -> Option<T>;
 
 impl BeamTracer<'_, '_> {
     /// Colours pixel region `r` (one pixel, in the sub-pixel regime: `enter_pixel` has run) by
@@ -141,11 +146,12 @@ impl BeamTracer<'_, '_> {
             if mine.iter().any(|x| x.facing != facing || x.lit != mine[0].lit) {
                 return false;
             }
-            if facing && !self.pixel_unshadowed(ctx, s, origin, k, caches) {
-                if !self.pixel_casters_wide(ctx, s, origin, k, caches, mine[0], WIDE) {
-                    return false;
+            if facing {
+                match self.pixel_casters(ctx, s, origin, k, caches, mine[0], WIDE) {
+                    Casters::None => {}
+                    Casters::Wide => verify.push((k, mine[0].lit)),
+                    Casters::Other => return false,
                 }
-                verify.push((k, mine[0].lit));
             }
         }
         let mut probe = |bt: &BeamTracer<'_, '_>, ctx: &mut TileCtx, s: &mut BeamScratch, at| {
@@ -205,7 +211,7 @@ impl BeamTracer<'_, '_> {
             return false;
         }
         let origin = (r.a0, r.b0);
-        if !self.pixel_casters_wide(ctx, s, origin, k, caches, &c[0], WIDE) {
+        if self.pixel_casters(ctx, s, origin, k, caches, &c[0], WIDE) == Casters::Other {
             return false;
         }
         let mut probe = |bt: &BeamTracer<'_, '_>, ctx: &mut TileCtx, s: &mut BeamScratch, at| {
@@ -217,6 +223,7 @@ impl BeamTracer<'_, '_> {
         };
         let first = lit[0];
         self.write_coverage(ctx, s, r, area, c, |x| x.lit == first);
+        ctx.stats.beam.coverage_shadow_pixels += 1;
         true
     }
 
@@ -231,18 +238,8 @@ impl BeamTracer<'_, '_> {
         c: &[Corner; 4],
         first: impl Fn(&Corner) -> bool,
     ) {
-        let mean = |want: bool| {
-            let mut acc = [0.0; 4];
-            let mut k = 0.0;
-            for x in c.iter().filter(|x| first(x) == want) {
-                for (a, v) in acc.iter_mut().zip(x.color) {
-                    *a += v;
-                }
-                k += 1.0;
-            }
-            acc.map(|v| v / k)
-        };
-        let (ca, cb) = (mean(true), mean(false));
+        let side = |want: bool| mean(c.iter().filter(|x| first(x) == want).map(|x| x.color));
+        let (ca, cb) = (side(true), side(false));
         let d = ctx.d;
         let (px, py) = (r.a0 / d, r.b0 / d);
         let acc = &mut s.colour.accum[(py * ctx.tw + px) as usize];
@@ -289,7 +286,7 @@ impl BeamTracer<'_, '_> {
                 poly.push(e);
             }
         }
-        let mut area = shoelace(&poly);
+        let mut area = crate::geom2d::signed_area(&poly).abs();
         // The bulge: probes beside the chord's middle, on the normal towards the first class.
         let (e1, e2) = (ends[0].1, ends[1].1);
         let chord = e2 - e1;
@@ -314,11 +311,13 @@ impl BeamTracer<'_, '_> {
                     (true, true) => {}
                     (false, true) => {
                         // The other class bulges into the first's side by more than PROBE.
-                        let sag = self.sagitta(ctx, s, (x0, y0), mid, nrm, room_a, (other, first), &mut *probe)?;
+                        let line = ((x0, y0), mid, nrm, room_a);
+                        let sag = self.sagitta(ctx, s, line, (other, first), &mut *probe)?;
                         area -= 2.0 / 3.0 * len * sag;
                     }
                     (true, false) => {
-                        let sag = self.sagitta(ctx, s, (x0, y0), mid, -nrm, room_b, (first, other), &mut *probe)?;
+                        let line = ((x0, y0), mid, -nrm, room_b);
+                        let sag = self.sagitta(ctx, s, line, (first, other), &mut *probe)?;
                         area += 2.0 / 3.0 * len * sag;
                     }
                     (false, false) => return None,
@@ -354,15 +353,10 @@ impl BeamTracer<'_, '_> {
         fn pick(s: &mut BeamScratch, shadow: bool) -> &mut SideCache {
             if shadow { &mut s.shadow_sides } else { &mut s.sides }
         }
-        let slot = {
-            let sc = pick(s, shadow);
-            ((lo.1 * sc.row + lo.0) * 2 + dir) as usize
-        };
         let (from, to) = if reversed { (ends.1, ends.0) } else { ends };
-        let cached = {
-            let sc = pick(s, shadow);
-            (sc.slots[slot].stamp == sc.stamp).then_some(sc.slots[slot].at)
-        };
+        let sc = pick(s, shadow);
+        let slot = ((lo.1 * sc.row + lo.0) * 2 + dir) as usize;
+        let cached = (sc.slots[slot].stamp == sc.stamp).then_some(sc.slots[slot].at);
         let at = match cached {
             Some(at) => at,
             None => {
@@ -396,18 +390,15 @@ impl BeamTracer<'_, '_> {
         Some(if reversed { 1.0 - at } else { at })
     }
 
-    /// How far the boundary bulges along `dir` from `mid` (pixel units, within `room`): the
-    /// probe at `PROBE` answered `cls.0`, the class that bulges; bisected to where `cls.1`
-    /// starts. `None` when `cls.1` is not found within the pixel, or a probe answers neither.
-    #[allow(clippy::too_many_arguments)]
+    /// How far the boundary bulges along `dir` from `mid` (pixel units, within `room`; `line`
+    /// is the pixel's origin, `mid`, `dir` and `room`): the probe at `PROBE` answered `cls.0`,
+    /// the class that bulges; bisected to where `cls.1` starts. `None` when `cls.1` is not
+    /// found within the pixel, or a probe answers neither.
     fn sagitta<T: Copy + PartialEq>(
         &self,
         ctx: &mut TileCtx,
         s: &mut BeamScratch,
-        origin: (f64, f64),
-        mid: DVec2,
-        dir: DVec2,
-        room: f64,
+        (origin, mid, dir, room): ((f64, f64), DVec2, DVec2, f64),
         cls: (T, T),
         probe: Probe<'_, T>,
     ) -> Option<f64> {
@@ -443,13 +434,8 @@ impl BeamTracer<'_, '_> {
         k: Key,
         caches: &[(Key, (usize, usize))],
     ) -> Option<bool> {
-        ctx.stats.primary_rays += 1;
-        ctx.stats.beam.coverage_rays += 1;
-        let tr = self.tr;
-        let ray = tr.camera.ray(x, y);
-        let h = tr
-            .scene
-            .trace_masked(&ray, tr.t_near, tr.t_far, &s.pixel.mask)?;
+        let (ray, h) = self.trace_probe(ctx, s, (x, y));
+        let h = h?;
         if key_of(&h) != k {
             return None;
         }
@@ -463,14 +449,24 @@ impl BeamTracer<'_, '_> {
 
     /// The first surface the ray through pixel point `(x, y)` sees, traced under the pixel's
     /// node mask (no shading: the estimator needs the surface alone).
-    fn probe(&self, ctx: &mut TileCtx, s: &BeamScratch, (x, y): (f64, f64)) -> Option<Key> {
+    fn probe(&self, ctx: &mut TileCtx, s: &BeamScratch, at: (f64, f64)) -> Option<Key> {
+        self.trace_probe(ctx, s, at).1.map(|h| key_of(&h))
+    }
+
+    /// The ray through pixel point `(x, y)` and its first hit, traced under the pixel's node
+    /// mask and counted as one of the estimator's rays.
+    fn trace_probe(
+        &self,
+        ctx: &mut TileCtx,
+        s: &BeamScratch,
+        (x, y): (f64, f64),
+    ) -> (Ray, Option<Hit>) {
         ctx.stats.primary_rays += 1;
         ctx.stats.beam.coverage_rays += 1;
         let tr = self.tr;
         let ray = tr.camera.ray(x, y);
-        tr.scene
-            .trace_masked(&ray, tr.t_near, tr.t_far, &s.pixel.mask)
-            .map(|h| key_of(&h))
+        let hit = tr.scene.trace_masked(&ray, tr.t_near, tr.t_far, &s.pixel.mask);
+        (ray, hit)
     }
 }
 
@@ -487,7 +483,7 @@ fn same_crossings(s: &BeamScratch, a: usize, b: usize) -> bool {
 }
 
 /// How many of the four sides join corners of different classes.
-fn changes<T: PartialEq>(c: &[T; 4]) -> usize {
+pub(super) fn changes<T: PartialEq>(c: &[T; 4]) -> usize {
     (0..4).filter(|&i| c[i] != c[(i + 1) % 4]).count()
 }
 
@@ -500,16 +496,6 @@ fn distinct(keys: [Option<Key>; 4]) -> smallvec::SmallVec<[Option<Key>; 4]> {
         }
     }
     out
-}
-
-/// The area of a polygon (either orientation).
-fn shoelace(p: &[DVec2]) -> f64 {
-    let mut a = 0.0;
-    for i in 0..p.len() {
-        let (u, v) = (p[i], p[(i + 1) % p.len()]);
-        a += u.x * v.y - v.x * u.y;
-    }
-    0.5 * a.abs()
 }
 
 /// How far from `p` (inside the unit square) along unit `dir` the square's boundary is.

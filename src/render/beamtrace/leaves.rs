@@ -54,18 +54,10 @@ impl BeamTracer<'_, '_> {
     /// worker.
     pub(super) fn shape_width(&self, lc: &mut LeafCaches, p: u32) -> f64 {
         let scene = self.tr.scene;
-        let n = scene.leaf_count();
-        if lc.shape_widths.len() != n {
-            lc.shape_widths.clear();
-            lc.shape_widths.resize(n, f64::NAN);
-        }
-        let Some(&w) = lc.shape_widths.get(p as usize) else {
-            return 0.0;
-        };
-        if !w.is_nan() {
-            return w;
-        }
-        let w = if scene.leaf_is_convex(p) {
+        per_leaf(&mut lc.shape_widths, scene.leaf_count(), p, || {
+            if !scene.leaf_is_convex(p) {
+                return 0.0;
+            }
             let ppu = scene.leaf_hull_box(p).map_or(0.0, |v| {
                 v.iter()
                     .map(|&q| self.pixels_per_unit(q))
@@ -75,11 +67,7 @@ impl BeamTracer<'_, '_> {
             let w = if w.is_finite() { w } else { 0.0 };
             // Seen from here a thin plate may be wide: the image of a box inside the leaf.
             w.max(self.inscribed_image_width(p))
-        } else {
-            0.0
-        };
-        lc.shape_widths[p as usize] = w;
-        w
+        })
     }
 
     /// The least width in the image (pixels) of a parallelepiped inside leaf `p` (a cube is
@@ -101,23 +89,12 @@ impl BeamTracer<'_, '_> {
     /// Once per leaf and worker.
     pub(super) fn light_width(&self, lc: &mut LeafCaches, p: u32) -> f64 {
         let scene = self.tr.scene;
-        let n = scene.leaf_count();
-        if lc.light_widths.len() != n {
-            lc.light_widths.clear();
-            lc.light_widths.resize(n, f64::NAN);
-        }
-        let Some(&w) = lc.light_widths.get(p as usize) else {
-            return 0.0;
-        };
-        if !w.is_nan() {
-            return w;
-        }
-        let (u, v) = self.tr.light.any_orthonormal_pair();
-        let w = scene
-            .leaf_min_width(p)
-            .max(self.inscribed_width(p, |q| Some((u.dot(q), v.dot(q)))));
-        lc.light_widths[p as usize] = w;
-        w
+        per_leaf(&mut lc.light_widths, scene.leaf_count(), p, || {
+            let (u, v) = self.tr.light.any_orthonormal_pair();
+            scene
+                .leaf_min_width(p)
+                .max(self.inscribed_width(p, |q| Some((u.dot(q), v.dot(q)))))
+        })
     }
 
     /// The least width of a parallelepiped inside leaf `p` (see
@@ -143,7 +120,12 @@ impl BeamTracer<'_, '_> {
                 let k = scene.leaf_inball(p) / std::f64::consts::SQRT_2;
                 let (rb, rt) = (r_bottom * k, r_top * k);
                 let rm = 0.5 * (rb + rt);
-                for (z0, z1, r) in [(0.0, 1.0, rb.min(rt)), (0.0, 0.5, rb.min(rm)), (0.5, 1.0, rm.min(rt))] {
+                let halves = [
+                    (0.0, 1.0, rb.min(rt)),
+                    (0.0, 0.5, rb.min(rm)),
+                    (0.5, 1.0, rm.min(rt)),
+                ];
+                for (z0, z1, r) in halves {
                     if r > 0.0 {
                         boxes.push((DVec3::new(-r, -r, z0), DVec3::new(r, r, z1)));
                     }
@@ -265,6 +247,23 @@ impl BeamTracer<'_, '_> {
                 Some(((b.min + b.max) * 0.5, 0.5 * ext[1], 0.0))
             }
         }
+    }
+}
+
+/// Leaf `p`'s entry of a per-leaf cache of `n` leaves (NaN until known), worked out by
+/// `compute` when first needed; 0 for a leaf out of range.
+fn per_leaf(cache: &mut Vec<f64>, n: usize, p: u32, compute: impl FnOnce() -> f64) -> f64 {
+    if cache.len() != n {
+        cache.clear();
+        cache.resize(n, f64::NAN);
+    }
+    match cache.get_mut(p as usize) {
+        Some(w) if w.is_nan() => {
+            *w = compute();
+            *w
+        }
+        Some(w) => *w,
+        None => 0.0,
     }
 }
 

@@ -131,26 +131,13 @@ impl BeamTracer<'_, '_> {
         Some(lit)
     }
 
-    /// Whether nothing can shadow surface `key` anywhere in the sub-pixel regime's pixel: its
-    /// light list for the pixel is empty (`false` when that list cannot be made).
-    pub(super) fn pixel_unshadowed(
-        &self,
-        ctx: &mut TileCtx,
-        s: &mut BeamScratch,
-        origin: (u32, u32),
-        key: Key,
-        caches: &[(Key, (usize, usize))],
-    ) -> bool {
-        self.pixel_light_source(ctx, s, origin, key, caches)
-            .is_some_and(|src| src.of(&s.lists, &s.light.ll).is_empty())
-    }
-
-    /// Whether every leaf that can shadow surface `key` in the sub-pixel regime's pixel (its
-    /// light list for the pixel) is convex and, seen from the light, at least `need_px` pixels
-    /// across on the surface `corner` sees, at its steepest (as a shape: under a difference or
-    /// an intersection too, whose shadows' outlines are made of such leaves' outlines).
+    /// What can shadow surface `key` anywhere in the sub-pixel regime's pixel (its light list
+    /// for the pixel): nothing, only leaves that are convex and, seen from the light, at least
+    /// `need_px` pixels across on the surface `corner` sees, at its steepest (as shapes: under
+    /// a difference or an intersection too, whose shadows' outlines are made of such leaves'
+    /// outlines), or anything else (also when the list cannot be made).
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn pixel_casters_wide(
+    pub(super) fn pixel_casters(
         &self,
         ctx: &mut TileCtx,
         s: &mut BeamScratch,
@@ -159,21 +146,31 @@ impl BeamTracer<'_, '_> {
         caches: &[(Key, (usize, usize))],
         corner: &Corner,
         need_px: f64,
-    ) -> bool {
+    ) -> Casters {
         let Some(list) = self.pixel_light_source(ctx, s, origin, key, caches) else {
-            return false;
+            return Casters::Other;
+        };
+        let bs = &mut *s;
+        let leaves = list.of(&bs.lists, &bs.light.ll);
+        if leaves.is_empty() {
+            return Casters::None;
+        }
+        let Some(need) = self.world_across(corner, need_px) else {
+            return Casters::Other;
         };
         let scene = self.tr.scene;
+        let wide = leaves
+            .iter()
+            .all(|&p| scene.leaf_is_convex(p) && self.light_width(&mut bs.leaves, p) >= need);
+        if wide { Casters::Wide } else { Casters::Other }
+    }
+
+    /// `px` pixels in world units on the surface `corner` sees, at its steepest: across the
+    /// view, stretched by the surface's slant (`None` when that is not finite).
+    fn world_across(&self, corner: &Corner, px: f64) -> Option<f64> {
         let slant = corner.normal.dot(corner.ray.dir).abs();
         let ppu = self.pixels_per_unit(corner.point) * slant;
-        if !(ppu > 0.0 && ppu.is_finite()) {
-            return false;
-        }
-        let need = need_px / ppu;
-        let bs = &mut *s;
-        list.of(&bs.lists, &bs.light.ll)
-            .iter()
-            .all(|&p| scene.leaf_is_convex(p) && self.light_width(&mut bs.leaves, p) >= need)
+        (ppu > 0.0 && ppu.is_finite()).then(|| px / ppu)
     }
 
     /// The pixel's light list for `key` in `pix_ll`, made from `base` when first needed.
@@ -320,19 +317,25 @@ impl BeamTracer<'_, '_> {
     /// the surface the corners see.
     fn all_wide(&self, s: &BeamScratch, c: &[Corner; 4], d: u32, list: LightSource) -> bool {
         let scene = self.tr.scene;
-        // World units per pixel on the surface, at its steepest: across the view, stretched by
-        // the surface's slant.
-        let slant = c[0].normal.dot(c[0].ray.dir).abs();
-        let ppu = self.pixels_per_unit(c[0].point) * slant;
-        if !(ppu > 0.0 && ppu.is_finite()) {
-            return false;
-        }
         // Two finest regions, in world units.
-        let need = 2.0 / (d as f64 * ppu);
+        let Some(need) = self.world_across(&c[0], 2.0 / d as f64) else {
+            return false;
+        };
         list.of(&s.lists, &s.light.ll).iter().all(|&p| {
             scene.leaf_is_solid(p) && scene.leaf_is_convex(p) && scene.leaf_min_width(p) >= need
         })
     }
+}
+
+/// What can shadow a surface in a pixel ([`BeamTracer::pixel_casters`]).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(super) enum Casters {
+    /// Nothing: the surface is lit wherever the light falls on it.
+    None,
+    /// Only wide convex leaves.
+    Wide,
+    /// Something else, or it cannot be said.
+    Other,
 }
 
 /// Where a pixel's light list for a surface lives (see [`BeamTracer::pixel_light_source`]).

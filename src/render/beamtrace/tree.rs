@@ -11,6 +11,7 @@ use crate::render::stats::{PixelClass, RenderStats};
 use super::region::{
     BeamTracer, Corner, Key, Rect, Split, SplitReason, TileCtx, Verdict, children,
 };
+use super::coverage::changes;
 use super::scratch::BeamScratch;
 
 /// Renders one tile with the beam tracer: its pixels row by row, what it counted, and the
@@ -141,8 +142,12 @@ impl BeamTracer<'_, '_> {
                     // covers, without subdivision (and without the children's light lists).
                     let covered = below
                         && match reason {
-                            SplitReason::Edge => self.edge_coverage(ctx, s, r, &c, kid_list, caches),
-                            SplitReason::Shadow => self.shadow_coverage(ctx, s, r, &c, caches),
+                            SplitReason::Edge => {
+                                self.edge_coverage(ctx, s, r, &c, kid_list, caches)
+                            }
+                            SplitReason::Shadow => {
+                                self.shadow_coverage(ctx, s, r, &c, caches)
+                            }
                             SplitReason::SmallObject => false,
                         };
                     let mut mine: smallvec::SmallVec<[(Key, (usize, usize)); 8]> =
@@ -153,13 +158,9 @@ impl BeamTracer<'_, '_> {
                     let base = s.lists.len();
                     let (kids, count) = children(r, ctx.d);
                     if below {
-                        // The pixel's light lists were made from the inherited lists; the
-                        // children's face lists come after them, so start afresh.
-                        if !covered && mine.len() != caches.len() {
-                            s.light.keys.clear();
-                            s.light.mask_n = 0;
-                            s.light.ll.clear();
-                        }
+                        // Light lists the estimator made for the pixel from the inherited ones
+                        // stay good: a surface with a face list in `mine` reads that list,
+                        // and every other one has the same inherited list as before.
                         let m = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
                         let shadow_only = reason == SplitReason::Shadow;
                         for &child in &kids[..if covered { 0 } else { count }] {
@@ -178,7 +179,8 @@ impl BeamTracer<'_, '_> {
                         }
                         s.pixel.masked = false;
                     } else {
-                        self.subdivide(ctx, s, &kids[..count], kid_list, list, light, &mine, reason, level);
+                        let lists = (kid_list, list);
+                        self.subdivide(ctx, s, &kids[..count], lists, light, &mine, reason, level);
                     }
                 }
                 if let Some((class, t)) = started {
@@ -199,42 +201,41 @@ impl BeamTracer<'_, '_> {
         ctx: &mut TileCtx,
         s: &mut BeamScratch,
         kids: &[Rect],
-        kid_list: (usize, usize),
-        list: (usize, usize),
+        (kid_list, list): ((usize, usize), (usize, usize)),
         light: Option<(usize, usize)>,
         mine: &[(Key, (usize, usize))],
         reason: SplitReason,
         level: usize,
     ) {
         let base = s.lists.len();
-                    for &child in kids {
-                        let cb = self.tr.camera.frustum(
-                            ctx.px(child.a0),
-                            ctx.py(child.b0),
-                            ctx.px(child.a1),
-                            ctx.py(child.b1),
-                        );
-                        // Inside a region that was uniform but for its shadow every child is
-                        // uniform too: only the light is tested again.
-                        let shadow_only = reason == SplitReason::Shadow;
-                        let sub = if shadow_only {
-                            list
-                        } else {
-                            self.filter(&mut s.lists, kid_list, &cb)
-                        };
-                        self.region(
-                            ctx,
-                            s,
-                            child,
-                            &cb,
-                            sub,
-                            light,
-                            mine,
-                            shadow_only,
-                            level + 1,
-                        );
-                        s.lists.truncate(base);
-                    }
+        for &child in kids {
+            let cb = self.tr.camera.frustum(
+                ctx.px(child.a0),
+                ctx.py(child.b0),
+                ctx.px(child.a1),
+                ctx.py(child.b1),
+            );
+            // Inside a region that was uniform but for its shadow every child is
+            // uniform too: only the light is tested again.
+            let shadow_only = reason == SplitReason::Shadow;
+            let sub = if shadow_only {
+                list
+            } else {
+                self.filter(&mut s.lists, kid_list, &cb)
+            };
+            self.region(
+                ctx,
+                s,
+                child,
+                &cb,
+                sub,
+                light,
+                mine,
+                shadow_only,
+                level + 1,
+            );
+            s.lists.truncate(base);
+        }
     }
 }
 
@@ -244,13 +245,7 @@ fn classify(c: &[Corner; 4], reason: SplitReason) -> PixelClass {
         SplitReason::SmallObject => PixelClass::Small,
         SplitReason::Shadow => PixelClass::Shadow,
         SplitReason::Edge => {
-            let changes = (0..4)
-                .filter(|&i| {
-                    let (a, b) = (&c[i], &c[(i + 1) % 4]);
-                    a.key != b.key || a.simple != b.simple
-                })
-                .count();
-            match changes {
+            match changes(&c.map(|x| (x.key, x.simple))) {
                 0 => PixelClass::Hidden,
                 2 if c.iter().any(|x| x.key.is_some_and(|k| k.cut)) => PixelClass::Csg,
                 2 => PixelClass::Silhouette,

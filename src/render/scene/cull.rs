@@ -6,7 +6,7 @@
 use glam::DVec3;
 
 use super::{Kind, MASK_CHILDREN_MAX, Node, NodeId, NodeMask, Prepared, deep};
-use crate::csg::{Aabb, Primitive};
+use crate::csg::Primitive;
 use crate::render::beam::{Beam, BeamKind};
 use crate::render::intersect::{LeafShape, Shape};
 use crate::render::ray::Ray;
@@ -213,19 +213,14 @@ impl Prepared {
         })
     }
 
-    /// Whether leaf `prim` certainly misses `frustum`: its world box, then its exact shape in
-    /// its canonical frame. `true` for an unknown leaf.
+    /// Whether leaf `prim` certainly misses `frustum`: its world box clipped by the boxes of
+    /// the differences and intersections above it, then its exact shape in its canonical
+    /// frame. `true` for an unknown leaf.
     pub fn leaf_misses(&self, prim: u32, frustum: &Beam) -> bool {
         match self.clip.get(prim as usize) {
             Some(b) => frustum.misses(b) || self.leaf_misses_shape(prim, frustum),
             None => true,
         }
-    }
-
-    /// Leaf `prim`'s world box intersected with those of the differences and intersections
-    /// above it: nothing of the leaf outside it is drawn or shadows anything.
-    pub fn leaf_clip_box(&self, prim: u32) -> Option<Aabb> {
-        self.clip.get(prim as usize).copied()
     }
 
     /// [`Prepared::leaf_misses`] for a cube or frustum leaf, trying the separating axis

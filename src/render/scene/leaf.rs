@@ -252,7 +252,8 @@ impl Prepared {
     /// the nearest face's distance for a faceted sphere, `cos(π/n)` for an n-sided frustum;
     /// 0 for other leaves.
     pub fn leaf_inball(&self, prim: u32) -> f64 {
-        let (Some(l), Some(sh)) = (self.sources.get(prim as usize), self.shapes.get(prim as usize)) else {
+        let i = prim as usize;
+        let (Some(l), Some(sh)) = (self.sources.get(i), self.shapes.get(i)) else {
             return 0.0;
         };
         match (&l.primitive, &sh.shape) {

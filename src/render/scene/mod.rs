@@ -82,7 +82,7 @@ pub struct Prepared {
     /// Per leaf: its world box intersected with the boxes of every difference and
     /// intersection above it (a difference's box is its first operand's). Nothing of the leaf
     /// outside it is drawn or casts a shadow, so culling tests this box
-    /// ([`Prepared::leaf_clip_box`]).
+    /// ([`Prepared::leaf_misses`]).
     clip: Vec<Aabb>,
     /// Leaves of the model with only unions above them: their whole solid is the model's.
     solid: Vec<bool>,
