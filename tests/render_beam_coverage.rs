@@ -7,7 +7,7 @@
 //! must be `bg + a · (fg − bg)`, where `fg` and `bg` are the colours of pixels wholly inside
 //! and outside. The error on a pixel is how far the drawn colour is from that, as a share of
 //! the contrast (8-bit rounding taken off). The bounds asserted are those of the document:
-//! 0.02 of a pixel on edges without a corner of the outline in the pixel, 0.06 with one.
+//! 0.02 of a pixel on edges without a corner of the outline in the pixel, 0.08 with one.
 //! `cargo test --release --test render_beam_coverage -- --nocapture` prints the errors of
 //! `beam`, `beam` without the estimator and `ss:4`. On failure the images go to
 //! `target/tmp/beam-coverage/`.
@@ -24,8 +24,9 @@ use scadbeam::render::{
 
 /// The bound on edges whose outline has no corner in the pixel (a share of the pixel).
 const BOUND_EDGE: f64 = 0.02;
-/// The bound where a corner of the outline lies in the pixel (a parabola taken for a
-/// corner: `chord · sagitta / 6` at most, about 0.06 for a right angle at the pixel's middle).
+/// The bound where a corner of the outline lies in the pixel (Simpson's rule over the bulge's
+/// five offsets taken for a corner: `chord · sagitta / 12` at worst, for a corner at a chord's
+/// end).
 const BOUND_CORNER: f64 = 0.08;
 
 fn draw(src: &str, aa: Antialias, coverage: bool, look: Look) -> (Image, RenderStats) {

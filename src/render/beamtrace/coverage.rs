@@ -38,6 +38,12 @@ const PROBE: f64 = 1.0 / 64.0;
 /// Bisection steps along the chord's normal for a curved edge's sagitta.
 const BULGE_STEPS: u32 = 5;
 
+/// The area (pixels) by which a bulge's shape may change its segment before the estimator
+/// measures that shape: a parabolic segment and a triangle of the same chord and sagitta differ
+/// by a sixth of their product, so bulges with `chord · sagitta / 6` above this are also
+/// measured at the chord's quarters.
+const SHAPE_TOLERANCE: f64 = 0.005;
+
 /// What the side cache holds for a pixel side in the current tile.
 #[derive(Clone, Copy, Default)]
 pub(super) struct SideSlot {
@@ -307,20 +313,31 @@ impl BeamTracer<'_, '_> {
                 if third(pa) || third(pb) {
                     return None;
                 }
-                match (pa == first, pb == other) {
-                    (true, true) => {}
-                    (false, true) => {
-                        // The other class bulges into the first's side by more than PROBE.
-                        let line = ((x0, y0), mid, nrm, room_a);
-                        let sag = self.sagitta(ctx, s, line, (other, first), &mut *probe)?;
-                        area -= 2.0 / 3.0 * len * sag;
-                    }
-                    (true, false) => {
-                        let line = ((x0, y0), mid, -nrm, room_b);
-                        let sag = self.sagitta(ctx, s, line, (first, other), &mut *probe)?;
-                        area += 2.0 / 3.0 * len * sag;
-                    }
+                // The bulge's side and classes (the bulging one first), when it bulges.
+                let bulge = match (pa == first, pb == other) {
+                    (true, true) => None,
+                    (false, true) => Some((nrm, room_a, (other, first), -1.0)),
+                    (true, false) => Some((-nrm, room_b, (first, other), 1.0)),
                     (false, false) => return None,
+                };
+                if let Some((dir, room_mid, pair, sign)) = bulge {
+                    let line = ((x0, y0), mid, dir, room_mid);
+                    let sag = self.sagitta(ctx, s, line, pair, &mut *probe)?;
+                    // A parabolic segment, unless the bulge is big enough for its shape to
+                    // matter (an outline's corner in the pixel is a triangle, a sixth of
+                    // chord × sagitta less): then the offsets at the chord's quarters too,
+                    // and Simpson's rule over the five.
+                    let seg = if len * sag / 6.0 > SHAPE_TOLERANCE {
+                        let mut h = [0.0; 2];
+                        for (hq, t) in h.iter_mut().zip([0.25, 0.75]) {
+                            let q = e1 + chord * t;
+                            *hq = self.offset(ctx, s, (x0, y0), q, dir, pair, &mut *probe)?;
+                        }
+                        len * (4.0 * h[0] + 2.0 * sag + 4.0 * h[1]) / 12.0
+                    } else {
+                        2.0 / 3.0 * len * sag
+                    };
+                    area += sign * seg;
                 }
             }
         }
@@ -388,6 +405,35 @@ impl BeamTracer<'_, '_> {
             return None;
         }
         Some(if reversed { 1.0 - at } else { at })
+    }
+
+    /// How far the boundary bulges along `dir` from chord point `q` (pixel units; `origin` is
+    /// the pixel's): 0 when the probe just beside it already answers `cls.1`, else bisected as
+    /// [`BeamTracer::sagitta`] does. `None` when a probe answers neither.
+    #[allow(clippy::too_many_arguments)]
+    fn offset<T: Copy + PartialEq>(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        origin: (f64, f64),
+        q: DVec2,
+        dir: DVec2,
+        cls: (T, T),
+        probe: Probe<'_, T>,
+    ) -> Option<f64> {
+        let room_q = room(q, dir);
+        if room_q <= PROBE {
+            return Some(0.0);
+        }
+        let p = q + dir * PROBE;
+        let k = probe(self, ctx, s, (origin.0 + p.x, origin.1 + p.y))?;
+        if k == cls.1 {
+            return Some(0.0);
+        }
+        if k != cls.0 {
+            return None;
+        }
+        self.sagitta(ctx, s, (origin, q, dir, room_q), cls, probe)
     }
 
     /// How far the boundary bulges along `dir` from `mid` (pixel units, within `room`; `line`
