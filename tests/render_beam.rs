@@ -317,14 +317,19 @@ fn beams_that_miss_are_culled() {
     };
     assert!(at.to_local(&off(1.45)).misses_primitive(&p));
     assert!(!at.to_local(&off(1.3)).misses_primitive(&p));
+    // No single plane separates them (in the sphere's frame: the unit sphere's lowest value
+    // along each plane's normal is inside it)...
+    let local = at.to_local(&off(1.45));
+    assert!(
+        local.planes.iter().all(|&(n, d)| -n.length() <= d),
+        "a side plane alone separates them"
+    );
+    // ...and a beam of those planes alone drops it too, by the distance to their region.
     let planes_only = Beam {
         kind: scadbeam::render::beam::BeamKind::Planes,
-        ..at.to_local(&off(1.45))
+        ..local
     };
-    assert!(
-        !planes_only.misses_primitive(&p),
-        "side planes alone keep it"
-    );
+    assert!(planes_only.misses_primitive(&p));
     // A diamond beam (|x| + |y| <= 1.4 at z = 0) and a box just past its tip: no side plane
     // separates them (x + y over the box goes down to 1.25), the box's own face normal does
     // (the box starts at x = 1.45, the beam ends at 1.4): the separating-axis test drops it.

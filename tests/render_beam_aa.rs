@@ -216,3 +216,81 @@ fn beam_finds_thin_carved_walls_and_carved_shadows() {
         "the beam tracer lost shadow pixels {lost:?}"
     );
 }
+
+/// Spheres pressed against a wall from behind, each bulging through its face in a disc 0.3–0.8
+/// px across: every corner ray of the wall's regions crosses the sphere behind the face, the
+/// same way, and sees the face, so a test of the whole crossings finds nothing between them.
+/// The bump lies in front of the face (issue 19's test of what lies in front).
+#[test]
+fn beam_finds_bumps_through_a_wall() {
+    let cam = top_camera();
+    let wall = "color([0.3, 0.5, 0.8]) translate([-100, -100, -5]) cube([200, 200, 5]);\n";
+    let r_big = 20.0;
+    let mut src = wall.to_string();
+    let mut centres = Vec::new();
+    for i in 0..12u64 {
+        let c = DVec3::new(
+            -54.0 + 9.5 * i as f64 + hash(8500 + i),
+            -30.0 + 60.0 * hash(8600 + i),
+            0.0,
+        );
+        // The bump's disc on the face has radius r: the sphere's top is h = r² / 2R above it.
+        let r = 0.15 + 0.25 * hash(8700 + i);
+        let h = r * r / (2.0 * r_big);
+        src += &format!(
+            "color([1, 0.2, 0.1]) translate([{}, {}, {}]) sphere({r_big}, $fn = 200);\n",
+            c.x,
+            c.y,
+            h - r_big
+        );
+        centres.push(c);
+    }
+    let s = settings(Look::OpenScad, Antialias::Beam(8), false);
+    let beam = draw(&src, &s);
+    let bare = draw(wall, &s);
+    let mut lost = Vec::new();
+    for c in &centres {
+        let (x, y) = common::scenes::pixel_of(&cam, *c);
+        if !differs(beam.get(x, y), bare.get(x, y)) {
+            lost.push((x, y));
+        }
+    }
+    // And by the right amount: each bump's colour change summed over the pixels around it
+    // within a factor of 2 of ss:16's.
+    let fine = draw(
+        &src,
+        &settings(Look::OpenScad, Antialias::Supersample(16), false),
+    );
+    let change = |img: &Image, (x, y): (u32, u32)| {
+        let mut sum = 0.0;
+        for yy in y.saturating_sub(2)..=(y + 2).min(SIDE - 1) {
+            for xx in x.saturating_sub(2)..=(x + 2).min(SIDE - 1) {
+                let (a, b) = (img.get(xx, yy), bare.get(xx, yy));
+                sum += (0..3)
+                    .map(|i| (a[i] as f64 - b[i] as f64).abs())
+                    .sum::<f64>();
+            }
+        }
+        sum
+    };
+    let mut off = Vec::new();
+    for c in &centres {
+        let p = common::scenes::pixel_of(&cam, *c);
+        let (ours, want) = (change(&beam, p), change(&fine, p));
+        eprintln!("bump at {p:?}: change {ours:.0} against ss:16's {want:.0}");
+        if !(ours <= 2.0 * want && want <= 2.0 * ours) {
+            off.push((p, ours, want));
+        }
+    }
+    if !lost.is_empty() || !off.is_empty() {
+        save(&beam, "bumps-beam.png");
+    }
+    assert!(
+        lost.is_empty(),
+        "bumps lost at {lost:?} (target/tmp/beam-aa/bumps-beam.png)"
+    );
+    assert!(
+        off.is_empty(),
+        "bumps' amounts off by more than 2x: {off:?}"
+    );
+}

@@ -152,6 +152,14 @@ impl Beam {
         }
     }
 
+    /// The beam with one more bounding plane `n · x <= d`, its generators unchanged: the tests
+    /// then separate a shape from the planes' region or from the generators' hull, each of
+    /// which holds the capped beam, so they stay conservative.
+    pub fn capped(mut self, plane: (DVec3, f64)) -> Beam {
+        self.planes.push(plane);
+        self
+    }
+
     /// Whether `b` lies wholly outside one of the planes (conservative: `false` may still
     /// miss).
     pub fn misses(&self, b: &Aabb) -> bool {
@@ -217,9 +225,12 @@ impl Beam {
         }
     }
 
-    /// The squared distance from `p` to the beam (0 inside); `None` for a beam of planes only.
-    /// Exact: the nearest point of a convex beam lies inside it, on a side, on an edge or at
-    /// the apex, and each candidate counts only where it is one.
+    /// The squared distance from `p` to the beam (0 inside), or a lower bound of it; `None`
+    /// for fewer than four planes. Exact for a pyramid and a prism: the nearest point of a
+    /// convex beam lies inside it, on a side, on an edge or at the apex, and each candidate
+    /// counts only where it is one. A hull (the part of a beam in front of a face) and a beam
+    /// of planes: the distance to the region its planes bound ([`planes_distance2`]), which
+    /// holds it.
     pub fn distance2(&self, p: DVec3) -> Option<f64> {
         if self.planes.len() < 4 {
             return None;
@@ -264,7 +275,7 @@ impl Beam {
                 }
                 Some(best)
             }
-            BeamKind::Hull { .. } | BeamKind::Planes => None,
+            BeamKind::Hull { .. } | BeamKind::Planes => Some(planes_distance2(&self.planes, p)),
         }
     }
 
@@ -704,6 +715,59 @@ fn range_along(p: &Primitive, a: DVec3) -> (f64, f64) {
 
 /// The squared distance from `v` (relative to the apex) to the flat wedge spanned by `e` and
 /// `f`, if the foot of `v` in the wedge's plane lies inside it.
+/// The squared distance from `p` to the convex region `n · x <= d` of every plane (0 inside;
+/// 0 too when it finds no nearest point, as for an empty region: keeping is sound). The
+/// nearest point is where some one, two or three of the planes are active: `p` projected onto
+/// each such plane, line or point, the feasible ones compared. Feasibility has a relative
+/// margin, so a grazing region is taken as reached.
+fn planes_distance2(planes: &[(DVec3, f64)], p: DVec3) -> f64 {
+    let slack = |x: DVec3, (n, d): (DVec3, f64)| {
+        n.dot(x) - d <= 1e-9 * (d.abs() + n.length() * (1.0 + x.abs().max_element()))
+    };
+    let feasible = |x: DVec3| x.is_finite() && planes.iter().all(|&pl| slack(x, pl));
+    if feasible(p) {
+        return 0.0;
+    }
+    let m = planes.len();
+    let mut best = f64::INFINITY;
+    let mut consider = |x: DVec3| {
+        let d2 = (x - p).length_squared();
+        if d2 < best && feasible(x) {
+            best = d2;
+        }
+    };
+    for i in 0..m {
+        let (n, d) = planes[i];
+        let nn = n.length_squared();
+        if nn > 1e-300 {
+            consider(p - n * ((n.dot(p) - d) / nn));
+        }
+        for j in i + 1..m {
+            let (g, e) = planes[j];
+            // p − a·n − b·g on both planes: the 2 × 2 Gram system.
+            let (ng, gg) = (n.dot(g), g.length_squared());
+            let det = nn * gg - ng * ng;
+            if det.abs() <= 1e-12 * nn * gg {
+                continue;
+            }
+            let (ri, rj) = (n.dot(p) - d, g.dot(p) - e);
+            let a = (ri * gg - rj * ng) / det;
+            let b = (rj * nn - ri * ng) / det;
+            consider(p - n * a - g * b);
+            for &(h, f) in &planes[j + 1..] {
+                // The point on all three: x = (d (g × h) + e (h × n) + f (n × g)) / n · (g × h).
+                let gh = g.cross(h);
+                let den = n.dot(gh);
+                if den.abs() <= 1e-12 * n.length() * gh.length().max(1e-300) {
+                    continue;
+                }
+                consider((gh * d + h.cross(n) * e + n.cross(g) * f) / den);
+            }
+        }
+    }
+    if best.is_finite() { best } else { 0.0 }
+}
+
 fn wedge_distance2(v: DVec3, e: DVec3, f: DVec3) -> Option<f64> {
     let n = e.cross(f);
     let nn = n.length_squared();
@@ -722,4 +786,67 @@ fn wedge_distance2(v: DVec3, e: DVec3, f: DVec3) -> Option<f64> {
     let a = (fe * ff - fv * ef) / det;
     let b = (fv * ee - fe * ef) / det;
     (a >= 0.0 && b >= 0.0).then_some(h * h * nn)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The unit cube `[0, 1]³` as six planes.
+    fn unit_box() -> Vec<(DVec3, f64)> {
+        vec![
+            (DVec3::X, 1.0),
+            (-DVec3::X, 0.0),
+            (DVec3::Y, 1.0),
+            (-DVec3::Y, 0.0),
+            (DVec3::Z, 1.0),
+            (-DVec3::Z, 0.0),
+        ]
+    }
+
+    #[test]
+    fn distance_to_planes_is_exact_at_faces_edges_and_vertices() {
+        let b = unit_box();
+        let at = |x, y, z| planes_distance2(&b, DVec3::new(x, y, z));
+        assert_eq!(at(0.5, 0.5, 0.5), 0.0);
+        assert!((at(0.5, 0.5, 3.0) - 4.0).abs() < 1e-12);
+        assert!((at(2.0, 3.0, 0.5) - 5.0).abs() < 1e-12);
+        assert!((at(-1.0, -1.0, -1.0) - 3.0).abs() < 1e-12);
+        // Planes scaled arbitrarily bound the same region.
+        let scaled: Vec<_> = b.iter().map(|&(n, d)| (n * 3.0, d * 3.0)).collect();
+        assert!((planes_distance2(&scaled, DVec3::new(2.0, 3.0, 0.5)) - 5.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn distance_to_planes_matches_dykstras_projection() {
+        // A slanted region: the box cut by x + y + z <= 2. Dykstra's alternating projections
+        // onto the half-spaces converge to the nearest point, independently of the active
+        // sets the function enumerates.
+        let mut b = unit_box();
+        b.push((DVec3::ONE, 2.0));
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..200 {
+            let p = DVec3::new(rnd() * 6.0 - 3.0, rnd() * 6.0 - 3.0, rnd() * 6.0 - 3.0);
+            let mut x = p;
+            let mut inc = vec![DVec3::ZERO; b.len()];
+            for _ in 0..5000 {
+                for (i, &(n, d)) in b.iter().enumerate() {
+                    let y = x + inc[i];
+                    let over = (n.dot(y) - d).max(0.0) / n.length_squared();
+                    let z = y - n * over;
+                    inc[i] = y - z;
+                    x = z;
+                }
+            }
+            let want = (x - p).length_squared();
+            let got = planes_distance2(&b, p);
+            assert!((got - want).abs() < 1e-6, "{p}: {got} against Dykstra's {want}");
+        }
+    }
 }

@@ -223,6 +223,7 @@ impl BeamTracer<'_, '_> {
             f64::INFINITY,
             true,
             None,
+            None,
         );
         let unmet: smallvec::SmallVec<[u32; 8]> = (ll.0..ll.1)
             .filter(|&k| !s.cross.crossed[k - ll.0])

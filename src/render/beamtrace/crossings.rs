@@ -61,6 +61,7 @@ impl BeamTracer<'_, '_> {
         t1: f64,
         touch: bool,
         far_side: Option<(u32, bool)>,
+        front: Option<Front>,
     ) -> Crossing {
         let n = list.len();
         let bs = x;
@@ -112,6 +113,27 @@ impl BeamTracer<'_, '_> {
         if bs.crossed.iter().any(|x| !x) {
             return Crossing::Unmet;
         }
+        // Only what lies in front of the opaque surface the four rays end on ([`Front`]).
+        if let Some(f) = front {
+            let ev = &bs.events;
+            bs.crossed.fill(false);
+            let crossed = &mut bs.crossed;
+            let seqs = [&ev[0][..], &ev[1][..], &ev[2][..], &ev[3][..]];
+            let mut met = |i: u32| crossed[i as usize] = true;
+            let same = front_same(seqs, f.hits, |_| true, far_side, &mut met);
+            let all = crossed.iter().all(|&x| x);
+            if same && all {
+                return Crossing::Same;
+            }
+            if f.strict {
+                // `crossed` says which candidates the rays cross in front of the surface.
+                return if same {
+                    Crossing::Unmet
+                } else {
+                    Crossing::Differ
+                };
+            }
+        }
         // `far_side`: the crossings of one leaf on one side (its exit, or its entry) whose face
         // does not matter (the visible leaf's side behind the visible point); their place in
         // the order still does.
@@ -140,6 +162,60 @@ impl BeamTracer<'_, '_> {
             Crossing::Same
         }
     }
+}
+
+/// Where the four rays of a region end on the one opaque surface they all see, for the
+/// CSG-aware test ([`front_same`]).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Front {
+    /// The rays' `t` at the surface.
+    pub(super) hits: [f64; 4],
+    /// The surface can hide what lies behind it (occlusion applies: a flat face, or the
+    /// outside of a convex leaf). Then the crossings in front decide alone: a candidate crossed
+    /// only behind the surface, and not hidden, is a small object that may poke through it.
+    /// Otherwise (a cut wall, a curved face of a non-convex leaf) they can only prove the
+    /// region uniform, and the whole crossings are compared when they do not.
+    pub(super) strict: bool,
+}
+
+/// The CSG-aware uniform test (issue 19): when the four rays end on the same opaque surface
+/// at `hits` (their `t` there), only what lies in front of it can change the picture, and
+/// which leaves hold the surface's point is told by the crossings before it. Whether the four
+/// rays' crossings up to and including their hits (of the candidates `keep` holds, compared
+/// as in [`BeamTracer::compare`], `far_side` loose) are the same; `met` then gets the
+/// candidates crossed there (by all four alike). A candidate crossed only behind the surface
+/// may still poke through it between the rays (a ball pressed against a wall from behind):
+/// the caller treats it as a small object, unless occlusion shows it hidden.
+pub(super) fn front_same(
+    seqs: [&[Event]; 4],
+    hits: [f64; 4],
+    keep: impl Fn(u32) -> bool,
+    far_side: Option<(u32, bool)>,
+    met: &mut impl FnMut(u32),
+) -> bool {
+    let front = |k: usize| {
+        let limit = hits[k] + 1e-7 * (1.0 + hits[k].abs());
+        seqs[k]
+            .iter()
+            .take_while(move |e| e.t <= limit)
+            .filter(|e| keep(e.idx))
+    };
+    let loose = |e: &Event| far_side.is_some_and(|(p, exit)| e.idx == p && e.exit == exit);
+    for k in 1..4 {
+        let (mut a, mut b) = (front(0), front(k));
+        loop {
+            match (a.next(), b.next()) {
+                (None, None) => break,
+                (Some(x), Some(y))
+                    if x.idx == y.idx && x.exit == y.exit && (x.face == y.face || loose(x)) => {}
+                _ => return false,
+            }
+        }
+    }
+    for e in front(0) {
+        met(e.idx);
+    }
+    true
 }
 
 /// Sorts crossings by `t`, crossings closer than a relative `1e-9` in a fixed order (two

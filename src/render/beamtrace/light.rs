@@ -159,6 +159,7 @@ impl BeamTracer<'_, '_> {
             f64::INFINITY,
             true,
             None,
+            None,
         ) {
             return Ok(lit);
         }

@@ -43,15 +43,15 @@ impl BeamTracer<'_, '_> {
     }
 
     /// The plane in front of which the opaque surface all four corners see (of leaf `prim`)
-    /// hides the region's beam: `(n, d, far)`, "in front" being `n · x >= d`, and `far` the
-    /// corner rays where they reach the plane.
+    /// hides the region's beam: `(n, d, far, flat)`, "in front" being `n · x >= d`, `far` the
+    /// corner rays where they reach the plane, and `flat` whether the surface is on the plane.
     /// - A flat face: its own plane, through the corners' hits.
     /// - The outside of a convex leaf: the plane across the view at the deepest of the four
     ///   hits. Every ray of the region meets the leaf (its view from the eye is convex), and
     ///   the depth of its near side is largest at a corner (under the perspective map, which
     ///   keeps convexity, the near side's inverse depth is a concave function over the
     ///   image), so what lies wholly beyond that plane is behind the leaf's near side.
-    fn occluder(&self, c: &[Corner; 4], prim: u32) -> Option<(DVec3, f64, [DVec3; 4])> {
+    fn occluder(&self, c: &[Corner; 4], prim: u32) -> Option<(DVec3, f64, [DVec3; 4], bool)> {
         let k = c[0].key?;
         let scene = self.tr.scene;
         if scene.face_is_planar(k.prim, k.face) {
@@ -63,7 +63,7 @@ impl BeamTracer<'_, '_> {
                 .iter()
                 .map(|x| n.dot(x.point))
                 .fold(f64::INFINITY, f64::min);
-            return Some((n, d, c.map(|x| x.point)));
+            return Some((n, d, c.map(|x| x.point), true));
         }
         if k.cut || k.prim != prim || !scene.leaf_is_convex(prim) {
             return None;
@@ -93,7 +93,7 @@ impl BeamTracer<'_, '_> {
             far[i] = x.ray.at((zmax - a) / (b - a));
         }
         // depth(x) = g·x + z0 <= zmax, as n·x >= d with n = −g/|g|.
-        Some((-g / len, (z0 - zmax) / len, far))
+        Some((-g / len, (z0 - zmax) / len, far, false))
     }
 
     /// The part of `beam` in front of what the four corners see (see
@@ -104,15 +104,15 @@ impl BeamTracer<'_, '_> {
         c: &[Corner; 4],
         keep: u32,
     ) -> Option<OcclusionHulls> {
-        let (n, d, far) = self.occluder(c, keep)?;
+        let (n, d, far, flat) = self.occluder(c, keep)?;
         let near = c.map(|x| x.ray.at(self.tr.t_near));
         Some(OcclusionHulls::new(
             beam,
-            near,
-            far,
+            (near, far),
             n,
             d,
             1e-7 * self.tr.size,
+            flat,
         ))
     }
 }
@@ -129,16 +129,23 @@ pub(super) struct OcclusionHulls {
     /// intersection is hidden only when it misses this one: a subtracted leaf touching the
     /// plane from behind carves the face away (adjacent holes of a Menger sponge).
     touching: Beam,
+    /// For a flat face: the region's quad on the face (the beam's section by its plane),
+    /// thickened by the margin both ways. A leaf under a difference or an intersection whose
+    /// clip box (where it can change the model) misses `strict` lies behind the plane or on
+    /// it; missing this slab too, it reaches the face nowhere in the region, so it carves
+    /// nothing there (a drilled hole's cylinder or a sponge's bar beside the region, whose
+    /// clip box ends at the face).
+    slab: Option<Beam>,
 }
 
 impl OcclusionHulls {
     pub(super) fn new(
         beam: &Beam,
-        near: [DVec3; 4],
-        far: [DVec3; 4],
+        (near, far): ([DVec3; 4], [DVec3; 4]),
         n: DVec3,
         d: f64,
         margin: f64,
+        flat: bool,
     ) -> OcclusionHulls {
         OcclusionHulls {
             strict: beam.front_part(near, far, (-n, -(d + margin))),
@@ -148,6 +155,14 @@ impl OcclusionHulls {
                 far.map(|p| p - n * (2.0 * margin)),
                 (-n, -(d - margin)),
             ),
+            slab: flat.then(|| {
+                beam.front_part(
+                    far.map(|p| p + n * (2.0 * margin)),
+                    far.map(|p| p - n * (2.0 * margin)),
+                    (-n, -(d - margin)),
+                )
+                .capped((n, d + margin))
+            }),
         }
     }
 
@@ -157,6 +172,9 @@ impl OcclusionHulls {
             scene.leaf_misses(p, &self.strict)
         } else {
             scene.leaf_misses(p, &self.touching)
+                || self.slab.as_ref().is_some_and(|slab| {
+                    scene.leaf_clip_misses(p, &self.strict) && scene.leaf_misses(p, slab)
+                })
         }
     }
 }

@@ -5,7 +5,7 @@
 
 use crate::render::camera::Projection;
 
-use super::crossings::{Crossing, Event, canonical_order};
+use super::crossings::{Crossing, Event, Front, canonical_order, front_same};
 use super::cull::Hull2;
 use super::region::{BeamTracer, Corner, Fill, Key, Rect, SplitReason, TileCtx, Verdict, children};
 use super::scratch::BeamScratch;
@@ -88,7 +88,11 @@ impl BeamTracer<'_, '_> {
                     if reason == SplitReason::SmallObject {
                         let pts = self.pix_corners(ctx, s, origin, r, &c);
                         let bs = &mut *s;
-                        let or = pts.iter().fold(0, |a, &i| a | bs.pixel.pts[i].3);
+                        let or = match self.front(&c) {
+                            // Crossed in front of the surface the corners see.
+                            Some(f) if f.strict => front_mask(bs, &pts, f.hits),
+                            _ => pts.iter().fold(0, |a, &i| a | bs.pixel.pts[i].3),
+                        };
                         let start = bs.lists.len();
                         bs.cross.crossed.clear();
                         for i in bits(finest_m) {
@@ -158,6 +162,7 @@ impl BeamTracer<'_, '_> {
         let mut m = m;
         if !geo_ok {
             let pts = self.pix_corners(ctx, s, origin, r, c);
+            let front = self.front(c);
             let far_side = match c[0].key {
                 Some(k) if c[0].simple && self.tr.scene.leaf_is_convex(k.prim) => s
                     .pixel
@@ -168,7 +173,7 @@ impl BeamTracer<'_, '_> {
                     .map(|i| (i as u32, !k.cut)),
                 _ => None,
             };
-            let mut res = self.mask_compare(ctx, s, r, &pts, &mut m, far_side);
+            let mut res = self.mask_compare(ctx, s, r, &pts, &mut m, far_side, front);
             // Occlusion, as in `test`, but only when it can change the answer: what is
             // uniform with the hidden candidates is uniform without them.
             if !matches!(res, Crossing::Same)
@@ -179,7 +184,7 @@ impl BeamTracer<'_, '_> {
             {
                 let mut kept = self.mask_occlude(ctx, s, r, c, m, k.prim);
                 if kept != m {
-                    res = self.mask_compare(ctx, s, r, &pts, &mut kept, far_side);
+                    res = self.mask_compare(ctx, s, r, &pts, &mut kept, far_side, front);
                     // As in `test`: the children start from what the beam holds, occluded or
                     // not; the finest level reads the occluded verdict.
                     if matches!(res, Crossing::Same) {
@@ -279,7 +284,9 @@ impl BeamTracer<'_, '_> {
 
     /// [`BeamTracer::compare`] for the four points `pts` of the pixel lattice and the mask
     /// `m`; a candidate no ray crosses is first tested against the region's beam (and dropped
-    /// from `m`, with what is subtracted only from dropped leaves, when it misses).
+    /// from `m`, with what is subtracted only from dropped leaves, when it misses). `front`:
+    /// where the corners' rays meet the opaque surface they all see ([`Front`]).
+    #[allow(clippy::too_many_arguments)]
     fn mask_compare(
         &self,
         ctx: &TileCtx,
@@ -288,6 +295,7 @@ impl BeamTracer<'_, '_> {
         pts: &[usize; 4],
         m: &mut u64,
         far_side: Option<(u32, bool)>,
+        front: Option<Front>,
     ) -> Crossing {
         let finest = r.a1 - r.a0 == 1 && r.b1 - r.b0 == 1;
         let masks = pts.map(|i| s.pixel.pts[i].3);
@@ -327,6 +335,29 @@ impl BeamTracer<'_, '_> {
             }
             if *m & !or != 0 {
                 return Crossing::Unmet;
+            }
+        }
+        if let Some(f) = front {
+            let m = *m;
+            let bs = &*s;
+            let ev = |k: usize| {
+                let (_, start, len, _) = bs.pixel.pts[pts[k]];
+                &bs.pixel.ev[start as usize..(start + len) as usize]
+            };
+            let mut met = 0u64;
+            let keep = |i: u32| m >> i & 1 == 1;
+            let same = front_same([ev(0), ev(1), ev(2), ev(3)], f.hits, keep, far_side, &mut |i| {
+                met |= 1 << i
+            });
+            if same && met == m {
+                return Crossing::Same;
+            }
+            if f.strict {
+                return if same {
+                    Crossing::Unmet
+                } else {
+                    Crossing::Differ
+                };
             }
         }
         let and = masks.iter().fold(u64::MAX, |a, &b| a & b);
@@ -435,6 +466,22 @@ impl BeamTracer<'_, '_> {
 }
 
 /// The set bits of `m`, lowest first.
+/// The candidates any of the lattice points `pts` crosses before (or at) its `hits`.
+fn front_mask(s: &BeamScratch, pts: &[usize; 4], hits: [f64; 4]) -> u64 {
+    let mut out = 0u64;
+    for (k, &i) in pts.iter().enumerate() {
+        let (_, start, len, _) = s.pixel.pts[i];
+        let limit = hits[k] + 1e-7 * (1.0 + hits[k].abs());
+        for e in s.pixel.ev[start as usize..(start + len) as usize]
+            .iter()
+            .take_while(|e| e.t <= limit)
+        {
+            out |= 1 << e.idx;
+        }
+    }
+    out
+}
+
 fn bits(m: u64) -> impl Iterator<Item = u32> {
     let mut m = m;
     std::iter::from_fn(move || {

@@ -3,13 +3,15 @@
 //! candidates in the same order through the same faces, every candidate crossed by all four
 //! (so that a candidate in the beam that no corner ray meets, a small object, splits the
 //! region), and, for a surface the key light falls on, the light beam from the patch is
-//! uniform too (§2.2).
+//! uniform too (§2.2). Beyond the paper (issue 19), when the first surface is opaque the
+//! crossings behind it do not count ([`super::crossings::front_same`]): every candidate must
+//! then be crossed in front of it by all four, the same way, or be hidden by occlusion.
 
 use crate::render::beam::Beam;
 use crate::render::camera::Projection;
 use crate::render::stats::MAX_LEVELS;
 
-use super::crossings::Crossing;
+use super::crossings::{Crossing, Front};
 use super::light::inherited_light;
 use super::region::{BeamTracer, Corner, Fill, Key, Rect, SplitReason, TileCtx, Verdict};
 use super::scratch::BeamScratch;
@@ -35,6 +37,20 @@ impl BeamTracer<'_, '_> {
             return false;
         }
         true
+    }
+
+    /// Where the four corner rays meet the opaque surface they all see, when they do: the
+    /// limit of the crossings that can matter ([`Front`]).
+    pub(super) fn front(&self, c: &[Corner; 4]) -> Option<Front> {
+        let k = c[0].key?;
+        if !c[0].simple {
+            return None;
+        }
+        let hits = c.map(|x| (x.point - x.ray.origin).dot(x.ray.dir) / x.ray.dir.length_squared());
+        Some(Front {
+            hits,
+            strict: self.tr.settings.beam_occlusion && self.occludes(k),
+        })
     }
 
     /// Fig. 2 (a)–(c): the four first surfaces differ (different objects, faces or sides), or
@@ -125,6 +141,7 @@ impl BeamTracer<'_, '_> {
                 t1,
                 false,
                 far_side,
+                self.front(c),
             ) {
                 Crossing::Same => {}
                 Crossing::Differ => return split(SplitReason::Edge),

@@ -213,6 +213,12 @@ impl Prepared {
         })
     }
 
+    /// Whether leaf `prim`'s clip box (its box within every difference and intersection above
+    /// it: where it can change the model) misses `frustum`; the leaf's shape is not tested.
+    pub fn leaf_clip_misses(&self, prim: u32, frustum: &Beam) -> bool {
+        self.clip.get(prim as usize).is_none_or(|b| frustum.misses(b))
+    }
+
     /// Whether leaf `prim` certainly misses `frustum`: its world box clipped by the boxes of
     /// the differences and intersections above it, then its exact shape in its canonical
     /// frame. `true` for an unknown leaf.
