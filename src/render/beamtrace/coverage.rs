@@ -92,6 +92,19 @@ const UNIT: [DVec2; 4] = [
 /// Where a boundary crosses a pixel's sides: the side's index and the point, in the unit square.
 type Ends = smallvec::SmallVec<[(usize, DVec2); 2]>;
 
+/// What [`BeamTracer::cover`] finds: the share of the pixel on its first corner's side, where
+/// the boundary crosses the sides, and the centroid of that side's chord polygon (in the unit
+/// square; the bulge left out).
+struct Cover {
+    area: f64,
+    ends: Ends,
+    centre: DVec2,
+}
+
+/// Below this share of the pixel, a side is coloured from its corners alone (its centroid's
+/// sample would change the pixel by less than this times the shading's spread).
+const SMALL_SIDE: f64 = 0.05;
+
 /// A probe: which class a point of the pixel is in (`None`: neither can be said).
 type Probe<'p, T> =
     &'p mut dyn FnMut(&BeamTracer<'_, '_>, &mut TileCtx, &mut BeamScratch, (f64, f64)) -> Option<T>;
@@ -163,7 +176,8 @@ impl BeamTracer<'_, '_> {
         let mut probe = |bt: &BeamTracer<'_, '_>, ctx: &mut TileCtx, s: &mut BeamScratch, at| {
             Some(bt.probe(ctx, s, at))
         };
-        let Some((area, ends)) = self.cover(ctx, s, r, keys, false, &mut probe) else {
+        let Some(Cover { area, ends, centre }) = self.cover(ctx, s, r, keys, false, &mut probe)
+        else {
             ctx.stats.beam.coverage_fallbacks += 1;
             return false;
         };
@@ -187,7 +201,13 @@ impl BeamTracer<'_, '_> {
             }
         }
         let first = keys[0];
-        self.write_coverage(ctx, s, r, area, c, |x| x.key == first);
+        let second = keys.into_iter().find(|k| *k != first).flatten();
+        let lit_of = |k: Option<Key>| c.iter().find(|x| x.key == k).map(|x| x.lit);
+        let sides = [
+            (first, lit_of(first)),
+            (second, lit_of(second)),
+        ];
+        self.write_coverage(ctx, s, r, (area, centre), c, |x| x.key == first, sides);
         true
     }
 
@@ -223,29 +243,55 @@ impl BeamTracer<'_, '_> {
         let mut probe = |bt: &BeamTracer<'_, '_>, ctx: &mut TileCtx, s: &mut BeamScratch, at| {
             bt.lit_at(ctx, s, origin, at, k, caches)
         };
-        let Some((area, _)) = self.cover(ctx, s, r, lit, true, &mut probe) else {
+        let Some(Cover { area, centre, .. }) = self.cover(ctx, s, r, lit, true, &mut probe) else {
             ctx.stats.beam.coverage_fallbacks += 1;
             return false;
         };
         let first = lit[0];
-        self.write_coverage(ctx, s, r, area, c, |x| x.lit == first);
+        let sides = [(Some(k), Some(first)), (Some(k), Some(!first))];
+        self.write_coverage(ctx, s, r, (area, centre), c, |x| x.lit == first, sides);
         ctx.stats.beam.coverage_shadow_pixels += 1;
         true
     }
 
-    /// The pixel's colour: `area` of the mean of the corners `first` holds for, the rest the
-    /// mean of the others.
+    /// The pixel's colour: `area` of the first side's colour, the rest the other's. Each
+    /// side's colour is its surface shaded at the side's centroid (`centre` is the first
+    /// side's; `sides` are the two sides' surfaces and whether the light reaches them), which
+    /// is the side's mean for shading that varies linearly across the pixel (a small cone's
+    /// side can change by 40 levels in one pixel, which its corners, all on the far edges of
+    /// the two sides, do not see). A side too small to matter, the background, or a centroid
+    /// ray that sees another surface takes the mean of the side's corners (`first` tells
+    /// which corners are the first side's).
+    #[allow(clippy::too_many_arguments)]
     fn write_coverage(
         &self,
         ctx: &mut TileCtx,
         s: &mut BeamScratch,
         r: Rect,
-        area: f64,
+        (area, centre): (f64, DVec2),
         c: &[Corner; 4],
         first: impl Fn(&Corner) -> bool,
+        sides: [(Option<Key>, Option<bool>); 2],
     ) {
-        let side = |want: bool| mean(c.iter().filter(|x| first(x) == want).map(|x| x.color));
-        let (ca, cb) = (side(true), side(false));
+        let corners = |want: bool| mean(c.iter().filter(|x| first(x) == want).map(|x| x.color));
+        let other = if area < 1.0 - 1e-9 {
+            (DVec2::splat(0.5) - centre * area) / (1.0 - area)
+        } else {
+            DVec2::splat(0.5)
+        };
+        let (x0, y0) = (ctx.px(r.a0), ctx.py(r.b0));
+        let mut colour = |i: usize, share: f64, at: DVec2| {
+            let (key, lit) = sides[i];
+            let fallback = corners(i == 0);
+            if share < SMALL_SIDE {
+                return fallback;
+            }
+            let Some(k) = key else { return fallback };
+            self.shade_at(ctx, s, (x0 + at.x, y0 + at.y), k, lit)
+                .unwrap_or(fallback)
+        };
+        let ca = colour(0, area, centre);
+        let cb = colour(1, 1.0 - area, other);
         let d = ctx.d;
         let (px, py) = (r.a0 / d, r.b0 / d);
         let acc = &mut s.colour.accum[(py * ctx.tw + px) as usize];
@@ -253,6 +299,27 @@ impl BeamTracer<'_, '_> {
             acc[i] = ca[i] * area + cb[i] * (1.0 - area);
         }
         ctx.stats.beam.coverage_pixels += 1;
+    }
+
+    /// Surface `k` shaded where the ray through pixel point `(x, y)` meets it, the light's
+    /// verdict `lit` taken as known; `None` when that ray sees another surface first, or the
+    /// surface is not simply opaque.
+    fn shade_at(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        at: (f64, f64),
+        k: Key,
+        lit: Option<bool>,
+    ) -> Option<crate::render::shade::Rgba> {
+        let (ray, h) = self.trace_probe(ctx, s, at);
+        let h = h?;
+        if key_of(&h) != k {
+            return None;
+        }
+        let tr = self.tr;
+        let sh = tr.surface_detail(&ray, &h, tr.model_role(&h), &mut ctx.stats, lit);
+        (sh.opaque && sh.lit == lit.unwrap_or(sh.lit)).then_some(sh.color)
     }
 
     /// The share of pixel `r` on the side of its first corner, whose corners are in classes
@@ -267,7 +334,7 @@ impl BeamTracer<'_, '_> {
         cls: [T; 4],
         shadow: bool,
         probe: Probe<'_, T>,
-    ) -> Option<(f64, Ends)> {
+    ) -> Option<Cover> {
         let (x0, y0) = (ctx.px(r.a0), ctx.py(r.b0));
         let first = cls[0];
         let mut ends = Ends::new();
@@ -293,6 +360,7 @@ impl BeamTracer<'_, '_> {
             }
         }
         let mut area = crate::geom2d::signed_area(&poly).abs();
+        let centre = centroid(&poly);
         // The bulge: probes beside the chord's middle, on the normal towards the first class.
         let (e1, e2) = (ends[0].1, ends[1].1);
         let chord = e2 - e1;
@@ -341,7 +409,11 @@ impl BeamTracer<'_, '_> {
                 }
             }
         }
-        Some((area.clamp(0.0, 1.0), ends))
+        Some(Cover {
+            area: area.clamp(0.0, 1.0),
+            ends,
+            centre,
+        })
     }
 
     /// Where the boundary between `ends` (the classes at side `i`'s two corners, in corner
@@ -542,6 +614,21 @@ fn distinct(keys: [Option<Key>; 4]) -> smallvec::SmallVec<[Option<Key>; 4]> {
         }
     }
     out
+}
+
+/// The centroid of a simple polygon (its vertices' mean when its area is nil).
+fn centroid(poly: &[DVec2]) -> DVec2 {
+    let (mut a, mut c) = (0.0, DVec2::ZERO);
+    for i in 0..poly.len() {
+        let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
+        let w = p.perp_dot(q);
+        a += w;
+        c += (p + q) * w;
+    }
+    if a.abs() < 1e-12 {
+        return poly.iter().copied().sum::<DVec2>() / poly.len().max(1) as f64;
+    }
+    c / (3.0 * a)
 }
 
 /// How far from `p` (inside the unit square) along unit `dir` the square's boundary is.
