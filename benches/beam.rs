@@ -35,20 +35,60 @@ struct Model {
     reference: Image,
 }
 
-const MODES: [(&str, Antialias); 7] = [
-    ("none", Antialias::None),
-    ("ss2", Antialias::Supersample(2)),
-    ("ss4", Antialias::Supersample(4)),
-    ("ss8", Antialias::Supersample(8)),
-    ("beam", Antialias::Beam(8)),
-    ("beam:4", Antialias::Beam(4)),
-    ("beam:2", Antialias::Beam(2)),
-];
+/// The modes measured when `SCADBEAM_BEAM_MODES` does not say.
+const MODES: [&str; 7] = ["none", "ss2", "ss4", "ss8", "beam", "beam:4", "beam:2"];
 
-fn settings(aa: Antialias) -> RenderSettings {
-    RenderSettings {
+/// A mode's name as the bench spells it: `none`, `ssN`, `beam` or `beam:D`, then optionally
+/// `+cL`, the contrast stop at `L` 8-bit levels, and `+sN`, `N × N` rays inside each ambiguous
+/// finest region, and `+rL`, refined where they spread over `L` levels (`beam+c2`, `beam:4+c1+s2`).
+fn parse_mode(name: &str) -> Option<Mode> {
+    let mut parts = name.split('+');
+    let base = parts.next()?;
+    let aa = match base {
+        "none" => Antialias::None,
+        "beam" => Antialias::Beam(8),
+        _ => {
+            if let Some(n) = base.strip_prefix("ss") {
+                Antialias::Supersample(n.parse().ok()?)
+            } else {
+                Antialias::Beam(base.strip_prefix("beam:")?.parse().ok()?)
+            }
+        }
+    };
+    let mut mode = Mode {
         aa,
+        contrast: 0.0,
+        samples: 0,
+        refine: 0.0,
+    };
+    for p in parts {
+        if let Some(c) = p.strip_prefix('c') {
+            mode.contrast = c.parse().ok()?;
+        } else if let Some(r) = p.strip_prefix('r') {
+            mode.refine = r.parse().ok()?;
+        } else {
+            mode.samples = p.strip_prefix('s')?.parse().ok()?;
+        }
+    }
+    Some(mode)
+}
+
+/// What a bench mode sets.
+#[derive(Clone, Copy)]
+struct Mode {
+    aa: Antialias,
+    contrast: f64,
+    samples: u32,
+    refine: f64,
+}
+
+fn settings(m: Mode) -> RenderSettings {
+    RenderSettings {
+        aa: m.aa,
         threads: 1,
+        beam_contrast: m.contrast,
+        beam_samples: m.samples,
+        beam_refine: m.refine,
         ..RenderSettings::default()
     }
 }
@@ -103,7 +143,16 @@ fn load(side: u32) -> Vec<Model> {
         if prepared.root().is_none() {
             continue; // draws nothing
         }
-        let (reference, _) = render(&prepared, &camera, &settings(Antialias::Supersample(16)));
+        let (reference, _) = render(
+            &prepared,
+            &camera,
+            &settings(Mode {
+                aa: Antialias::Supersample(16),
+                contrast: 0.0,
+                samples: 0,
+                refine: 0.0,
+            }),
+        );
         out.push(Model {
             name,
             prepared,
@@ -125,7 +174,7 @@ fn mae(a: &Image, b: &Image) -> f64 {
     sum as f64 / (a.pixels.len() as f64 * 3.0 * 255.0)
 }
 
-fn render_all(models: &[Model], aa: Antialias) -> (Vec<Image>, RenderStats) {
+fn render_all(models: &[Model], aa: Mode) -> (Vec<Image>, RenderStats) {
     let mut stats = RenderStats::default();
     let mut images = Vec::new();
     for m in models {
@@ -148,13 +197,23 @@ fn efficiency(c: &mut Criterion) {
         models.len()
     );
     let only = std::env::var("SCADBEAM_BEAM_MODES").ok();
-    let wanted = |name: &str| {
-        only.as_deref()
-            .is_none_or(|o| o.split(',').any(|m| m == name))
+    let names: Vec<String> = match &only {
+        Some(o) => o.split(',').map(str::to_string).collect(),
+        None => MODES.iter().map(|m| m.to_string()).collect(),
     };
+    let modes: Vec<(&str, Mode)> = names
+        .iter()
+        .filter_map(|n| match parse_mode(n) {
+            Some(m) => Some((n.as_str(), m)),
+            None => {
+                eprintln!("beam bench: unknown mode `{n}`");
+                None
+            }
+        })
+        .collect();
     let mut rows = Vec::new();
     let mut floors: Vec<(&str, (f64, u64))> = Vec::new();
-    for (name, aa) in MODES.into_iter().filter(|(n, _)| wanted(n)) {
+    for &(name, aa) in &modes {
         let mut best = f64::INFINITY;
         let mut out = None;
         #[cfg_attr(not(feature = "replay-floor"), allow(unused_mut))]
@@ -204,7 +263,7 @@ fn efficiency(c: &mut Criterion) {
             secs / t4
         );
     }
-    eprintln!("per model MAE (none ss2 ss4 ss8 beam beam:4 beam:2):");
+    eprintln!("per model MAE ({}):", names.join(" "));
     for (i, m) in models.iter().enumerate() {
         let e: Vec<String> = rows.iter().map(|r| format!("{:.5}", r.4[i])).collect();
         eprintln!("  {:<14} {}", m.name, e.join(" "));
@@ -214,7 +273,7 @@ fn efficiency(c: &mut Criterion) {
     }
     let mut g = c.benchmark_group("beam_efficiency");
     g.sample_size(10);
-    for (name, aa) in MODES.into_iter().filter(|(n, _)| wanted(n)) {
+    for &(name, aa) in &modes {
         g.bench_function(name, |b| b.iter(|| black_box(render_all(&models, aa))));
     }
     g.finish();

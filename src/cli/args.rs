@@ -110,6 +110,19 @@ pub struct Cli {
     /// the area each covers (`on`, the default) or subdivide them (`off`, to measure it).
     #[arg(long = "beam-coverage", value_name = "on|off", default_value = "on")]
     pub beam_coverage: String,
+    /// PNG, `--aa beam`: the contrast stop, in 8-bit levels: a sub-pixel region split for an
+    /// edge or a shadow among wide shapes only is coloured from its corners when their colour
+    /// spread times its share of the pixel is at most this (`0`: never).
+    #[arg(long = "beam-contrast", value_name = "LEVELS", default_value = "0")]
+    pub beam_contrast: f64,
+    /// PNG, `--aa beam`: rays inside each ambiguous finest region split for an edge or a
+    /// shadow, `N × N` on a grid (`0`: its corners alone; at most 8).
+    #[arg(long = "beam-samples", value_name = "N", default_value = "0")]
+    pub beam_samples: u32,
+    /// PNG, `--aa beam`: with `--beam-samples N`, `2N × 2N` more rays in a region whose
+    /// corners' and samples' colours spread over more than this many 8-bit levels (`0`: never).
+    #[arg(long = "beam-refine", value_name = "LEVELS", default_value = "0")]
+    pub beam_refine: f64,
     /// PNG: round primitives as `exact` (OpenSCAD's polygons), `smooth` (true shapes) or `auto`
     /// (polygons of at most 8 fragments, true shapes otherwise).
     #[arg(long, value_name = "MODE", default_value = "auto")]
@@ -256,6 +269,24 @@ pub fn png_options(cli: &Cli) -> Result<PngOptions, String> {
     let shadows = on_off("--shadows", &cli.shadows)?;
     let beam_occlusion = on_off("--beam-occlusion", &cli.beam_occlusion)?;
     let beam_coverage = on_off("--beam-coverage", &cli.beam_coverage)?;
+    if !(cli.beam_contrast.is_finite() && (0.0..=255.0).contains(&cli.beam_contrast)) {
+        return Err(format!(
+            "--beam-contrast takes a number of 8-bit levels from 0 to 255, not `{}`",
+            cli.beam_contrast
+        ));
+    }
+    if !(cli.beam_refine.is_finite() && (0.0..=255.0).contains(&cli.beam_refine)) {
+        return Err(format!(
+            "--beam-refine takes a number of 8-bit levels from 0 to 255, not `{}`",
+            cli.beam_refine
+        ));
+    }
+    if cli.beam_samples > 8 {
+        return Err(format!(
+            "--beam-samples takes 0 to 8 rays a side, not {}",
+            cli.beam_samples
+        ));
+    }
     if cli.debug_subdivision.is_some() && !matches!(aa, Antialias::Beam(_)) {
         return Err(
             "--debug-subdivision needs `--aa beam` (the region tree is the beam tracer's)".into(),
@@ -272,6 +303,9 @@ pub fn png_options(cli: &Cli) -> Result<PngOptions, String> {
             threads: cli.threads,
             beam_occlusion,
             beam_coverage,
+            beam_contrast: cli.beam_contrast,
+            beam_samples: cli.beam_samples,
+            beam_refine: cli.beam_refine,
         },
         facets,
     })

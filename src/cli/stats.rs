@@ -67,6 +67,11 @@ pub fn to_json(
             "coverage_shadow_pixels": b.coverage_shadow_pixels,
             "coverage_fallbacks": b.coverage_fallbacks,
             "coverage_rays": b.coverage_rays,
+            "contrast": settings.beam_contrast,
+            "contrast_stops": b.contrast_stops,
+            "samples": settings.beam_samples,
+            "refine": settings.beam_refine,
+            "refined": b.refined,
         });
         let mut census = serde_json::Map::new();
         for class in PixelClass::ALL {

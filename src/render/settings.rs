@@ -135,6 +135,20 @@ pub struct RenderSettings {
     /// by the area each covers, found by bisection on its sides (issue 19), instead of
     /// subdividing it; `false` measures what that saves.
     pub beam_coverage: bool,
+    /// The beam tracer's contrast stop (issue 19, after Mitchell), in 8-bit levels: a
+    /// sub-pixel region split for an edge or a shadow, whose candidates and casters are all
+    /// wide, is coloured from its corners when the spread of their colours times its share of
+    /// the pixel is at most this many levels; `0` turns it off. Never for a small object.
+    pub beam_contrast: f64,
+    /// The beam tracer's samples inside an ambiguous finest region split for an edge or a
+    /// shadow (issue 19): `n × n` rays at the centres of an `n × n` grid over the region,
+    /// averaged with its corners' mean (weighted as one sample) instead of its corners alone;
+    /// `0` colours it from its corners (the paper's §2.4).
+    pub beam_samples: u32,
+    /// With [`RenderSettings::beam_samples`]: when the colours of a region's corners and
+    /// samples spread over more than this many 8-bit levels, `2n × 2n` more rays (the centres
+    /// of a grid twice as fine) join them; `0` never.
+    pub beam_refine: f64,
 }
 
 impl Default for RenderSettings {
@@ -148,6 +162,9 @@ impl Default for RenderSettings {
             threads: 0,
             beam_occlusion: true,
             beam_coverage: true,
+            beam_contrast: 0.0,
+            beam_samples: 0,
+            beam_refine: 0.0,
         }
     }
 }

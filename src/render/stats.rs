@@ -71,6 +71,10 @@ pub struct BeamStats {
     /// Rays the coverage estimator traced (bisection on the sides and curvature probes; they
     /// are counted in the primary rays too).
     pub coverage_rays: u64,
+    /// Sub-pixel regions the contrast stop coloured from their corners instead of splitting.
+    pub contrast_stops: u64,
+    /// Finest regions whose samples were refined (`beam_refine`).
+    pub refined: u64,
 }
 
 /// How many classes [`PixelClass`] has.
@@ -146,6 +150,8 @@ impl std::ops::AddAssign for BeamStats {
         self.coverage_shadow_pixels += o.coverage_shadow_pixels;
         self.coverage_fallbacks += o.coverage_fallbacks;
         self.coverage_rays += o.coverage_rays;
+        self.contrast_stops += o.contrast_stops;
+        self.refined += o.refined;
     }
 }
 

@@ -11,7 +11,7 @@ use crate::render::beam::Beam;
 use crate::render::ray::Ray;
 use crate::render::shade::Rgba;
 
-use super::region::{BeamTracer, Corner, Fill, Key, Rect, SplitReason, TileCtx};
+use super::region::{BeamTracer, Corner, Fill, Key, PixelLight, Rect, SplitReason, TileCtx};
 use super::scratch::BeamScratch;
 
 impl BeamTracer<'_, '_> {
@@ -70,9 +70,43 @@ impl BeamTracer<'_, '_> {
         list: (usize, usize),
         light: Option<(usize, usize)>,
         reason: SplitReason,
+        pixel: Option<PixelLight<'_>>,
     ) {
         let d = ctx.d;
         let mut col = mean(c.iter().map(|x| x.color));
+        let n = self.tr.settings.beam_samples.min(8);
+        // Which candidates no corner ray crossed (a small object's split): `test` returned
+        // right after the `compare` that found them, on this same list, so `s.cross.crossed`
+        // still says (read before any sample's shadow ray compares again).
+        let mut unmet = std::mem::take(&mut s.colour.unmet);
+        unmet.clear();
+        if reason == SplitReason::SmallObject {
+            unmet.extend(
+                (list.0..list.1)
+                    .filter(|&k| !s.cross.crossed[k - list.0])
+                    .map(|k| s.lists[k]),
+            );
+        }
+        if n > 0 {
+            // Rays inside the region, on an n × n grid's centres; the corners' mean counts
+            // as one more.
+            let area = (
+                ctx.px(r.a0),
+                ctx.py(r.b0),
+                ctx.px(r.a1) - ctx.px(r.a0),
+                ctx.py(r.b1) - ctx.py(r.b0),
+            );
+            let mut sums = Sums::of(col, c);
+            self.sample_grid(ctx, s, area, n, pixel, &mut sums);
+            let refine = self.tr.settings.beam_refine;
+            if refine > 0.0 && sums.spread() * 255.0 > refine {
+                ctx.stats.beam.refined += 1;
+                self.sample_grid(ctx, s, area, 2 * n, pixel, &mut sums);
+            }
+            col = sums.mean();
+            // What a sample saw is in their mean already.
+            unmet.retain(|p| !sums.seen.contains(p));
+        }
         let region_area = 1.0 / (d * d) as f64; // in square pixels
         // Corners that disagree about a small object (under a pixel across): its disc may sit
         // around one lattice point, seen by one corner of each cell it touches; the cell's
@@ -107,15 +141,6 @@ impl BeamTracer<'_, '_> {
             }
         }
         if reason == SplitReason::SmallObject {
-            // Which candidates no corner ray crossed: `test` returned right after the
-            // `compare` that found them, on this same list, so `s.cross.crossed` still says.
-            let mut unmet = std::mem::take(&mut s.colour.unmet);
-            unmet.clear();
-            unmet.extend(
-                (list.0..list.1)
-                    .filter(|&k| !s.cross.crossed[k - list.0])
-                    .map(|k| s.lists[k]),
-            );
             let owned;
             let beam = match beam {
                 Some(b) => b,
@@ -181,7 +206,6 @@ impl BeamTracer<'_, '_> {
                 }
                 total += w;
             }
-            s.colour.unmet = unmet;
             if total > 0.0 {
                 let keep = (1.0 - total).max(0.0);
                 let norm = if total > 1.0 { 1.0 / total } else { 1.0 };
@@ -194,10 +218,39 @@ impl BeamTracer<'_, '_> {
         {
             col = self.small_shadows(ctx, s, c, ll, col);
         }
+        s.colour.unmet = unmet;
         let (px, py) = (r.a0 / d, r.b0 / d);
         let acc = &mut s.colour.accum[(py * ctx.tw + px) as usize];
         for i in 0..4 {
             acc[i] += col[i] * region_area;
+        }
+    }
+
+    /// Adds to `sums` the rays through the centres of an `n × n` grid over the image
+    /// rectangle `(x, y, width, height)`, traced as corners are ([`BeamTracer::trace_point`]).
+    fn sample_grid(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        (x0, y0, w, h): (f64, f64, f64, f64),
+        n: u32,
+        pixel: Option<PixelLight<'_>>,
+        sums: &mut Sums,
+    ) {
+        for j in 0..n {
+            for i in 0..n {
+                let at = (
+                    x0 + w * (i as f64 + 0.5) / n as f64,
+                    y0 + h * (j as f64 + 0.5) / n as f64,
+                );
+                let x = self.trace_point(ctx, s, at, None, pixel);
+                sums.add(x.color);
+                if let Some(k) = x.key
+                    && !sums.seen.contains(&k.prim)
+                {
+                    sums.seen.push(k.prim);
+                }
+            }
         }
     }
 
@@ -304,6 +357,58 @@ impl BeamTracer<'_, '_> {
             out[i] = col[i] * (1.0 - w) + unlit[i] * w;
         }
         out
+    }
+}
+
+/// The samples of a finest region: their sum, count and range per channel (the corners' mean
+/// counts as one sample, the corners' range is in the range).
+struct Sums {
+    acc: Rgba,
+    count: u32,
+    lo: Rgba,
+    hi: Rgba,
+    /// The leaves the samples saw first.
+    seen: smallvec::SmallVec<[u32; 8]>,
+}
+
+impl Sums {
+    fn of(corner_mean: Rgba, c: &[Corner; 4]) -> Sums {
+        let mut s = Sums {
+            acc: corner_mean,
+            count: 1,
+            lo: corner_mean,
+            hi: corner_mean,
+            seen: smallvec::SmallVec::new(),
+        };
+        for x in c {
+            s.widen(x.color);
+        }
+        s
+    }
+
+    fn widen(&mut self, col: Rgba) {
+        for (k, v) in col.into_iter().enumerate() {
+            self.lo[k] = self.lo[k].min(v);
+            self.hi[k] = self.hi[k].max(v);
+        }
+    }
+
+    fn add(&mut self, col: Rgba) {
+        for (a, v) in self.acc.iter_mut().zip(col) {
+            *a += v;
+        }
+        self.count += 1;
+        self.widen(col);
+    }
+
+    /// The largest range over the channels.
+    fn spread(&self) -> f64 {
+        (0..4).map(|k| self.hi[k] - self.lo[k]).fold(0.0, f64::max)
+    }
+
+    fn mean(&self) -> Rgba {
+        let k = 1.0 / self.count as f64;
+        self.acc.map(|v| v * k)
     }
 }
 

@@ -45,8 +45,24 @@ impl BeamTracer<'_, '_> {
         if stamp == s.corners.stamp {
             return s.corners.traced[at as usize];
         }
+        let c = self.trace_point(ctx, s, (ctx.px(a), ctx.py(b)), fill, pixel);
+        s.corners.slots[id] = (s.corners.stamp, s.corners.traced.len() as u32);
+        s.corners.traced.push(c);
+        c
+    }
+
+    /// What the ray through image point `(px, py)` sees, as a corner: traced under the
+    /// pixel's node mask in the sub-pixel regime (else the tile's), its shadow ray through the
+    /// pixel's light list for the surface it sees when `pixel` gives one; not cached.
+    pub(super) fn trace_point(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        (px, py): (f64, f64),
+        fill: Option<Fill>,
+        pixel: Option<PixelLight<'_>>,
+    ) -> Corner {
         let tr = self.tr;
-        let (px, py) = (ctx.px(a), ctx.py(b));
         ctx.stats.primary_rays += 1;
         let ray = tr.camera.ray(px, py);
         // Inside a uniform region every ray sees the region's surface first: intersect that
@@ -129,8 +145,6 @@ impl BeamTracer<'_, '_> {
             c.color = tr.compose(&ray, first, &mut s.sample, &mut ctx.stats);
             c.unlit = c.color;
         }
-        s.corners.slots[id] = (s.corners.stamp, s.corners.traced.len() as u32);
-        s.corners.traced.push(c);
         c
     }
 

@@ -32,11 +32,12 @@
 //! The files follow the paper: `region` (rectangles, corners, verdicts), `tree` (a tile's
 //! region tree), `uniform` (§2.1, Fig. 2), `crossings` (Fig. 2 (d)–(f)), `cull` (§2.3,
 //! candidate lists), `occlusion`, `light` (§2.2) and `pixel_light` (§2.2 below the
-//! pixel), `corners` (corner rays), `colour` (§2.4), `subpixel` (masks below the
+//! pixel), `corners` (corner rays), `colour` (§2.4), `contrast` (the contrast stop), `subpixel` (masks below the
 //! pixel), `leaves` (per-leaf facts in the image), `scratch` (the worker's scratch) and
 //! `debug` (`--debug-subdivision`).
 
 mod colour;
+mod contrast;
 mod corners;
 mod coverage;
 mod crossings;

@@ -101,7 +101,14 @@ impl BeamTracer<'_, '_> {
                         }
                         list = (start, bs.lists.len());
                     }
-                    self.finest(ctx, s, r, None, &c, list, light, reason);
+                    self.finest(ctx, s, r, None, &c, list, light, reason, px);
+                } else if self.contrast_stop(ctx, s, origin, r, &c, m, caches, reason) {
+                    ctx.stats.beam.contrast_stops += 1;
+                    let fill = Fill::Surface {
+                        key: c[0].key,
+                        lit: None,
+                    };
+                    self.fill(ctx, s, r, Some(&c), fill);
                 } else {
                     self.count_split(ctx, &mut s.splits, r, reason);
                     let shadow_only = reason == SplitReason::Shadow;

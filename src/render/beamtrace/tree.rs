@@ -119,9 +119,24 @@ impl BeamTracer<'_, '_> {
                 let pixel = r.a1 - r.a0 == ctx.d && r.b1 - r.b0 == ctx.d;
                 let started = pixel.then(|| (classify(&c, reason), std::time::Instant::now()));
                 let finest = r.a1 - r.a0 == 1 && r.b1 - r.b0 == 1;
-                if finest {
+                if finest && pixel && reason != SplitReason::SmallObject && kid_list.1 - kid_list.0 <= 64 {
+                    // A pixel that is a finest region (`beam:1`): coloured by coverage when
+                    // it shows one simple edge, else from its corners and the rays inside it,
+                    // all under the pixel's node mask and light lists.
                     ctx.stats.beam.finest_ambiguous += 1;
-                    self.finest(ctx, s, r, Some(beam), &c, list, light, reason);
+                    self.enter_pixel(ctx, s, kid_list, given);
+                    let covered = match reason {
+                        SplitReason::Edge => self.edge_coverage(ctx, s, r, &c, kid_list, caches),
+                        _ => self.shadow_coverage(ctx, s, r, &c, caches),
+                    };
+                    if !covered {
+                        let px = Some((caches, (r.a0, r.b0)));
+                        self.finest(ctx, s, r, Some(beam), &c, list, light, reason, px);
+                    }
+                    s.pixel.masked = false;
+                } else if finest {
+                    ctx.stats.beam.finest_ambiguous += 1;
+                    self.finest(ctx, s, r, Some(beam), &c, list, light, reason, None);
                 } else {
                     self.count_split(ctx, &mut s.splits, r, reason);
                     // Children test only the light sub-beams when the light was the reason.

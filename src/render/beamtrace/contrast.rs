@@ -1,0 +1,85 @@
+//! The contrast stop (beyond the paper, issue 19, after Mitchell's adaptive sampling): a
+//! sub-pixel region split because its corners see different surfaces, or the light on one
+//! surface changes, is coloured from its corners' mean instead of split further when the
+//! spread of their colours times the region's share of its pixel is at most
+//! [`RenderSettings::beam_contrast`] 8-bit levels. Nothing small can be lost by it: it applies
+//! only when every candidate of the region is a convex leaf at least a pixel wide in the image
+//! (so none lies inside the region, whose diagonal is under a pixel), and every leaf that can
+//! shadow a surface the corners see is convex and wider, on that surface, than the region (so
+//! no shadow lies inside it either). What it can leave out is a sliver of a wide shape cut off
+//! by a side, or a change of colour inside the region beyond its corners' spread, within one
+//! region's share of the pixel.
+//!
+//! [`RenderSettings::beam_contrast`]: crate::render::RenderSettings::beam_contrast
+
+use super::pixel_light::Casters;
+use super::region::{BeamTracer, Corner, Key, Rect, SplitReason, TileCtx};
+use super::scratch::BeamScratch;
+
+/// The least width in the image (pixels) of every candidate of a region the stop applies to:
+/// wider than any sub-pixel region's diagonal (`√2 / 2`).
+const WIDE: f64 = 1.0;
+
+impl BeamTracer<'_, '_> {
+    /// Whether the sub-pixel region `r` (candidates: mask `m` over the pixel's list), split
+    /// for `reason`, stops here by its contrast (see the module's comment).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn contrast_stop(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        origin: (u32, u32),
+        r: Rect,
+        c: &[Corner; 4],
+        m: u64,
+        caches: &[(Key, (usize, usize))],
+        reason: SplitReason,
+    ) -> bool {
+        let levels = self.tr.settings.beam_contrast;
+        if levels <= 0.0 || self.tr.overlays || reason == SplitReason::SmallObject {
+            return false;
+        }
+        if c.iter().any(|x| !x.simple) {
+            return false;
+        }
+        // An edge split must come from what the corners see, not from crossings behind it
+        // or a cap that may show between them.
+        if reason == SplitReason::Edge && c.iter().all(|x| x.key == c[0].key) {
+            return false;
+        }
+        let d = ctx.d as f64;
+        let share = ((r.a1 - r.a0) * (r.b1 - r.b0)) as f64 / (d * d);
+        let spread = (0..4)
+            .map(|i| {
+                let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                    (lo.min(x.color[i]), hi.max(x.color[i]))
+                });
+                hi - lo
+            })
+            .fold(0.0, f64::max);
+        if spread * share * 255.0 > levels {
+            return false;
+        }
+        let mut bits = m;
+        while bits != 0 {
+            let i = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let p = s.pixel.list[i];
+            if self.shape_width(&mut s.leaves, p) < WIDE {
+                return false;
+            }
+        }
+        // What can shadow each lit surface the corners see is wider than the region.
+        let side = (r.a1 - r.a0).max(r.b1 - r.b0) as f64 / d;
+        for (i, x) in c.iter().enumerate() {
+            let Some(k) = x.key else { continue };
+            if !x.facing || c[..i].iter().any(|y| y.key == x.key) {
+                continue;
+            }
+            if self.pixel_casters(ctx, s, origin, k, caches, x, 2.0 * side) == Casters::Other {
+                return false;
+            }
+        }
+        true
+    }
+}
