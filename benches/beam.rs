@@ -1,16 +1,18 @@
-//! The beam tracer's efficiency (issue 5), in one run: every model of `examples/` and the
-//! core-only OpenSCAD examples of the corpus (`../shared/corpus/openscad/examples/`, those that
-//! draw something), at 256×256, default look (shadows on), one thread, rendered with `none`,
-//! `ss:2`, `ss:4`, `ss:8` and `beam` (and `beam:4`, `beam:2`, coarser finest regions), against
-//! an `ss:16` reference.
+//! The beam tracer's efficiency (issues 5 and 19), in one run: every model of `examples/` and
+//! the core-only OpenSCAD examples of the corpus (`../shared/corpus/openscad/examples/`, those
+//! that draw something), at 256×256, default look (shadows on), one thread, rendered with
+//! `none`, `ss:2`, `ss:4`, `ss:8`, `beam` (the default, `beam:1` with samples), `beam:2`,
+//! `beam:4` and the paper's `beam:8` with corners alone, against an `ss:16` reference.
 //!
 //! First a table: per mode, all rays (primary + shadow) per pixel, the mean absolute error
 //! against `ss:16` (colours in 0..1, averaged over pixels, channels and models), and the best of
-//! three wall times for the whole set, with the ratios to `ss:4`. Then criterion times the whole
+//! three wall times for the whole set, with the ratios to `ss:4`; then per model the MAE, and
+//! the 99th percentile and the largest of the per-pixel errors. Then criterion times the whole
 //! set once per mode (`beam_efficiency/<mode>`). The claim checked by eye and recorded in
 //! `docs/benchmarks.md`: `beam` has at most `ss:4`'s error, a third of its rays and a third of
 //! its time. `SCADBEAM_BEAM_BENCH_SIZE=N` changes the image side; `SCADBEAM_BEAM_TABLE_ONLY=1`
-//! prints the table and skips criterion; `SCADBEAM_BEAM_MODES=beam,ss4` measures only those modes.
+//! prints the tables and skips criterion; `SCADBEAM_BEAM_MODES=beam,ss4` measures only those
+//! modes (any `ssN`, and `beam[:D][+cL][+sN][+rL]`: see [`parse_mode`]).
 //! With `--features replay-floor` it also prints, for each beam mode, the time its sub-pixel
 //! corner rays take when traced again as plain samples: a floor under any beam tracer that
 //! traces a ray per lattice point (the beam modes' own times then include the replay).
@@ -35,18 +37,34 @@ struct Model {
     reference: Image,
 }
 
-/// The modes measured when `SCADBEAM_BEAM_MODES` does not say.
-const MODES: [&str; 7] = ["none", "ss2", "ss4", "ss8", "beam", "beam:4", "beam:2"];
+/// The modes measured when `SCADBEAM_BEAM_MODES` does not say: `beam` is the default
+/// (`beam:1` with samples and refinement), `beam:8+c0+s0+r0` the paper's subdivision to 1/8
+/// pixel with corners alone.
+const MODES: [&str; 8] = [
+    "none",
+    "ss2",
+    "ss4",
+    "ss8",
+    "beam",
+    "beam:2",
+    "beam:4",
+    "beam:8+c0+s0+r0",
+];
 
-/// A mode's name as the bench spells it: `none`, `ssN`, `beam` or `beam:D`, then optionally
-/// `+cL`, the contrast stop at `L` 8-bit levels, and `+sN`, `N × N` rays inside each ambiguous
-/// finest region, and `+rL`, refined where they spread over `L` levels (`beam+c2`, `beam:4+c1+s2`).
-fn parse_mode(name: &str) -> Option<Mode> {
+/// A mode's name as the bench spells it: `none`, `ssN`, `beam` (the default) or `beam:D`
+/// with the default estimator settings, then optionally `+cL` (the contrast stop at `L`
+/// levels), `+sN` (`N × N` rays inside each ambiguous finest region) and `+rL` (refined where
+/// they spread over `L` levels): `beam:8+c0+s0+r0`, `beam:2+s1`.
+fn parse_mode(name: &str) -> Option<RenderSettings> {
     let mut parts = name.split('+');
     let base = parts.next()?;
-    let aa = match base {
+    let mut s = RenderSettings {
+        threads: 1,
+        ..RenderSettings::default()
+    };
+    s.aa = match base {
         "none" => Antialias::None,
-        "beam" => Antialias::Beam(8),
+        "beam" => Antialias::default(),
         _ => {
             if let Some(n) = base.strip_prefix("ss") {
                 Antialias::Supersample(n.parse().ok()?)
@@ -55,42 +73,16 @@ fn parse_mode(name: &str) -> Option<Mode> {
             }
         }
     };
-    let mut mode = Mode {
-        aa,
-        contrast: 0.0,
-        samples: 0,
-        refine: 0.0,
-    };
     for p in parts {
         if let Some(c) = p.strip_prefix('c') {
-            mode.contrast = c.parse().ok()?;
+            s.beam_contrast = c.parse().ok()?;
         } else if let Some(r) = p.strip_prefix('r') {
-            mode.refine = r.parse().ok()?;
+            s.beam_refine = r.parse().ok()?;
         } else {
-            mode.samples = p.strip_prefix('s')?.parse().ok()?;
+            s.beam_samples = p.strip_prefix('s')?.parse().ok()?;
         }
     }
-    Some(mode)
-}
-
-/// What a bench mode sets.
-#[derive(Clone, Copy)]
-struct Mode {
-    aa: Antialias,
-    contrast: f64,
-    samples: u32,
-    refine: f64,
-}
-
-fn settings(m: Mode) -> RenderSettings {
-    RenderSettings {
-        aa: m.aa,
-        threads: 1,
-        beam_contrast: m.contrast,
-        beam_samples: m.samples,
-        beam_refine: m.refine,
-        ..RenderSettings::default()
-    }
+    Some(s)
 }
 
 fn model_files() -> Vec<PathBuf> {
@@ -146,12 +138,11 @@ fn load(side: u32) -> Vec<Model> {
         let (reference, _) = render(
             &prepared,
             &camera,
-            &settings(Mode {
+            &RenderSettings {
                 aa: Antialias::Supersample(16),
-                contrast: 0.0,
-                samples: 0,
-                refine: 0.0,
-            }),
+                threads: 1,
+                ..RenderSettings::default()
+            },
         );
         out.push(Model {
             name,
@@ -174,11 +165,25 @@ fn mae(a: &Image, b: &Image) -> f64 {
     sum as f64 / (a.pixels.len() as f64 * 3.0 * 255.0)
 }
 
-fn render_all(models: &[Model], aa: Mode) -> (Vec<Image>, RenderStats) {
+/// The 99th percentile and the largest of the per-pixel errors (the largest channel's
+/// difference, 8-bit levels).
+fn tail(a: &Image, b: &Image) -> (u8, u8) {
+    let mut e: Vec<u8> = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(p, q)| (0..3).map(|i| p[i].abs_diff(q[i])).max().unwrap_or(0))
+        .collect();
+    e.sort_unstable();
+    let p99 = e.get(e.len() * 99 / 100).copied().unwrap_or(0);
+    (p99, e.last().copied().unwrap_or(0))
+}
+
+fn render_all(models: &[Model], aa: RenderSettings) -> (Vec<Image>, RenderStats) {
     let mut stats = RenderStats::default();
     let mut images = Vec::new();
     for m in models {
-        let (img, st) = render(&m.prepared, &m.camera, &settings(aa));
+        let (img, st) = render(&m.prepared, &m.camera, &aa);
         stats += st;
         images.push(img);
     }
@@ -201,7 +206,7 @@ fn efficiency(c: &mut Criterion) {
         Some(o) => o.split(',').map(str::to_string).collect(),
         None => MODES.iter().map(|m| m.to_string()).collect(),
     };
-    let modes: Vec<(&str, Mode)> = names
+    let modes: Vec<(&str, RenderSettings)> = names
         .iter()
         .filter_map(|n| match parse_mode(n) {
             Some(m) => Some((n.as_str(), m)),
@@ -240,13 +245,18 @@ fn efficiency(c: &mut Criterion) {
             .zip(&images)
             .map(|(m, i)| mae(i, &m.reference))
             .collect();
+        let tails: Vec<(u8, u8)> = models
+            .iter()
+            .zip(&images)
+            .map(|(m, i)| tail(i, &m.reference))
+            .collect();
         let err = errs.iter().sum::<f64>() / errs.len().max(1) as f64;
         let rays = (stats.primary_rays + stats.shadow_rays) as f64 / pixels;
-        rows.push((name, rays, err, best, errs));
+        rows.push((name, rays, err, best, errs, tails));
     }
     let ss4 = rows.iter().find(|r| r.0 == "ss4").map(|r| (r.1, r.2, r.3));
     eprintln!("mode   rays/px   MAE vs ss:16   time (s)   rays/ss4  MAE/ss4  time/ss4");
-    for (name, rays, err, t, _) in &rows {
+    for (name, rays, err, t, _, _) in &rows {
         let (r4, e4, t4) = ss4.unwrap_or((1.0, 1.0, 1.0));
         eprintln!(
             "{name:<6} {rays:>8.2}   {err:>12.6}   {t:>8.3}   {:>8.3}  {:>7.3}  {:>8.3}",
@@ -266,6 +276,14 @@ fn efficiency(c: &mut Criterion) {
     eprintln!("per model MAE ({}):", names.join(" "));
     for (i, m) in models.iter().enumerate() {
         let e: Vec<String> = rows.iter().map(|r| format!("{:.5}", r.4[i])).collect();
+        eprintln!("  {:<14} {}", m.name, e.join(" "));
+    }
+    eprintln!("per model 99th percentile / largest per-pixel error, 8-bit levels:");
+    for (i, m) in models.iter().enumerate() {
+        let e: Vec<String> = rows
+            .iter()
+            .map(|r| format!("{:>3}/{:<3}", r.5[i].0, r.5[i].1))
+            .collect();
         eprintln!("  {:<14} {}", m.name, e.join(" "));
     }
     if std::env::var_os("SCADBEAM_BEAM_TABLE_ONLY").is_some() {

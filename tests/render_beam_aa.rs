@@ -51,6 +51,28 @@ fn settings(look: Look, aa: Antialias, shadows: bool) -> RenderSettings {
     }
 }
 
+/// The beam tracers under test: the default (edge pixels where nothing small can hide sampled
+/// inside, the contrast stop) and the paper's subdivision to 1/8 pixel with corners alone.
+/// Coarser finest regions do not keep these claims: `beam:2` and `beam:1` (sampled inside
+/// their finest regions) lose 3 of the carved walls' pixels and 30 of the carved pillars'
+/// shadow pixels, `beam:2` misjudges a small sphere's pixel by 83/255 and `beam:1` two bumps'
+/// amounts by more than 2x (measured 2026-12-25 with this file's modes extended).
+const BEAMS: [&str; 2] = ["default", "beam:8-corners"];
+
+fn beam(mode: &str, look: Look, shadows: bool) -> RenderSettings {
+    let s = settings(look, Antialias::default(), shadows);
+    match mode {
+        "default" => s,
+        _ => RenderSettings {
+            aa: Antialias::Beam(8),
+            beam_samples: 0,
+            beam_refine: 0.0,
+            beam_contrast: 0.0,
+            ..s
+        },
+    }
+}
+
 fn out_dir() -> PathBuf {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/tmp/beam-aa");
     let _ = std::fs::create_dir_all(&d);
@@ -65,11 +87,17 @@ fn save(img: &Image, name: &str) {
 
 #[test]
 fn beam_finds_every_small_object() {
+    for mode in BEAMS {
+        small_objects_in(mode);
+    }
+}
+
+fn small_objects_in(mode: &str) {
     let sc = small_objects();
     let cam = top_camera();
     let look = Look::OpenScad;
-    let beam = draw(&sc.src, &settings(look, Antialias::Beam(8), false));
-    let bare = draw(BACKDROP, &settings(look, Antialias::Beam(8), false));
+    let beam = draw(&sc.src, &self::beam(mode, look, false));
+    let bare = draw(BACKDROP, &self::beam(mode, look, false));
     let reference = draw(&sc.src, &settings(look, Antialias::Supersample(16), false));
     let none = draw(&sc.src, &settings(look, Antialias::None, false));
     let ss4 = draw(&sc.src, &settings(look, Antialias::Supersample(4), false));
@@ -78,7 +106,7 @@ fn beam_finds_every_small_object() {
     let (ss, sc4, _) = misses(&ss4, &bare, &sc, &cam);
     eprintln!(
         "small objects at {SIDE}x{SIDE}: 500 spheres, 50 cylinders crossing {pixels} pixels; \
-         missed spheres / cylinder pixels: none {ns} / {nc}, ss:4 {ss} / {sc4}, beam {bs} / {bc}"
+         missed spheres / cylinder pixels: none {ns} / {nc}, ss:4 {ss} / {sc4}, {mode} {bs} / {bc}"
     );
     let worst = beam
         .pixels
@@ -88,15 +116,15 @@ fn beam_finds_every_small_object() {
         .max()
         .unwrap_or(0);
     if bs + bc > 0 || f64::from(worst) / 255.0 > 0.15 {
-        save(&beam, "small-beam.png");
+        save(&beam, &format!("small-{mode}.png"));
         save(&reference, "small-ss16.png");
         save(&bare, "small-bare.png");
     }
-    assert_eq!(bs, 0, "the beam tracer lost {bs} spheres");
-    assert_eq!(bc, 0, "the beam tracer left {bc} cylinder pixels unchanged");
+    assert_eq!(bs, 0, "{mode} lost {bs} spheres");
+    assert_eq!(bc, 0, "{mode} left {bc} cylinder pixels unchanged");
     assert!(
         f64::from(worst) / 255.0 <= 0.15,
-        "a pixel differs from ss:16 by {worst}/255"
+        "{mode}: a pixel differs from ss:16 by {worst}/255"
     );
     // The scene is a real test: one ray per pixel loses most of it.
     assert!(ns > 250, "none misses only {ns} spheres");
@@ -104,11 +132,11 @@ fn beam_finds_every_small_object() {
 
 /// The floor pixels that `ss:16` shows darker than the bare floor (not counting the casters'
 /// own pixels), and those of them the beam tracer leaves as light as the bare floor.
-fn shadow_losses(src: &str, floor: &str, name: &str) -> (usize, Vec<(u32, u32)>) {
+fn shadow_losses(src: &str, floor: &str, name: &str, mode: &str) -> (usize, Vec<(u32, u32)>) {
     let look = Look::Shaded;
     let reference = draw(src, &settings(look, Antialias::Supersample(16), true));
-    let beam = draw(src, &settings(look, Antialias::Beam(8), true));
-    let bare = draw(floor, &settings(look, Antialias::Beam(8), true));
+    let beam = draw(src, &self::beam(mode, look, true));
+    let bare = draw(floor, &self::beam(mode, look, true));
     // The casters themselves: where the scene without shadows differs from the bare floor.
     let unshadowed = draw(src, &settings(look, Antialias::Supersample(16), false));
     let bare_unshadowed = draw(floor, &settings(look, Antialias::Supersample(16), false));
@@ -116,7 +144,7 @@ fn shadow_losses(src: &str, floor: &str, name: &str) -> (usize, Vec<(u32, u32)>)
     let lost = lost_shadow(&beam, &bare, &shadow);
     let shadow = shadow.len();
     if !lost.is_empty() {
-        save(&beam, &format!("{name}-beam.png"));
+        save(&beam, &format!("{name}-{mode}.png"));
         save(&reference, &format!("{name}-ss16.png"));
     }
     (shadow, lost)
@@ -124,17 +152,16 @@ fn shadow_losses(src: &str, floor: &str, name: &str) -> (usize, Vec<(u32, u32)>)
 
 #[test]
 fn beam_finds_every_small_shadow() {
-    let (floor, src) = (FLOOR, small_shadows());
-    let (shadow, lost) = shadow_losses(&src, floor, "shadow");
-    eprintln!(
-        "small shadows: {shadow} darkened floor pixels in ss:16, beam misses {}",
-        lost.len()
-    );
-    assert!(shadow > 100, "the scene casts shadows ({shadow} pixels)");
-    assert!(
-        lost.is_empty(),
-        "the beam tracer lost shadow pixels {lost:?}"
-    );
+    for mode in BEAMS {
+        let (floor, src) = (FLOOR, small_shadows());
+        let (shadow, lost) = shadow_losses(&src, floor, "shadow", mode);
+        eprintln!(
+            "small shadows: {shadow} darkened floor pixels in ss:16, {mode} misses {}",
+            lost.len()
+        );
+        assert!(shadow > 100, "the scene casts shadows ({shadow} pixels)");
+        assert!(lost.is_empty(), "{mode} lost shadow pixels {lost:?}");
+    }
 }
 
 /// Walls 0.1–0.3 px thick left by a difference of two wide boxes: thinner than a pixel although
@@ -161,6 +188,12 @@ fn carved_walls() -> (String, Vec<(DVec3, DVec3)>) {
 
 #[test]
 fn beam_finds_thin_carved_walls_and_carved_shadows() {
+    for mode in BEAMS {
+        carved_in(mode);
+    }
+}
+
+fn carved_in(mode: &str) {
     let (walls, tops) = carved_walls();
     let cam = top_camera();
     // The walls' tops before a dark backdrop: every pixel a top crosses changes.
@@ -168,9 +201,9 @@ fn beam_finds_thin_carved_walls_and_carved_shadows() {
     let look = Look::OpenScad;
     let beam = draw(
         &format!("{backdrop}{walls}"),
-        &settings(look, Antialias::Beam(8), false),
+        &self::beam(mode, look, false),
     );
-    let bare = draw(backdrop, &settings(look, Antialias::Beam(8), false));
+    let bare = draw(backdrop, &self::beam(mode, look, false));
     let mut pixels = 0;
     let mut unchanged = Vec::new();
     for &(a, b) in &tops {
@@ -182,7 +215,7 @@ fn beam_finds_thin_carved_walls_and_carved_shadows() {
         }
     }
     if !unchanged.is_empty() {
-        save(&beam, "walls-beam.png");
+        save(&beam, &format!("walls-{mode}.png"));
     }
     // Thin pillars carved out of wide boxes, over a floor: their shadows are thinner than a
     // finest region, though every leaf that casts them is wide.
@@ -198,23 +231,20 @@ fn beam_finds_thin_carved_walls_and_carved_shadows() {
              translate([-1, -1, -1]) cube([6, 1 + {lo}, 8]); translate([-1, {hi}, -1]) cube([6, 3, 8]); }}\n"
         );
     }
-    let (shadow, lost) = shadow_losses(&format!("{floor}{pillars}"), floor, "pillars-shadow");
+    let (shadow, lost) = shadow_losses(&format!("{floor}{pillars}"), floor, "pillars-shadow", mode);
     eprintln!(
-        "carved walls: 12 walls 0.1-0.3 px thick crossing {pixels} pixels, beam leaves {} \
-         unchanged; carved pillars: {shadow} darkened floor pixels in ss:16, beam misses {}",
+        "carved walls: 12 walls 0.1-0.3 px thick crossing {pixels} pixels, {mode} leaves {} \
+         unchanged; carved pillars: {shadow} darkened floor pixels in ss:16, {mode} misses {}",
         unchanged.len(),
         lost.len()
     );
     assert!(pixels > 60, "the walls cross pixels ({pixels})");
     assert!(
         unchanged.is_empty(),
-        "the beam tracer lost wall pixels {unchanged:?}"
+        "{mode} lost wall pixels {unchanged:?}"
     );
     assert!(shadow > 30, "the pillars cast shadows ({shadow} pixels)");
-    assert!(
-        lost.is_empty(),
-        "the beam tracer lost shadow pixels {lost:?}"
-    );
+    assert!(lost.is_empty(), "{mode} lost shadow pixels {lost:?}");
 }
 
 /// Spheres pressed against a wall from behind, each bulging through its face in a disc 0.3–0.8
@@ -223,6 +253,12 @@ fn beam_finds_thin_carved_walls_and_carved_shadows() {
 /// The bump lies in front of the face (issue 19's test of what lies in front).
 #[test]
 fn beam_finds_bumps_through_a_wall() {
+    for mode in BEAMS {
+        bumps_in(mode);
+    }
+}
+
+fn bumps_in(mode: &str) {
     let cam = top_camera();
     let wall = "color([0.3, 0.5, 0.8]) translate([-100, -100, -5]) cube([200, 200, 5]);\n";
     let r_big = 20.0;
@@ -245,7 +281,7 @@ fn beam_finds_bumps_through_a_wall() {
         );
         centres.push(c);
     }
-    let s = settings(Look::OpenScad, Antialias::Beam(8), false);
+    let s = self::beam(mode, Look::OpenScad, false);
     let beam = draw(&src, &s);
     let bare = draw(wall, &s);
     let mut lost = Vec::new();
@@ -277,20 +313,20 @@ fn beam_finds_bumps_through_a_wall() {
     for c in &centres {
         let p = common::scenes::pixel_of(&cam, *c);
         let (ours, want) = (change(&beam, p), change(&fine, p));
-        eprintln!("bump at {p:?}: change {ours:.0} against ss:16's {want:.0}");
+        eprintln!("{mode}: bump at {p:?}: change {ours:.0} against ss:16's {want:.0}");
         if !(ours <= 2.0 * want && want <= 2.0 * ours) {
             off.push((p, ours, want));
         }
     }
     if !lost.is_empty() || !off.is_empty() {
-        save(&beam, "bumps-beam.png");
+        save(&beam, &format!("bumps-{mode}.png"));
     }
     assert!(
         lost.is_empty(),
-        "bumps lost at {lost:?} (target/tmp/beam-aa/bumps-beam.png)"
+        "{mode}: bumps lost at {lost:?} (target/tmp/beam-aa/bumps-{mode}.png)"
     );
     assert!(
         off.is_empty(),
-        "bumps' amounts off by more than 2x: {off:?}"
+        "{mode}: bumps' amounts off by more than 2x: {off:?}"
     );
 }

@@ -110,19 +110,20 @@ pub struct Cli {
     /// the area each covers (`on`, the default) or subdivide them (`off`, to measure it).
     #[arg(long = "beam-coverage", value_name = "on|off", default_value = "on")]
     pub beam_coverage: String,
-    /// PNG, `--aa beam`: the contrast stop, in 8-bit levels: a sub-pixel region split for an
-    /// edge or a shadow among wide shapes only is coloured from its corners when their colour
-    /// spread times its share of the pixel is at most this (`0`: never).
-    #[arg(long = "beam-contrast", value_name = "LEVELS", default_value = "0")]
-    pub beam_contrast: f64,
-    /// PNG, `--aa beam`: rays inside each ambiguous finest region split for an edge or a
-    /// shadow, `N × N` on a grid (`0`: its corners alone; at most 8).
-    #[arg(long = "beam-samples", value_name = "N", default_value = "0")]
-    pub beam_samples: u32,
-    /// PNG, `--aa beam`: with `--beam-samples N`, `2N × 2N` more rays in a region whose
-    /// corners' and samples' colours spread over more than this many 8-bit levels (`0`: never).
-    #[arg(long = "beam-refine", value_name = "LEVELS", default_value = "0")]
-    pub beam_refine: f64,
+    /// PNG, `--aa beam:D` with D > 1: the contrast stop, in 8-bit levels: a sub-pixel region
+    /// split for an edge or a shadow among wide shapes only is coloured from its corners when
+    /// their colour spread times its share of the pixel is at most this (`0`: never; default 1).
+    #[arg(long = "beam-contrast", value_name = "LEVELS")]
+    pub beam_contrast: Option<f64>,
+    /// PNG, `--aa beam`: rays inside each ambiguous finest region, `N × N` on a grid (`0`: its
+    /// corners alone; at most 4; default 2).
+    #[arg(long = "beam-samples", value_name = "N")]
+    pub beam_samples: Option<u32>,
+    /// PNG, `--aa beam`: with `--beam-samples N`, `2N × 2N` rays in a region whose corners'
+    /// (or corners' and samples') colours spread over more than this many 8-bit levels (`0`:
+    /// never; default 48).
+    #[arg(long = "beam-refine", value_name = "LEVELS")]
+    pub beam_refine: Option<f64>,
     /// PNG: round primitives as `exact` (OpenSCAD's polygons), `smooth` (true shapes) or `auto`
     /// (polygons of at most 8 fragments, true shapes otherwise).
     #[arg(long, value_name = "MODE", default_value = "auto")]
@@ -201,7 +202,7 @@ pub struct PngOptions {
 pub fn png_options(cli: &Cli) -> Result<PngOptions, String> {
     use scadbeam::render::camera::{self, CameraSpec};
     use scadbeam::render::shade::ColorScheme;
-    use scadbeam::render::{Antialias, Facets, Look, RenderSettings};
+    use scadbeam::render::{Antialias, Facets, Look, MAX_BEAM_SAMPLES, RenderSettings};
     use scadbeam::render::{MAX_IMAGE_SIDE, MAX_SAMPLES, MAX_THREADS};
     let mut spec = match &cli.camera {
         Some(c) => camera::parse_camera(c)?,
@@ -269,22 +270,20 @@ pub fn png_options(cli: &Cli) -> Result<PngOptions, String> {
     let shadows = on_off("--shadows", &cli.shadows)?;
     let beam_occlusion = on_off("--beam-occlusion", &cli.beam_occlusion)?;
     let beam_coverage = on_off("--beam-coverage", &cli.beam_coverage)?;
-    if !(cli.beam_contrast.is_finite() && (0.0..=255.0).contains(&cli.beam_contrast)) {
+    let defaults = RenderSettings::default();
+    let levels = |flag: &str, v: Option<f64>, default: f64| match v {
+        None => Ok(default),
+        Some(v) if v.is_finite() && (0.0..=255.0).contains(&v) => Ok(v),
+        Some(v) => Err(format!(
+            "{flag} takes a number of 8-bit levels from 0 to 255, not `{v}`"
+        )),
+    };
+    let beam_contrast = levels("--beam-contrast", cli.beam_contrast, defaults.beam_contrast)?;
+    let beam_refine = levels("--beam-refine", cli.beam_refine, defaults.beam_refine)?;
+    let beam_samples = cli.beam_samples.unwrap_or(defaults.beam_samples);
+    if beam_samples > MAX_BEAM_SAMPLES {
         return Err(format!(
-            "--beam-contrast takes a number of 8-bit levels from 0 to 255, not `{}`",
-            cli.beam_contrast
-        ));
-    }
-    if !(cli.beam_refine.is_finite() && (0.0..=255.0).contains(&cli.beam_refine)) {
-        return Err(format!(
-            "--beam-refine takes a number of 8-bit levels from 0 to 255, not `{}`",
-            cli.beam_refine
-        ));
-    }
-    if cli.beam_samples > 8 {
-        return Err(format!(
-            "--beam-samples takes 0 to 8 rays a side, not {}",
-            cli.beam_samples
+            "--beam-samples takes 0 to {MAX_BEAM_SAMPLES} rays a side, not {beam_samples}"
         ));
     }
     if cli.debug_subdivision.is_some() && !matches!(aa, Antialias::Beam(_)) {
@@ -303,9 +302,9 @@ pub fn png_options(cli: &Cli) -> Result<PngOptions, String> {
             threads: cli.threads,
             beam_occlusion,
             beam_coverage,
-            beam_contrast: cli.beam_contrast,
-            beam_samples: cli.beam_samples,
-            beam_refine: cli.beam_refine,
+            beam_contrast,
+            beam_samples,
+            beam_refine,
         },
         facets,
     })

@@ -72,6 +72,7 @@ pub fn to_json(
             "samples": settings.beam_samples,
             "refine": settings.beam_refine,
             "refined": b.refined,
+            "sampled_pixels": b.sampled_pixels,
         });
         let mut census = serde_json::Map::new();
         for class in PixelClass::ALL {

@@ -39,7 +39,7 @@ pub use intersect::{AUTO_MAX_FRAGMENTS, Facets};
 pub use raster::{render, render_with_progress};
 pub use scene::{NodeId, Prepared};
 pub use settings::{
-    Antialias, DEFAULT_FINEST, Look, MAX_FINEST, MAX_IMAGE_SIDE, MAX_SAMPLES, MAX_SUPERSAMPLE,
-    MAX_THREADS, RenderSettings,
+    Antialias, DEFAULT_FINEST, Look, MAX_BEAM_SAMPLES, MAX_FINEST, MAX_IMAGE_SIDE, MAX_SAMPLES,
+    MAX_SUPERSAMPLE, MAX_THREADS, RenderSettings,
 };
 pub use stats::{BeamStats, PixelClass, RenderStats};

@@ -17,8 +17,13 @@ pub const MAX_IMAGE_SIDE: u32 = 16384;
 /// work, so that no flag combination turns into an endless run.
 pub const MAX_SAMPLES: u64 = 1 << 30;
 
-/// The default finest region: 1/8 pixel (`--aa beam` is `--aa beam:8`).
+/// The default finest region: 1/8 pixel (`--aa beam` is `--aa beam:8`), for pixels where
+/// something small, thin or shadowed may hide; edge pixels where nothing can are coloured by
+/// coverage or sampled inside ([`RenderSettings::beam_samples`]) without subdivision.
 pub const DEFAULT_FINEST: u32 = 8;
+/// The most rays a side [`RenderSettings::beam_samples`] takes (a refined region then traces
+/// `8 × 8` more).
+pub const MAX_BEAM_SAMPLES: u32 = 4;
 /// The finest region `--aa beam:D` accepts: 1/16 pixel.
 pub const MAX_FINEST: u32 = 16;
 
@@ -140,10 +145,11 @@ pub struct RenderSettings {
     /// wide, is coloured from its corners when the spread of their colours times its share of
     /// the pixel is at most this many levels; `0` turns it off. Never for a small object.
     pub beam_contrast: f64,
-    /// The beam tracer's samples inside an ambiguous finest region split for an edge or a
-    /// shadow (issue 19): `n × n` rays at the centres of an `n × n` grid over the region,
-    /// averaged with its corners' mean (weighted as one sample) instead of its corners alone;
-    /// `0` colours it from its corners (the paper's §2.4).
+    /// The beam tracer's samples inside an ambiguous finest region (issue 19): `n × n` rays
+    /// at the centres of an `n × n` grid over the region, averaged with its corners' mean
+    /// (weighted as one sample) instead of its corners alone; `0` colours it from its corners
+    /// (the paper's §2.4). A small object a sample sees is in that mean; one none sees is
+    /// still found by a ray aimed at it.
     pub beam_samples: u32,
     /// With [`RenderSettings::beam_samples`]: when the colours of a region's corners and
     /// samples spread over more than this many 8-bit levels, `2n × 2n` more rays (the centres
@@ -162,9 +168,9 @@ impl Default for RenderSettings {
             threads: 0,
             beam_occlusion: true,
             beam_coverage: true,
-            beam_contrast: 0.0,
-            beam_samples: 0,
-            beam_refine: 0.0,
+            beam_contrast: 1.0,
+            beam_samples: 2,
+            beam_refine: 48.0,
         }
     }
 }

@@ -75,6 +75,8 @@ pub struct BeamStats {
     pub contrast_stops: u64,
     /// Finest regions whose samples were refined (`beam_refine`).
     pub refined: u64,
+    /// Split pixels coloured from rays inside them instead of subdivided (sampled edges).
+    pub sampled_pixels: u64,
 }
 
 /// How many classes [`PixelClass`] has.
@@ -152,6 +154,7 @@ impl std::ops::AddAssign for BeamStats {
         self.coverage_rays += o.coverage_rays;
         self.contrast_stops += o.contrast_stops;
         self.refined += o.refined;
+        self.sampled_pixels += o.sampled_pixels;
     }
 }
 

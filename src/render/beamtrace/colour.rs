@@ -11,7 +11,7 @@ use crate::render::beam::Beam;
 use crate::render::ray::Ray;
 use crate::render::shade::Rgba;
 
-use super::region::{BeamTracer, Corner, Fill, Key, PixelLight, Rect, SplitReason, TileCtx};
+use super::region::{BeamTracer, Corner, Fill, Key, Rect, SplitReason, TileCtx};
 use super::scratch::BeamScratch;
 
 impl BeamTracer<'_, '_> {
@@ -70,11 +70,10 @@ impl BeamTracer<'_, '_> {
         list: (usize, usize),
         light: Option<(usize, usize)>,
         reason: SplitReason,
-        pixel: Option<PixelLight<'_>>,
     ) {
         let d = ctx.d;
         let mut col = mean(c.iter().map(|x| x.color));
-        let n = self.tr.settings.beam_samples.min(8);
+        let n = self.tr.settings.beam_samples.min(crate::render::MAX_BEAM_SAMPLES);
         // Which candidates no corner ray crossed (a small object's split): `test` returned
         // right after the `compare` that found them, on this same list, so `s.cross.crossed`
         // still says (read before any sample's shadow ray compares again).
@@ -87,22 +86,11 @@ impl BeamTracer<'_, '_> {
                     .map(|k| s.lists[k]),
             );
         }
-        if n > 0 {
-            // Rays inside the region, on an n × n grid's centres; the corners' mean counts
-            // as one more.
-            let area = (
-                ctx.px(r.a0),
-                ctx.py(r.b0),
-                ctx.px(r.a1) - ctx.px(r.a0),
-                ctx.py(r.b1) - ctx.py(r.b0),
-            );
-            let mut sums = Sums::of(col, c);
-            self.sample_grid(ctx, s, area, n, pixel, &mut sums);
-            let refine = self.tr.settings.beam_refine;
-            if refine > 0.0 && sums.spread() * 255.0 > refine {
-                ctx.stats.beam.refined += 1;
-                self.sample_grid(ctx, s, area, 2 * n, pixel, &mut sums);
-            }
+        // Finer regions than half a pixel are coloured from their corners alone: their
+        // pixel was split to them for something small, thin or shadowed, which the tests
+        // have resolved down there.
+        if n > 0 && d <= 2 {
+            let sums = self.sample_inside(ctx, s, r, c);
             col = sums.mean();
             // What a sample saw is in their mean already.
             unmet.retain(|p| !sums.seen.contains(p));
@@ -226,15 +214,50 @@ impl BeamTracer<'_, '_> {
         }
     }
 
+    /// A region's corners' mean and the rays inside it: an `n × n` grid
+    /// ([`RenderSettings::beam_samples`]), or `2n × 2n` where the corners, or they and the
+    /// first grid, spread over [`RenderSettings::beam_refine`] levels.
+    ///
+    /// [`RenderSettings::beam_samples`]: crate::render::RenderSettings::beam_samples
+    /// [`RenderSettings::beam_refine`]: crate::render::RenderSettings::beam_refine
+    pub(super) fn sample_inside(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        r: Rect,
+        c: &[Corner; 4],
+    ) -> Sums {
+        let n = self.tr.settings.beam_samples.min(crate::render::MAX_BEAM_SAMPLES);
+        let area = (
+            ctx.px(r.a0),
+            ctx.py(r.b0),
+            ctx.px(r.a1) - ctx.px(r.a0),
+            ctx.py(r.b1) - ctx.py(r.b0),
+        );
+        let mut sums = Sums::of(mean(c.iter().map(|x| x.color)), c);
+        // Corners that already spread that far go to the fine grid at once.
+        let refine = self.tr.settings.beam_refine;
+        let wide = |sums: &Sums| refine > 0.0 && sums.spread() * 255.0 > refine;
+        if !wide(&sums) {
+            self.sample_grid(ctx, s, area, n, &mut sums);
+        }
+        if wide(&sums) {
+            ctx.stats.beam.refined += 1;
+            self.sample_grid(ctx, s, area, 2 * n, &mut sums);
+        }
+        sums
+    }
+
     /// Adds to `sums` the rays through the centres of an `n × n` grid over the image
-    /// rectangle `(x, y, width, height)`, traced as corners are ([`BeamTracer::trace_point`]).
+    /// rectangle `(x, y, width, height)`, traced as corners are ([`BeamTracer::trace_point`])
+    /// but with a plain shadow ray: making the pixel's light list for the surfaces a few
+    /// samples see costs more than it saves them (the census at `beam:1`, 10% slower).
     fn sample_grid(
         &self,
         ctx: &mut TileCtx,
         s: &mut BeamScratch,
         (x0, y0, w, h): (f64, f64, f64, f64),
         n: u32,
-        pixel: Option<PixelLight<'_>>,
         sums: &mut Sums,
     ) {
         for j in 0..n {
@@ -243,7 +266,7 @@ impl BeamTracer<'_, '_> {
                     x0 + w * (i as f64 + 0.5) / n as f64,
                     y0 + h * (j as f64 + 0.5) / n as f64,
                 );
-                let x = self.trace_point(ctx, s, at, None, pixel);
+                let x = self.trace_point(ctx, s, at, None, None);
                 sums.add(x.color);
                 if let Some(k) = x.key
                     && !sums.seen.contains(&k.prim)
@@ -362,7 +385,7 @@ impl BeamTracer<'_, '_> {
 
 /// The samples of a finest region: their sum, count and range per channel (the corners' mean
 /// counts as one sample, the corners' range is in the range).
-struct Sums {
+pub(super) struct Sums {
     acc: Rgba,
     count: u32,
     lo: Rgba,
@@ -406,7 +429,7 @@ impl Sums {
         (0..4).map(|k| self.hi[k] - self.lo[k]).fold(0.0, f64::max)
     }
 
-    fn mean(&self) -> Rgba {
+    pub(super) fn mean(&self) -> Rgba {
         let k = 1.0 / self.count as f64;
         self.acc.map(|v| v * k)
     }

@@ -5,8 +5,9 @@
 //! [`RenderSettings::beam_contrast`] 8-bit levels. Nothing small can be lost by it: it applies
 //! only when every candidate of the region is a convex leaf at least a pixel wide in the image
 //! (so none lies inside the region, whose diagonal is under a pixel), and every leaf that can
-//! shadow a surface the corners see is convex and wider, on that surface, than the region (so
-//! no shadow lies inside it either). What it can leave out is a sliver of a wide shape cut off
+//! shadow a surface the corners see is convex, wider on that surface than the region, and
+//! neither subtracted nor intersected (so no shadow lies inside it either: a difference of
+//! wide leaves can cast a thin one). What it can leave out is a sliver of a wide shape cut off
 //! by a side, or a change of colour inside the region beyond its corners' spread, within one
 //! region's share of the pixel.
 //!
@@ -76,7 +77,7 @@ impl BeamTracer<'_, '_> {
             if !x.facing || c[..i].iter().any(|y| y.key == x.key) {
                 continue;
             }
-            if self.pixel_casters(ctx, s, origin, k, caches, x, 2.0 * side) == Casters::Other {
+            if self.pixel_casters(ctx, s, origin, k, caches, x, 2.0 * side, true) == Casters::Other {
                 return false;
             }
         }

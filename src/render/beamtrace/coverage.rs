@@ -166,7 +166,7 @@ impl BeamTracer<'_, '_> {
                 return false;
             }
             if facing {
-                match self.pixel_casters(ctx, s, origin, k, caches, mine[0], WIDE) {
+                match self.pixel_casters(ctx, s, origin, k, caches, mine[0], WIDE, false) {
                     Casters::None => {}
                     Casters::Wide => verify.push((k, mine[0].lit)),
                     Casters::Other => return false,
@@ -237,7 +237,7 @@ impl BeamTracer<'_, '_> {
             return false;
         }
         let origin = (r.a0, r.b0);
-        if self.pixel_casters(ctx, s, origin, k, caches, &c[0], WIDE) == Casters::Other {
+        if self.pixel_casters(ctx, s, origin, k, caches, &c[0], WIDE, false) == Casters::Other {
             return false;
         }
         let mut probe = |bt: &BeamTracer<'_, '_>, ctx: &mut TileCtx, s: &mut BeamScratch, at| {
@@ -590,7 +590,7 @@ impl BeamTracer<'_, '_> {
 
 /// Whether pixel-lattice points `a` and `b` (crossed by `pix_corners`) cross the pixel's
 /// candidates in the same order, entering and leaving alike.
-fn same_crossings(s: &BeamScratch, a: usize, b: usize) -> bool {
+pub(super) fn same_crossings(s: &BeamScratch, a: usize, b: usize) -> bool {
     let seq = |i: usize| {
         let (_, start, len, _) = s.pixel.pts[i];
         s.pixel.ev[start as usize..(start + len) as usize]

@@ -32,7 +32,7 @@
 //! The files follow the paper: `region` (rectangles, corners, verdicts), `tree` (a tile's
 //! region tree), `uniform` (§2.1, Fig. 2), `crossings` (Fig. 2 (d)–(f)), `cull` (§2.3,
 //! candidate lists), `occlusion`, `light` (§2.2) and `pixel_light` (§2.2 below the
-//! pixel), `corners` (corner rays), `colour` (§2.4), `contrast` (the contrast stop), `subpixel` (masks below the
+//! pixel), `corners` (corner rays), `colour` (§2.4), `contrast` (the contrast stop), `sampled` (edge pixels sampled inside), `subpixel` (masks below the
 //! pixel), `leaves` (per-leaf facts in the image), `scratch` (the worker's scratch) and
 //! `debug` (`--debug-subdivision`).
 
@@ -48,6 +48,7 @@ mod light;
 mod occlusion;
 mod pixel_light;
 mod region;
+mod sampled;
 #[cfg(feature = "replay-floor")]
 pub mod replay;
 mod scratch;

@@ -135,7 +135,8 @@ impl BeamTracer<'_, '_> {
     /// for the pixel): nothing, only leaves that are convex and, seen from the light, at least
     /// `need_px` pixels across on the surface `corner` sees, at its steepest (as shapes: under
     /// a difference or an intersection too, whose shadows' outlines are made of such leaves'
-    /// outlines), or anything else (also when the list cannot be made).
+    /// outlines; with `plain`, only leaves neither subtracted nor intersected, whose shadows
+    /// a difference cannot carve thin), or anything else (also when the list cannot be made).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn pixel_casters(
         &self,
@@ -146,6 +147,7 @@ impl BeamTracer<'_, '_> {
         caches: &[(Key, (usize, usize))],
         corner: &Corner,
         need_px: f64,
+        plain: bool,
     ) -> Casters {
         let Some(list) = self.pixel_light_source(ctx, s, origin, key, caches) else {
             return Casters::Other;
@@ -159,9 +161,11 @@ impl BeamTracer<'_, '_> {
             return Casters::Other;
         };
         let scene = self.tr.scene;
-        let wide = leaves
-            .iter()
-            .all(|&p| scene.leaf_is_convex(p) && self.light_width(&mut bs.leaves, p) >= need);
+        let wide = leaves.iter().all(|&p| {
+            scene.leaf_is_convex(p)
+                && (!plain || scene.leaf_is_plain(p))
+                && self.light_width(&mut bs.leaves, p) >= need
+        });
         if wide { Casters::Wide } else { Casters::Other }
     }
 

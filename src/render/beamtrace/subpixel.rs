@@ -101,7 +101,7 @@ impl BeamTracer<'_, '_> {
                         }
                         list = (start, bs.lists.len());
                     }
-                    self.finest(ctx, s, r, None, &c, list, light, reason, px);
+                    self.finest(ctx, s, r, None, &c, list, light, reason);
                 } else if self.contrast_stop(ctx, s, origin, r, &c, m, caches, reason) {
                     ctx.stats.beam.contrast_stops += 1;
                     let fill = Fill::Surface {

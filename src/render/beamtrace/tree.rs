@@ -130,13 +130,12 @@ impl BeamTracer<'_, '_> {
                         _ => self.shadow_coverage(ctx, s, r, &c, caches),
                     };
                     if !covered {
-                        let px = Some((caches, (r.a0, r.b0)));
-                        self.finest(ctx, s, r, Some(beam), &c, list, light, reason, px);
+                        self.finest(ctx, s, r, Some(beam), &c, list, light, reason);
                     }
                     s.pixel.masked = false;
                 } else if finest {
                     ctx.stats.beam.finest_ambiguous += 1;
-                    self.finest(ctx, s, r, Some(beam), &c, list, light, reason, None);
+                    self.finest(ctx, s, r, Some(beam), &c, list, light, reason);
                 } else {
                     self.count_split(ctx, &mut s.splits, r, reason);
                     // Children test only the light sub-beams when the light was the reason.
@@ -159,6 +158,7 @@ impl BeamTracer<'_, '_> {
                         && match reason {
                             SplitReason::Edge => {
                                 self.edge_coverage(ctx, s, r, &c, kid_list, caches)
+                                    || self.sampled_pixel(ctx, s, r, &c, kid_list, caches)
                             }
                             SplitReason::Shadow => {
                                 self.shadow_coverage(ctx, s, r, &c, caches)

@@ -36,6 +36,7 @@ impl Prepared {
             highlight: Vec::new(),
             warnings: Vec::new(),
             minuend: Vec::new(),
+            intersected: Vec::new(),
             clip: Vec::new(),
             solid: Vec::new(),
             min_widths: Vec::new(),
@@ -83,6 +84,7 @@ impl Prepared {
                 self.shapes.push(LeafShape::new(&l.transform, shape, prim));
                 self.sources.push((**l).clone());
                 self.minuend.push(None);
+                self.intersected.push(false);
                 self.clip.push(l.bounds);
                 let id = self.nodes.len() as u32;
                 self.nodes.push(Node {
@@ -122,6 +124,11 @@ impl Prepared {
             let before = self.shapes.len() as u32;
             ids.push(self.add(k, facets, b));
             ranges.push((before, self.shapes.len() as u32));
+        }
+        if let Kind::Intersection = kind {
+            for m in &mut self.intersected[leaves_from as usize..] {
+                *m = true;
+            }
         }
         if let Kind::Difference = kind
             && let Some(&first) = ranges.first()

@@ -324,6 +324,14 @@ impl Prepared {
         false
     }
 
+    /// Whether leaf `prim` is a plain operand: neither subtracted nor under an intersection,
+    /// so that its shape is its own wherever no subtracted leaf meets it.
+    pub fn leaf_is_plain(&self, prim: u32) -> bool {
+        let i = prim as usize;
+        self.minuend.get(i).copied().flatten().is_none()
+            && !self.intersected.get(i).copied().unwrap_or(true)
+    }
+
     /// Drops from `list[start..]` (sorted) the subtracted leaves whose minuend has no leaf
     /// left in it other than `exclude`: what is subtracted from nothing in the beam changes
     /// nothing there (repeated for nested differences).

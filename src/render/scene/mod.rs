@@ -79,6 +79,8 @@ pub struct Prepared {
     /// For a leaf in a subtracted operand: the leaves (a range of indices, as leaves are
     /// numbered depth-first) of the first operand of the innermost difference subtracting it.
     minuend: Vec<Option<(u32, u32)>>,
+    /// Per leaf: it lies under an intersection (its shape is cut by another operand's).
+    intersected: Vec<bool>,
     /// Per leaf: its world box intersected with the boxes of every difference and
     /// intersection above it (a difference's box is its first operand's). Nothing of the leaf
     /// outside it is drawn or casts a shadow, so culling tests this box
