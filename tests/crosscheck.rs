@@ -10,8 +10,10 @@
 //! - The analytic scene: `--facets smooth --aa beam:16` ([`ANALYTIC_AA`]) against POV-Ray's
 //!   render of our `-o x.pov` at full antialiasing (`+A0.0 +AM2 +R5`): silhouette IoU (object =
 //!   more than half covered) at least [`ANALYTIC_IOU`], and the mean absolute colour error over
-//!   the scheme's background at most [`ANALYTIC_MAE`]. The coverage estimator is off here
-//!   (`--beam-coverage off`), so that both sample on the same lattice; it is checked against
+//!   the scheme's background at most [`ANALYTIC_MAE`]. The coverage estimator, sampled edge
+//!   pixels and the contrast stop are off here (`--beam-coverage off --beam-samples 0
+//!   --beam-refine 0 --beam-contrast 0`), so that both sample on the same lattice; coverage is
+//!   checked against
 //!   exact areas by `tests/render_beam_coverage.rs` (on the corpus's `functions.scad` it is
 //!   nearer the exact areas than either lattice, and moved pixels by up to 0.027 across the
 //!   silhouette's half-covered threshold).
@@ -146,8 +148,13 @@ fn render_model(m: &Model, facets: Facets, aa: Antialias, model_only: bool) -> R
         transparent: true,
         // The coverage estimator computes an edge pixel's area instead of sampling it on the
         // corner lattice, so it would not sample as POV-Ray does (docs/beam-tracing.md, "Coverage
-        // on simple edges"; tests/render_beam_coverage.rs checks it against exact areas).
+        // on simple edges"; tests/render_beam_coverage.rs checks it against exact areas); nor
+        // do sampled edge pixels and the contrast stop ("Sampled edge pixels"): the paper's
+        // subdivision with corners alone.
         beam_coverage: false,
+        beam_samples: 0,
+        beam_refine: 0.0,
+        beam_contrast: 0.0,
         ..RenderSettings::default()
     };
     let img = model.render(&view, &settings, facets);

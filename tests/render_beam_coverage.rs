@@ -32,10 +32,15 @@ const BOUND_CORNER: f64 = 0.08;
 fn draw(src: &str, aa: Antialias, coverage: bool, look: Look) -> (Image, RenderStats) {
     let scene = common::scene(src);
     let p = Prepared::new(&scene, Facets::Auto);
+    // The pixels coverage does not take are subdivided as the paper does (no sampled edge
+    // pixels, no contrast stop), so that what is measured is the estimator and its fallback.
     let settings = RenderSettings {
         look,
         aa,
         beam_coverage: coverage,
+        beam_samples: 0,
+        beam_refine: 0.0,
+        beam_contrast: 0.0,
         threads: 1,
         ..RenderSettings::default()
     };

@@ -13,7 +13,6 @@
 //!
 //! [`RenderSettings::beam_contrast`]: crate::render::RenderSettings::beam_contrast
 
-use super::pixel_light::Casters;
 use super::region::{BeamTracer, Corner, Key, Rect, SplitReason, TileCtx};
 use super::scratch::BeamScratch;
 
@@ -72,15 +71,6 @@ impl BeamTracer<'_, '_> {
         }
         // What can shadow each lit surface the corners see is wider than the region.
         let side = (r.a1 - r.a0).max(r.b1 - r.b0) as f64 / d;
-        for (i, x) in c.iter().enumerate() {
-            let Some(k) = x.key else { continue };
-            if !x.facing || c[..i].iter().any(|y| y.key == x.key) {
-                continue;
-            }
-            if self.pixel_casters(ctx, s, origin, k, caches, x, 2.0 * side, true) == Casters::Other {
-                return false;
-            }
-        }
-        true
+        self.plain_wide_casters(ctx, s, origin, c, caches, 2.0 * side)
     }
 }

@@ -169,6 +169,27 @@ impl BeamTracer<'_, '_> {
         if wide { Casters::Wide } else { Casters::Other }
     }
 
+    /// Whether what can shadow each lit surface the corners `c` see anywhere in the pixel is
+    /// only plain convex leaves at least `need_px` pixels across on it ([`Casters::Wide`] with
+    /// `plain`, or nothing): no shadow thinner than that can lie on them there.
+    pub(super) fn plain_wide_casters(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        origin: (u32, u32),
+        c: &[Corner; 4],
+        caches: &[(Key, (usize, usize))],
+        need_px: f64,
+    ) -> bool {
+        c.iter().enumerate().all(|(i, x)| {
+            let Some(k) = x.key else { return true };
+            if !x.facing || c[..i].iter().any(|y| y.key == x.key) {
+                return true;
+            }
+            self.pixel_casters(ctx, s, origin, k, caches, x, need_px, true) != Casters::Other
+        })
+    }
+
     /// `px` pixels in world units on the surface `corner` sees, at its steepest: across the
     /// view, stretched by the surface's slant (`None` when that is not finite).
     fn world_across(&self, corner: &Corner, px: f64) -> Option<f64> {

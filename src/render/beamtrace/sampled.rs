@@ -20,7 +20,6 @@
 //! [`RenderSettings::beam_samples`]: crate::render::RenderSettings::beam_samples
 //! [`RenderSettings::beam_refine`]: crate::render::RenderSettings::beam_refine
 
-use super::pixel_light::Casters;
 use super::coverage::same_crossings;
 use super::region::{BeamTracer, Corner, Key, Rect, TileCtx};
 use super::scratch::BeamScratch;
@@ -65,14 +64,8 @@ impl BeamTracer<'_, '_> {
                 return false;
             }
         }
-        for (i, x) in c.iter().enumerate() {
-            let Some(k) = x.key else { continue };
-            if !x.facing || c[..i].iter().any(|y| y.key == x.key) {
-                continue;
-            }
-            if self.pixel_casters(ctx, s, origin, k, caches, x, WIDE, true) == Casters::Other {
-                return false;
-            }
+        if !self.plain_wide_casters(ctx, s, origin, c, caches, WIDE) {
+            return false;
         }
         let col = self.sample_inside(ctx, s, r, c).mean();
         let (px, py) = (r.a0 / ctx.d, r.b0 / ctx.d);
