@@ -5,10 +5,13 @@
 //!   of a dark backdrop. With `--aa beam` every sphere's pixel and every pixel a cylinder's
 //!   axis crosses for at least half a pixel changes colour, and no pixel differs from an
 //!   `ss:16` reference by more than 0.15 (colours in 0..1). How many `none` and `ss:4` miss
-//!   is printed (`cargo test --test render_beam_aa -- --nocapture`).
+//!   is printed (`cargo test --test render_beam_aa -- --nocapture`). And by the right amount
+//!   (issue 19): each object's colour change over its pixels within 2x of `ss:16`'s (spheres
+//!   of 0.25 px and more: `ss:16` cannot measure smaller ones), and every pixel away from the
+//!   objects exactly the bare backdrop; how often the visibility floor fires is printed.
 //! - **Small shadows**: thin poles and small spheres over a floor, their shadows under a pixel
 //!   wide: every floor pixel that the `ss:16` reference shows darker than the bare floor is
-//!   darker with the beam tracer too.
+//!   darker with the beam tracer too, and each shadow's darkening is within 2x of `ss:16`'s.
 //! - **Thin things carved by CSG**: walls 0.1–0.3 px thick and pillars 0.06–0.12 px across left
 //!   by differences of wide boxes (no leaf is thin): every pixel a wall's top crosses changes,
 //!   and every floor pixel `ss:16` shows in a pillar's shadow is darker with the beam tracer.
@@ -25,7 +28,9 @@ use common::scenes::{
 };
 use glam::DVec3;
 use scadbeam::csg::Scene;
-use scadbeam::render::{Antialias, Facets, Image, Look, Prepared, RenderSettings, render};
+use scadbeam::render::{
+    Antialias, Facets, Image, Look, Prepared, RenderSettings, RenderStats, render,
+};
 
 fn scene(src: &str) -> Scene {
     scadbeam::pipeline::Job::from_text("/nonexistent/beam.scad", "beam.scad", src)
@@ -37,9 +42,50 @@ fn scene(src: &str) -> Scene {
 }
 
 fn draw(src: &str, settings: &RenderSettings) -> Image {
+    draw_counted(src, settings).0
+}
+
+fn draw_counted(src: &str, settings: &RenderSettings) -> (Image, RenderStats) {
     let s = scene(src);
     let p = Prepared::new(&s, Facets::Auto);
-    render(&p, &top_camera(), settings).0
+    render(&p, &top_camera(), settings)
+}
+
+/// The colour change from `bare` summed over `pixels` (channels summed, 8-bit levels).
+fn change(img: &Image, bare: &Image, pixels: &[(u32, u32)]) -> f64 {
+    pixels
+        .iter()
+        .map(|&(x, y)| {
+            let (a, b) = (img.get(x, y), bare.get(x, y));
+            (0..3)
+                .map(|i| (a[i] as f64 - b[i] as f64).abs())
+                .sum::<f64>()
+        })
+        .sum()
+}
+
+/// The pixels whose squares come within `reach` of the image point `(cx, cy)`.
+fn near(cx: f64, cy: f64, reach: f64) -> Vec<(u32, u32)> {
+    let (x0, x1) = (
+        (cx - reach).floor().max(0.0),
+        (cx + reach).floor().min(SIDE as f64 - 1.0),
+    );
+    let (y0, y1) = (
+        (cy - reach).floor().max(0.0),
+        (cy + reach).floor().min(SIDE as f64 - 1.0),
+    );
+    let mut out = Vec::new();
+    for y in y0 as u32..=y1 as u32 {
+        for x in x0 as u32..=x1 as u32 {
+            out.push((x, y));
+        }
+    }
+    out
+}
+
+/// Whether `ours` is within a factor of 2 of `want` (both colour changes).
+fn within_2x(ours: f64, want: f64) -> bool {
+    ours <= 2.0 * want && want <= 2.0 * ours
 }
 
 fn settings(look: Look, aa: Antialias, shadows: bool) -> RenderSettings {
@@ -96,7 +142,7 @@ fn small_objects_in(mode: &str) {
     let sc = small_objects();
     let cam = top_camera();
     let look = Look::OpenScad;
-    let beam = draw(&sc.src, &self::beam(mode, look, false));
+    let (beam, stats) = draw_counted(&sc.src, &self::beam(mode, look, false));
     let bare = draw(BACKDROP, &self::beam(mode, look, false));
     let reference = draw(&sc.src, &settings(look, Antialias::Supersample(16), false));
     let none = draw(&sc.src, &settings(look, Antialias::None, false));
@@ -128,11 +174,83 @@ fn small_objects_in(mode: &str) {
     );
     // The scene is a real test: one ray per pixel loses most of it.
     assert!(ns > 250, "none misses only {ns} spheres");
+    // By the right amount: each sphere's colour change over the pixels it can touch (it is
+    // at most 0.6 px across, and the spheres are at least 2 px apart), and each cylinder's
+    // over the pixels within a pixel of its axis, within a factor of 2 of ss:16's.
+    // Spheres under 0.25 px across are left out of the assertion: ss:16 meets one with about
+    // `256 · area` samples, under 13 of them, so its own amount is off by more than 2x
+    // (counted and printed, not asserted).
+    let mut off = Vec::new();
+    let (mut tiny_off, mut checked) = (0, sc.cylinders.len());
+    for (i, c) in sc.spheres.iter().enumerate() {
+        let (x, y) = cam.project(*c);
+        let px = near(x, y, 0.3);
+        let (ours, want) = (change(&beam, &bare, &px), change(&reference, &bare, &px));
+        // The diameter, as `small_objects` draws it.
+        let d = 0.1 + 0.5 * hash(1000 + i as u64);
+        checked += usize::from(d >= 0.25);
+        if !within_2x(ours, want) {
+            if d < 0.25 {
+                tiny_off += 1;
+            } else {
+                off.push(format!(
+                    "sphere {i} (d = {d:.2}): {ours:.0} against {want:.0}"
+                ));
+            }
+        }
+    }
+    let mut around: std::collections::BTreeSet<(u32, u32)> = Default::default();
+    for (i, &(a, b)) in sc.cylinders.iter().enumerate() {
+        let ((ax, ay), (bx, by)) = (cam.project(a), cam.project(b));
+        let mut px = std::collections::BTreeSet::new();
+        for k in 0..=200 {
+            let t = k as f64 / 200.0;
+            px.extend(near(ax + (bx - ax) * t, ay + (by - ay) * t, 1.0));
+        }
+        around.extend(px.iter().copied());
+        let px: Vec<_> = px.into_iter().collect();
+        let (ours, want) = (change(&beam, &bare, &px), change(&reference, &bare, &px));
+        if !within_2x(ours, want) {
+            off.push(format!("cylinder {i}: {ours:.0} against {want:.0}"));
+        }
+    }
+    // Away from every object the picture is the bare backdrop, exactly.
+    for &c in &sc.spheres {
+        let (x, y) = cam.project(c);
+        around.extend(near(x, y, 1.0));
+    }
+    let stray: Vec<(u32, u32)> = (0..SIDE)
+        .flat_map(|y| (0..SIDE).map(move |x| (x, y)))
+        .filter(|p| !around.contains(p) && beam.get(p.0, p.1) != bare.get(p.0, p.1))
+        .collect();
+    eprintln!(
+        "{mode}: {} of {checked} objects' amounts off by more than 2x (and {tiny_off} of the \
+         spheres under 0.25 px); {} pixels away from every object differ from the backdrop; \
+         the visibility floor fired {} times",
+        off.len(),
+        stray.len(),
+        stats.beam.visibility_floor
+    );
+    assert!(off.is_empty(), "{mode}: amounts off: {off:?}");
+    assert!(
+        stray.is_empty(),
+        "{mode}: pixels away from objects changed: {stray:?}"
+    );
 }
 
 /// The floor pixels that `ss:16` shows darker than the bare floor (not counting the casters'
 /// own pixels), and those of them the beam tracer leaves as light as the bare floor.
-fn shadow_losses(src: &str, floor: &str, name: &str, mode: &str) -> (usize, Vec<(u32, u32)>) {
+/// What [`shadow_losses`] finds: the floor pixels `ss:16` darkens, those the beam tracer
+/// leaves light, and the shadows (8-connected groups of those pixels) whose darkening summed
+/// over their pixels is not within a factor of 2 of `ss:16`'s (with both sums).
+struct ShadowCheck {
+    pixels: usize,
+    lost: Vec<(u32, u32)>,
+    groups: usize,
+    off: Vec<(usize, f64, f64)>,
+}
+
+fn shadow_losses(src: &str, floor: &str, name: &str, mode: &str) -> ShadowCheck {
     let look = Look::Shaded;
     let reference = draw(src, &settings(look, Antialias::Supersample(16), true));
     let beam = draw(src, &self::beam(mode, look, true));
@@ -142,25 +260,48 @@ fn shadow_losses(src: &str, floor: &str, name: &str, mode: &str) -> (usize, Vec<
     let bare_unshadowed = draw(floor, &settings(look, Antialias::Supersample(16), false));
     let shadow = shadow_pixels(&reference, &bare, &unshadowed, &bare_unshadowed);
     let lost = lost_shadow(&beam, &bare, &shadow);
-    let shadow = shadow.len();
-    if !lost.is_empty() {
+    let groups = common::scenes::groups(&shadow);
+    let off: Vec<(usize, f64, f64)> = groups
+        .iter()
+        .enumerate()
+        .map(|(i, g)| (i, change(&beam, &bare, g), change(&reference, &bare, g)))
+        .filter(|&(_, ours, want)| !within_2x(ours, want))
+        .collect();
+    if !lost.is_empty() || !off.is_empty() {
         save(&beam, &format!("{name}-{mode}.png"));
         save(&reference, &format!("{name}-ss16.png"));
     }
-    (shadow, lost)
+    ShadowCheck {
+        pixels: shadow.len(),
+        lost,
+        groups: groups.len(),
+        off,
+    }
 }
 
 #[test]
 fn beam_finds_every_small_shadow() {
     for mode in BEAMS {
         let (floor, src) = (FLOOR, small_shadows());
-        let (shadow, lost) = shadow_losses(&src, floor, "shadow", mode);
+        let ShadowCheck {
+            pixels: shadow,
+            lost,
+            groups,
+            off,
+        } = shadow_losses(&src, floor, "shadow", mode);
         eprintln!(
-            "small shadows: {shadow} darkened floor pixels in ss:16, {mode} misses {}",
-            lost.len()
+            "small shadows: {shadow} darkened floor pixels in ss:16 ({groups} shadows), {mode} \
+             misses {}, {} shadows' amounts off by more than 2x",
+            lost.len(),
+            off.len()
         );
         assert!(shadow > 100, "the scene casts shadows ({shadow} pixels)");
+        assert!(groups >= 20, "the shadows are apart ({groups} groups)");
         assert!(lost.is_empty(), "{mode} lost shadow pixels {lost:?}");
+        assert!(
+            off.is_empty(),
+            "{mode}: shadows' amounts (ours, ss:16's) off: {off:?}"
+        );
     }
 }
 
@@ -231,7 +372,11 @@ fn carved_in(mode: &str) {
              translate([-1, -1, -1]) cube([6, 1 + {lo}, 8]); translate([-1, {hi}, -1]) cube([6, 3, 8]); }}\n"
         );
     }
-    let (shadow, lost) = shadow_losses(&format!("{floor}{pillars}"), floor, "pillars-shadow", mode);
+    let ShadowCheck {
+        pixels: shadow,
+        lost,
+        ..
+    } = shadow_losses(&format!("{floor}{pillars}"), floor, "pillars-shadow", mode);
     eprintln!(
         "carved walls: 12 walls 0.1-0.3 px thick crossing {pixels} pixels, {mode} leaves {} \
          unchanged; carved pillars: {shadow} darkened floor pixels in ss:16, {mode} misses {}",

@@ -73,6 +73,7 @@ pub fn to_json(
             "refine": settings.beam_refine,
             "refined": b.refined,
             "sampled_pixels": b.sampled_pixels,
+            "visibility_floor": b.visibility_floor,
         });
         let mut census = serde_json::Map::new();
         for class in PixelClass::ALL {

@@ -77,6 +77,9 @@ pub struct BeamStats {
     pub refined: u64,
     /// Split pixels coloured from rays inside them instead of subdivided (sampled edges).
     pub sampled_pixels: u64,
+    /// Finest regions where a found small object's share was raised to the visibility floor
+    /// (one 8-bit level in its pixel) instead of its estimated area.
+    pub visibility_floor: u64,
 }
 
 /// How many classes [`PixelClass`] has.
@@ -155,6 +158,7 @@ impl std::ops::AddAssign for BeamStats {
         self.contrast_stops += o.contrast_stops;
         self.refined += o.refined;
         self.sampled_pixels += o.sampled_pixels;
+        self.visibility_floor += o.visibility_floor;
     }
 }
 

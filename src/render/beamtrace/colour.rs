@@ -125,7 +125,7 @@ impl BeamTracer<'_, '_> {
             }
             if !others.is_empty() {
                 let base = mean(others.into_iter());
-                col = visible(base, col, region_area);
+                found(s, base, col, region_area);
             }
         }
         if reason == SplitReason::SmallObject {
@@ -180,14 +180,9 @@ impl BeamTracer<'_, '_> {
                     } else {
                         std::f64::consts::PI * rp * rp
                     };
-                    // At least enough to move the pixel by one level: a found object shows.
-                    let contrast = (0..3).map(|i| (seen[i] - col[i]).abs()).fold(0.0, f64::max);
-                    let floor = if contrast > 0.0 {
-                        VISIBLE / (region_area * contrast)
-                    } else {
-                        0.0
-                    };
-                    (cover / region_area).max(floor).clamp(0.0, 1.0)
+                    // Its estimated share; the pixel is moved by at least one level once all
+                    // its regions are in (`close_pixel`): a found object shows.
+                    (cover / region_area).clamp(0.0, 1.0)
                 };
                 for i in 0..4 {
                     add[i] += seen[i] * w;
@@ -195,11 +190,13 @@ impl BeamTracer<'_, '_> {
                 total += w;
             }
             if total > 0.0 {
+                let base = col;
                 let keep = (1.0 - total).max(0.0);
                 let norm = if total > 1.0 { 1.0 / total } else { 1.0 };
                 for i in 0..4 {
                     col[i] = col[i] * keep + add[i] * norm;
                 }
+                found(s, base, col, region_area);
             }
         } else if reason == SplitReason::Shadow
             && let Some(ll) = light
@@ -435,24 +432,45 @@ impl Sums {
     }
 }
 
-/// The least change (in 0..1) a sub-pixel object found at the finest level makes to its
+/// The least change (in 0..1) the sub-pixel objects found at the finest level make to their
 /// pixel: just over one 8-bit level, which rounding cannot undo.
 const VISIBLE: f64 = 1.0 / 255.0 + 1e-6;
 
-/// `col` (a finest region's colour with a small object) moved away from `base` (without it)
-/// until the region changes its pixel by at least [`VISIBLE`] in some channel, if it does not
-/// yet (never past the object's full colour: `col` is scaled about `base`).
-fn visible(base: Rgba, col: Rgba, region_area: f64) -> Rgba {
-    let diff = (0..3).map(|i| (col[i] - base[i]).abs()).fold(0.0, f64::max) * region_area;
-    if !(diff > 0.0) || diff >= VISIBLE {
-        return col;
-    }
-    let k = (VISIBLE / diff).min(1.0 / region_area);
-    let mut out = col;
+/// Records a small object found in a finest region of the current pixel: `col` is the
+/// region's colour with it, `base` without it.
+fn found(s: &mut BeamScratch, base: Rgba, col: Rgba, region_area: f64) {
+    let c = &mut s.colour;
+    c.found += 1;
     for i in 0..4 {
-        out[i] = (base[i] + (col[i] - base[i]) * k).clamp(0.0, 1.0);
+        c.found_change[i] += (col[i] - base[i]) * region_area;
     }
-    out
+    c.found_area += region_area;
+}
+
+impl BeamTracer<'_, '_> {
+    /// Ends pixel region `r`: when small objects were found in it and together they change it
+    /// by less than [`VISIBLE`] in every channel, their change is scaled up until it does (at
+    /// most to their full colour over the regions they were found in), so that no found object
+    /// vanishes in rounding; once a pixel, not once a region, so that an object found in
+    /// several regions is not raised in each.
+    pub(super) fn close_pixel(&self, ctx: &mut TileCtx, s: &mut BeamScratch, r: Rect) {
+        let c = &mut s.colour;
+        if c.found > 0 {
+            let diff = (0..3).map(|i| c.found_change[i].abs()).fold(0.0, f64::max);
+            if diff > 0.0 && diff < VISIBLE {
+                let k = (VISIBLE / diff).min(1.0 / c.found_area.max(1e-12)).max(1.0);
+                let (px, py) = (r.a0 / ctx.d, r.b0 / ctx.d);
+                let acc = &mut c.accum[(py * ctx.tw + px) as usize];
+                for (a, d) in acc.iter_mut().zip(c.found_change) {
+                    *a = (*a + d * (k - 1.0)).clamp(0.0, 1.0);
+                }
+                ctx.stats.beam.visibility_floor += 1;
+            }
+        }
+        c.found = 0;
+        c.found_change = [0.0; 4];
+        c.found_area = 0.0;
+    }
 }
 
 /// The mean of some colours (zero for none).

@@ -198,6 +198,9 @@ impl BeamTracer<'_, '_> {
                         self.subdivide(ctx, s, &kids[..count], lists, light, &mine, reason, level);
                     }
                 }
+                if pixel {
+                    self.close_pixel(ctx, s, r);
+                }
                 if let Some((class, t)) = started {
                     let i = class as usize;
                     ctx.stats.beam.split_pixels[i] += 1;
