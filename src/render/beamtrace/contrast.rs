@@ -7,9 +7,9 @@
 //! (so none lies inside the region, whose diagonal is under a pixel), and every leaf that can
 //! shadow a surface the corners see is convex, wider on that surface than the region, and
 //! neither subtracted nor intersected (so no shadow lies inside it either: a difference of
-//! wide leaves can cast a thin one). What it can leave out is a sliver of a wide shape cut off
-//! by a side, or a change of colour inside the region beyond its corners' spread, within one
-//! region's share of the pixel.
+//! wide leaves can cast a thin one), and a ray through the region's middle keeps the spread
+//! within the bound. What it can leave out is a part of a wide shape that pokes in between the
+//! corners and misses the middle, within one region's share of the pixel.
 //!
 //! [`RenderSettings::beam_contrast`]: crate::render::RenderSettings::beam_contrast
 
@@ -71,6 +71,25 @@ impl BeamTracer<'_, '_> {
         }
         // What can shadow each lit surface the corners see is wider than the region.
         let side = (r.a1 - r.a0).max(r.b1 - r.b0) as f64 / d;
-        self.plain_wide_casters(ctx, s, origin, c, caches, 2.0 * side)
+        if !self.plain_wide_casters(ctx, s, origin, c, caches, 2.0 * side) {
+            return false;
+        }
+        // A probe at the middle: a wide shape's corner can still poke in between the corners
+        // and cover much of the region (on example019 the stop without it left a pixel 71
+        // levels off); the middle must keep the spread within the bound too.
+        let mid = (
+            0.5 * (ctx.px(r.a0) + ctx.px(r.a1)),
+            0.5 * (ctx.py(r.b0) + ctx.py(r.b1)),
+        );
+        let m = self.trace_point(ctx, s, mid, None, None).color;
+        let spread = (0..4)
+            .map(|i| {
+                let (lo, hi) = c.iter().fold((m[i], m[i]), |(lo, hi), x| {
+                    (lo.min(x.color[i]), hi.max(x.color[i]))
+                });
+                hi - lo
+            })
+            .fold(0.0, f64::max);
+        spread * share * 255.0 <= levels
     }
 }
