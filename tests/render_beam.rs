@@ -599,3 +599,124 @@ proptest! {
         }
     }
 }
+
+/// `tf` as an OpenSCAD `multmatrix` prefix.
+fn multmatrix(tf: &DAffine3) -> String {
+    let (m, t) = (tf.matrix3, tf.translation);
+    format!(
+        "multmatrix([[{}, {}, {}, {}], [{}, {}, {}, {}], [{}, {}, {}, {}], [0, 0, 0, 1]])",
+        m.x_axis.x,
+        m.y_axis.x,
+        m.z_axis.x,
+        t.x,
+        m.x_axis.y,
+        m.y_axis.y,
+        m.z_axis.y,
+        t.y,
+        m.x_axis.z,
+        m.y_axis.z,
+        m.z_axis.z,
+        t.z,
+    )
+}
+
+/// A random CSG operation of two or three leaves, each under its own transform.
+fn csg_source() -> impl Strategy<Value = String> {
+    (
+        prop_oneof![Just("union"), Just("difference"), Just("intersection")],
+        // Near the origin, so that the operands overlap.
+        proptest::collection::vec(
+            (
+                leaf_source(),
+                transform().prop_map(|mut tf| {
+                    tf.translation *= 0.25;
+                    tf
+                }),
+            ),
+            2..=3,
+        ),
+    )
+        .prop_map(|(op, leaves)| {
+            let kids: Vec<String> = leaves
+                .iter()
+                .map(|(src, tf)| format!("{} {src}", multmatrix(tf)))
+                .collect();
+            format!("{op}() {{ {} }}", kids.join(" "))
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(600))]
+
+    /// Under CSG (issue 19: the candidate lists are pruned by clip boxes and by dropping what is
+    /// subtracted from nothing in the beam), the list the beam tracer starts a beam from
+    /// (`leaves_in` of the root, then `prune_subtracted`) holds the leaf of every surface a ray
+    /// of the beam sees: random unions, differences and intersections of two or three leaves.
+    #[test]
+    fn the_list_holds_every_surface_a_ray_of_the_beam_sees_under_csg(
+        src in csg_source(),
+        spec in beam(),
+        aim in v3(),
+        samples in proptest::collection::vec((0.0f64..=1.0, 0.0f64..=1.0), 64),
+    ) {
+        let p = scene_of(&src);
+        let Some(root) = p.root() else { return Ok(()) };
+        // Aim the beam near the origin, where the operands overlap.
+        let mut spec = spec;
+        let to = aim * 0.5 - spec.apex;
+        if to.length() > 1e-6 {
+            spec.axis = to.normalize();
+        }
+        let kind = Kind::Pyramid;
+        let f = spec.of_kind(kind, 0.0, 1.0);
+        let mut list = Vec::new();
+        p.leaves_in(root, &f, &mut list);
+        list.sort_unstable();
+        list.dedup();
+        p.prune_subtracted(&mut list, 0, None);
+        for (s, t) in samples.iter().copied().chain([(0.0, 0.0), (1.0, 1.0), (0.5, 0.5)]) {
+            let (r, t0, t1) = spec.ray_of_kind(kind, s, t, 0.0, 1.0);
+            if let Some(h) = p.trace(&r, t0, t1) {
+                prop_assert!(
+                    list.contains(&h.prim),
+                    "ray {r:?} sees leaf {} of `{src}`, the list {list:?} left it out",
+                    h.prim
+                );
+            }
+        }
+    }
+}
+
+/// The CSG property above is not vacuous: with the same generators, at least a tenth of the
+/// rays meet a surface.
+#[test]
+fn csg_beams_see_surfaces() {
+    use proptest::strategy::ValueTree;
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let strategy = (csg_source(), beam(), v3());
+    let mut rays = 0usize;
+    let mut seen = 0usize;
+    for _ in 0..200 {
+        let (src, spec, aim) = strategy.new_tree(&mut runner).expect("a case").current();
+        let p = scene_of(&src);
+        if p.root().is_none() {
+            continue;
+        }
+        let mut spec = spec;
+        let to = aim * 0.5 - spec.apex;
+        if to.length() > 1e-6 {
+            spec.axis = to.normalize();
+        }
+        for k in 0..16 {
+            let (s, t) = ((k % 4) as f64 / 3.0, (k / 4) as f64 / 3.0);
+            let (r, t0, t1) = spec.ray_of_kind(Kind::Pyramid, s, t, 0.0, 1.0);
+            rays += 1;
+            seen += usize::from(p.trace(&r, t0, t1).is_some());
+        }
+    }
+    eprintln!("csg beams: {seen} of {rays} rays see a surface");
+    assert!(
+        seen * 10 >= rays,
+        "only {seen} of {rays} rays see a surface"
+    );
+}
