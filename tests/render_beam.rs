@@ -435,22 +435,7 @@ fn scene_of(src: &str) -> scadbeam::render::Prepared {
 
 /// The scene of `src` (one leaf) under the `multmatrix` of `tf`.
 fn scene_under(tf: &DAffine3, src: &str) -> scadbeam::render::Prepared {
-    let (m, t) = (tf.matrix3, tf.translation);
-    scene_of(&format!(
-        "multmatrix([[{}, {}, {}, {}], [{}, {}, {}, {}], [{}, {}, {}, {}], [0, 0, 0, 1]]) {src}",
-        m.x_axis.x,
-        m.y_axis.x,
-        m.z_axis.x,
-        t.x,
-        m.x_axis.y,
-        m.y_axis.y,
-        m.z_axis.y,
-        t.y,
-        m.x_axis.z,
-        m.y_axis.z,
-        m.z_axis.z,
-        t.z,
-    ))
+    scene_of(&format!("{} {src}", multmatrix(tf)))
 }
 
 impl BeamSpec {
