@@ -1,8 +1,9 @@
 //! The beam tracer's efficiency (issues 5 and 19), in one run: every model of `examples/` and
 //! the core-only OpenSCAD examples of the corpus (`../shared/corpus/openscad/examples/`, those
 //! that draw something), at 256×256, default look (shadows on), one thread, rendered with
-//! `none`, `ss:2`, `ss:4`, `ss:8`, `beam` (the default, `beam:1` with samples), `beam:2`,
-//! `beam:4` and the paper's `beam:8` with corners alone, against an `ss:16` reference.
+//! `none`, `ss:2`, `ss:4`, `ss:8`, `beam` (the default: 1/8 pixel, sampled edge pixels),
+//! `beam:2`, `beam:4` and the paper's `beam:8` with corners alone, against an `ss:16`
+//! reference.
 //!
 //! First a table: per mode, all rays (primary + shadow) per pixel, the mean absolute error
 //! against `ss:16` (colours in 0..1, averaged over pixels, channels and models), and the best of
@@ -11,8 +12,8 @@
 //! set once per mode (`beam_efficiency/<mode>`). The claim checked by eye and recorded in
 //! `docs/benchmarks.md`: `beam` has at most `ss:4`'s error, a third of its rays and a third of
 //! its time. `SCADBEAM_BEAM_BENCH_SIZE=N` changes the image side; `SCADBEAM_BEAM_TABLE_ONLY=1`
-//! prints the tables and skips criterion; `SCADBEAM_BEAM_MODES=beam,ss4` measures only those
-//! modes (any `ssN`, and `beam[:D][+cL][+sN][+rL]`: see [`parse_mode`]).
+//! prints the tables and skips criterion; `SCADBEAM_BEAM_THREADS=N` renders on N threads;
+//! `SCADBEAM_BEAM_MODES=beam,ss4` measures only those modes (any `ssN`, and `beam[:D][+cL][+sN][+rL]`: see [`parse_mode`]).
 //! With `--features replay-floor` it also prints, for each beam mode, the time its sub-pixel
 //! corner rays take when traced again as plain samples: a floor under any beam tracer that
 //! traces a ray per lattice point (the beam modes' own times then include the replay).
@@ -51,6 +52,14 @@ const MODES: [&str; 8] = [
     "beam:8+c0+s0+r0",
 ];
 
+/// Worker threads: `SCADBEAM_BEAM_THREADS` (default 1), for every mode and the reference.
+fn threads() -> usize {
+    std::env::var("SCADBEAM_BEAM_THREADS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1)
+}
+
 /// A mode's name as the bench spells it: `none`, `ssN`, `beam` (the default) or `beam:D`
 /// with the default estimator settings, then optionally `+cL` (the contrast stop at `L`
 /// levels), `+sN` (`N × N` rays inside each ambiguous finest region) and `+rL` (refined where
@@ -59,7 +68,7 @@ fn parse_mode(name: &str) -> Option<RenderSettings> {
     let mut parts = name.split('+');
     let base = parts.next()?;
     let mut s = RenderSettings {
-        threads: 1,
+        threads: threads(),
         ..RenderSettings::default()
     };
     s.aa = match base {
@@ -140,7 +149,7 @@ fn load(side: u32) -> Vec<Model> {
             &camera,
             &RenderSettings {
                 aa: Antialias::Supersample(16),
-                threads: 1,
+                threads: threads(),
                 ..RenderSettings::default()
             },
         );
@@ -198,8 +207,9 @@ fn efficiency(c: &mut Criterion) {
     let models = load(side);
     let pixels = (side as f64) * (side as f64) * models.len() as f64;
     eprintln!(
-        "beam bench: {} models at {side}x{side}, one thread, reference ss:16",
-        models.len()
+        "beam bench: {} models at {side}x{side}, {} thread(s), reference ss:16",
+        models.len(),
+        threads()
     );
     let only = std::env::var("SCADBEAM_BEAM_MODES").ok();
     let names: Vec<String> = match &only {
