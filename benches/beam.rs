@@ -13,7 +13,8 @@
 //! `docs/benchmarks.md`: `beam` has at most `ss:4`'s error, a third of its rays and a third of
 //! its time. `SCADBEAM_BEAM_BENCH_SIZE=N` changes the image side; `SCADBEAM_BEAM_TABLE_ONLY=1`
 //! prints the tables and skips criterion; `SCADBEAM_BEAM_THREADS=N` renders on N threads;
-//! `SCADBEAM_BEAM_MODES=beam,ss4` measures only those modes (any `ssN`, and `beam[:D][+cL][+sN][+rL]`: see [`parse_mode`]).
+//! `SCADBEAM_BEAM_MODES=beam,ss4` measures only those modes (any `ssN`, and
+//! `beam[:D][+cL][+sN][+rL]`: see [`parse_mode`]).
 //! With `--features replay-floor` it also prints, for each beam mode, the time its sub-pixel
 //! corner rays take when traced again as plain samples: a floor under any beam tracer that
 //! traces a ray per lattice point (the beam modes' own times then include the replay).
@@ -38,9 +39,9 @@ struct Model {
     reference: Image,
 }
 
-/// The modes measured when `SCADBEAM_BEAM_MODES` does not say: `beam` is the default
-/// (`beam:1` with samples and refinement), `beam:8+c0+s0+r0` the paper's subdivision to 1/8
-/// pixel with corners alone.
+/// The modes measured when `SCADBEAM_BEAM_MODES` does not say: `beam` is the default (1/8
+/// pixel, sampled edge pixels, the contrast stop), `beam:8+c0+s0+r0` the paper's subdivision
+/// to 1/8 pixel with corners alone.
 const MODES: [&str; 8] = [
     "none",
     "ss2",
@@ -144,15 +145,8 @@ fn load(side: u32) -> Vec<Model> {
         if prepared.root().is_none() {
             continue; // draws nothing
         }
-        let (reference, _) = render(
-            &prepared,
-            &camera,
-            &RenderSettings {
-                aa: Antialias::Supersample(16),
-                threads: threads(),
-                ..RenderSettings::default()
-            },
-        );
+        let reference_mode = parse_mode("ss16").expect("ss16 is a mode");
+        let (reference, _) = render(&prepared, &camera, &reference_mode);
         out.push(Model {
             name,
             prepared,
@@ -283,7 +277,8 @@ fn efficiency(c: &mut Criterion) {
             secs / t4
         );
     }
-    eprintln!("per model MAE ({}):", names.join(" "));
+    let measured: Vec<&str> = modes.iter().map(|m| m.0).collect();
+    eprintln!("per model MAE ({}):", measured.join(" "));
     for (i, m) in models.iter().enumerate() {
         let e: Vec<String> = rows.iter().map(|r| format!("{:.5}", r.4[i])).collect();
         eprintln!("  {:<14} {}", m.name, e.join(" "));

@@ -442,24 +442,14 @@ fn bumps_in(mode: &str) {
         &src,
         &settings(Look::OpenScad, Antialias::Supersample(16), false),
     );
-    let change = |img: &Image, (x, y): (u32, u32)| {
-        let mut sum = 0.0;
-        for yy in y.saturating_sub(2)..=(y + 2).min(SIDE - 1) {
-            for xx in x.saturating_sub(2)..=(x + 2).min(SIDE - 1) {
-                let (a, b) = (img.get(xx, yy), bare.get(xx, yy));
-                sum += (0..3)
-                    .map(|i| (a[i] as f64 - b[i] as f64).abs())
-                    .sum::<f64>();
-            }
-        }
-        sum
-    };
     let mut off = Vec::new();
     for c in &centres {
         let p = common::scenes::pixel_of(&cam, *c);
-        let (ours, want) = (change(&beam, p), change(&fine, p));
+        // The 5 × 5 pixels around it.
+        let around = near(p.0 as f64 + 0.5, p.1 as f64 + 0.5, 2.0);
+        let (ours, want) = (change(&beam, &bare, &around), change(&fine, &bare, &around));
         eprintln!("{mode}: bump at {p:?}: change {ours:.0} against ss:16's {want:.0}");
-        if !(ours <= 2.0 * want && want <= 2.0 * ours) {
+        if !within_2x(ours, want) {
             off.push((p, ours, want));
         }
     }

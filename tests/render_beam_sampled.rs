@@ -2,8 +2,9 @@
 //! surfaces meet in a pixel (coverage does not apply) and nothing small or thin can hide, the
 //! default beam tracer colours the pixel from rays inside it instead of subdividing it. On a
 //! scene of overlapping wide boxes and spheres in three colours, seen from above with shadows,
-//! the path must run, and its pixels must be at least as close to `ss:16` as `ss:4`'s are, on
-//! average and at the worst pixel.
+//! the path must run on more than 50 pixels, and the default's edge pixels (the sampled ones
+//! among them; they are not marked apart) must be at least as close to `ss:16` as `ss:4`'s
+//! are, on average, and its worst pixel no worse than `ss:4`'s.
 
 mod common;
 

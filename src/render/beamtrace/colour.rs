@@ -73,7 +73,6 @@ impl BeamTracer<'_, '_> {
     ) {
         let d = ctx.d;
         let mut col = mean(c.iter().map(|x| x.color));
-        let n = self.tr.settings.beam_samples.min(crate::render::MAX_BEAM_SAMPLES);
         // Which candidates no corner ray crossed (a small object's split): `test` returned
         // right after the `compare` that found them, on this same list, so `s.cross.crossed`
         // still says (read before any sample's shadow ray compares again).
@@ -89,7 +88,7 @@ impl BeamTracer<'_, '_> {
         // Finer regions than half a pixel are coloured from their corners alone: their
         // pixel was split to them for something small, thin or shadowed, which the tests
         // have resolved down there.
-        if n > 0 && d <= 2 {
+        if self.tr.settings.beam_samples > 0 && d <= 2 {
             let sums = self.sample_inside(ctx, s, r, c);
             col = sums.mean();
             // What a sample saw is in their mean already.
@@ -392,7 +391,8 @@ pub(super) struct Sums {
 }
 
 impl Sums {
-    fn of(corner_mean: Rgba, c: &[Corner; 4]) -> Sums {
+    /// The corners' mean as one sample, the corners' colours in the range.
+    pub(super) fn of(corner_mean: Rgba, c: &[Corner; 4]) -> Sums {
         let mut s = Sums {
             acc: corner_mean,
             count: 1,
@@ -406,7 +406,8 @@ impl Sums {
         s
     }
 
-    fn widen(&mut self, col: Rgba) {
+    /// Widens the range to hold `col` (not a sample: the mean does not change).
+    pub(super) fn widen(&mut self, col: Rgba) {
         for (k, v) in col.into_iter().enumerate() {
             self.lo[k] = self.lo[k].min(v);
             self.hi[k] = self.hi[k].max(v);
@@ -422,7 +423,7 @@ impl Sums {
     }
 
     /// The largest range over the channels.
-    fn spread(&self) -> f64 {
+    pub(super) fn spread(&self) -> f64 {
         (0..4).map(|k| self.hi[k] - self.lo[k]).fold(0.0, f64::max)
     }
 
@@ -440,7 +441,6 @@ const VISIBLE: f64 = 1.0 / 255.0 + 1e-6;
 /// region's colour with it, `base` without it.
 fn found(s: &mut BeamScratch, base: Rgba, col: Rgba, region_area: f64) {
     let c = &mut s.colour;
-    c.found += 1;
     for i in 0..4 {
         c.found_change[i] += (col[i] - base[i]) * region_area;
     }
@@ -455,10 +455,10 @@ impl BeamTracer<'_, '_> {
     /// several regions is not raised in each.
     pub(super) fn close_pixel(&self, ctx: &mut TileCtx, s: &mut BeamScratch, r: Rect) {
         let c = &mut s.colour;
-        if c.found > 0 {
+        if c.found_area > 0.0 {
             let diff = (0..3).map(|i| c.found_change[i].abs()).fold(0.0, f64::max);
             if diff > 0.0 && diff < VISIBLE {
-                let k = (VISIBLE / diff).min(1.0 / c.found_area.max(1e-12)).max(1.0);
+                let k = (VISIBLE / diff).min(1.0 / c.found_area).max(1.0);
                 let (px, py) = (r.a0 / ctx.d, r.b0 / ctx.d);
                 let acc = &mut c.accum[(py * ctx.tw + px) as usize];
                 for (a, d) in acc.iter_mut().zip(c.found_change) {
@@ -467,7 +467,6 @@ impl BeamTracer<'_, '_> {
                 ctx.stats.beam.visibility_floor += 1;
             }
         }
-        c.found = 0;
         c.found_change = [0.0; 4];
         c.found_area = 0.0;
     }

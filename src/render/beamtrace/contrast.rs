@@ -13,8 +13,10 @@
 //!
 //! [`RenderSettings::beam_contrast`]: crate::render::RenderSettings::beam_contrast
 
+use super::colour::{Sums, mean};
 use super::region::{BeamTracer, Corner, Key, Rect, SplitReason, TileCtx};
 use super::scratch::BeamScratch;
+use super::subpixel::bits;
 
 /// The least width in the image (pixels) of every candidate of a region the stop applies to:
 /// wider than any sub-pixel region's diagonal (`√2 / 2`).
@@ -49,22 +51,13 @@ impl BeamTracer<'_, '_> {
         }
         let d = ctx.d as f64;
         let share = ((r.a1 - r.a0) * (r.b1 - r.b0)) as f64 / (d * d);
-        let spread = (0..4)
-            .map(|i| {
-                let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
-                    (lo.min(x.color[i]), hi.max(x.color[i]))
-                });
-                hi - lo
-            })
-            .fold(0.0, f64::max);
-        if spread * share * 255.0 > levels {
+        let within = |sums: &Sums| sums.spread() * share * 255.0 <= levels;
+        let mut sums = Sums::of(mean(c.iter().map(|x| x.color)), c);
+        if !within(&sums) {
             return false;
         }
-        let mut bits = m;
-        while bits != 0 {
-            let i = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
-            let p = s.pixel.list[i];
+        for i in bits(m) {
+            let p = s.pixel.list[i as usize];
             if self.shape_width(&mut s.leaves, p) < WIDE {
                 return false;
             }
@@ -76,20 +69,19 @@ impl BeamTracer<'_, '_> {
         }
         // A probe at the middle: a wide shape's corner can still poke in between the corners
         // and cover much of the region (on example019 the stop without it left a pixel 71
-        // levels off); the middle must keep the spread within the bound too.
-        let mid = (
-            0.5 * (ctx.px(r.a0) + ctx.px(r.a1)),
-            0.5 * (ctx.py(r.b0) + ctx.py(r.b1)),
+        // levels off); the middle must keep the spread within the bound too. It is the
+        // lattice point the children share (a region inside a pixel is a square whose side, a
+        // power of two, is at least 2 here), so if they are made they find it traced.
+        debug_assert!((r.a1 - r.a0).is_multiple_of(2) && (r.b1 - r.b0).is_multiple_of(2));
+        let mid = self.corner(
+            ctx,
+            s,
+            (r.a0 + r.a1) / 2,
+            (r.b0 + r.b1) / 2,
+            None,
+            Some((caches, origin)),
         );
-        let m = self.trace_point(ctx, s, mid, None, None).color;
-        let spread = (0..4)
-            .map(|i| {
-                let (lo, hi) = c.iter().fold((m[i], m[i]), |(lo, hi), x| {
-                    (lo.min(x.color[i]), hi.max(x.color[i]))
-                });
-                hi - lo
-            })
-            .fold(0.0, f64::max);
-        spread * share * 255.0 <= levels
+        sums.widen(mid.color);
+        within(&sums)
     }
 }

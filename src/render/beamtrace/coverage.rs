@@ -15,7 +15,7 @@ use crate::render::ray::{Hit, Ray};
 
 use super::colour::mean;
 use super::pixel_light::Casters;
-use super::region::{BeamTracer, Corner, Key, Rect, TileCtx, key_of};
+use super::region::{BeamTracer, Corner, Key, Rect, SplitReason, TileCtx, key_of};
 use super::scratch::BeamScratch;
 
 /// Bisection steps on a side: the crossing is bracketed to `2^-6` pixel and taken at the
@@ -209,6 +209,27 @@ impl BeamTracer<'_, '_> {
         ];
         self.write_coverage(ctx, s, r, (area, centre), c, |x| x.key == first, sides);
         true
+    }
+
+    /// The coverage estimator for a pixel split for `reason` (in the sub-pixel regime):
+    /// [`BeamTracer::edge_coverage`] for an edge, [`BeamTracer::shadow_coverage`] for a
+    /// shadow, never for a small object; `true` when it coloured the pixel.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn coverage(
+        &self,
+        ctx: &mut TileCtx,
+        s: &mut BeamScratch,
+        r: Rect,
+        c: &[Corner; 4],
+        list: (usize, usize),
+        caches: &[(Key, (usize, usize))],
+        reason: SplitReason,
+    ) -> bool {
+        match reason {
+            SplitReason::Edge => self.edge_coverage(ctx, s, r, c, list, caches),
+            SplitReason::Shadow => self.shadow_coverage(ctx, s, r, c, caches),
+            SplitReason::SmallObject => false,
+        }
     }
 
     /// [`BeamTracer::edge_coverage`] for a shadow edge: a pixel split for its light alone

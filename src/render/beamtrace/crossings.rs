@@ -120,18 +120,10 @@ impl BeamTracer<'_, '_> {
             let crossed = &mut bs.crossed;
             let seqs = [&ev[0][..], &ev[1][..], &ev[2][..], &ev[3][..]];
             let mut met = |i: u32| crossed[i as usize] = true;
-            let same = front_same(seqs, f.hits, |_| true, far_side, &mut met);
-            let all = crossed.iter().all(|&x| x);
-            if same && all {
-                return Crossing::Same;
-            }
-            if f.strict {
-                // `crossed` says which candidates the rays cross in front of the surface.
-                return if same {
-                    Crossing::Unmet
-                } else {
-                    Crossing::Differ
-                };
+            let same = front_same(seqs, f, |_| true, far_side, &mut met);
+            // Unmet: `crossed` says which candidates the rays cross in front of the surface.
+            if let Some(v) = f.verdict(same, crossed.iter().all(|&x| x)) {
+                return v;
             }
         }
         // `far_side`: the crossings of one leaf on one side (its exit, or its entry) whose face
@@ -178,8 +170,29 @@ pub(super) struct Front {
     pub(super) strict: bool,
 }
 
+impl Front {
+    /// How far along ray `k` a crossing still counts as in front: its hit, with a rounding
+    /// margin (the surface's own crossing included).
+    pub(super) fn limit(&self, k: usize) -> f64 {
+        self.hits[k] + 1e-7 * (1.0 + self.hits[k].abs())
+    }
+
+    /// The verdict from the crossings in front: whether the four rays cross them alike
+    /// (`same`) and whether every candidate is crossed there (`all`). Same when both hold; on
+    /// a strict surface they decide alone (a candidate crossed only behind it is unmet);
+    /// otherwise `None`: the whole crossings are compared.
+    pub(super) fn verdict(&self, same: bool, all: bool) -> Option<Crossing> {
+        match (same, all) {
+            (true, true) => Some(Crossing::Same),
+            (true, false) if self.strict => Some(Crossing::Unmet),
+            (false, _) if self.strict => Some(Crossing::Differ),
+            _ => None,
+        }
+    }
+}
+
 /// The CSG-aware uniform test (issue 19): when the four rays end on the same opaque surface
-/// at `hits` (their `t` there), only what lies in front of it can change the picture, and
+/// (`front`), only what lies in front of it can change the picture, and
 /// which leaves hold the surface's point is told by the crossings before it. Whether the four
 /// rays' crossings up to and including their hits (of the candidates `keep` holds, compared
 /// as in [`BeamTracer::compare`], `far_side` loose) are the same; `met` then gets the
@@ -188,13 +201,13 @@ pub(super) struct Front {
 /// the caller treats it as a small object, unless occlusion shows it hidden.
 pub(super) fn front_same(
     seqs: [&[Event]; 4],
-    hits: [f64; 4],
+    front: Front,
     keep: impl Fn(u32) -> bool,
     far_side: Option<(u32, bool)>,
     met: &mut impl FnMut(u32),
 ) -> bool {
     let front = |k: usize| {
-        let limit = hits[k] + 1e-7 * (1.0 + hits[k].abs());
+        let limit = front.limit(k);
         seqs[k]
             .iter()
             .take_while(move |e| e.t <= limit)

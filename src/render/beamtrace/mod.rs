@@ -32,9 +32,10 @@
 //! The files follow the paper: `region` (rectangles, corners, verdicts), `tree` (a tile's
 //! region tree), `uniform` (§2.1, Fig. 2), `crossings` (Fig. 2 (d)–(f)), `cull` (§2.3,
 //! candidate lists), `occlusion`, `light` (§2.2) and `pixel_light` (§2.2 below the
-//! pixel), `corners` (corner rays), `colour` (§2.4), `contrast` (the contrast stop), `sampled` (edge pixels sampled inside), `subpixel` (masks below the
-//! pixel), `leaves` (per-leaf facts in the image), `scratch` (the worker's scratch) and
-//! `debug` (`--debug-subdivision`).
+//! pixel), `corners` (corner rays), `colour` (§2.4), `coverage` (coverage on simple edges),
+//! `contrast` (the contrast stop), `sampled` (edge pixels sampled inside), `subpixel` (masks
+//! below the pixel), `leaves` (per-leaf facts in the image), `scratch` (the worker's scratch)
+//! and `debug` (`--debug-subdivision`).
 
 mod colour;
 mod contrast;

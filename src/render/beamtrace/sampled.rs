@@ -30,16 +30,15 @@ use super::scratch::BeamScratch;
 const WIDE: f64 = 2.0;
 
 impl BeamTracer<'_, '_> {
-    /// Colours pixel region `r` (in the sub-pixel regime: `enter_pixel` has run, with the
-    /// list `list`) from rays inside it when that applies (see the module's comment); `false`
-    /// (nothing written) when it does not.
+    /// Colours pixel region `r` (in the sub-pixel regime: `enter_pixel` has run, and
+    /// `s.pixel.list` is the pixel's list) from rays inside it when that applies (see the
+    /// module's comment); `false` (nothing written) when it does not.
     pub(super) fn sampled_pixel(
         &self,
         ctx: &mut TileCtx,
         s: &mut BeamScratch,
         r: Rect,
         c: &[Corner; 4],
-        list: (usize, usize),
         caches: &[(Key, (usize, usize))],
     ) -> bool {
         if self.tr.settings.beam_samples == 0 || self.tr.overlays || !s.pixel.masked {
@@ -50,11 +49,8 @@ impl BeamTracer<'_, '_> {
         }
         let origin = (r.a0, r.b0);
         let pts = self.pix_corners(ctx, s, origin, r, c);
-        // The pixel's list (`s.pixel.list`) is `list`, as `enter_pixel` copied it.
-        debug_assert_eq!(s.pixel.list.len(), list.1 - list.0);
         for i in 0..s.pixel.list.len() {
-            let p = s.pixel.list[i];
-            if self.shape_width(&mut s.leaves, p) < WIDE {
+            if self.shape_width(&mut s.leaves, s.pixel.list[i]) < WIDE {
                 return false;
             }
         }

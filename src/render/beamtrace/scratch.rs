@@ -123,11 +123,10 @@ pub(super) struct Colours {
     pub(super) accum: Vec<Rgba>,
     /// The candidates no corner ray met, at the finest level.
     pub(super) unmet: Vec<u32>,
-    /// The small objects found in the current pixel's finest regions: how many regions, the
-    /// change they made to the pixel (premultiplied, weighted by area) and those regions' area
-    /// (for the visibility floor, applied once a pixel by [`super::region::BeamTracer`]'s
+    /// The small objects found in the current pixel's finest regions: the change they made to
+    /// the pixel (premultiplied, weighted by area) and those regions' area, 0 when none was
+    /// found (for the visibility floor, applied once a pixel by [`super::region::BeamTracer`]'s
     /// `close_pixel`).
-    pub(super) found: u32,
     pub(super) found_change: Rgba,
     pub(super) found_area: f64,
 }

@@ -90,7 +90,7 @@ impl BeamTracer<'_, '_> {
                         let bs = &mut *s;
                         let or = match self.front(&c) {
                             // Crossed in front of the surface the corners see.
-                            Some(f) if f.strict => front_mask(bs, &pts, f.hits),
+                            Some(f) if f.strict => front_mask(bs, &pts, f),
                             _ => pts.iter().fold(0, |a, &i| a | bs.pixel.pts[i].3),
                         };
                         let start = bs.lists.len();
@@ -353,18 +353,11 @@ impl BeamTracer<'_, '_> {
             };
             let mut met = 0u64;
             let keep = |i: u32| m >> i & 1 == 1;
-            let same = front_same([ev(0), ev(1), ev(2), ev(3)], f.hits, keep, far_side, &mut |i| {
+            let same = front_same([ev(0), ev(1), ev(2), ev(3)], f, keep, far_side, &mut |i| {
                 met |= 1 << i
             });
-            if same && met == m {
-                return Crossing::Same;
-            }
-            if f.strict {
-                return if same {
-                    Crossing::Unmet
-                } else {
-                    Crossing::Differ
-                };
+            if let Some(v) = f.verdict(same, met == m) {
+                return v;
             }
         }
         let and = masks.iter().fold(u64::MAX, |a, &b| a & b);
@@ -472,13 +465,13 @@ impl BeamTracer<'_, '_> {
     }
 }
 
-/// The set bits of `m`, lowest first.
-/// The candidates any of the lattice points `pts` crosses before (or at) its `hits`.
-fn front_mask(s: &BeamScratch, pts: &[usize; 4], hits: [f64; 4]) -> u64 {
+/// The candidates any of the lattice points `pts` crosses in front of (or at) the surface
+/// `front`.
+fn front_mask(s: &BeamScratch, pts: &[usize; 4], front: Front) -> u64 {
     let mut out = 0u64;
     for (k, &i) in pts.iter().enumerate() {
         let (_, start, len, _) = s.pixel.pts[i];
-        let limit = hits[k] + 1e-7 * (1.0 + hits[k].abs());
+        let limit = front.limit(k);
         for e in s.pixel.ev[start as usize..(start + len) as usize]
             .iter()
             .take_while(|e| e.t <= limit)
@@ -489,7 +482,8 @@ fn front_mask(s: &BeamScratch, pts: &[usize; 4], hits: [f64; 4]) -> u64 {
     out
 }
 
-fn bits(m: u64) -> impl Iterator<Item = u32> {
+/// The set bits of `m`, lowest first.
+pub(super) fn bits(m: u64) -> impl Iterator<Item = u32> {
     let mut m = m;
     std::iter::from_fn(move || {
         (m != 0).then(|| {

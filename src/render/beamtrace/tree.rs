@@ -119,17 +119,14 @@ impl BeamTracer<'_, '_> {
                 let pixel = r.a1 - r.a0 == ctx.d && r.b1 - r.b0 == ctx.d;
                 let started = pixel.then(|| (classify(&c, reason), std::time::Instant::now()));
                 let finest = r.a1 - r.a0 == 1 && r.b1 - r.b0 == 1;
-                if finest && pixel && reason != SplitReason::SmallObject && kid_list.1 - kid_list.0 <= 64 {
+                let n = kid_list.1 - kid_list.0;
+                if finest && pixel && reason != SplitReason::SmallObject && n <= 64 {
                     // A pixel that is a finest region (`beam:1`): coloured by coverage when
                     // it shows one simple edge, else from its corners and the rays inside it,
-                    // all under the pixel's node mask and light lists.
+                    // under the pixel's node mask.
                     ctx.stats.beam.finest_ambiguous += 1;
                     self.enter_pixel(ctx, s, kid_list, given);
-                    let covered = match reason {
-                        SplitReason::Edge => self.edge_coverage(ctx, s, r, &c, kid_list, caches),
-                        _ => self.shadow_coverage(ctx, s, r, &c, caches),
-                    };
-                    if !covered {
+                    if !self.coverage(ctx, s, r, &c, kid_list, caches, reason) {
                         self.finest(ctx, s, r, Some(beam), &c, list, light, reason);
                     }
                     s.pixel.masked = false;
@@ -144,27 +141,20 @@ impl BeamTracer<'_, '_> {
                     } else {
                         None
                     };
-                    // Light lists for the flat faces the corners see, over the whole region,
-                    // for the children on them (after those inherited).
-                    let n = kid_list.1 - kid_list.0;
                     let below = pixel && n <= 64;
                     if below {
                         // Below the pixel: lists as masks over the pixel's, crossings per point.
                         self.enter_pixel(ctx, s, kid_list, given);
                     }
                     // One simple edge between two wide surfaces: coloured by the area each
-                    // covers, without subdivision (and without the children's light lists).
+                    // covers; other edges where nothing small can hide, from rays inside
+                    // (both without subdivision and without the children's light lists).
                     let covered = below
-                        && match reason {
-                            SplitReason::Edge => {
-                                self.edge_coverage(ctx, s, r, &c, kid_list, caches)
-                                    || self.sampled_pixel(ctx, s, r, &c, kid_list, caches)
-                            }
-                            SplitReason::Shadow => {
-                                self.shadow_coverage(ctx, s, r, &c, caches)
-                            }
-                            SplitReason::SmallObject => false,
-                        };
+                        && (self.coverage(ctx, s, r, &c, kid_list, caches, reason)
+                            || reason == SplitReason::Edge
+                                && self.sampled_pixel(ctx, s, r, &c, caches));
+                    // Light lists for the flat faces the corners see, over the whole region,
+                    // for the children on them (after those inherited).
                     let mut mine: smallvec::SmallVec<[(Key, (usize, usize)); 8]> =
                         smallvec::SmallVec::from_slice(caches);
                     if reason != SplitReason::Shadow && !covered {
