@@ -125,6 +125,16 @@ pub fn union_in_place(buf: &mut Vec<Span>, start: usize) {
 /// The intersection of two span lists (linear merge).
 pub fn intersection2(a: &[Span], b: &[Span]) -> Spans {
     let mut out = Spans::new();
+    intersection_with(a, b, |s| out.push(s));
+    out
+}
+
+/// [`intersection2`] into `out` (appended), for callers that keep their own buffer.
+pub fn intersection_into(a: &[Span], b: &[Span], out: &mut Vec<Span>) {
+    intersection_with(a, b, |s| out.push(s));
+}
+
+fn intersection_with(a: &[Span], b: &[Span], mut push: impl FnMut(Span)) {
     let (mut i, mut j) = (0, 0);
     while i < a.len() && j < b.len() {
         let (x, y) = (&a[i], &b[j]);
@@ -135,7 +145,7 @@ pub fn intersection2(a: &[Span], b: &[Span]) -> Spans {
         };
         let exit = if x.exit.t <= y.exit.t { x.exit } else { y.exit };
         if enter.t < exit.t || (enter.t == exit.t && (x.is_surface() || y.is_surface())) {
-            out.push(Span { enter, exit });
+            push(Span { enter, exit });
         }
         if x.exit.t <= y.exit.t {
             i += 1;
@@ -143,7 +153,6 @@ pub fn intersection2(a: &[Span], b: &[Span]) -> Spans {
             j += 1;
         }
     }
-    out
 }
 
 /// The intersection of any number of span lists (empty for none).
@@ -172,6 +181,16 @@ fn fold(lists: &[Spans], op: fn(&[Span], &[Span]) -> Spans) -> Spans {
 /// `a` minus `b` (linear merge); `b`'s surfaces are flipped where they bound the result.
 pub fn difference2(a: &[Span], b: &[Span]) -> Spans {
     let mut out = Spans::new();
+    difference_with(a, b, |s| out.push(s));
+    out
+}
+
+/// [`difference2`] into `out` (appended), for callers that keep their own buffer.
+pub fn difference_into(a: &[Span], b: &[Span], out: &mut Vec<Span>) {
+    difference_with(a, b, |s| out.push(s));
+}
+
+fn difference_with(a: &[Span], b: &[Span], mut push: impl FnMut(Span)) {
     let mut j = 0;
     for s in a {
         if s.is_surface() {
@@ -184,7 +203,7 @@ pub fn difference2(a: &[Span], b: &[Span]) -> Spans {
                 .take_while(|x| x.enter.t <= s.enter.t)
                 .any(|x| !x.is_surface() && x.enter.t < s.enter.t && s.enter.t < x.exit.t);
             if !inside {
-                out.push(*s);
+                push(*s);
             }
             continue;
         }
@@ -202,7 +221,7 @@ pub fn difference2(a: &[Span], b: &[Span]) -> Spans {
                 continue;
             }
             if x.enter.t > cur.enter.t {
-                out.push(Span {
+                push(Span {
                     enter: cur.enter,
                     exit: x.enter.flipped(),
                 });
@@ -215,10 +234,9 @@ pub fn difference2(a: &[Span], b: &[Span]) -> Spans {
             }
         }
         if alive && cur.enter.t < cur.exit.t {
-            out.push(cur);
+            push(cur);
         }
     }
-    out
 }
 
 /// The first list minus all the others (empty for none).

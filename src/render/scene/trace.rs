@@ -402,13 +402,18 @@ impl Prepared {
                         }
                         continue;
                     }
-                    let r = if diff {
-                        span::difference2(&buf[start..mid], &buf[mid..])
+                    // The result goes to a per-thread buffer (not a fresh list: a ray through
+                    // a Menger sponge has dozens of spans) and back over the operands.
+                    let mut r = SPAN_SCRATCH.take();
+                    r.clear();
+                    if diff {
+                        span::difference_into(&buf[start..mid], &buf[mid..], &mut r);
                     } else {
-                        span::intersection2(&buf[start..mid], &buf[mid..])
-                    };
+                        span::intersection_into(&buf[start..mid], &buf[mid..], &mut r);
+                    }
                     buf.truncate(start);
                     buf.extend_from_slice(&r);
+                    SPAN_SCRATCH.set(r);
                 }
             }
         }
@@ -418,6 +423,8 @@ impl Prepared {
 thread_local! {
     /// Per-thread span stack for [`Prepared::spans_into`].
     static SPAN_ARENA: std::cell::Cell<Vec<span::Span>> = const { std::cell::Cell::new(Vec::new()) };
+    /// Per-thread buffer for one difference or intersection in [`Prepared::spans_into`].
+    static SPAN_SCRATCH: std::cell::Cell<Vec<span::Span>> = const { std::cell::Cell::new(Vec::new()) };
 }
 
 /// What a span list says about the start of `[t_min, t_max]`.
