@@ -10,7 +10,8 @@
 //! - every candidate of the pixel is a convex leaf at least two pixels wide in the image (no
 //!   small object can lie between the rays);
 //! - neighbouring corners that see the same surface cross the candidates alike (no wall
-//!   carved thin by a difference of wide leaves between them);
+//!   carved thin by a difference of wide leaves between them), unless every candidate is
+//!   plain (neither subtracted nor intersected: no wall can be carved);
 //! - what can shadow a lit surface the corners see in the pixel is only convex leaves, two
 //!   pixels wide on that surface seen from the light, neither subtracted nor intersected (a
 //!   difference of wide leaves can cast a thin shadow).
@@ -54,9 +55,13 @@ impl BeamTracer<'_, '_> {
                 return false;
             }
         }
+        // Carved walls need a subtracted or intersected leaf: with plain candidates alone (a
+        // union's operands), corners that see the same convex surface have nothing between
+        // them in front of it but the edges of wide leaves, whichever leaves they cross behind.
+        let all_plain = s.pixel.list.iter().all(|&p| self.tr.scene.leaf_is_plain(p));
         for i in 0..4 {
             let j = (i + 1) % 4;
-            if c[i].key == c[j].key && !same_crossings(s, pts[i], pts[j]) {
+            if !all_plain && c[i].key == c[j].key && !same_crossings(s, pts[i], pts[j]) {
                 return false;
             }
         }
