@@ -156,3 +156,34 @@ fn surfaces_inside_and_outside() {
     // A surface inside a subtracted solid is gone, the one outside stays.
     assert_eq!(set(&span::difference2(&surf, &solid)), vec![(20.0, 20.0)]);
 }
+
+/// A subtracted span flush with the solid's entry or exit (within rounding) removes that end:
+/// no zero-length sliver of the face is left; a wall a millionth of the distance thick stays.
+#[test]
+fn flush_cuts_leave_no_sliver() {
+    let s = |a: f64, b: f64, prim| Span {
+        enter: hit(a, prim),
+        exit: hit(b, prim),
+    };
+    let solid = [s(10.0, 20.0, 0)];
+    // Flush at the entry (a counterbore whose top is the plate's top), either side of it.
+    for d in [-1e-13, 0.0, 1e-13] {
+        let r = span::difference2(&solid, &[s(10.0 + d, 15.0, 1)]);
+        assert_eq!(r.len(), 1, "{d}: {r:?}");
+        assert_eq!(
+            r[0].enter.prim, 1,
+            "{d}: the face seen is the cut's, not a sliver"
+        );
+        assert!((r[0].enter.t - 15.0).abs() < 1e-12);
+        // Flush at the exit.
+        let r = span::difference2(&solid, &[s(15.0, 20.0 + d, 1)]);
+        assert_eq!(r.len(), 1, "{d}: {r:?}");
+        assert_eq!(r[0].exit.prim, 1);
+        // Both: nothing is left.
+        assert!(span::difference2(&solid, &[s(10.0 + d, 20.0 - d, 1)]).is_empty());
+    }
+    // A thin wall that is meant: 1e-6 of the distance.
+    let r = span::difference2(&solid, &[s(10.0 + 1e-5, 15.0, 1)]);
+    assert_eq!(r.len(), 2, "{r:?}");
+    assert_eq!(r[0].enter.prim, 0);
+}

@@ -190,6 +190,15 @@ pub fn difference_into(a: &[Span], b: &[Span], out: &mut Vec<Span>) {
     difference_with(a, b, |s| out.push(s));
 }
 
+/// How close (relative to the ray parameter) a subtracted solid's entry or exit must be to the
+/// solid's own to count as flush with it: far above the rounding of two transforms of the same
+/// plane (about 1e-15 relative), far below any wall a model means (1e-9 of the distance).
+const FLUSH: f64 = 1e-9;
+
+fn flush(t: f64) -> f64 {
+    FLUSH * t.abs()
+}
+
 fn difference_with(a: &[Span], b: &[Span], mut push: impl FnMut(Span)) {
     let mut j = 0;
     for s in a {
@@ -220,13 +229,16 @@ fn difference_with(a: &[Span], b: &[Span], mut push: impl FnMut(Span)) {
             if x.is_surface() {
                 continue;
             }
-            if x.enter.t > cur.enter.t {
+            // A cut flush with the solid's face (the usual idiom: a hole whose top is the
+            // plate's top) removes the face: within `FLUSH` of each other the subtracted
+            // solid wins, instead of leaving a sliver that shows on some rays and not others.
+            if x.enter.t > cur.enter.t + flush(cur.enter.t) {
                 push(Span {
                     enter: cur.enter,
                     exit: x.enter.flipped(),
                 });
             }
-            if x.exit.t < cur.exit.t {
+            if x.exit.t < cur.exit.t - flush(cur.exit.t) {
                 cur.enter = x.exit.flipped();
             } else {
                 alive = false;
