@@ -5,8 +5,9 @@
 //! others at 320×240.
 //!
 //! Each scene is written with `-o x.pov` (`--facets smooth`, so both draw the same analytic
-//! shapes) and rendered by POV-Ray at `-A`, `+A0.3 +AM1` (method 1) and `+A0.3 +AM2 +R3`
-//! (method 2), and by scadbeam with `--aa none`, `ss:4` and `beam` (and `beam:4`, `beam:2`:
+//! shapes) and rendered by POV-Ray at `-A`, `+A0.3 +AM1` (method 1) and method 2 over a sweep
+//! of `+A0.3` to `+A0.02` at `+R3` and `+R4` (issue 19: the setting that matches the default
+//! beam's error, printed last with the ratio of the times), and by scadbeam with `--aa none`, `ss:4` and `beam` (and `beam:4`, `beam:2`:
 //! finest regions of 1/4 and 1/2 pixel), both on 2 threads. The error
 //! of each picture is its mean absolute difference (colours in 0..1) from POV-Ray's
 //! `+A0.0 +AM2 +R5` picture of the same scene (286 rays a pixel). Rays per pixel: POV-Ray's
@@ -42,10 +43,22 @@ use scadbeam::snapshot::{Model, View};
 static ALLOCATOR: scadbeam::alloc::Allocator = scadbeam::alloc::Allocator;
 
 const THREADS: usize = 2;
-const POV_MODES: [(&str, &str); 3] = [
+/// POV-Ray's modes: none, method 1, and method 2 swept over the threshold `+A` (0.3 to 0.02)
+/// and the recursion depth `+R` (3, 4), to find the setting of the default beam's error
+/// (issue 19).
+const POV_MODES: [(&str, &str); 12] = [
     ("pov -A", "-A"),
     ("pov +A0.3 +AM1", "+A0.3 +AM1"),
     ("pov +A0.3 +AM2 +R3", "+A0.3 +AM2 +R3"),
+    ("pov +A0.3 +AM2 +R4", "+A0.3 +AM2 +R4"),
+    ("pov +A0.2 +AM2 +R3", "+A0.2 +AM2 +R3"),
+    ("pov +A0.2 +AM2 +R4", "+A0.2 +AM2 +R4"),
+    ("pov +A0.1 +AM2 +R3", "+A0.1 +AM2 +R3"),
+    ("pov +A0.1 +AM2 +R4", "+A0.1 +AM2 +R4"),
+    ("pov +A0.05 +AM2 +R3", "+A0.05 +AM2 +R3"),
+    ("pov +A0.05 +AM2 +R4", "+A0.05 +AM2 +R4"),
+    ("pov +A0.02 +AM2 +R3", "+A0.02 +AM2 +R3"),
+    ("pov +A0.02 +AM2 +R4", "+A0.02 +AM2 +R4"),
 ];
 const REFERENCE: &str = "+A0.0 +AM2 +R5";
 const OUR_MODES: [(&str, Antialias); 5] = [
@@ -400,6 +413,7 @@ fn main() {
     );
     let modes: Vec<&str> = all[0].1.iter().map(|r| r.mode).collect();
     let mut points = Vec::new();
+    let mut totals = Vec::new();
     for (i, mode) in modes.iter().enumerate() {
         let n = all.len() as f64;
         let rays = all.iter().map(|(_, r)| r[i].rays).sum::<f64>() / n;
@@ -408,6 +422,25 @@ fn main() {
         let wall = all.iter().map(|(_, r)| r[i].wall).sum::<f64>();
         eprintln!("  {mode:<20} {rays:>8.2} {err:>10.6} {secs:>9.4} {wall:>9.4}");
         points.push((*mode, rays, err));
+        totals.push((*mode, err, secs));
+    }
+    // Equal error: the cheapest POV-Ray setting of the sweep whose mean MAE is at most the
+    // default beam's, and POV-Ray's time there against the beam's.
+    if let Some(&(_, beam_err, beam_secs)) = totals.iter().find(|t| t.0 == "scadbeam beam") {
+        let matched = totals
+            .iter()
+            .filter(|t| t.0.starts_with("pov") && t.1 <= beam_err)
+            .min_by(|a, b| a.2.total_cmp(&b.2));
+        match matched {
+            Some(&(mode, err, secs)) => eprintln!(
+                "equal error: {mode} (MAE {err:.6} <= beam's {beam_err:.6}) takes {secs:.4} s, \
+                 beam {beam_secs:.4} s: beam/POV-Ray = {:.3}",
+                beam_secs / secs
+            ),
+            None => eprintln!(
+                "equal error: no POV-Ray setting of the sweep reaches beam's MAE {beam_err:.6}"
+            ),
+        }
     }
     let plot = std::env::var_os("SCADBEAM_POV_BENCH_PLOT")
         .map(PathBuf::from)

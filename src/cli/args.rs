@@ -305,6 +305,8 @@ pub fn png_options(cli: &Cli) -> Result<PngOptions, String> {
             beam_contrast,
             beam_samples,
             beam_refine,
+            // The default pattern: only the benchmark draws others (a reference's noise).
+            ss_seed: 0,
         },
         facets,
     })

@@ -223,7 +223,7 @@ fn pixel(
         Antialias::Supersample(n) => {
             let mut acc = [0.0; 4];
             for s in 0..n * n {
-                let (jx, jy) = jitter(x, y, s);
+                let (jx, jy) = jitter(x, y, s, tr.settings.ss_seed);
                 let sx = x as f64 + ((s % n) as f64 + jx) / n as f64;
                 let sy = y as f64 + ((s / n) as f64 + jy) / n as f64;
                 let c = tr.sample(sx, sy, scratch, stats);
@@ -237,9 +237,11 @@ fn pixel(
     }
 }
 
-/// A position in `[0, 1)²` from a pixel and a sample index: a hash, the same on every run.
-fn jitter(x: u32, y: u32, s: u32) -> (f64, f64) {
-    let mut z = (x as u64) | ((y as u64) << 24) | ((s as u64) << 48);
+/// A position in `[0, 1)²` from a pixel, a sample index and a seed: a hash, the same on every
+/// run (seed `0`: the default pattern).
+fn jitter(x: u32, y: u32, s: u32, seed: u64) -> (f64, f64) {
+    let mut z = ((x as u64) | ((y as u64) << 24) | ((s as u64) << 48))
+        ^ seed.wrapping_mul(0xd1b5_4a32_d192_ed03);
     let mut next = || {
         // splitmix64
         z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
@@ -259,10 +261,11 @@ mod tests {
     #[test]
     fn jitter_is_in_the_cell_and_repeatable() {
         for s in 0..64 {
-            let (a, b) = jitter(7, 9, s);
+            let (a, b) = jitter(7, 9, s, 0);
             assert!((0.0..1.0).contains(&a) && (0.0..1.0).contains(&b));
-            assert_eq!(jitter(7, 9, s), (a, b));
+            assert_eq!(jitter(7, 9, s, 0), (a, b));
+            assert_ne!(jitter(7, 9, s, 1), (a, b));
         }
-        assert_ne!(jitter(7, 9, 0), jitter(9, 7, 0));
+        assert_ne!(jitter(7, 9, 0, 0), jitter(9, 7, 0, 0));
     }
 }

@@ -155,6 +155,10 @@ pub struct RenderSettings {
     /// samples spread over more than this many 8-bit levels, `2n × 2n` more rays (the centres
     /// of a grid twice as fine) join them; `0` never.
     pub beam_refine: f64,
+    /// Supersampling's jitter seed: `0` is the pattern every `ss:N` image is drawn with;
+    /// another seed draws other sample positions (the benchmark measures a reference's own
+    /// noise with a second seed).
+    pub ss_seed: u64,
 }
 
 impl Default for RenderSettings {
@@ -171,6 +175,7 @@ impl Default for RenderSettings {
             beam_contrast: 1.0,
             beam_samples: 2,
             beam_refine: 48.0,
+            ss_seed: 0,
         }
     }
 }
