@@ -44,6 +44,9 @@ pub struct Revolve {
     pub end_normal: DVec3,
     /// The largest radius.
     pub r_max: f64,
+    /// The smallest radius of the outline: the solid holds no point nearer the axis (a ring's
+    /// hole, a cup's rim).
+    pub r_min: f64,
     /// The height range.
     pub z_range: (f64, f64),
     /// Triangles whose union holds the whole surface (for culling): see
@@ -65,12 +68,18 @@ impl Revolve {
         let a = r.angle.min(360.0);
         let (sn, cs) = (sin_degrees(a), cos_degrees(a));
         let r_max = outline.verts.iter().map(|v| v.x.max(0.0)).fold(0.0, f64::max);
+        let r_min = outline
+            .verts
+            .iter()
+            .map(|v| v.x.max(0.0))
+            .fold(f64::INFINITY, f64::min);
         let z_range = (outline.lo.y, outline.hi.y);
         Revolve {
             outline,
             angle: r.angle,
             end_normal: DVec3::new(-sn, cs, 0.0),
             r_max,
+            r_min: if r_min.is_finite() { r_min } else { 0.0 },
             z_range,
             shell: None,
         }
@@ -144,8 +153,8 @@ impl Revolve {
         let mut xs: SmallVec<[Cross; 16]> = SmallVec::new();
         let verts = &self.outline.verts;
         let a = d.x * d.x + d.y * d.y;
-        // Quick reject: the bounding cylinder.
-        if !self.meets_cylinder(o, d, a) {
+        // Quick reject: the bounding cylinder, and the hole (a line through a ring).
+        if !self.meets_cylinder(o, d, a) || self.line_in_hole(o, d) {
             return Spans::new();
         }
         if d.z == 0.0 {
@@ -249,6 +258,69 @@ impl Revolve {
     }
 
     /// Whether the line may meet the cylinder `r ≤ r_max`, `z` in the outline's range.
+    /// [`Revolve::full_spans`] without the hole's quick reject (for the tests).
+    #[cfg(test)]
+    fn full_spans_unculled(&self, o: DVec3, d: DVec3) -> Spans {
+        let mut me = self.clone();
+        me.r_min = 0.0;
+        me.full_spans(o, d, 0)
+    }
+
+    /// Whether the points `pts` lie nearer the axis than the solid does (inside its hole), with a
+    /// margin: then so does their convex hull (the cylinder of radius `r_min` is convex).
+    fn in_hole(&self, pts: &[DVec3]) -> bool {
+        let r = self.r_min * (1.0 - 1e-9);
+        r > 0.0 && pts.iter().all(|p| p.x * p.x + p.y * p.y < r * r)
+    }
+
+    /// Whether the line `o + t·d` passes the solid's height range inside its hole: its distance
+    /// to the axis is convex along the line, so its two points on the range's planes tell.
+    fn line_in_hole(&self, o: DVec3, d: DVec3) -> bool {
+        if !(self.r_min > 0.0) || d.z == 0.0 {
+            return false;
+        }
+        let (z0, z1) = self.z_range;
+        let at = |z: f64| o + d * ((z - o.z) / d.z);
+        self.in_hole(&[at(z0), at(z1)])
+    }
+
+    /// Whether the beam `b` (local frame) passes the solid's height range inside its hole, so
+    /// that it misses the solid: the part of the beam between the range's planes is the hull
+    /// of its edges' points on them, when every edge crosses both planes forwards (`false`
+    /// when that cannot be told so simply).
+    pub fn beam_in_hole(&self, b: &crate::render::beam::Beam) -> bool {
+        use crate::render::beam::BeamKind;
+        if !(self.r_min > 0.0) {
+            return false;
+        }
+        let (z0, z1) = self.z_range;
+        let mut pts: SmallVec<[DVec3; 8]> = SmallVec::new();
+        let mut edge = |o: DVec3, d: DVec3, forwards: bool| {
+            if d.z == 0.0 {
+                return false;
+            }
+            for z in [z0, z1] {
+                let t = (z - o.z) / d.z;
+                if forwards && !(t >= 0.0) {
+                    return false;
+                }
+                pts.push(o + d * t);
+            }
+            true
+        };
+        let ok = match b.kind {
+            BeamKind::Pyramid { apex, edges } => {
+                !(z0..=z1).contains(&apex.z) && edges.iter().all(|&e| edge(apex, e, true))
+            }
+            BeamKind::Prism { corners, dir } => corners.iter().all(|&c| edge(c, dir, false)),
+            BeamKind::HalfPrism { corners, dir } => corners
+                .iter()
+                .all(|&c| !(z0..=z1).contains(&c.z) && edge(c, dir, true)),
+            _ => false,
+        };
+        ok && self.in_hole(&pts)
+    }
+
     fn meets_cylinder(&self, o: DVec3, d: DVec3, a: f64) -> bool {
         let (z0, z1) = self.z_range;
         let pad = 1e-9 * (self.r_max + z1.abs().max(z0.abs()));
@@ -420,4 +492,71 @@ fn half_space(o: DVec3, d: DVec3, n: DVec3, prim: u32, face: u32) -> Spans {
         }
     });
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom2d::Region;
+
+    /// A ring: a 24-gon of radius 1.5 at r = 10 swept a full turn, and a half turn of it.
+    fn rings() -> [Revolve; 2] {
+        let circle: Vec<DVec2> = (0..24)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 24.0;
+                DVec2::new(10.0 + 1.5 * a.cos(), 1.5 * a.sin())
+            })
+            .collect();
+        let region = Region {
+            outlines: vec![circle],
+        };
+        [360.0, 180.0].map(|a| Revolve::new(&Revolution::new(region.clone(), a, 24)))
+    }
+
+    /// The hole tests are conservative: a line or a beam they pass as inside the hole meets
+    /// nothing (the spans found without the quick reject are empty), and they do pass lines
+    /// through the hole (not vacuous).
+    #[test]
+    fn what_the_hole_tests_pass_misses_the_ring() {
+        let mut z = 12345u64;
+        let mut next = || {
+            z = z.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (z >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for rv in rings() {
+            assert!((rv.r_min - 8.5).abs() < 0.02, "{}", rv.r_min);
+            let (mut passed, mut beams) = (0, 0);
+            for _ in 0..20_000 {
+                let o = DVec3::new(next() * 24.0 - 12.0, next() * 24.0 - 12.0, 4.0 + next() * 6.0);
+                let d = DVec3::new(next() - 0.5, next() - 0.5, -next()).normalize();
+                if rv.line_in_hole(o, d) {
+                    passed += 1;
+                    let full = rv.full_spans_unculled(o, d);
+                    assert!(full.is_empty(), "{o} {d}: {full:?}");
+                }
+                // A beam of four rays from `o` spread a little around `d`.
+                let e = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)]
+                    .map(|(a, b)| (d + DVec3::new(a, b, 0.0) * 0.02).normalize());
+                let beam = crate::render::beam::Beam::from_point(o, e);
+                if rv.beam_in_hole(&beam) {
+                    beams += 1;
+                    for k in 0..50 {
+                        let (u, v) = (next(), next());
+                        let dir = (e[0] * (1.0 - u) * (1.0 - v)
+                            + e[1] * u * (1.0 - v)
+                            + e[2] * u * v
+                            + e[3] * (1.0 - u) * v)
+                            .normalize();
+                        let full = rv.full_spans_unculled(o, dir);
+                        assert!(
+                            full.iter().all(|s| s.exit.t < 0.0),
+                            "{k}: a ray of a beam in the hole meets the ring: {full:?}"
+                        );
+                    }
+                }
+            }
+            assert!(passed > 1000, "lines through the hole: {passed}");
+            assert!(beams > 500, "beams through the hole: {beams}");
+        }
+    }
 }

@@ -282,7 +282,10 @@ impl Prepared {
         {
             return match &shape.shape {
                 Shape::Mesh(tm) => !tm.meets_beam(&local),
-                Shape::Revolution(rv) => rv.shell.as_ref().is_some_and(|tm| !tm.meets_beam(&local)),
+                Shape::Revolution(rv) => {
+                    rv.beam_in_hole(&local)
+                        || rv.shell.as_ref().is_some_and(|tm| !tm.meets_beam(&local))
+                }
                 Shape::Convex(cv) => {
                     // The middle ray through the solid: keep.
                     if let Some((o, dir, t0, t1)) = local.middle() {
