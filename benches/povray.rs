@@ -442,6 +442,23 @@ fn main() {
             ),
         }
     }
+    // The other way: at the lowest error of POV-Ray's sweep, the fastest scadbeam mode at most
+    // that error.
+    if let Some(&(pov, pov_err, pov_secs)) = totals
+        .iter()
+        .filter(|t| t.0.starts_with("pov"))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        && let Some(&(ours, err, secs)) = totals
+            .iter()
+            .filter(|t| t.0.starts_with("scadbeam") && t.1 <= pov_err)
+            .min_by(|a, b| a.2.total_cmp(&b.2))
+    {
+        eprintln!(
+            "at POV-Ray's lowest error ({pov}, MAE {pov_err:.6}, {pov_secs:.4} s): {ours} has \
+             MAE {err:.6} in {secs:.4} s = {:.3} of POV-Ray's time",
+            secs / pov_secs
+        );
+    }
     let plot = std::env::var_os("SCADBEAM_POV_BENCH_PLOT")
         .map(PathBuf::from)
         .unwrap_or_else(|| work_dir().join("error-vs-rays.svg"));
