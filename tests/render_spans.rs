@@ -186,4 +186,17 @@ fn flush_cuts_leave_no_sliver() {
     let r = span::difference2(&solid, &[s(10.0 + 1e-5, 15.0, 1)]);
     assert_eq!(r.len(), 2, "{r:?}");
     assert_eq!(r[0].enter.prim, 0);
+    // A wall left between two cuts stays however thin (OpenSCAD's issue 1165: two cubes
+    // 8.8e-11 apart): only the solid's own faces are matched with tolerance.
+    let r = span::difference2(&solid, &[s(9.0, 15.0, 1), s(15.0 + 1e-12, 21.0, 2)]);
+    assert_eq!(r.len(), 1, "{r:?}");
+    assert_eq!((r[0].enter.prim, r[0].exit.prim), (1, 2));
+    assert!(r[0].exit.t > r[0].enter.t);
+    // The same two cuts as two differences in turn (as `difference() { a; b; c; }` is traced):
+    // the second sees the first's cut wall, and keeps the wall too.
+    let once = span::difference2(&solid, &[s(9.0, 15.0, 1)]);
+    assert!(once[0].enter.cut, "a cut wall is marked");
+    let r = span::difference2(&once, &[s(15.0 + 1e-12, 21.0, 2)]);
+    assert_eq!(r.len(), 1, "{r:?}");
+    assert!(r[0].exit.t > r[0].enter.t);
 }

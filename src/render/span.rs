@@ -218,6 +218,9 @@ fn difference_with(a: &[Span], b: &[Span], mut push: impl FnMut(Span)) {
         }
         let mut cur = *s;
         let mut alive = true;
+        // Whether `cur` still starts at a face of the solid's own (not a cut wall, here or in
+        // an earlier difference: a wall between two cuts is the model's, however thin).
+        let mut own = !cur.enter.cut;
         // Skip subtrahends that end before this span starts; they may still matter to the next.
         while j < b.len() && b[j].exit.t <= cur.enter.t {
             j += 1;
@@ -229,17 +232,22 @@ fn difference_with(a: &[Span], b: &[Span], mut push: impl FnMut(Span)) {
             if x.is_surface() {
                 continue;
             }
-            // A cut flush with the solid's face (the usual idiom: a hole whose top is the
+            // A cut flush with the solid's own face (the usual idiom: a hole whose top is the
             // plate's top) removes the face: within `FLUSH` of each other the subtracted
             // solid wins, instead of leaving a sliver that shows on some rays and not others.
-            if x.enter.t > cur.enter.t + flush(cur.enter.t) {
+            // Between two cuts the comparison is exact (OpenSCAD's issue 1165 test leaves a
+            // wall 8.8e-11 thick between two subtracted cubes, and 2021.01 draws it).
+            let tol = if own { flush(cur.enter.t) } else { 0.0 };
+            if x.enter.t > cur.enter.t + tol {
                 push(Span {
                     enter: cur.enter,
                     exit: x.enter.flipped(),
                 });
             }
-            if x.exit.t < cur.exit.t - flush(cur.exit.t) {
+            let tol_exit = if cur.exit.cut { 0.0 } else { flush(cur.exit.t) };
+            if x.exit.t < cur.exit.t - tol_exit {
                 cur.enter = x.exit.flipped();
+                own = false;
             } else {
                 alive = false;
                 break;
