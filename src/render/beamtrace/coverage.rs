@@ -28,8 +28,11 @@ const SIDE_STEPS: u32 = 6;
 /// its width).
 const WIDE: f64 = 2.0;
 
-/// At most this many candidates in the pixel's list.
-const MAX_CANDIDATES: usize = 3;
+/// At most this many candidates in the pixel's list: a hole's rim in a rounded plate (three
+/// overlapping cubes, four corner cylinders, the hole and its counterbore) has five or six.
+/// Every bisection ray is traced against them all, and any third surface it sees still sends
+/// the pixel back to subdivision.
+const MAX_CANDIDATES: usize = 6;
 
 /// The curvature probes' distance from the chord's middle (pixels): an edge whose sagitta is
 /// less than this is taken as straight.
