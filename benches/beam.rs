@@ -151,13 +151,14 @@ fn model_files(set: &str) -> Vec<PathBuf> {
     files
 }
 
+/// The set `SCADBEAM_BEAM_SET` names (`core` when it does not).
 fn set_name() -> String {
     std::env::var("SCADBEAM_BEAM_SET").unwrap_or_else(|_| "core".to_string())
 }
 
-fn load(side: u32) -> Vec<Model> {
+fn load(set: &str, side: u32) -> Vec<Model> {
     let mut out = Vec::new();
-    for path in model_files(&set_name()) {
+    for path in model_files(set) {
         let Ok(src) = std::fs::read_to_string(&path) else {
             continue;
         };
@@ -320,7 +321,7 @@ fn efficiency(c: &mut Criterion) {
         .unwrap_or(3)
         .max(1);
     let set = set_name();
-    let models = load(side);
+    let models = load(&set, side);
     let pixels = (side as f64) * (side as f64) * models.len() as f64;
     let noise: Vec<f64> = models
         .iter()
@@ -353,8 +354,9 @@ fn efficiency(c: &mut Criterion) {
     let mut totals = vec![Vec::new(); modes.len()];
     let mut model_times = vec![vec![Vec::new(); models.len()]; modes.len()];
     let mut outs: Vec<Option<(Vec<Image>, RenderStats)>> = modes.iter().map(|_| None).collect();
+    // Per mode, the quickest round's replay floor (seconds, points); none without the feature.
     #[cfg_attr(not(feature = "replay-floor"), allow(unused_mut))]
-    let mut floors: Vec<(&str, (f64, u64))> = Vec::new();
+    let mut floors: Vec<Option<(f64, u64)>> = vec![None; modes.len()];
     for _ in 0..rounds {
         for (k, &(_, aa)) in modes.iter().enumerate() {
             let (images, stats, times) = render_all(&models, aa);
@@ -366,8 +368,8 @@ fn efficiency(c: &mut Criterion) {
             #[cfg(feature = "replay-floor")]
             {
                 let f = scadbeam::render::beamtrace::replay::take();
-                if f.1 > 0 {
-                    floors.push((modes[k].0, f));
+                if f.1 > 0 && floors[k].is_none_or(|b| f.0 < b.0) {
+                    floors[k] = Some(f);
                 }
             }
         }
@@ -398,7 +400,7 @@ fn efficiency(c: &mut Criterion) {
                 .sum::<f64>()
                 / n,
             edge_mae: edge.0 / edge.1.max(1) as f64,
-            time: median(&mut totals[k].clone()),
+            time: median(&mut totals[k]),
             best: totals[k].iter().copied().fold(f64::INFINITY, f64::min),
             per_model,
         });
@@ -442,7 +444,11 @@ fn efficiency(c: &mut Criterion) {
             ),
         }
     }
-    for (name, (secs, points)) in &floors {
+    for (&(name, _), (secs, points)) in modes
+        .iter()
+        .zip(&floors)
+        .filter_map(|(m, f)| Some((m, (*f)?)))
+    {
         let t4 = ss4.map_or(1.0, |r| r.2);
         eprintln!(
             "floor  {name}: its {points} sub-pixel corner rays traced again as samples take \

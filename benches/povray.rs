@@ -412,7 +412,7 @@ fn main() {
         "mode", "rays/px", "mean MAE", "time (s)", "wall (s)"
     );
     let modes: Vec<&str> = all[0].1.iter().map(|r| r.mode).collect();
-    let mut points = Vec::new();
+    // Per mode over all scenes: (mode, mean rays, mean MAE, summed time).
     let mut totals = Vec::new();
     for (i, mode) in modes.iter().enumerate() {
         let n = all.len() as f64;
@@ -421,18 +421,21 @@ fn main() {
         let secs = all.iter().map(|(_, r)| r[i].seconds).sum::<f64>();
         let wall = all.iter().map(|(_, r)| r[i].wall).sum::<f64>();
         eprintln!("  {mode:<20} {rays:>8.2} {err:>10.6} {secs:>9.4} {wall:>9.4}");
-        points.push((*mode, rays, err));
-        totals.push((*mode, err, secs));
+        totals.push((*mode, rays, err, secs));
     }
+    // The fastest mode of one renderer (`prefix`) with at most the error `max_err`.
+    let fastest = |prefix: &str, max_err: f64| {
+        totals
+            .iter()
+            .filter(|t| t.0.starts_with(prefix) && t.2 <= max_err)
+            .min_by(|a, b| a.3.total_cmp(&b.3))
+            .copied()
+    };
     // Equal error: the cheapest POV-Ray setting of the sweep whose mean MAE is at most the
     // default beam's, and POV-Ray's time there against the beam's.
-    if let Some(&(_, beam_err, beam_secs)) = totals.iter().find(|t| t.0 == "scadbeam beam") {
-        let matched = totals
-            .iter()
-            .filter(|t| t.0.starts_with("pov") && t.1 <= beam_err)
-            .min_by(|a, b| a.2.total_cmp(&b.2));
-        match matched {
-            Some(&(mode, err, secs)) => eprintln!(
+    if let Some(&(_, _, beam_err, beam_secs)) = totals.iter().find(|t| t.0 == "scadbeam beam") {
+        match fastest("pov", beam_err) {
+            Some((mode, _, err, secs)) => eprintln!(
                 "equal error: {mode} (MAE {err:.6} <= beam's {beam_err:.6}) takes {secs:.4} s, \
                  beam {beam_secs:.4} s: beam/POV-Ray = {:.3}",
                 beam_secs / secs
@@ -444,14 +447,11 @@ fn main() {
     }
     // The other way: at the lowest error of POV-Ray's sweep, the fastest scadbeam mode at most
     // that error.
-    if let Some(&(pov, pov_err, pov_secs)) = totals
+    if let Some(&(pov, _, pov_err, pov_secs)) = totals
         .iter()
         .filter(|t| t.0.starts_with("pov"))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        && let Some(&(ours, err, secs)) = totals
-            .iter()
-            .filter(|t| t.0.starts_with("scadbeam") && t.1 <= pov_err)
-            .min_by(|a, b| a.2.total_cmp(&b.2))
+        .min_by(|a, b| a.2.total_cmp(&b.2))
+        && let Some((ours, _, err, secs)) = fastest("scadbeam", pov_err)
     {
         eprintln!(
             "at POV-Ray's lowest error ({pov}, MAE {pov_err:.6}, {pov_secs:.4} s): {ours} has \
@@ -462,6 +462,7 @@ fn main() {
     let plot = std::env::var_os("SCADBEAM_POV_BENCH_PLOT")
         .map(PathBuf::from)
         .unwrap_or_else(|| work_dir().join("error-vs-rays.svg"));
+    let points: Vec<(&str, f64, f64)> = totals.iter().map(|t| (t.0, t.1, t.2)).collect();
     draw_plot(&plot, &points);
     eprintln!("plot: {}", plot.display());
 }

@@ -605,6 +605,15 @@ fn multmatrix(tf: &DAffine3) -> String {
     )
 }
 
+/// `spec` turned towards `aim / 2`: near the origin, where the CSG operands overlap.
+fn aimed(mut spec: BeamSpec, aim: DVec3) -> BeamSpec {
+    let to = aim * 0.5 - spec.apex;
+    if to.length() > 1e-6 {
+        spec.axis = to.normalize();
+    }
+    spec
+}
+
 /// A random CSG operation of two or three leaves, each under its own transform.
 fn csg_source() -> impl Strategy<Value = String> {
     (
@@ -646,12 +655,7 @@ proptest! {
     ) {
         let p = scene_of(&src);
         let Some(root) = p.root() else { return Ok(()) };
-        // Aim the beam near the origin, where the operands overlap.
-        let mut spec = spec;
-        let to = aim * 0.5 - spec.apex;
-        if to.length() > 1e-6 {
-            spec.axis = to.normalize();
-        }
+        let spec = aimed(spec, aim);
         let kind = Kind::Pyramid;
         let f = spec.of_kind(kind, 0.0, 1.0);
         let mut list = Vec::new();
@@ -687,11 +691,7 @@ fn csg_beams_see_surfaces() {
         if p.root().is_none() {
             continue;
         }
-        let mut spec = spec;
-        let to = aim * 0.5 - spec.apex;
-        if to.length() > 1e-6 {
-            spec.axis = to.normalize();
-        }
+        let spec = aimed(spec, aim);
         for k in 0..16 {
             let (s, t) = ((k % 4) as f64 / 3.0, (k / 4) as f64 / 3.0);
             let (r, t0, t1) = spec.ray_of_kind(Kind::Pyramid, s, t, 0.0, 1.0);

@@ -238,8 +238,6 @@ fn small_objects_in(mode: &str) {
     );
 }
 
-/// The floor pixels that `ss:16` shows darker than the bare floor (not counting the casters'
-/// own pixels), and those of them the beam tracer leaves as light as the bare floor.
 /// What [`shadow_losses`] finds: the floor pixels `ss:16` darkens, those the beam tracer
 /// leaves light, and the shadows (8-connected groups of those pixels) whose darkening summed
 /// over their pixels is not within a factor of 2 of `ss:16`'s (with both sums).
@@ -250,6 +248,9 @@ struct ShadowCheck {
     off: Vec<(usize, f64, f64)>,
 }
 
+/// The floor pixels that `ss:16` shows darker than the bare floor (not counting the casters'
+/// own pixels), those of them the beam tracer leaves as light as the bare floor, and the
+/// shadows whose amounts are off ([`ShadowCheck`]).
 fn shadow_losses(src: &str, floor: &str, name: &str, mode: &str) -> ShadowCheck {
     let look = Look::Shaded;
     let reference = draw(src, &settings(look, Antialias::Supersample(16), true));

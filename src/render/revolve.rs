@@ -27,6 +27,7 @@ use std::sync::Arc;
 use glam::{DVec2, DVec3};
 use smallvec::SmallVec;
 
+use super::beam::{Beam, BeamKind};
 use super::outline::Outline;
 use super::prism::hit;
 use super::span::{Span, Spans, intersection2, union2};
@@ -67,12 +68,11 @@ impl Revolve {
         let outline = Outline::new(&r.region);
         let a = r.angle.min(360.0);
         let (sn, cs) = (sin_degrees(a), cos_degrees(a));
-        let r_max = outline.verts.iter().map(|v| v.x.max(0.0)).fold(0.0, f64::max);
-        let r_min = outline
+        let (r_min, r_max) = outline
             .verts
             .iter()
             .map(|v| v.x.max(0.0))
-            .fold(f64::INFINITY, f64::min);
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), x| (lo.min(x), hi.max(x)));
         let z_range = (outline.lo.y, outline.hi.y);
         Revolve {
             outline,
@@ -257,7 +257,6 @@ impl Revolve {
         out
     }
 
-    /// Whether the line may meet the cylinder `r ≤ r_max`, `z` in the outline's range.
     /// [`Revolve::full_spans`] without the hole's quick reject (for the tests).
     #[cfg(test)]
     fn full_spans_unculled(&self, o: DVec3, d: DVec3) -> Spans {
@@ -288,8 +287,7 @@ impl Revolve {
     /// that it misses the solid: the part of the beam between the range's planes is the hull
     /// of its edges' points on them, when every edge crosses both planes forwards (`false`
     /// when that cannot be told so simply).
-    pub fn beam_in_hole(&self, b: &crate::render::beam::Beam) -> bool {
-        use crate::render::beam::BeamKind;
+    pub fn beam_in_hole(&self, b: &Beam) -> bool {
         if !(self.r_min > 0.0) {
             return false;
         }
@@ -321,6 +319,7 @@ impl Revolve {
         ok && self.in_hole(&pts)
     }
 
+    /// Whether the line may meet the cylinder `r ≤ r_max`, `z` in the outline's range.
     fn meets_cylinder(&self, o: DVec3, d: DVec3, a: f64) -> bool {
         let (z0, z1) = self.z_range;
         let pad = 1e-9 * (self.r_max + z1.abs().max(z0.abs()));
@@ -537,7 +536,7 @@ mod tests {
                 // A beam of four rays from `o` spread a little around `d`.
                 let e = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)]
                     .map(|(a, b)| (d + DVec3::new(a, b, 0.0) * 0.02).normalize());
-                let beam = crate::render::beam::Beam::from_point(o, e);
+                let beam = Beam::from_point(o, e);
                 if rv.beam_in_hole(&beam) {
                     beams += 1;
                     for k in 0..50 {

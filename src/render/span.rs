@@ -221,6 +221,8 @@ fn difference_with(a: &[Span], b: &[Span], mut push: impl FnMut(Span)) {
         // Whether `cur` still starts at a face of the solid's own (not a cut wall, here or in
         // an earlier difference: a wall between two cuts is the model's, however thin).
         let mut own = !cur.enter.cut;
+        // The same at the span's exit, which no cut moves.
+        let tol_exit = if cur.exit.cut { 0.0 } else { flush(cur.exit.t) };
         // Skip subtrahends that end before this span starts; they may still matter to the next.
         while j < b.len() && b[j].exit.t <= cur.enter.t {
             j += 1;
@@ -244,7 +246,6 @@ fn difference_with(a: &[Span], b: &[Span], mut push: impl FnMut(Span)) {
                     exit: x.enter.flipped(),
                 });
             }
-            let tol_exit = if cur.exit.cut { 0.0 } else { flush(cur.exit.t) };
             if x.exit.t < cur.exit.t - tol_exit {
                 cur.enter = x.exit.flipped();
                 own = false;

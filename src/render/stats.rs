@@ -77,8 +77,8 @@ pub struct BeamStats {
     pub refined: u64,
     /// Split pixels coloured from rays inside them instead of subdivided (sampled edges).
     pub sampled_pixels: u64,
-    /// Finest regions where a found small object's share was raised to the visibility floor
-    /// (one 8-bit level in its pixel) instead of its estimated area.
+    /// Pixels where the small objects found in their finest regions were raised to the
+    /// visibility floor (one 8-bit level) instead of their estimated share.
     pub visibility_floor: u64,
 }
 
