@@ -55,6 +55,7 @@ internal_mod!(
     formats
 );
 pub mod geom2d;
+pub mod mesh;
 pub mod output;
 pub mod pipeline;
 pub mod render;

@@ -23,6 +23,7 @@ use crate::eval::node::{Fragments, Matrix, Node, NodeKind};
 use crate::eval::value::Value;
 use crate::geom2d;
 use crate::geom2d::text::Fonts;
+pub use crate::mesh::Mesh;
 
 /// An axis-aligned bounding box.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,16 +80,6 @@ impl Aabb {
         }
         b
     }
-}
-
-/// A closed triangle-or-polygon mesh in its own frame.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Mesh {
-    /// Vertex positions.
-    pub points: Vec<DVec3>,
-    /// Faces as vertex indices, counter-clockwise seen from outside (OpenSCAD's clockwise input
-    /// reversed).
-    pub faces: Vec<Vec<u32>>,
 }
 
 /// A primitive in its canonical local frame.

@@ -17,6 +17,9 @@ use super::bvh::{Bvh, RayInv};
 use super::ray::{Hit, Ray};
 use super::span::{Span, Spans};
 use crate::csg::{Aabb, Mesh};
+pub use crate::mesh::facets::{faceted_frustum_mesh, faceted_sphere_mesh};
+pub use crate::mesh::triangulate;
+use crate::mesh::facets::newell;
 
 /// How round primitives are drawn.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -546,21 +549,6 @@ fn tri_hit(tri: &Tri, o: DVec3, d: DVec3) -> Option<(f64, bool)> {
     Some((tri.e2.dot(q) * inv, det > 0.0))
 }
 
-/// Newell's normal of a polygon (length = twice its area), zero if degenerate.
-fn newell(points: &[DVec3], face: &[u32]) -> DVec3 {
-    let mut n = DVec3::ZERO;
-    for (i, &a) in face.iter().enumerate() {
-        let p = points[a as usize];
-        let q = points[face[(i + 1) % face.len()] as usize];
-        n += DVec3::new(
-            (p.y - q.y) * (p.z + q.z),
-            (p.z - q.z) * (p.x + q.x),
-            (p.x - q.x) * (p.y + q.y),
-        );
-    }
-    n
-}
-
 /// What preparing a polyhedron found out.
 #[derive(Clone, Debug)]
 pub struct PolyInfo {
@@ -722,75 +710,6 @@ fn prepare(mesh: &Mesh, allow_convex: bool) -> PolyInfo {
     }
 }
 
-/// Every face of `mesh` as triangles of its point indices, each with the index of its face:
-/// ear clipping in the face's plane, so concave faces stay inside their outline (as OpenSCAD's
-/// tessellator keeps them), and a fan where ear clipping cannot split a face. Each triangle
-/// keeps its face's winding (its normal along the face's Newell normal). Faces with fewer
-/// than three points or with indices out of range are skipped.
-pub fn triangulate(mesh: &Mesh) -> Vec<(usize, [u32; 3])> {
-    let pts = &mesh.points;
-    let mut out = Vec::new();
-    let mut ear = earcut::Earcut::new();
-    let mut flat: Vec<[f64; 2]> = Vec::new();
-    let mut idx: Vec<u32> = Vec::new();
-    for (fi, f) in mesh.faces.iter().enumerate() {
-        if f.len() < 3 || f.iter().any(|&i| (i as usize) >= pts.len()) {
-            continue;
-        }
-        let n = newell(pts, f);
-        idx.clear();
-        if f.len() > 3 && n.length() > 0.0 {
-            // Drop the axis the face is most nearly perpendicular to.
-            let a = n.abs();
-            let (u, v) = if a.x >= a.y && a.x >= a.z {
-                (1, 2)
-            } else if a.y >= a.z {
-                (2, 0)
-            } else {
-                (0, 1)
-            };
-            flat.clear();
-            flat.extend(f.iter().map(|&i| {
-                let p = pts[i as usize].to_array();
-                [p[u], p[v]]
-            }));
-            ear.earcut(flat.iter().copied(), &[] as &[u32], &mut idx);
-        }
-        if idx.is_empty() {
-            // A triangle, or a face earcut cannot split: a fan.
-            for k in 1..f.len() as u32 - 1 {
-                idx.extend([0, k, k + 1]);
-            }
-        }
-        for t in idx.chunks_exact(3) {
-            let [a, b, c] = [t[0], t[1], t[2]].map(|k| f[k as usize]);
-            let [pa, pb, pc] = [a, b, c].map(|k| pts[k as usize]);
-            // Keep the face's winding (earcut's own order is not the face's).
-            let tri = if (pb - pa).cross(pc - pa).dot(n) < 0.0 {
-                [a, c, b]
-            } else {
-                [a, b, c]
-            };
-            out.push((fi, tri));
-        }
-    }
-    out
-}
-
-fn sin_cos_deg(a: f64) -> (f64, f64) {
-    // Exact at multiples of 90°, as OpenSCAD's sin_degrees/cos_degrees are.
-    let r = a.rem_euclid(360.0);
-    if r % 90.0 == 0.0 {
-        match (r / 90.0) as u32 {
-            0 => (0.0, 1.0),
-            1 => (1.0, 0.0),
-            2 => (0.0, -1.0),
-            _ => (-1.0, 0.0),
-        }
-    } else {
-        r.to_radians().sin_cos()
-    }
-}
 
 /// Convex planes of a polygon list whose shape contains `centre`, each normal turned away from
 /// it. Faces with no area are left out.
@@ -817,80 +736,9 @@ fn convex_from_polygons(polys: &[(Vec<DVec3>, u32)], centre: DVec3) -> Convex {
     Convex { planes }
 }
 
-/// OpenSCAD's polygonal unit sphere for `fragments` as an indexed mesh: `(fragments + 1) / 2`
-/// rings of `fragments` points at polar angles `180 (i + 0.5) / rings`, closed by two ring
-/// caps. Faces are counter-clockwise seen from outside; a face's index is its face id (the top
-/// cap 0, the band quads, the bottom cap last).
-pub fn faceted_sphere_mesh(fragments: u32) -> Mesh {
-    let n = fragments.max(3);
-    let rings = n.div_ceil(2);
-    let mut points = Vec::with_capacity((rings * n) as usize);
-    for i in 0..rings {
-        let phi = 180.0 * (i as f64 + 0.5) / rings as f64;
-        let (s, c) = sin_cos_deg(phi);
-        for j in 0..n {
-            let (sj, cj) = sin_cos_deg(360.0 * j as f64 / n as f64);
-            points.push(DVec3::new(s * cj, s * sj, c));
-        }
-    }
-    let at = |ring: u32, j: u32| ring * n + j % n;
-    let mut faces = vec![(0..n).map(|j| at(0, j)).collect::<Vec<u32>>()];
-    for r in 0..rings - 1 {
-        for j in 0..n {
-            faces.push(vec![at(r, j), at(r, j + 1), at(r + 1, j + 1), at(r + 1, j)]);
-        }
-    }
-    faces.push((0..n).map(|j| at(rings - 1, j)).collect());
-    outward(Mesh { points, faces }, DVec3::ZERO)
-}
-
 /// OpenSCAD's polygonal sphere as half-spaces ([`faceted_sphere_mesh`]'s faces).
 pub fn faceted_sphere(fragments: u32) -> Convex {
     convex_of(&faceted_sphere_mesh(fragments), DVec3::ZERO)
-}
-
-/// OpenSCAD's polygonal frustum as an indexed mesh: `fragments`-gons at angles
-/// `360 i / fragments` at z = 0 (radius `r_bottom`) and z = 1 (radius `r_top`); a zero radius
-/// is an apex point. Faces counter-clockwise from outside, face id = index: the sides, then
-/// the bottom cap, then the top cap (a cap of radius 0 does not exist).
-pub fn faceted_frustum_mesh(r_bottom: f64, r_top: f64, fragments: u32) -> Mesh {
-    let n = fragments.max(3);
-    let mut points = Vec::new();
-    let mut circle = |r: f64, z: f64| -> Vec<u32> {
-        if r > 0.0 {
-            (0..n)
-                .map(|j| {
-                    let (s, c) = sin_cos_deg(360.0 * j as f64 / n as f64);
-                    points.push(DVec3::new(r * c, r * s, z));
-                    points.len() as u32 - 1
-                })
-                .collect()
-        } else {
-            points.push(DVec3::new(0.0, 0.0, z));
-            vec![points.len() as u32 - 1; n as usize]
-        }
-    };
-    let (bot, top) = (circle(r_bottom, 0.0), circle(r_top, 1.0));
-    let mut faces = Vec::with_capacity(n as usize + 2);
-    for j in 0..n as usize {
-        let k = (j + 1) % n as usize;
-        let mut f = vec![bot[j]];
-        if r_bottom > 0.0 {
-            f.push(bot[k]);
-        }
-        f.push(top[k]);
-        if r_top > 0.0 {
-            f.push(top[j]);
-        }
-        faces.push(f);
-    }
-    if r_bottom > 0.0 {
-        faces.push(bot);
-    }
-    if r_top > 0.0 {
-        faces.push(top);
-    }
-    outward(Mesh { points, faces }, DVec3::new(0.0, 0.0, 0.5))
 }
 
 /// OpenSCAD's polygonal frustum as half-spaces ([`faceted_frustum_mesh`]'s faces).
@@ -899,18 +747,6 @@ pub fn faceted_frustum(r_bottom: f64, r_top: f64, fragments: u32) -> Convex {
         &faceted_frustum_mesh(r_bottom, r_top, fragments),
         DVec3::new(0.0, 0.0, 0.5),
     )
-}
-
-/// Turns every face of a mesh that is convex about `centre` to run counter-clockwise seen from
-/// outside.
-fn outward(mut m: Mesh, centre: DVec3) -> Mesh {
-    for f in &mut m.faces {
-        let c = f.iter().map(|&i| m.points[i as usize]).sum::<DVec3>() / f.len() as f64;
-        if newell(&m.points, f).dot(c - centre) < 0.0 {
-            f.reverse();
-        }
-    }
-    m
 }
 
 fn convex_of(m: &Mesh, centre: DVec3) -> Convex {
