@@ -10,11 +10,13 @@
 mod bounds;
 mod extrude;
 mod lower2d;
+mod meshed;
 
 use std::sync::Arc;
 
 pub use bounds::{MAX_PRODUCT_BOXES, preview_bounds};
 pub use extrude::{Extrusion, Revolution};
+pub use meshed::resize_scale;
 
 use glam::{DAffine3, DMat3, DVec3};
 
@@ -636,6 +638,11 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Lowering) -> Option<Lowered> 
             _ if geom2d::tree::dim(n) == geom2d::tree::Dim::Two => {
                 plain(lower2d::slab(n, st, scene))
             }
+            "hull" => plain(meshed::hull(n, st, scene)),
+            "minkowski" => plain(meshed::minkowski(n, st, scene)),
+            "resize" => plain(meshed::resize(n, st, scene)),
+            "import" => plain(meshed::import(n, st, scene)),
+            "surface" => plain(meshed::surface(n, st, scene)),
             other => {
                 scene.warn_once(n.span, format!("{other}() is not rendered yet; skipped"));
                 None

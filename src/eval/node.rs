@@ -164,6 +164,15 @@ pub enum Params {
     LinearExtrude(Box<LinearExtrudeParams>),
     /// `rotate_extrude(...)`.
     RotateExtrude(Box<RotateExtrudeParams>),
+    /// `resize(newsize, auto)`, as 2021.01 reads them.
+    Resize {
+        /// The new size per axis (0: keep, or scale with `auto`).
+        newsize: [f64; 3],
+        /// Per axis: scale like the largest requested axis when its own size is not given.
+        auto: [bool; 3],
+    },
+    /// `surface(file, center, invert)`.
+    Surface(Box<SurfaceParams>),
     /// `offset(r | delta, chamfer)`.
     Offset {
         /// How corners are joined.
@@ -253,6 +262,17 @@ pub struct ImportParams {
     pub dpi: f64,
     /// `$fn $fa $fs`.
     pub frag: Fragments,
+}
+
+/// The arguments of `surface()`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurfaceParams {
+    /// The file, found as OpenSCAD looks it up.
+    pub path: std::path::PathBuf,
+    /// Centre the grid on the origin in x and y.
+    pub center: bool,
+    /// PNG: heights from the inverted luminance (with 2021.01's bug, see `mesh::surface`).
+    pub invert: bool,
 }
 
 /// The arguments of `linear_extrude()`.

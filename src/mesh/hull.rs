@@ -30,7 +30,7 @@ pub fn hull(points: &[DVec3]) -> Option<Mesh> {
     let (lo, hi) = mesh.bounds()?;
     let scale = (hi - lo).max_element();
     // A flat hull (within rounding of the box's size) is no solid.
-    if !(v.abs() > 1e-12 * scale * scale * scale) {
+    if v.abs() <= 1e-12 * scale * scale * scale {
         return None;
     }
     if v < 0.0 {

@@ -11,6 +11,9 @@ pub mod facets;
 mod hull;
 mod minkowski;
 mod solid;
+pub mod surface;
+
+use std::collections::HashMap;
 
 use glam::{DAffine3, DVec3};
 
@@ -100,6 +103,46 @@ impl Mesh {
             }
         }
         out
+    }
+}
+
+/// Builds a mesh from polygons of points, welding equal points (files and `surface()`).
+#[derive(Default)]
+pub struct Welder {
+    points: Vec<DVec3>,
+    index: HashMap<[u64; 3], u32>,
+    faces: Vec<Vec<u32>>,
+}
+
+impl Welder {
+    /// The index of `p`, added when new.
+    pub fn point(&mut self, p: DVec3) -> u32 {
+        // -0 and 0 are one point.
+        let key = (p + DVec3::ZERO).to_array().map(f64::to_bits);
+        *self.index.entry(key).or_insert_with(|| {
+            self.points.push(p);
+            self.points.len() as u32 - 1
+        })
+    }
+
+    /// Adds a polygon (repeated points dropped; under three points: nothing).
+    pub fn face(&mut self, pts: &[DVec3]) {
+        let mut f: Vec<u32> = pts.iter().map(|&p| self.point(p)).collect();
+        f.dedup();
+        while f.len() > 1 && f.first() == f.last() {
+            f.pop();
+        }
+        if f.len() >= 3 {
+            self.faces.push(f);
+        }
+    }
+
+    /// The mesh.
+    pub fn mesh(self) -> Mesh {
+        Mesh {
+            points: self.points,
+            faces: self.faces,
+        }
     }
 }
 

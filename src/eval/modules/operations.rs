@@ -297,7 +297,10 @@ impl Interp<'_> {
         NodeKind::Other {
             name: "resize",
             args: out,
-            params: Params::None,
+            params: Params::Resize {
+                newsize: size,
+                auto,
+            },
         }
     }
 }

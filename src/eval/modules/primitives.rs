@@ -10,7 +10,8 @@ use crate::eval::builtin_modules::Builtin;
 use crate::eval::builtins::Arg;
 use crate::eval::interp::Interp;
 use crate::eval::node::{
-    ImportParams, NodeKind, Params, PolyhedronArgs, TextParams, fragments, write_number_g,
+    ImportParams, NodeKind, Params, PolyhedronArgs, SurfaceParams, TextParams, fragments,
+    write_number_g,
 };
 use crate::eval::value::Value;
 
@@ -362,16 +363,19 @@ impl Interp<'_> {
         let dir = self.lookup_dir(&file, span);
         out.push_str("file = ");
         quoted(&mut out, &self.relative_to_main(&file, &dir));
+        let (center, invert) = (b.bool_or("center", false), b.bool_or("invert", false));
         out.push_str(&format!(
-            ", center = {}, invert = {}, timestamp = {}",
-            b.bool_or("center", false),
-            b.bool_or("invert", false),
+            ", center = {center}, invert = {invert}, timestamp = {}",
             self.timestamp(&file, &dir)
         ));
         NodeKind::Other {
             name: "surface",
             args: out,
-            params: Params::None,
+            params: Params::Surface(Box::new(SurfaceParams {
+                path: dir.join(&file),
+                center,
+                invert,
+            })),
         }
     }
 }
