@@ -263,12 +263,12 @@ fn failed_assertion_exits_1_and_still_writes_the_echo() {
 fn lowering_warnings_have_a_place_and_count_for_hardwarnings() {
     let d = tmpdir("lowering");
     let model = d.join("m.scad");
-    std::fs::write(&model, "cube(1);\nminkowski() cube(2);\n").unwrap();
+    std::fs::write(&model, "cube(1);\nprojection() cube(2);\n").unwrap();
     let png = d.join("m.png");
     let out = bin().arg(&model).arg("-o").arg(&png).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{err}");
-    assert!(err.contains("minkowski() is not rendered yet"), "{err}");
+    assert!(err.contains("projection() is not rendered yet"), "{err}");
     assert!(
         err.contains("m.scad:2:1"),
         "the warning shows its place: {err}"

@@ -96,6 +96,9 @@ const WIDTH: u32 = 320;
 const HEIGHT: u32 = 240;
 /// The least share of the files with geometry that must match.
 const MIN_PASS_RATE: f64 = 0.90;
+/// The floor for the files of issue 20's features (raised to [`MIN_PASS_RATE`] as they are
+/// completed).
+const MIN_PASS_RATE_MESH: f64 = 0.84;
 /// How long one run of ours may take before it is killed and counted as a difference.
 const TIMEOUT: Duration = Duration::from_secs(60);
 /// Parallel runs of ours (and of the oracle in `generate-png`).
@@ -104,6 +107,9 @@ const KNOWN: &str = "tests/oracle/png-known-differences.tsv";
 /// The 2D selection and its known differences.
 const LIST_2D: &str = "tests/oracle/2d-files.txt";
 const KNOWN_2D: &str = "tests/oracle/png-known-differences-2d.tsv";
+/// The files of issue 20's features (`tests/oracle/select-mesh`) and their known differences.
+const LIST_MESH: &str = "tests/oracle/mesh-files.txt";
+const KNOWN_MESH: &str = "tests/oracle/png-known-differences-mesh.tsv";
 /// Our options besides `-o` and `--imgsize`: OpenSCAD's colours and lighting, no antialiasing,
 /// the same facets as OpenSCAD.
 const OUR_OPTIONS: [&str; 6] = ["--look", "openscad", "--aa", "none", "--facets", "exact"];
@@ -377,6 +383,23 @@ fn two_d_files_render_like_openscad() {
         known: KNOWN_2D,
         min_rate: MIN_PASS_RATE,
         tmp: "oracle-png-2d",
+    });
+}
+
+/// The corpus files that use what issue 20 meshes (`hull`, `minkowski`, `resize`, `import` of
+/// STL/OFF/OBJ/AMF, `surface`) beside core and 2D features: `tests/oracle/mesh-files.txt`, made
+/// by `tests/oracle/select-mesh` from OpenSCAD's own `.csg` dumps.
+#[test]
+fn mesh_files_render_like_openscad() {
+    if common::corpus_dir().is_none() {
+        return;
+    }
+    check(&Selection {
+        name: "mesh",
+        list: Path::new(env!("CARGO_MANIFEST_DIR")).join(LIST_MESH),
+        known: KNOWN_MESH,
+        min_rate: MIN_PASS_RATE_MESH,
+        tmp: "oracle-png-mesh",
     });
 }
 

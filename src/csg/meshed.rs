@@ -207,35 +207,6 @@ pub(super) fn minkowski(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg
     mesh_leaf(acc?, st, n)
 }
 
-/// The scale `resize()` applies to a box of `size` (OpenSCAD 2021.01's `PolySet::resize` rule:
-/// an axis with a positive new size is scaled to it, an `auto` axis without one by the scale
-/// of the largest requested axis, any other kept).
-pub fn resize_scale(size: DVec3, newsize: [f64; 3], auto: [bool; 3]) -> DVec3 {
-    let mut maxdim = 0;
-    for i in 1..3 {
-        if newsize[i] > newsize[maxdim] {
-            maxdim = i;
-        }
-    }
-    let mut scale = [1.0; 3];
-    for i in 0..3 {
-        if newsize[i] > 0.0 && size[i] > 0.0 {
-            scale[i] = newsize[i] / size[i];
-        }
-    }
-    let autoscale = if newsize[maxdim] > 0.0 {
-        scale[maxdim]
-    } else {
-        1.0
-    };
-    for i in 0..3 {
-        if auto[i] && newsize[i] <= 0.0 {
-            scale[i] = autoscale;
-        }
-    }
-    DVec3::from_array(scale)
-}
-
 /// `resize()` of solids: the children lowered again under the scale that takes their
 /// evaluated box to the new size (so they stay analytic shapes).
 pub(super) fn resize(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg> {
@@ -272,7 +243,7 @@ pub(super) fn resize(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg> {
             (lo.min(p), hi.max(p))
         });
     let s = if lo.x <= hi.x {
-        resize_scale(hi - lo, newsize, auto)
+        mesh::resize_scale(hi - lo, newsize, auto)
     } else {
         DVec3::ONE
     };

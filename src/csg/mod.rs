@@ -16,7 +16,6 @@ use std::sync::Arc;
 
 pub use bounds::{MAX_PRODUCT_BOXES, preview_bounds};
 pub use extrude::{Extrusion, Revolution};
-pub use meshed::resize_scale;
 
 use glam::{DAffine3, DMat3, DVec3};
 

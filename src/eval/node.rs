@@ -121,7 +121,7 @@ pub enum NodeKind {
     /// kinds are smaller, and every node is as large as its largest kind).
     Polyhedron(Box<PolyhedronArgs>),
     /// A module kept by name with its printed arguments (2D shapes, extrusions, `render`,
-    /// `hull`, `minkowski`, `resize`, `text`, `import`, ...), not rendered yet.
+    /// `hull`, `minkowski`, `resize`, `text`, `import`, ...), which later stages compute.
     Other {
         /// The module name as OpenSCAD prints it.
         name: &'static str,

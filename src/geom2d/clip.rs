@@ -163,5 +163,47 @@ pub fn union_positive(r: &Region) -> Region {
     apply(Op::Union, std::slice::from_ref(r), FillRule::Positive)
 }
 
+/// `minkowski()` of 2D children, as 2021.01's `ClipperUtils::applyMinkowski`: folded left over
+/// the operands, each pair of outlines convolved (Clipper's `MinkowskiSum` of closed paths), plus
+/// each outline of one operand moved by the first point of each positive outline of the other,
+/// all united under the non-zero rule.
+pub fn minkowski(operands: &[Region]) -> Region {
+    let Some((first, rest)) = operands.split_first() else {
+        return Region::default();
+    };
+    let mut acc = first.clone();
+    for b in rest {
+        if b.is_empty() {
+            continue;
+        }
+        if acc.is_empty() {
+            acc = b.clone();
+            continue;
+        }
+        let mut parts: Vec<Vec<DVec2>> = Vec::new();
+        let (pa, pb) = (to_paths(&acc.outlines), to_paths(&b.outlines));
+        for x in pa.iter() {
+            for y in pb.iter() {
+                parts.extend(from_paths(&x.minkowski_sum(y.clone(), true)).outlines);
+            }
+        }
+        for (one, other) in [(&acc, b), (b, &acc)] {
+            for o in other
+                .outlines
+                .iter()
+                .filter(|o| super::signed_area(o) > 0.0)
+            {
+                parts.extend(
+                    one.outlines
+                        .iter()
+                        .map(|p| p.iter().map(|&q| q + o[0]).collect::<Vec<DVec2>>()),
+                );
+            }
+        }
+        acc = apply(Op::Union, &[Region { outlines: parts }], FillRule::NonZero);
+    }
+    acc
+}
+
 /// Re-exported fill rules for the callers.
 pub use clipper2::FillRule as Fill;

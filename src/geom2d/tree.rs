@@ -176,6 +176,10 @@ fn region_inner(n: &Node, ctx: &mut Context) -> Region {
                 offset::offset(&r, *join, *amount, frag)
             }
             ("hull", _) => hull(&operands(&n.children, n.span, ctx)),
+            ("minkowski", _) => clip::minkowski(&operands(&n.children, n.span, ctx)),
+            ("resize", Params::Resize { newsize, auto }) => {
+                resize(&children(&n.children, n.span, ctx), *newsize, *auto)
+            }
             ("render", _) => children(&n.children, n.span, ctx),
             (other, _) => {
                 ctx.warn(n.span, format!("{other}() is not rendered yet; skipped"));
@@ -183,6 +187,28 @@ fn region_inner(n: &Node, ctx: &mut Context) -> Region {
             }
         },
     }
+}
+
+/// `resize()` of 2D children: their box scaled to the new size by 2021.01's
+/// `Polygon2d::resize` rule (as for solids, [`crate::mesh::resize_scale`]), about the origin.
+fn resize(r: &Region, newsize: [f64; 3], auto: [bool; 3]) -> Region {
+    let mut pts = r.outlines.iter().flatten();
+    let Some(&first) = pts.next() else {
+        return Region::default();
+    };
+    let (lo, hi) = pts.fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+    let size = glam::DVec3::new(hi.x - lo.x, hi.y - lo.y, 0.0);
+    let s = crate::mesh::resize_scale(
+        size,
+        [newsize[0], newsize[1], 0.0],
+        [auto[0], auto[1], false],
+    );
+    let outlines = r
+        .outlines
+        .iter()
+        .map(|o| o.iter().map(|p| DVec2::new(p.x * s.x, p.y * s.y)).collect())
+        .collect();
+    Region { outlines }
 }
 
 /// The 2D part of a node's matrix applied to a region: rows and columns x, y and the

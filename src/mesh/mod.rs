@@ -106,6 +106,35 @@ impl Mesh {
     }
 }
 
+/// The scale `resize()` applies to a box of `size` (OpenSCAD 2021.01's `PolySet::resize` rule:
+/// an axis with a positive new size is scaled to it, an `auto` axis without one by the scale
+/// of the largest requested axis, any other kept).
+pub fn resize_scale(size: DVec3, newsize: [f64; 3], auto: [bool; 3]) -> DVec3 {
+    let mut maxdim = 0;
+    for i in 1..3 {
+        if newsize[i] > newsize[maxdim] {
+            maxdim = i;
+        }
+    }
+    let mut scale = [1.0; 3];
+    for i in 0..3 {
+        if newsize[i] > 0.0 && size[i] > 0.0 {
+            scale[i] = newsize[i] / size[i];
+        }
+    }
+    let autoscale = if newsize[maxdim] > 0.0 {
+        scale[maxdim]
+    } else {
+        1.0
+    };
+    for i in 0..3 {
+        if auto[i] && newsize[i] <= 0.0 {
+            scale[i] = autoscale;
+        }
+    }
+    DVec3::from_array(scale)
+}
+
 /// Builds a mesh from polygons of points, welding equal points (files and `surface()`).
 #[derive(Default)]
 pub struct Welder {
