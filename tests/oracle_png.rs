@@ -374,16 +374,7 @@ fn core_only_files_render_like_openscad() {
 /// made by `tests/oracle/select-2d` from OpenSCAD's own `.csg` dumps.
 #[test]
 fn two_d_files_render_like_openscad() {
-    if common::corpus_dir().is_none() {
-        return;
-    }
-    check(&Selection {
-        name: "2D",
-        list: Path::new(env!("CARGO_MANIFEST_DIR")).join(LIST_2D),
-        known: KNOWN_2D,
-        min_rate: MIN_PASS_RATE,
-        tmp: "oracle-png-2d",
-    });
+    check_listed("2D", LIST_2D, KNOWN_2D, MIN_PASS_RATE, "oracle-png-2d");
 }
 
 /// The corpus files that use what issue 20 meshes (`hull`, `minkowski`, `resize`, `import` of
@@ -391,15 +382,33 @@ fn two_d_files_render_like_openscad() {
 /// by `tests/oracle/select-mesh` from OpenSCAD's own `.csg` dumps.
 #[test]
 fn mesh_files_render_like_openscad() {
+    check_listed(
+        "mesh",
+        LIST_MESH,
+        KNOWN_MESH,
+        MIN_PASS_RATE_MESH,
+        "oracle-png-mesh",
+    );
+}
+
+/// [`check`] of a file list kept in this crate (`list`, relative to its root), when the
+/// corpus is there.
+fn check_listed(
+    name: &'static str,
+    list: &str,
+    known: &'static str,
+    min_rate: f64,
+    tmp: &'static str,
+) {
     if common::corpus_dir().is_none() {
         return;
     }
     check(&Selection {
-        name: "mesh",
-        list: Path::new(env!("CARGO_MANIFEST_DIR")).join(LIST_MESH),
-        known: KNOWN_MESH,
-        min_rate: MIN_PASS_RATE_MESH,
-        tmp: "oracle-png-mesh",
+        name,
+        list: Path::new(env!("CARGO_MANIFEST_DIR")).join(list),
+        known,
+        min_rate,
+        tmp,
     });
 }
 

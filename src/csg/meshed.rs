@@ -8,32 +8,43 @@
 //! (`mesh::facets`, the fragments OpenSCAD uses), booleans by manifold (`mesh::Solid`). A
 //! subtree of unions only needs no boolean for a hull or a box: its points are enough.
 
+use std::borrow::Cow;
 use std::sync::Arc;
 
 use glam::{DAffine3, DVec3};
 
 use super::{Aabb, Csg, Leaf, Lowering, Primitive, State, fold_union, leaf, lower_children};
-use crate::eval::node::{Node, Params};
-use crate::formats::meshfile;
+use crate::eval::node::{ImportParams, Node, SurfaceParams};
+use crate::formats::meshfile::{self, MeshFileError};
 use crate::mesh::{self, Mesh, Solid, facets};
 
-/// The polygon mesh OpenSCAD evaluates a leaf to, in world coordinates; `None` for what takes
-/// no part in 3D geometry (a 2D object's slab).
-fn leaf_mesh(l: &Leaf) -> Option<Mesh> {
-    let local = match &l.primitive {
-        Primitive::Sphere { fragments } => facets::faceted_sphere_mesh((*fragments).max(3)),
+/// The polygon mesh OpenSCAD evaluates a leaf to, in the leaf's local frame (borrowed when the
+/// leaf stores it); `None` for what takes no part in 3D geometry (a 2D object's slab).
+fn local_mesh(l: &Leaf) -> Option<Cow<'_, Mesh>> {
+    Some(match &l.primitive {
+        Primitive::Sphere { fragments } => {
+            Cow::Owned(facets::faceted_sphere_mesh((*fragments).max(3)))
+        }
         Primitive::Frustum {
             r_bottom,
             r_top,
             fragments,
-        } => facets::faceted_frustum_mesh(*r_bottom, *r_top, (*fragments).max(3)),
-        Primitive::Cube => facets::cube_mesh(),
-        Primitive::Polyhedron(m) => (**m).clone(),
+        } => Cow::Owned(facets::faceted_frustum_mesh(
+            *r_bottom,
+            *r_top,
+            (*fragments).max(3),
+        )),
+        Primitive::Cube => Cow::Owned(facets::cube_mesh()),
+        Primitive::Polyhedron(m) => Cow::Borrowed(&**m),
         Primitive::Extrusion(e) if e.flat => return None,
-        Primitive::Extrusion(e) => (*e.faceted).clone(),
-        Primitive::Revolution(r) => (*r.faceted).clone(),
-    };
-    Some(local.transformed(&l.transform))
+        Primitive::Extrusion(e) => Cow::Borrowed(&*e.faceted),
+        Primitive::Revolution(r) => Cow::Borrowed(&*r.faceted),
+    })
+}
+
+/// [`local_mesh`] in world coordinates.
+fn leaf_mesh(l: &Leaf) -> Option<Mesh> {
+    local_mesh(l).map(|m| m.transformed(&l.transform))
 }
 
 /// Whether the subtree has unions only (its evaluated geometry's points are its leaves').
@@ -48,7 +59,15 @@ fn unions_only(c: &Csg) -> bool {
 /// The points of a union-only subtree's leaves.
 fn points(c: &Csg, out: &mut Vec<DVec3>) {
     match c {
-        Csg::Leaf(l) => out.extend(leaf_mesh(l).map(|m| m.used_points()).unwrap_or_default()),
+        Csg::Leaf(l) => {
+            if let Some(m) = local_mesh(l) {
+                out.extend(
+                    m.used_points()
+                        .into_iter()
+                        .map(|p| l.transform.transform_point3(p)),
+                );
+            }
+        }
         Csg::Union(k, _) | Csg::Difference(k, _) | Csg::Intersection(k, _) => {
             k.iter().for_each(|k| points(k, out))
         }
@@ -106,15 +125,19 @@ fn evaluated_points(c: &Csg, said: &mut Vec<String>) -> Vec<DVec3> {
     }
 }
 
-/// The children of `n` lowered in its own frame (the transform reset), as one term; what the
-/// lowering put beside the model on the way (`%` and `#` subtrees) is moved to the world.
-fn local_children(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg> {
-    let (nb, nh) = (scene.background.len(), scene.highlight.len());
-    let local = State {
+/// `st` in the node's own frame (the transform reset).
+fn local(st: State) -> State {
+    State {
         transform: DAffine3::IDENTITY,
         ..st
-    };
-    let kids = lower_children(&n.children, local, scene);
+    }
+}
+
+/// The children of `n` lowered in its own frame, as one term; what the lowering put beside
+/// the model on the way (`%` and `#` subtrees) is moved to the world.
+fn local_children(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg> {
+    let (nb, nh) = (scene.background.len(), scene.highlight.len());
+    let kids = lower_children(&n.children, local(st), scene);
     let term = fold_union(kids, scene).and_then(|l| l.csg);
     to_world(scene, nb, nh, &st.transform);
     term
@@ -178,14 +201,10 @@ pub(super) fn hull(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg> {
 
 /// `minkowski()` of solids: the children's evaluated meshes summed left to right.
 pub(super) fn minkowski(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg> {
-    let local = State {
-        transform: DAffine3::IDENTITY,
-        ..st
-    };
     let mut said = Vec::new();
     let mut acc: Option<Mesh> = None;
     let (nb, nh) = (scene.background.len(), scene.highlight.len());
-    for k in lower_children(&n.children, local, scene) {
+    for k in lower_children(&n.children, local(st), scene) {
         let Some(c) = k.csg else { continue };
         let m = mesh_of(&c, &mut said);
         if m.faces.is_empty() {
@@ -209,25 +228,20 @@ pub(super) fn minkowski(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg
 
 /// `resize()` of solids: the children lowered again under the scale that takes their
 /// evaluated box to the new size (so they stay analytic shapes).
-pub(super) fn resize(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg> {
-    let (newsize, auto) = match &n.kind {
-        crate::eval::node::NodeKind::Other {
-            params: Params::Resize { newsize, auto },
-            ..
-        } => (*newsize, *auto),
-        _ => ([0.0; 3], [false; 3]),
-    };
+pub(super) fn resize(
+    n: &Node,
+    newsize: [f64; 3],
+    auto: [bool; 3],
+    st: State,
+    scene: &mut Lowering,
+) -> Option<Csg> {
     // First pass: the box, in the node's frame; what it said and drew on the way is undone.
     let (nw, nb, nh) = (
         scene.warnings.len(),
         scene.background.len(),
         scene.highlight.len(),
     );
-    let local = State {
-        transform: DAffine3::IDENTITY,
-        ..st
-    };
-    let kids = lower_children(&n.children, local, scene);
+    let kids = lower_children(&n.children, local(st), scene);
     let term = fold_union(kids, scene).and_then(|l| l.csg);
     let mut said = Vec::new();
     let pts = term
@@ -257,32 +271,19 @@ pub(super) fn resize(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg> {
 }
 
 /// `import()` of a mesh file (STL, OFF, OBJ, AMF).
-pub(super) fn import(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg> {
-    let crate::eval::node::NodeKind::Other {
-        params: Params::Import(p),
-        ..
-    } = &n.kind
-    else {
-        return None;
-    };
-    let ext = p
-        .path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .unwrap_or_default();
-    if !meshfile::is_mesh_file(&ext) {
-        scene.warn_once(
-            n.span,
-            format!(
-                "Unsupported file format while trying to import file '\"{}\"'",
-                p.name
-            ),
-        );
-        return None;
-    }
-    match meshfile::read(&p.path, &ext) {
+pub(super) fn import(n: &Node, p: &ImportParams, st: State, scene: &mut Lowering) -> Option<Csg> {
+    match meshfile::read(&p.path, &p.extension().unwrap_or_default()) {
         Ok(m) => mesh_leaf(m, st, n),
+        Err(MeshFileError::Unsupported) => {
+            scene.warn_once(
+                n.span,
+                format!(
+                    "Unsupported file format while trying to import file '\"{}\"'",
+                    p.name
+                ),
+            );
+            None
+        }
         Err(e) => {
             scene.warn(n.span, e.to_string());
             None
@@ -291,14 +292,7 @@ pub(super) fn import(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg> {
 }
 
 /// `surface()` of a `.dat` file or a PNG image.
-pub(super) fn surface(n: &Node, st: State, scene: &mut Lowering) -> Option<Csg> {
-    let crate::eval::node::NodeKind::Other {
-        params: Params::Surface(p),
-        ..
-    } = &n.kind
-    else {
-        return None;
-    };
+pub(super) fn surface(n: &Node, p: &SurfaceParams, st: State, scene: &mut Lowering) -> Option<Csg> {
     let Ok(bytes) = std::fs::read(&p.path) else {
         scene.warn(
             n.span,

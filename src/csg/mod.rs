@@ -20,7 +20,7 @@ pub use extrude::{Extrusion, Revolution};
 use glam::{DAffine3, DMat3, DVec3};
 
 use crate::diag::{Diagnostic, Severity, Span};
-use crate::eval::node::{Fragments, Matrix, Node, NodeKind};
+use crate::eval::node::{Fragments, Matrix, Node, NodeKind, Params};
 use crate::eval::value::Value;
 use crate::geom2d;
 use crate::geom2d::text::Fonts;
@@ -612,12 +612,10 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Lowering) -> Option<Lowered> 
                 return plain(None);
             };
             // The box of the points the faces use (OpenSCAD's PolySet has no others).
-            let b = mesh
-                .faces
-                .iter()
-                .flatten()
-                .map(|&i| mesh.points[i as usize])
-                .fold(Aabb::EMPTY, |b, p| b.union(Aabb { min: p, max: p }));
+            let Some((min, max)) = mesh.bounds() else {
+                return plain(None);
+            };
+            let b = Aabb { min, max };
             plain(Some(leaf(
                 Primitive::Polyhedron(Arc::new(mesh)),
                 DAffine3::IDENTITY,
@@ -626,23 +624,25 @@ fn lower_kind(n: &Node, mut st: State, scene: &mut Lowering) -> Option<Lowered> 
                 n.span,
             )))
         }
-        NodeKind::Other { name, .. } => match *name {
+        NodeKind::Other { name, params, .. } => match (*name, params) {
             // render() only changes how OpenSCAD computes the mesh, not the shape.
-            "render" => {
+            ("render", _) => {
                 st.flags.rendered = true;
                 group(st, scene)
             }
-            "linear_extrude" => plain(lower2d::linear_extrude(n, st, scene)),
-            "rotate_extrude" => plain(lower2d::rotate_extrude(n, st, scene)),
+            ("linear_extrude", _) => plain(lower2d::linear_extrude(n, st, scene)),
+            ("rotate_extrude", _) => plain(lower2d::rotate_extrude(n, st, scene)),
             _ if geom2d::tree::dim(n) == geom2d::tree::Dim::Two => {
                 plain(lower2d::slab(n, st, scene))
             }
-            "hull" => plain(meshed::hull(n, st, scene)),
-            "minkowski" => plain(meshed::minkowski(n, st, scene)),
-            "resize" => plain(meshed::resize(n, st, scene)),
-            "import" => plain(meshed::import(n, st, scene)),
-            "surface" => plain(meshed::surface(n, st, scene)),
-            other => {
+            ("hull", _) => plain(meshed::hull(n, st, scene)),
+            ("minkowski", _) => plain(meshed::minkowski(n, st, scene)),
+            ("resize", Params::Resize { newsize, auto }) => {
+                plain(meshed::resize(n, *newsize, *auto, st, scene))
+            }
+            ("import", Params::Import(p)) => plain(meshed::import(n, p, st, scene)),
+            ("surface", Params::Surface(p)) => plain(meshed::surface(n, p, st, scene)),
+            (other, _) => {
                 scene.warn_once(n.span, format!("{other}() is not rendered yet; skipped"));
                 None
             }

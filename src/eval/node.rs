@@ -264,6 +264,16 @@ pub struct ImportParams {
     pub frag: Fragments,
 }
 
+impl ImportParams {
+    /// The lower-cased extension of the file, which says its type (as in 2021.01).
+    pub fn extension(&self) -> Option<String> {
+        self.path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+    }
+}
+
 /// The arguments of `surface()`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SurfaceParams {

@@ -18,26 +18,24 @@ pub enum MeshFileError {
     /// The file is not of its kind or is malformed (OpenSCAD's message where it has one).
     #[error("{0}")]
     Malformed(String),
+    /// The extension is none of the mesh files read here (OpenSCAD names the file then).
+    #[error("unsupported file format")]
+    Unsupported,
 }
 
-/// The mesh files `import()` reads, by lower-cased extension.
-pub fn is_mesh_file(ext: &str) -> bool {
-    matches!(ext, "stl" | "off" | "obj" | "amf")
-}
-
-/// Reads the mesh of `path`, its kind given by `ext` ([`is_mesh_file`]).
+/// Reads the mesh of `path`, its kind given by its lower-cased extension `ext`: `stl`, `off`,
+/// `obj` or `amf` (any other is [`MeshFileError::Unsupported`], and the file is not read).
 pub fn read(path: &Path, ext: &str) -> Result<Mesh, MeshFileError> {
+    let parse: fn(&[u8]) -> Result<Mesh, MeshFileError> = match ext {
+        "stl" => stl,
+        "off" => |b| off(&String::from_utf8_lossy(b)),
+        "obj" => |b| obj(&String::from_utf8_lossy(b)),
+        "amf" => |b| amf(&String::from_utf8_lossy(b)),
+        _ => return Err(MeshFileError::Unsupported),
+    };
     let bytes =
         std::fs::read(path).map_err(|_| MeshFileError::Open(path.display().to_string()))?;
-    match ext {
-        "stl" => stl(&bytes),
-        "off" => off(&String::from_utf8_lossy(&bytes)),
-        "obj" => obj(&String::from_utf8_lossy(&bytes)),
-        "amf" => amf(&String::from_utf8_lossy(&bytes)),
-        _ => Err(MeshFileError::Malformed(format!(
-            "unsupported mesh file type '{ext}'"
-        ))),
-    }
+    parse(&bytes)
 }
 
 /// STL: binary exactly when the size is `84 + 50 N` for the count N at byte 80 (even when it

@@ -61,17 +61,9 @@ fn own_dim(n: &Node) -> Option<Dim> {
     }
 }
 
-/// The lower-cased extension of an imported file, which says its type (as in 2021.01).
-fn extension(p: &ImportParams) -> Option<String> {
-    p.path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-}
-
 /// Whether an import reads a 2D file (DXF or SVG).
 pub fn is_2d_file(p: &ImportParams) -> bool {
-    matches!(extension(p).as_deref(), Some("dxf" | "svg"))
+    matches!(p.extension().as_deref(), Some("dxf" | "svg"))
 }
 
 /// The dimension of `n`: its own, or its first non-background child's that has one.
@@ -347,7 +339,7 @@ fn polygon(points: &Value, paths: &Value, span: Span, ctx: &mut Context) -> Regi
 /// A 2D `import()`: DXF outlines (sanitized even-odd) or SVG shapes (each even-odd, then
 /// united).
 fn import(p: &ImportParams, span: Span, ctx: &mut Context) -> Region {
-    match extension(p).as_deref() {
+    match p.extension().as_deref() {
         Some("dxf") => dxf_region(p, span, ctx),
         Some("svg") => match crate::formats::svg::read_shapes(&p.path, p.dpi, p.center) {
             Ok(s) => {

@@ -122,7 +122,7 @@ pub fn newell(points: &[DVec3], face: &[u32]) -> DVec3 {
 
 /// Sine and cosine of an angle in degrees, exact at multiples of 90° as OpenSCAD's
 /// `sin_degrees`/`cos_degrees` are.
-pub fn sin_cos_deg(a: f64) -> (f64, f64) {
+fn sin_cos_deg(a: f64) -> (f64, f64) {
     let r = a.rem_euclid(360.0);
     if r % 90.0 == 0.0 {
         match (r / 90.0) as u32 {
@@ -140,28 +140,14 @@ pub fn sin_cos_deg(a: f64) -> (f64, f64) {
 mod tests {
     use super::*;
 
-    /// The signed volume of a closed mesh with outward faces (divergence theorem on a fan).
-    fn volume(m: &Mesh) -> f64 {
-        m.faces
-            .iter()
-            .map(|f| {
-                let a = m.points[f[0] as usize];
-                (1..f.len() - 1)
-                    .map(|i| a.dot(m.points[f[i] as usize].cross(m.points[f[i + 1] as usize])))
-                    .sum::<f64>()
-            })
-            .sum::<f64>()
-            / 6.0
-    }
-
     #[test]
     fn meshes_are_closed_and_outward() {
-        assert!((volume(&cube_mesh()) - 1.0).abs() < 1e-12);
+        assert!((cube_mesh().volume() - 1.0).abs() < 1e-12);
         // A 4-gon prism of circumradius 1: a square of side sqrt 2, height 1.
-        assert!((volume(&faceted_frustum_mesh(1.0, 1.0, 4)) - 2.0).abs() < 1e-12);
+        assert!((faceted_frustum_mesh(1.0, 1.0, 4).volume() - 2.0).abs() < 1e-12);
         // A cone: a third of the prism.
-        assert!((volume(&faceted_frustum_mesh(1.0, 0.0, 4)) - 2.0 / 3.0).abs() < 1e-12);
-        let s = volume(&faceted_sphere_mesh(60));
+        assert!((faceted_frustum_mesh(1.0, 0.0, 4).volume() - 2.0 / 3.0).abs() < 1e-12);
+        let s = faceted_sphere_mesh(60).volume();
         assert!(
             s > 0.98 * 4.0 / 3.0 * std::f64::consts::PI && s < 4.0 / 3.0 * std::f64::consts::PI
         );

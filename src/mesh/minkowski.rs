@@ -1,11 +1,18 @@
 //! `minkowski()` of solids. OpenSCAD sums convex parts pairwise (each pair: the hull of all
 //! sums of their vertices) and unions the results; its parts come from CGAL's convex
 //! decomposition. Here a convex operand is one part, and a non-convex one is covered by
-//! convex pieces of its own: each boundary triangle (the sum of a triangle and a convex set is
-//! the hull of their vertex sums) plus one translated copy of the operand, which fills the
-//! inside: `A ⊕ B = (A + b) ∪ ⋃ (t ⊕ B)` over the triangles `t` of A's surface, for any point
-//! `b` of a convex B (every point of A ⊕ B is either in a copy of A or on a segment from it
-//! that crosses A's surface).
+//! convex pieces of its own, its surface triangles (the sum of two convex sets is the hull of
+//! their vertex sums), plus translated copies of it that fill the inside:
+//!
+//! - for a convex B, `A ⊕ B = (A + b) ∪ ⋃ (t ⊕ B)` over the triangles `t` of A's surface, for
+//!   any point `b` of B (a point `a + b'` of the sum is in `A + b` or, on the segment from `b`
+//!   to `b'`, the point `a` leaves A through its surface);
+//! - for any B, `A ⊕ B = (a + B) ∪ ⋃ (A ⊕ u)` over the triangles `u` of B's surface, for any
+//!   point `a` of A (if `A ∩ (p − B)` is all of A, `p` is in `a + B`; else it has a point on
+//!   the surface of `p − B`), and each `A ⊕ u` is the first case.
+//!
+//! So two non-convex operands take one copy of B, a copy of A per triangle of B, and the sums of
+//! all pairs of triangles.
 
 use glam::DVec3;
 
@@ -56,14 +63,19 @@ pub fn minkowski(a: &Mesh, b: &Mesh) -> Result<Mesh, String> {
     }
     let mut hulls = Vec::new();
     let mut solids = Vec::new();
+    let mut copied_b = false;
     for (x, x_whole) in &pa {
         for (y, y_whole) in &pb {
             match (x_whole, y_whole) {
                 // Two copies: one of them translated by a point of the other's convex piece
                 // is enough, and is made below.
                 (true, true) => continue,
+                // A copy of A for each convex piece of B, but one copy of B is enough (the
+                // second case above); with a convex A there is only one piece anyway.
+                (false, true) if copied_b => continue,
                 (true, false) | (false, true) => {
                     let (whole, by) = if *x_whole { (a, y[0]) } else { (b, x[0]) };
+                    copied_b |= *y_whole;
                     let t = glam::DAffine3::from_translation(by);
                     if let Some(s) = Solid::from_mesh(&whole.transformed(&t)) {
                         solids.push(s);
@@ -143,5 +155,10 @@ mod tests {
         // Either order.
         let m = minkowski(&half, &l).expect("a sum");
         assert!((m.volume() - 5.25 * 1.5).abs() < 1e-4, "{}", m.volume());
+        // Two non-convex operands (one copy of the second is enough): the L's arms
+        // h = [0,2]×[0,1] and v = [0,1]×[0,2] sum to h+h ∪ h+v ∪ v+v = [0,4]×[0,2] ∪
+        // [0,3]×[0,3] ∪ [0,2]×[0,4], of area 8 + 3 + 2 = 13, 2 high.
+        let m = minkowski(&l, &l).expect("a sum");
+        assert!((m.volume() - 26.0).abs() < 1e-4, "{}", m.volume());
     }
 }

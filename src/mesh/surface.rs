@@ -17,8 +17,6 @@ pub const MAX_POINTS: usize = 1 << 24;
 pub struct Heights {
     /// The rows, each `cols` long.
     pub z: Vec<Vec<f64>>,
-    /// Whether the heights came from an image.
-    pub image: bool,
 }
 
 /// Reads a height map (`invert` applies to images only, as in 2021.01), with the warning
@@ -53,7 +51,7 @@ pub fn heights(
                     .collect()
             })
             .collect();
-        return Ok((Heights { z, image: true }, None));
+        return Ok((Heights { z }, None));
     }
     let text = String::from_utf8_lossy(bytes);
     let mut z: Vec<Vec<f64>> = Vec::new();
@@ -90,7 +88,7 @@ pub fn heights(
     for r in &mut z {
         r.resize(cols, 0.0);
     }
-    Ok((Heights { z, image: false }, warning))
+    Ok((Heights { z }, warning))
 }
 
 /// The solid of a height map: x = column, y = row (centred on the origin with `center`), the
